@@ -18,6 +18,15 @@
 //! object voxels or the background voxels of the kernel, whichever the surface makes
 //! relevant, without deciding which. A weight function that is not odd is replaced by its
 //! odd part `(W(o) − W(−o)) / 2`.
+//!
+//! **Binary fields by table.** For a 0/1 field each x-run of up to 8 pairs is one
+//! *segment* (up to 12 pairs, fewer if the tables would exceed a fixed budget) with a table
+//! of its `2^len` partial sums: `T[p] = Σ_{t ∈ p} w_t` over the set bits t of the pattern
+//! p. Each 8 bytes of a row are packed into a bit pattern with one multiplication (read
+//! big-endian for the mirrored side, which runs backwards in memory), so a segment costs
+//! two table reads instead of `len` pairs, and the cost of a vertex grows with the
+//! kernel's rows rather than its voxels. The two paths add the
+//! same weights in a different order (equal to rounding; tests/gman.rs).
 
 use crate::error::NormalsError;
 use crate::estimator::check_mesh;
@@ -50,13 +59,41 @@ pub struct VertexKernel {
     wy: Vec<f64>,
     wz: Vec<f64>,
     total: f64,
+    segments: Vec<Segment>,
+    sums: Vec<[f64; 3]>,
 }
+
+/// Up to 8 consecutive pairs of a row, for binary fields: voxel offsets
+/// `d = (x0 + t, dy, dz)`, `t < len`, whose partial sums over every subset are
+/// `sums[table..table + 2^len]` (module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Segment {
+    dy: i32,
+    dz: i32,
+    x0: i32,
+    len: u32,
+    table: usize,
+}
+
+/// Longest segment: two 8-byte loads per side.
+const SEGMENT_MAX: usize = 12;
+
+/// Shortest segment length the table budget may force.
+const SEGMENT_MIN: usize = 4;
+
+/// Most table entries a kernel may hold (6 MiB of `[f64; 3]`); only the entries of the
+/// patterns a surface shows are ever read, so the hot part is far smaller.
+const TABLE_BUDGET: usize = 1 << 18;
 
 /// Field access for the kernel: raw value at a linear index, and the raw value of the
 /// background outside the volume.
 trait Samples: Sync {
     fn at(&self, i: usize) -> f64;
     fn background(&self) -> f64;
+    /// The field as bytes 0/1, when it is binary (the table path).
+    fn bytes(&self) -> Option<&[u8]> {
+        None
+    }
 }
 
 struct BoolField<'a>(&'a [bool]);
@@ -69,6 +106,11 @@ impl Samples for BoolField<'_> {
     #[inline(always)]
     fn background(&self) -> f64 {
         0.0
+    }
+    #[inline(always)]
+    fn bytes(&self) -> Option<&[u8]> {
+        // SAFETY: `bool` has the size and alignment of `u8` and is always 0 or 1.
+        Some(unsafe { std::slice::from_raw_parts(self.0.as_ptr().cast::<u8>(), self.0.len()) })
     }
 }
 
@@ -139,6 +181,7 @@ impl VertexKernel {
                 }
             }
         }
+        let (segments, sums) = segment_tables(&rows, &wx, &wy, &wz);
         Ok(VertexKernel {
             reach,
             rows,
@@ -146,6 +189,8 @@ impl VertexKernel {
             wy,
             wz,
             total,
+            segments,
+            sums,
         })
     }
 
@@ -232,10 +277,20 @@ impl VertexKernel {
             // SAFETY: the CPU has the features `apply_all_avx2` is compiled for.
             return unsafe { self.apply_all_avx2(f, dims, corners, scale) };
         }
+        let offsets = self.segment_offsets(dims);
         corners
             .par_iter()
             .with_min_len(256)
-            .map(|&k| scale * self.apply_one(f, dims, k))
+            .map(|&k| scale * self.apply_one(f, dims, &offsets, k))
+            .collect()
+    }
+
+    /// The linear offset of every segment's first voxel in a volume of `dims`.
+    fn segment_offsets(&self, dims: [usize; 3]) -> Vec<isize> {
+        let (sy, sz) = (dims[0] as isize, (dims[0] * dims[1]) as isize);
+        self.segments
+            .iter()
+            .map(|s| s.x0 as isize + sy * s.dy as isize + sz * s.dz as isize)
             .collect()
     }
 
@@ -248,21 +303,31 @@ impl VertexKernel {
         corners: &[[i32; 3]],
         scale: f64,
     ) -> Vec<DVec3> {
+        let offsets = self.segment_offsets(dims);
         corners
             .par_iter()
             .with_min_len(256)
-            .map(|&k| scale * self.apply_one(f, dims, k))
+            .map(|&k| scale * self.apply_one(f, dims, &offsets, k))
             .collect()
     }
 
     /// The kernel at corner `k`: a bounds-free loop when the kernel's box lies inside the
     /// volume, a checked one near the border.
     #[inline(always)]
-    fn apply_one<S: Samples>(&self, f: &S, dims: [usize; 3], k: [i32; 3]) -> DVec3 {
+    fn apply_one<S: Samples>(
+        &self,
+        f: &S,
+        dims: [usize; 3],
+        offsets: &[isize],
+        k: [i32; 3],
+    ) -> DVec3 {
         let r = self.reach as i64;
         let inside = (0..3).all(|a| k[a] as i64 >= r && k[a] as i64 + r <= dims[a] as i64);
         if inside {
-            self.apply_inside(f, dims, k)
+            match f.bytes() {
+                Some(bytes) => self.apply_inside_table(bytes, dims, offsets, k),
+                None => self.apply_inside(f, dims, k),
+            }
         } else {
             self.apply_border(f, dims, k)
         }
@@ -293,6 +358,39 @@ impl VertexKernel {
         DVec3::new(gx, gy, gz)
     }
 
+    /// [`Self::apply_inside`] for a binary field, by segment tables (module docs);
+    /// `offsets` from [`Self::segment_offsets`].
+    #[inline(always)]
+    fn apply_inside_table(
+        &self,
+        bytes: &[u8],
+        dims: [usize; 3],
+        offsets: &[isize],
+        k: [i32; 3],
+    ) -> DVec3 {
+        let sy = dims[0] as isize;
+        let sz = (dims[0] * dims[1]) as isize;
+        let lin = |x: i32, y: i32, z: i32| x as isize + sy * y as isize + sz * z as isize;
+        let base_p = lin(k[0], k[1], k[2]);
+        let base_m = lin(k[0] - 1, k[1] - 1, k[2] - 1);
+        let sums = self.sums.as_slice();
+        let (mut gx, mut gy, mut gz) = (0.0, 0.0, 0.0);
+        for (seg, &off) in self.segments.iter().zip(offsets) {
+            // Plus voxels k + d: bit t ↔ address base_p + off + t; minus voxels k − 1 − d:
+            // bit t ↔ address base_m − off − t.
+            let plus = pattern_up(bytes, base_p + off, seg.len);
+            let minus = pattern_down(bytes, base_m - off, seg.len);
+            let (p, m) = (
+                sums[seg.table + plus as usize],
+                sums[seg.table + minus as usize],
+            );
+            gx += p[0] - m[0];
+            gy += p[1] - m[1];
+            gz += p[2] - m[2];
+        }
+        DVec3::new(gx, gy, gz)
+    }
+
     #[inline(never)]
     fn apply_border<S: Samples>(&self, f: &S, dims: [usize; 3], k: [i32; 3]) -> DVec3 {
         let n = [dims[0] as i64, dims[1] as i64, dims[2] as i64];
@@ -316,6 +414,115 @@ impl VertexKernel {
         }
         g
     }
+}
+
+/// The rows split into segments of nearly equal length, at most [`SEGMENT_MAX`] pairs or
+/// fewer to keep the tables within [`TABLE_BUDGET`] entries, each with the table of its
+/// subset sums.
+fn segment_tables(
+    rows: &[Row],
+    wx: &[f64],
+    wy: &[f64],
+    wz: &[f64],
+) -> (Vec<Segment>, Vec<[f64; 3]>) {
+    let entries = |longest: usize| -> usize {
+        rows.iter()
+            .map(|r| {
+                let pieces = r.len.div_ceil(longest);
+                pieces << r.len.div_ceil(pieces)
+            })
+            .sum()
+    };
+    let longest = (SEGMENT_MIN..=SEGMENT_MAX)
+        .rev()
+        .find(|&l| entries(l) <= TABLE_BUDGET)
+        .unwrap_or(SEGMENT_MIN);
+    let mut segments = Vec::new();
+    let mut sums = Vec::with_capacity(entries(longest));
+    for row in rows {
+        let pieces = row.len.div_ceil(longest);
+        let mut begin = 0;
+        for piece in 0..pieces {
+            let end = row.len * (piece + 1) / pieces;
+            let len = end - begin;
+            let table = sums.len();
+            for pattern in 0..1usize << len {
+                let mut sum = [0.0; 3];
+                for t in (0..len).filter(|t| pattern >> t & 1 == 1) {
+                    let i = row.start + begin + t;
+                    sum[0] += wx[i];
+                    sum[1] += wy[i];
+                    sum[2] += wz[i];
+                }
+                sums.push(sum);
+            }
+            segments.push(Segment {
+                dy: row.dy,
+                dz: row.dz,
+                x0: row.x0 + begin as i32,
+                len: len as u32,
+                table,
+            });
+            begin = end;
+        }
+    }
+    (segments, sums)
+}
+
+/// The `len ≤ 16` bytes from `start` upwards as a bit pattern: bit t = byte `start + t`.
+#[inline(always)]
+fn pattern_up(bytes: &[u8], start: isize, len: u32) -> u32 {
+    let mut p = u32::from(pack_bits(load8(bytes, start)));
+    if len > 8 {
+        p |= u32::from(pack_bits(load8(bytes, start + 8))) << 8;
+    }
+    p & ((1 << len) - 1)
+}
+
+/// The `len ≤ 16` bytes from `end` downwards as a bit pattern: bit t = byte `end − t`
+/// (the words read byte-swapped).
+#[inline(always)]
+fn pattern_down(bytes: &[u8], end: isize, len: u32) -> u32 {
+    let mut p = u32::from(pack_bits(load8(bytes, end - 7).swap_bytes()));
+    if len > 8 {
+        p |= u32::from(pack_bits(load8(bytes, end - 15).swap_bytes())) << 8;
+    }
+    p & ((1 << len) - 1)
+}
+
+/// The 8 bytes at `start..start + 8` as a little-endian word; bytes outside `bytes` read as
+/// 0 (they lie outside every segment and are masked off).
+#[inline(always)]
+fn load8(bytes: &[u8], start: isize) -> u64 {
+    if start >= 0
+        && let Some(word) = bytes.get(start as usize..start as usize + 8)
+        && let Ok(word) = <[u8; 8]>::try_from(word)
+    {
+        return u64::from_le_bytes(word);
+    }
+    load8_clipped(bytes, start)
+}
+
+/// [`load8`] across the ends of `bytes`.
+#[cold]
+#[inline(never)]
+fn load8_clipped(bytes: &[u8], start: isize) -> u64 {
+    (0..8).fold(0, |w, i| {
+        let j = start + i;
+        let b = if j >= 0 {
+            bytes.get(j as usize).copied().unwrap_or(0)
+        } else {
+            0
+        };
+        w | u64::from(b) << (8 * i)
+    })
+}
+
+/// Bit i of the result = byte i of `word` (each byte 0 or 1): one multiplication gathers
+/// the eight low bits into the top byte (no carries reach it).
+#[inline(always)]
+fn pack_bits(word: u64) -> u8 {
+    ((word & 0x0101_0101_0101_0101).wrapping_mul(0x0102_0408_1020_4080) >> 56) as u8
 }
 
 fn length_error(dims: [usize; 3], found: usize) -> NormalsError {
