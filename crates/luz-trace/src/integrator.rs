@@ -10,16 +10,37 @@ use crate::material::Material;
 use crate::radiance::{Radiance, Specular};
 use crate::ray::{Ray, perpendicular, reflect, refract};
 use crate::sampler::Sampler;
-use crate::scene::{IntegratorKind, Scene, SurfaceHit};
+use crate::scene::{FilterHit, IntegratorKind, RayQuery, Scene, SurfaceHit};
 use glam::Vec3;
 use num_complex::Complex64;
 
 /// Per-thread scratch space and counters.
 #[derive(Debug, Default)]
 pub struct Context {
-    /// Rays traced (camera, secondary and shadow).
+    /// Rays traced (camera, secondary and shadow; one BVH traversal each).
     pub rays: u64,
-    filters: Vec<SurfaceHit>,
+    /// Reused BVH traversal state.
+    pub query: RayQuery,
+    /// Filters on the current shadow ray.
+    shadow_filters: Vec<FilterHit>,
+    /// Filters crossed by the camera/secondary rays of the current path, a stack with
+    /// one segment per recursion level.
+    path_filters: Vec<FilterHit>,
+}
+
+/// `value` after the filters `filters` (ordered nearest to the receiver first), for light
+/// propagating along `prop`: the light meets the farthest filter first.
+fn apply_filters<R: Radiance>(filters: &[FilterHit], prop: Vec3, value: R) -> R {
+    let mut v = value;
+    for f in filters.iter().rev() {
+        let axis = if R::POLARIZED {
+            f.filter.axis_across(prop)
+        } else {
+            Vec3::ZERO
+        };
+        v = v.polarizer(axis, f.filter.mask, f.filter.transmittance);
+    }
+    v
 }
 
 /// Offset of secondary ray origins along the normal, relative to the point's magnitude.
@@ -46,8 +67,30 @@ fn li<R: Radiance>(
     ctx: &mut Context,
 ) -> R {
     ctx.rays += 1;
+    if !scene.has_filters() {
+        return shade(scene, ray, scene.intersect_with(&mut ctx.query, ray), depth, sampler, ctx);
+    }
+    // One traversal finds the closest opaque hit and the filters in front of it.
+    let start = ctx.path_filters.len();
+    let hit = scene.intersect_through_filters(&mut ctx.query, ray, &mut ctx.path_filters);
+    let end = ctx.path_filters.len();
+    let l: R = shade(scene, ray, hit, depth, sampler, ctx);
+    let l = apply_filters(&ctx.path_filters[start..end], -ray.dir, l);
+    ctx.path_filters.truncate(start);
+    l
+}
+
+/// Radiance leaving `hit` (or the background) towards the origin of `ray`.
+fn shade<R: Radiance>(
+    scene: &Scene,
+    ray: &Ray,
+    hit: Option<SurfaceHit>,
+    depth: u32,
+    sampler: &mut Sampler,
+    ctx: &mut Context,
+) -> R {
     let wo = -ray.dir;
-    let Some(hit) = scene.intersect(ray) else {
+    let Some(hit) = hit else {
         return R::unpolarized(scene.settings.background, wo);
     };
     let materials = scene.materials();
@@ -167,39 +210,34 @@ fn li<R: Radiance>(
     }
 }
 
-/// The intensity per channel reaching `p` from a light along `-wi` over `dist`, after the
-/// filters in between; `e` is the unfiltered irradiance-like value, `light` makes the
-/// light's radiance in its polarization state.
-fn through_filters<R: Radiance>(
+/// Casts the shadow ray from `p` towards a light along `wi` over `dist` (one traversal)
+/// and returns the intensity per channel of `value` arriving after the filters in
+/// between, or `None` if something opaque blocks it. With `occlusion` false (the local
+/// integrator without shadows) only the filters are looked for.
+fn shadow<R: Radiance>(
     scene: &Scene,
     p: Vec3,
     wi: Vec3,
     dist: f32,
-    value: R,
+    occlusion: bool,
+    value: impl FnOnce() -> R,
     ctx: &mut Context,
-) -> Vec3 {
-    if !scene.has_filters() {
-        return value.intensity();
-    }
-    let mut filters = std::mem::take(&mut ctx.filters);
-    scene.filters_between(p, wi, dist, &mut filters);
-    ctx.rays += 1;
-    let mut v = value;
-    let prop = -wi;
-    // The light meets the farthest filter first.
-    for f in filters.iter().rev() {
-        if let Material::Polarizer {
-            angle_deg,
-            mask,
-            transmittance,
-        } = &scene.materials()[f.material as usize]
-        {
-            let axis = rotate_about(perpendicular(f.axis, prop), prop, angle_deg.to_radians());
-            v = v.polarizer(axis, *mask, *transmittance);
+) -> Option<Vec3> {
+    if occlusion {
+        ctx.rays += 1;
+        if !scene.shadow_ray(&mut ctx.query, p, wi, dist, &mut ctx.shadow_filters) {
+            return None;
         }
+    } else if scene.has_filters() {
+        ctx.rays += 1;
+        scene.filters_on(&mut ctx.query, p, wi, dist, &mut ctx.shadow_filters);
+    } else {
+        ctx.shadow_filters.clear();
     }
-    ctx.filters = filters;
-    v.intensity()
+    if ctx.shadow_filters.is_empty() {
+        return Some(value().intensity());
+    }
+    Some(apply_filters(&ctx.shadow_filters, -wi, value()).intensity())
 }
 
 /// The light arriving from point light `l` (intensity/d², its polarization).
@@ -230,23 +268,21 @@ fn local_direct<R: Radiance>(
         if n.dot(wi) <= 0.0 {
             continue;
         }
-        let shade = m.phong(n, wi, wo);
+        let phong = m.phong(n, wi, wo);
         let pattern = match m {
             Material::Diffraction(d) => d.pattern_term(n, wi, wo, hit.axis) * n.dot(wi).max(0.0),
             _ => Vec3::ZERO,
         };
-        if shade == Vec3::ZERO && pattern == Vec3::ZERO {
+        if phong == Vec3::ZERO && pattern == Vec3::ZERO {
             continue;
         }
-        if scene.settings.shadows {
-            ctx.rays += 1;
-            if !scene.unoccluded(p, wi, dist) {
-                continue;
-            }
-        }
         // The local model has no distance fall-off: unit "distance" for the light value.
-        let e = through_filters(scene, p, wi, dist, point_value::<R>(l, wi, 1.0), ctx);
-        sum += e * (shade + pattern);
+        let occlusion = scene.settings.shadows;
+        let value = || point_value::<R>(l, wi, 1.0);
+        let Some(e) = shadow(scene, p, wi, dist, occlusion, value, ctx) else {
+            continue;
+        };
+        sum += e * (phong + pattern);
     }
     sum
 }
@@ -283,11 +319,10 @@ fn whitted_direct<R: Radiance>(
         if fr == Vec3::ZERO {
             continue;
         }
-        ctx.rays += 1;
-        if !scene.unoccluded(p, wi, dist) {
+        let value = || point_value::<R>(l, wi, d2);
+        let Some(e) = shadow(scene, p, wi, dist, true, value, ctx) else {
             continue;
-        }
-        let e = through_filters(scene, p, wi, dist, point_value::<R>(l, wi, d2), ctx);
+        };
         sum += e * fr;
     }
     let n_samples = scene.settings.area_samples.max(1);
@@ -304,18 +339,10 @@ fn whitted_direct<R: Radiance>(
             if fr == Vec3::ZERO {
                 continue;
             }
-            ctx.rays += 1;
-            if !scene.unoccluded(p, ls.wi, ls.distance) {
+            let value = || R::unpolarized(ls.weight, -ls.wi);
+            let Some(e) = shadow(scene, p, ls.wi, ls.distance, true, value, ctx) else {
                 continue;
-            }
-            let e = through_filters(
-                scene,
-                p,
-                ls.wi,
-                ls.distance,
-                R::unpolarized(ls.weight, -ls.wi),
-                ctx,
-            );
+            };
             acc += e * fr;
         }
         sum += acc / n_samples as f32;

@@ -12,63 +12,118 @@
 use crate::radiance::{Radiance, Specular};
 use crate::ray::{orthonormal_basis, perpendicular};
 use glam::{Vec3, Vec4};
-use luz_polar::{Mueller, Stokes};
+use luz_polar::Mueller;
 use num_complex::Complex64;
 
-/// Stokes vectors of the red, green and blue channels in one frame.
+/// Stokes vectors `(s₀, s₁, s₂, s₃)` of the red, green and blue channels in one frame,
+/// in f32 (the interaction matrices come from luz-polar in f64 and are applied in f32).
+///
+/// Unpolarized light (`polarized == false`: `s₁ = s₂ = s₃ = 0` in every channel) reads
+/// the same in every frame, so it carries no frame (`x` is unused) and no element has to
+/// rotate it; only a polarizing interaction (a filter, a Fresnel surface with Rₛ ≠ Rₚ, a
+/// polarized light) gives a beam its frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PolarizedRgb {
     /// Propagation direction (unit; zero for "no light").
     pub dir: Vec3,
-    /// Horizontal axis of the frame (unit, ⟂ `dir`).
+    /// Horizontal axis of the frame (unit, ⟂ `dir`) when `polarized`; unused otherwise.
     pub x: Vec3,
     /// Stokes vector per channel.
-    pub s: [Stokes; 3],
+    pub s: [Vec4; 3],
+    /// False if every channel is unpolarized (then `s₁ = s₂ = s₃ = 0`).
+    pub polarized: bool,
 }
 
-impl PolarizedRgb {
-    fn is_black(&self) -> bool {
-        self.s.iter().all(|s| s.s0 == 0.0)
+/// `(cos 2θ, sin 2θ)` of the angle θ that turns the unit axis `x` onto the unit axis
+/// `new_x` about `dir` (towards `y = dir × x`), from a dot and a triple product — no
+/// trigonometry: with `c = ⟨x, x'⟩`, `s = ⟨dir, x × x'⟩`, `cos 2θ = (c² − s²)/(c² + s²)`,
+/// `sin 2θ = 2cs/(c² + s²)`.
+#[inline]
+pub fn double_angle(dir: Vec3, x: Vec3, new_x: Vec3) -> (f32, f32) {
+    let c = x.dot(new_x);
+    let s = dir.dot(x.cross(new_x));
+    let n = c * c + s * s;
+    if n <= 0.0 || !n.is_finite() {
+        return (1.0, 0.0);
     }
+    ((c * c - s * s) / n, 2.0 * c * s / n)
+}
 
-    /// The angle θ that turns this frame's x axis onto `new_x` (towards y).
-    fn angle_to(&self, new_x: Vec3) -> f64 {
-        let sin = self.dir.dot(self.x.cross(new_x));
-        let cos = self.x.dot(new_x);
-        (sin as f64).atan2(cos as f64)
-    }
+/// The frame rotation M_rot(θ) of SPEC §7 (luz-polar's `Mueller::rotator`) applied to one
+/// Stokes vector, given `(cos 2θ, sin 2θ)`.
+#[inline]
+fn rotate(v: Vec4, c2: f32, s2: f32) -> Vec4 {
+    Vec4::new(v.x, c2 * v.y + s2 * v.z, -s2 * v.y + c2 * v.z, v.w)
+}
 
-    /// The same light expressed in the frame with horizontal axis `new_x` (⟂ `dir`).
-    pub fn in_frame(self, new_x: Vec3) -> Self {
-        if self.is_black() {
-            return PolarizedRgb { x: new_x, ..self };
+/// An element of the s/p form `[[a,b,0,0],[b,a,0,0],[0,0,c,−d],[0,0,d,c]]`
+/// (luz-polar's `Mueller::from_sp_cross`: Fresnel reflection and transmission).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct SpElement {
+    a: f32,
+    b: f32,
+    c: f32,
+    d: f32,
+}
+
+impl SpElement {
+    /// The element's entries read from a luz-polar matrix of that form.
+    fn from_mueller(m: &Mueller) -> Self {
+        let r = m.rows();
+        SpElement {
+            a: r[0][0] as f32,
+            b: r[0][1] as f32,
+            c: r[2][2] as f32,
+            d: r[3][2] as f32,
         }
-        let theta = self.angle_to(new_x);
-        let s = if theta == 0.0 {
-            self.s
-        } else {
-            let r = Mueller::rotator(theta);
-            self.s.map(|s| r * s)
-        };
-        PolarizedRgb {
-            dir: self.dir,
-            x: new_x,
-            s,
-        }
     }
 
-    /// Degree of polarization per channel.
-    pub fn dop(&self) -> Vec3 {
-        Vec3::new(
-            self.s[0].dop() as f32,
-            self.s[1].dop() as f32,
-            self.s[2].dop() as f32,
+    #[inline]
+    fn apply(&self, v: Vec4) -> Vec4 {
+        Vec4::new(
+            self.a * v.x + self.b * v.y,
+            self.b * v.x + self.a * v.y,
+            self.c * v.z - self.d * v.w,
+            self.d * v.z + self.c * v.w,
         )
     }
 }
 
-fn to_vec4(s: Stokes) -> Vec4 {
-    Vec4::new(s.s0 as f32, s.s1 as f32, s.s2 as f32, s.s3 as f32)
+impl PolarizedRgb {
+    fn is_black(&self) -> bool {
+        self.s.iter().all(|s| s.x == 0.0)
+    }
+
+    /// The same light expressed in the frame with horizontal axis `new_x` (⟂ `dir`).
+    pub fn in_frame(self, new_x: Vec3) -> Self {
+        if !self.polarized {
+            return PolarizedRgb { x: new_x, ..self };
+        }
+        let (c2, s2) = double_angle(self.dir, self.x, new_x);
+        PolarizedRgb {
+            x: new_x,
+            s: self.s.map(|v| rotate(v, c2, s2)),
+            ..self
+        }
+    }
+
+    /// The Stokes vector of channel `c` as a luz-polar value (f64).
+    pub fn stokes_of(&self, c: usize) -> luz_polar::Stokes {
+        let v = self.s[c];
+        luz_polar::Stokes::new(v.x as f64, v.y as f64, v.z as f64, v.w as f64)
+    }
+
+    /// Degree of polarization per channel.
+    pub fn dop(&self) -> Vec3 {
+        let d = |v: Vec4| {
+            if v.x > 0.0 {
+                (v.y * v.y + v.z * v.z + v.w * v.w).sqrt() / v.x
+            } else {
+                0.0
+            }
+        };
+        Vec3::new(d(self.s[0]), d(self.s[1]), d(self.s[2]))
+    }
 }
 
 impl Radiance for PolarizedRgb {
@@ -78,19 +133,22 @@ impl Radiance for PolarizedRgb {
         PolarizedRgb {
             dir: Vec3::ZERO,
             x: Vec3::ZERO,
-            s: [Stokes::ZERO; 3],
+            s: [Vec4::ZERO; 3],
+            polarized: false,
         }
     }
 
+    #[inline]
     fn unpolarized(rgb: Vec3, dir: Vec3) -> Self {
         PolarizedRgb {
             dir,
-            x: orthonormal_basis(dir).0,
+            x: Vec3::ZERO,
             s: [
-                Stokes::unpolarized(rgb.x as f64),
-                Stokes::unpolarized(rgb.y as f64),
-                Stokes::unpolarized(rgb.z as f64),
+                Vec4::new(rgb.x, 0.0, 0.0, 0.0),
+                Vec4::new(rgb.y, 0.0, 0.0, 0.0),
+                Vec4::new(rgb.z, 0.0, 0.0, 0.0),
             ],
+            polarized: false,
         }
     }
 
@@ -99,28 +157,22 @@ impl Radiance for PolarizedRgb {
             dir,
             x: perpendicular(field, dir),
             s: [
-                Stokes::linear(rgb.x as f64, 0.0),
-                Stokes::linear(rgb.y as f64, 0.0),
-                Stokes::linear(rgb.z as f64, 0.0),
+                Vec4::new(rgb.x, rgb.x, 0.0, 0.0),
+                Vec4::new(rgb.y, rgb.y, 0.0, 0.0),
+                Vec4::new(rgb.z, rgb.z, 0.0, 0.0),
             ],
+            polarized: true,
         }
     }
 
+    #[inline]
     fn intensity(&self) -> Vec3 {
-        Vec3::new(
-            self.s[0].s0 as f32,
-            self.s[1].s0 as f32,
-            self.s[2].s0 as f32,
-        )
+        Vec3::new(self.s[0].x, self.s[1].x, self.s[2].x)
     }
 
     fn scaled(self, k: Vec3) -> Self {
         PolarizedRgb {
-            s: [
-                self.s[0] * k.x as f64,
-                self.s[1] * k.y as f64,
-                self.s[2] * k.z as f64,
-            ],
+            s: [self.s[0] * k.x, self.s[1] * k.y, self.s[2] * k.z],
             ..self
         }
     }
@@ -132,27 +184,41 @@ impl Radiance for PolarizedRgb {
         if self.is_black() {
             return other;
         }
-        let o = other.in_frame(self.x);
+        // Unpolarized light reads the same in every frame: no rotation needed.
+        let (base, add) = if self.polarized || !other.polarized {
+            (self, other.in_frame(self.x))
+        } else {
+            (other, self)
+        };
         PolarizedRgb {
-            s: [self.s[0] + o.s[0], self.s[1] + o.s[1], self.s[2] + o.s[2]],
-            ..self
+            s: [
+                base.s[0] + add.s[0],
+                base.s[1] + add.s[1],
+                base.s[2] + add.s[2],
+            ],
+            ..base
         }
     }
 
     fn polarizer(self, axis: Vec3, mask: [bool; 3], t: f32) -> Self {
-        if self.is_black() {
+        if self.is_black() || mask == [false; 3] {
             return self;
         }
         let v = self.in_frame(perpendicular(axis, self.dir));
-        // The ideal polarizer along the frame's x axis (SPEC §7, corrected, φ = 0).
-        let m = Mueller::linear_polarizer(0.0) * t as f64;
+        // The ideal polarizer along the frame's x axis (SPEC §7, corrected, φ = 0):
+        // luz-polar's `Mueller::linear_polarizer(0)` = ½[[1,1,0,0],[1,1,0,0],0,0] times t.
         let mut s = v.s;
         for c in 0..3 {
             if mask[c] {
-                s[c] = m * s[c];
+                let i = 0.5 * t * (s[c].x + s[c].y);
+                s[c] = Vec4::new(i, i, 0.0, 0.0);
             }
         }
-        PolarizedRgb { s, ..v }
+        PolarizedRgb {
+            s,
+            polarized: true,
+            ..v
+        }
     }
 
     fn specular(self, g: &Specular) -> Self {
@@ -163,47 +229,64 @@ impl Radiance for PolarizedRgb {
         let k = g.dir_in.cross(g.normal);
         let s_axis = if k.length_squared() > 1e-12 {
             k.normalize()
-        } else {
+        } else if self.polarized {
             perpendicular(self.x, g.dir_in)
+        } else {
+            orthonormal_basis(g.dir_in).0
         };
         let v = self.in_frame(s_axis);
         let cos_i = (-(g.dir_in.dot(g.normal)) as f64).clamp(-1.0, 1.0);
-        let mueller = |c: usize| -> Mueller {
+        let element = |c: usize| -> SpElement {
             match g.eta {
-                None => Mueller::from_sp_cross(1.0, 1.0, Complex64::new(-1.0, 0.0)),
+                // The perfect conductor: Rₛ = Rₚ = 1, rₛrₚ* = −1.
+                None => SpElement::from_mueller(&Mueller::from_sp_cross(
+                    1.0,
+                    1.0,
+                    Complex64::new(-1.0, 0.0),
+                )),
                 Some(eta) => match luz_polar::fresnel::fresnel(cos_i, eta[c]) {
-                    Ok(f) if g.transmit => f.transmission(),
-                    Ok(f) => f.reflection(),
-                    Err(_) => Mueller::ZERO,
+                    Ok(f) if g.transmit => SpElement::from_mueller(&f.transmission()),
+                    Ok(f) => SpElement::from_mueller(&f.reflection()),
+                    Err(_) => SpElement {
+                        a: 0.0,
+                        b: 0.0,
+                        c: 0.0,
+                        d: 0.0,
+                    },
                 },
             }
         };
-        let m0 = mueller(0);
+        let m0 = element(0);
         let m1 = if g.eta.is_some_and(|e| e[1] != e[0]) {
-            mueller(1)
+            element(1)
         } else {
             m0
         };
         let m2 = if g.eta.is_some_and(|e| e[2] != e[1]) {
-            mueller(2)
+            element(2)
         } else {
             m1
         };
         let tint = g.tint;
+        // Unpolarized light stays unpolarized unless Rₛ ≠ Rₚ (b ≠ 0).
+        let polarized = v.polarized || m0.b != 0.0 || m1.b != 0.0 || m2.b != 0.0;
         PolarizedRgb {
             dir: g.dir_out,
             x: s_axis,
             s: [
-                (m0 * v.s[0]) * tint.x as f64,
-                (m1 * v.s[1]) * tint.y as f64,
-                (m2 * v.s[2]) * tint.z as f64,
+                m0.apply(v.s[0]) * tint.x,
+                m1.apply(v.s[1]) * tint.y,
+                m2.apply(v.s[2]) * tint.z,
             ],
+            polarized,
         }
     }
 
     fn stokes(&self, x: Vec3) -> [Vec4; 3] {
-        let v = self.in_frame(perpendicular(x, self.dir));
-        v.s.map(to_vec4)
+        if !self.polarized {
+            return self.s;
+        }
+        self.in_frame(perpendicular(x, self.dir)).s
     }
 }
 
@@ -232,10 +315,10 @@ mod tests {
         let l = PolarizedRgb::linear(Vec3::ONE, dir, Vec3::X);
         // Seen in a frame turned by 45°, horizontal light reads (1, 0, -1, 0).
         let r = l.in_frame(Vec3::new(1.0, 1.0, 0.0).normalize());
-        assert!((r.s[0].s2 + 1.0).abs() < 1e-6 && r.s[0].s1.abs() < 1e-6);
+        assert!((r.s[0].z + 1.0).abs() < 1e-6 && r.s[0].y.abs() < 1e-6);
         // Adding two beams in different frames rotates, never mixes frames.
         let sum = l.plus(r);
-        assert!((sum.s[0].s1 - 2.0).abs() < 1e-6 && sum.s[0].s2.abs() < 1e-6);
+        assert!((sum.s[0].y - 2.0).abs() < 1e-6 && sum.s[0].z.abs() < 1e-6);
     }
 
     #[test]
@@ -259,11 +342,12 @@ mod tests {
         });
         let d = |v: Vec3| DVec3::new(v.x as f64, v.y as f64, v.z as f64);
         let frame = Frame::new(d(dir_in), d(beam.x)).unwrap();
-        let theirs = luz_polar::reflect(&Polarized::new(beam.s[0], frame), d(n), eta).unwrap();
+        let theirs =
+            luz_polar::reflect(&Polarized::new(beam.stokes_of(0), frame), d(n), eta).unwrap();
         let target = Frame::new(d(ours.dir), d(ours.x)).unwrap();
         let theirs = theirs.rotate_to(&target).unwrap().stokes;
         assert!(
-            ours.s[0].max_abs_diff(theirs) < 1e-5,
+            ours.stokes_of(0).max_abs_diff(theirs) < 1e-5,
             "{:?} vs {theirs:?}",
             ours.s[0]
         );

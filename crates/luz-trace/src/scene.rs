@@ -7,13 +7,13 @@ use crate::light::{AreaLight, Emitter, PointLight};
 use crate::material::Material;
 use crate::mesh::{Mesh, quad_weights};
 use crate::ray::{Ray, perpendicular};
-use crate::shape::{T_MIN, intersect_quad, intersect_sphere, intersect_triangle};
-use glam::{Vec3, Vec3A};
+use crate::shape::{QuadGeometry, T_MIN, intersect_sphere, intersect_triangle};
+use glam::{UVec2, Vec3, Vec3A};
 use obvhs::BvhBuildParams;
 use obvhs::aabb::Aabb;
-use obvhs::cwbvh::CwBvh;
 use obvhs::cwbvh::builder::build_cwbvh;
-use obvhs::ray::RayHit;
+use obvhs::cwbvh::{CwBvh, Traversal};
+use obvhs::faststack::FastStack;
 use std::time::Duration;
 
 /// Which integrator renders the scene.
@@ -130,9 +130,8 @@ enum Prim {
         object: u32,
     },
     Quad {
-        corner: Vec3A,
-        u: Vec3A,
-        v: Vec3A,
+        /// Index into `Scene::quads`.
+        quad: u32,
         object: u32,
     },
 }
@@ -146,34 +145,103 @@ impl Prim {
         }
     }
 
-    fn aabb(&self) -> Aabb {
+    fn aabb(&self, quads: &[Quad]) -> Aabb {
         match *self {
             Prim::Tri { v0, e1, e2, .. } => Aabb::from_points(&[v0, v0 + e1, v0 + e2]),
             Prim::Sphere { center, radius, .. } => {
                 Aabb::new(center - Vec3A::splat(radius), center + Vec3A::splat(radius))
             }
-            Prim::Quad { corner, u, v, .. } => {
-                Aabb::from_points(&[corner, corner + u, corner + v, corner + u + v])
+            Prim::Quad { quad, .. } => {
+                let q = &quads[quad as usize];
+                let (c, u, v) = (q.geometry.corner, q.u, q.v);
+                Aabb::from_points(&[c, c + u, c + v, c + u + v])
             }
         }
     }
 
+    /// Ray parameter of the hit in `(T_MIN, tmax)`, or infinity.
     #[inline(always)]
-    fn intersect(&self, o: Vec3, d: Vec3, tmax: f32) -> f32 {
+    fn intersect(&self, quads: &[Quad], o: Vec3A, d: Vec3A, tmax: f32) -> f32 {
         match *self {
             Prim::Tri { v0, e1, e2, .. } => {
-                intersect_triangle(v0.into(), e1.into(), e2.into(), o, d, T_MIN, tmax)
-                    .map_or(f32::INFINITY, |h| h.0)
+                intersect_triangle(v0, e1, e2, o, d, T_MIN, tmax).map_or(f32::INFINITY, |h| h.0)
             }
             Prim::Sphere { center, radius, .. } => {
-                intersect_sphere(center.into(), radius, o, d, T_MIN, tmax).unwrap_or(f32::INFINITY)
+                intersect_sphere(center.into(), radius, o.into(), d.into(), T_MIN, tmax)
+                    .unwrap_or(f32::INFINITY)
             }
-            Prim::Quad { corner, u, v, .. } => {
-                intersect_quad(corner.into(), u.into(), v.into(), o, d, T_MIN, tmax)
-                    .map_or(f32::INFINITY, |h| h.0)
-            }
+            Prim::Quad { quad, .. } => quads[quad as usize]
+                .geometry
+                .intersect(o, d, T_MIN, tmax)
+                .map_or(f32::INFINITY, |h| h.0),
         }
     }
+}
+
+/// A quad primitive: its edges and the precomputed intersection data.
+#[derive(Debug, Clone, Copy)]
+struct Quad {
+    u: Vec3A,
+    v: Vec3A,
+    geometry: QuadGeometry,
+}
+
+/// Reusable BVH traversal state for a sequence of ray queries on one thread (SPEC §8
+/// timings): reusing it saves clearing a fresh traversal stack for every ray.
+#[derive(Default)]
+pub struct RayQuery {
+    state: Traversal,
+}
+
+impl std::fmt::Debug for RayQuery {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("RayQuery")
+    }
+}
+
+/// A pass-through polarizing filter object, ready to apply (SPEC §7): the object's
+/// reference axis and its material's angle (as cosine and sine), mask and transmittance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Filter {
+    /// The object's reference axis.
+    pub axis: Vec3,
+    /// Cosine of the transmission axis's angle from the reference axis.
+    pub cos: f32,
+    /// Sine of that angle.
+    pub sin: f32,
+    /// Polarized channels (red, green, blue).
+    pub mask: [bool; 3],
+    /// Transmittance of the polarized channels along the axis.
+    pub transmittance: f32,
+}
+
+impl Filter {
+    /// The transmission axis for light propagating along unit `prop`: the reference axis
+    /// projected perpendicular to `prop`, turned by the angle right-handedly about `prop`.
+    #[inline]
+    pub fn axis_across(&self, prop: Vec3) -> Vec3 {
+        let p = perpendicular(self.axis, prop);
+        p * self.cos + prop.cross(p) * self.sin
+    }
+}
+
+/// A polarizing filter crossed by a ray (SPEC §7).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilterHit {
+    /// Ray parameter of the crossing.
+    pub t: f32,
+    /// Primitive index (a primitive is recorded once even if the BVH meets it twice).
+    pub prim: u32,
+    /// The filter.
+    pub filter: Filter,
+}
+
+/// The traversal-order octant code of a direction (obvhs's CWBVH child ordering).
+#[inline(always)]
+fn octant_inv4(d: Vec3A) -> u32 {
+    (if d.x < 0.0 { 0 } else { 0x0404_0404 })
+        | (if d.y < 0.0 { 0 } else { 0x0202_0202 })
+        | (if d.z < 0.0 { 0 } else { 0x0101_0101 })
 }
 
 /// A surface point found by a ray.
@@ -210,14 +278,17 @@ pub struct Scene {
     objects: Vec<Object>,
     meshes: Vec<MeshData>,
     prims: Vec<Prim>,
+    quads: Vec<Quad>,
     bvh: CwBvh,
     /// Point lights.
     pub point_lights: Vec<PointLight>,
     /// Area lights (emissive objects).
     pub area_lights: Vec<AreaLight>,
     has_filters: bool,
-    /// The filter primitives when there are few (tested directly, no BVH traversal).
-    filter_prims: Option<Vec<Prim>>,
+    /// Per primitive (BVH order): index into `filters`, or `u32::MAX` for opaque ones.
+    prim_filter: Vec<u32>,
+    /// The filter objects.
+    filters: Vec<Filter>,
 }
 
 /// Builds a [`Scene`] from materials, shapes and lights.
@@ -308,6 +379,7 @@ impl SceneBuilder {
         let mut objects = Vec::new();
         let mut meshes = Vec::new();
         let mut prims = Vec::new();
+        let mut quads = Vec::new();
         let mut area_lights = Vec::new();
         for (i, (shape, material, axis)) in self.shapes.into_iter().enumerate() {
             let object = i as u32;
@@ -337,10 +409,13 @@ impl SceneBuilder {
                 }
                 Shape::Quad { corner, u, v } => {
                     prims.push(Prim::Quad {
-                        corner: corner.into(),
+                        quad: quads.len() as u32,
+                        object,
+                    });
+                    quads.push(Quad {
                         u: u.into(),
                         v: v.into(),
-                        object,
+                        geometry: QuadGeometry::new(corner, u, v),
                     });
                     objects.push(Object {
                         material,
@@ -405,7 +480,7 @@ impl SceneBuilder {
         let bvh = if prims.is_empty() {
             CwBvh::default()
         } else {
-            let aabbs: Vec<Aabb> = prims.iter().map(Prim::aabb).collect();
+            let aabbs: Vec<Aabb> = prims.iter().map(|p| p.aabb(&quads)).collect();
             let bvh = build_cwbvh(
                 &aabbs,
                 BvhBuildParams::medium_build(),
@@ -421,11 +496,30 @@ impl SceneBuilder {
         let has_filters = objects
             .iter()
             .any(|o| self.materials[o.material as usize].is_filter());
-        let is_filter =
-            |p: &Prim| self.materials[objects[p.object() as usize].material as usize].is_filter();
-        let filter_count = prims.iter().filter(|p| is_filter(p)).count();
-        let filter_prims = (has_filters && filter_count <= 16)
-            .then(|| prims.iter().filter(|p| is_filter(p)).copied().collect());
+        let mut filters = Vec::new();
+        let mut filter_of_object = vec![u32::MAX; objects.len()];
+        for (i, o) in objects.iter().enumerate() {
+            if let Material::Polarizer {
+                angle_deg,
+                mask,
+                transmittance,
+            } = self.materials[o.material as usize]
+            {
+                let (sin, cos) = angle_deg.to_radians().sin_cos();
+                filter_of_object[i] = filters.len() as u32;
+                filters.push(Filter {
+                    axis: o.axis,
+                    cos,
+                    sin,
+                    mask,
+                    transmittance,
+                });
+            }
+        }
+        let prim_filter = prims
+            .iter()
+            .map(|p| filter_of_object[p.object() as usize])
+            .collect();
         Ok(Scene {
             camera: self.camera,
             settings: self.settings,
@@ -433,11 +527,13 @@ impl SceneBuilder {
             objects,
             meshes,
             prims,
+            quads,
             bvh,
             point_lights: self.point_lights,
             area_lights,
             has_filters,
-            filter_prims,
+            prim_filter,
+            filters,
         })
     }
 }
@@ -474,79 +570,240 @@ impl Scene {
         self.has_filters
     }
 
-    /// The closest surface hit along `ray` (up to `ray.tmax`).
+    /// The closest surface hit along `ray` (up to `ray.tmax`), filters included.
     pub fn intersect(&self, ray: &Ray) -> Option<SurfaceHit> {
-        if self.prims.is_empty() {
-            return None;
-        }
-        let o = ray.origin;
-        let d = ray.dir;
-        let bray = obvhs::ray::Ray::new(o.into(), d.into(), 0.0, ray.tmax);
-        let mut hit = RayHit::none();
+        self.intersect_with(&mut RayQuery::default(), ray)
+    }
+
+    /// As [`Scene::intersect`], reusing the traversal state `q`.
+    pub fn intersect_with(&self, q: &mut RayQuery, ray: &Ray) -> Option<SurfaceHit> {
+        let (o, d) = (Vec3A::from(ray.origin), Vec3A::from(ray.dir));
         let prims = &self.prims;
-        if !self
-            .bvh
-            .ray_traverse(bray, &mut hit, |r, id| prims[id].intersect(o, d, r.tmax))
-        {
-            return None;
+        let quads = &self.quads;
+        let (id, t) = self.closest(q, o, d, ray.tmax, |id, tmax| {
+            prims[id].intersect(quads, o, d, tmax)
+        })?;
+        Some(self.surface(ray, id, t))
+    }
+
+    /// The closest hit along `ray` that is not a pass-through filter, in one traversal;
+    /// the filters crossed before it (or before `ray.tmax` when nothing is hit) are
+    /// appended to `filters`, nearest first (SPEC §7).
+    pub fn intersect_through_filters(
+        &self,
+        q: &mut RayQuery,
+        ray: &Ray,
+        filters: &mut Vec<FilterHit>,
+    ) -> Option<SurfaceHit> {
+        if !self.has_filters {
+            return self.intersect_with(q, ray);
         }
-        Some(self.surface(ray, hit.primitive_id as usize, hit.t))
+        let (o, d) = (Vec3A::from(ray.origin), Vec3A::from(ray.dir));
+        let start = filters.len();
+        let hit = self.closest(q, o, d, ray.tmax, |id, tmax| {
+            self.filter_or_intersect(id, o, d, tmax, filters)
+        });
+        let end_t = hit.map_or(ray.tmax, |h| h.1);
+        self.finish_filters(filters, start, end_t);
+        hit.map(|(id, t)| self.surface(ray, id, t))
     }
 
     /// True if nothing opaque lies on the segment from `p` along unit `d` up to `dist`
-    /// (filters are skipped: see [`Scene::filters_between`]).
+    /// (filters are skipped: see [`Scene::shadow_ray`]).
     pub fn unoccluded(&self, p: Vec3, d: Vec3, dist: f32) -> bool {
-        if self.prims.is_empty() {
-            return true;
-        }
-        let tmax = dist * (1.0 - 1e-4);
-        let bray = obvhs::ray::Ray::new(p.into(), d.into(), 0.0, tmax);
-        let prims = &self.prims;
-        let objects = &self.objects;
-        let materials = &self.materials;
-        let filters = self.has_filters;
-        self.bvh.ray_traverse_miss(bray, |_, id| {
-            let pr = &prims[id];
-            if filters && materials[objects[pr.object() as usize].material as usize].is_filter() {
-                return f32::INFINITY;
-            }
-            pr.intersect(p, d, tmax)
-        })
+        self.shadow_ray(&mut RayQuery::default(), p, d, dist, &mut Vec::new())
     }
 
-    /// The filter hits on the segment from `p` along `d` up to `dist`, nearest first.
-    pub fn filters_between(&self, p: Vec3, d: Vec3, dist: f32, out: &mut Vec<SurfaceHit>) {
-        out.clear();
+    /// One traversal of the shadow segment from `p` along unit `d` up to `dist`: true if
+    /// nothing opaque blocks it, and then `filters` holds the filters crossed, nearest
+    /// first (it is cleared first).
+    pub fn shadow_ray(
+        &self,
+        q: &mut RayQuery,
+        p: Vec3,
+        d: Vec3,
+        dist: f32,
+        filters: &mut Vec<FilterHit>,
+    ) -> bool {
+        filters.clear();
+        let tmax = dist * (1.0 - 1e-4);
+        let (o, d) = (Vec3A::from(p), Vec3A::from(d));
+        let prims = &self.prims;
+        let quads = &self.quads;
+        let free = if self.has_filters {
+            self.any_hit(q, o, d, tmax, |id| {
+                self.filter_or_intersect(id, o, d, tmax, filters)
+            })
+        } else {
+            self.any_hit(q, o, d, tmax, |id| prims[id].intersect(quads, o, d, tmax))
+        };
+        if free {
+            self.finish_filters(filters, 0, tmax);
+        }
+        free
+    }
+
+    /// Records a filter primitive's crossing (returning infinity: rays pass through it)
+    /// or intersects an opaque one.
+    #[inline(always)]
+    fn filter_or_intersect(
+        &self,
+        id: usize,
+        o: Vec3A,
+        d: Vec3A,
+        tmax: f32,
+        filters: &mut Vec<FilterHit>,
+    ) -> f32 {
+        let t = self.prims[id].intersect(&self.quads, o, d, tmax);
+        let f = self.prim_filter[id];
+        if f != u32::MAX {
+            if t.is_finite() {
+                filters.push(FilterHit {
+                    t,
+                    prim: id as u32,
+                    filter: self.filters[f as usize],
+                });
+            }
+            return f32::INFINITY;
+        }
+        t
+    }
+
+    /// The filters crossed by the segment from `p` along unit `d` up to `dist`, nearest
+    /// first, whatever else lies on it (for lighting without shadows).
+    pub fn filters_on(
+        &self,
+        q: &mut RayQuery,
+        p: Vec3,
+        d: Vec3,
+        dist: f32,
+        filters: &mut Vec<FilterHit>,
+    ) {
+        filters.clear();
         if !self.has_filters {
             return;
         }
         let tmax = dist * (1.0 - 1e-4);
-        let ray = Ray {
-            origin: p,
-            dir: d,
-            tmax,
-        };
-        if let Some(few) = &self.filter_prims {
-            for pr in few {
-                let t = pr.intersect(p, d, tmax);
-                if t.is_finite() {
-                    out.push(self.surface_of(&ray, pr, t));
-                }
+        let (o, d) = (Vec3A::from(p), Vec3A::from(d));
+        self.any_hit(q, o, d, tmax, |id| {
+            if self.prim_filter[id] != u32::MAX {
+                self.filter_or_intersect(id, o, d, tmax, filters);
             }
-            out.sort_by(|a, b| a.t.total_cmp(&b.t));
+            f32::INFINITY
+        });
+        self.finish_filters(filters, 0, tmax);
+    }
+
+    /// Keeps the filter hits from `start` on that lie before `end_t`, sorted nearest
+    /// first, each primitive once.
+    fn finish_filters(&self, filters: &mut Vec<FilterHit>, start: usize, end_t: f32) {
+        if filters.len() == start {
             return;
         }
-        let bray = obvhs::ray::Ray::new(p.into(), d.into(), 0.0, tmax);
-        self.bvh.ray_traverse_anyhit(bray, |_, id| {
-            let pr = &self.prims[id];
-            if self.materials[self.objects[pr.object() as usize].material as usize].is_filter() {
-                let t = pr.intersect(p, d, tmax);
-                if t.is_finite() {
-                    out.push(self.surface(&ray, id, t));
+        let mut kept = start;
+        for i in start..filters.len() {
+            if filters[i].t < end_t {
+                filters[kept] = filters[i];
+                kept += 1;
+            }
+        }
+        filters.truncate(kept);
+        let tail = &mut filters[start..];
+        if tail.len() > 1 {
+            tail.sort_unstable_by(|a, b| a.t.total_cmp(&b.t).then(a.prim.cmp(&b.prim)));
+            let mut w = start + 1;
+            for i in start + 1..filters.len() {
+                if filters[i].prim != filters[w - 1].prim {
+                    filters[w] = filters[i];
+                    w += 1;
                 }
             }
-        });
-        out.sort_by(|a, b| a.t.total_cmp(&b.t));
+            filters.truncate(w);
+        }
+    }
+
+    /// Resets the traversal state for a ray of direction `d`.
+    #[inline(always)]
+    fn begin(&self, q: &mut RayQuery, d: Vec3A) {
+        let s = &mut q.state;
+        s.stack.clear();
+        s.current_group = if self.bvh.nodes.is_empty() {
+            UVec2::ZERO
+        } else {
+            UVec2::new(0, 0x8000_0000)
+        };
+        s.primitive_group = UVec2::ZERO;
+        s.oct_inv4 = octant_inv4(d);
+        s.traversal_direction = d;
+        s.primitive_id = 0;
+        s.hitmask = 0;
+    }
+
+    /// Closest-hit traversal; `prim(id, tmax)` returns the hit parameter or infinity.
+    #[inline(always)]
+    fn closest(
+        &self,
+        q: &mut RayQuery,
+        o: Vec3A,
+        d: Vec3A,
+        tmax: f32,
+        mut prim: impl FnMut(usize, f32) -> f32,
+    ) -> Option<(usize, f32)> {
+        if self.prims.is_empty() {
+            return None;
+        }
+        self.begin(q, d);
+        let mut ray = obvhs::ray::Ray::new(o, d, 0.0, tmax);
+        let mut best = u32::MAX;
+        let mut node;
+        obvhs::traverse!(
+            self.bvh,
+            node,
+            q.state,
+            node.intersect_ray(&ray, q.state.oct_inv4),
+            {
+                let t = prim(q.state.primitive_id as usize, ray.tmax);
+                if t < ray.tmax {
+                    best = q.state.primitive_id;
+                    ray.tmax = t;
+                }
+            }
+        );
+        (best != u32::MAX).then_some((best as usize, ray.tmax))
+    }
+
+    /// Any-hit traversal: true if `prim(id)` is infinite for every primitive met.
+    #[inline(always)]
+    fn any_hit(
+        &self,
+        q: &mut RayQuery,
+        o: Vec3A,
+        d: Vec3A,
+        tmax: f32,
+        mut prim: impl FnMut(usize) -> f32,
+    ) -> bool {
+        if self.prims.is_empty() {
+            return true;
+        }
+        self.begin(q, d);
+        let ray = obvhs::ray::Ray::new(o, d, 0.0, tmax);
+        let mut node;
+        let mut free = true;
+        'outer: {
+            obvhs::traverse!(
+                self.bvh,
+                node,
+                q.state,
+                node.intersect_ray(&ray, q.state.oct_inv4),
+                {
+                    if prim(q.state.primitive_id as usize) < tmax {
+                        free = false;
+                        break 'outer;
+                    }
+                }
+            );
+        }
+        free
     }
 
     fn surface(&self, ray: &Ray, id: usize, t: f32) -> SurfaceHit {
@@ -563,8 +820,8 @@ impl Scene {
                 let n = (point - Vec3::from(center)).normalize();
                 (n, n)
             }
-            Prim::Quad { u, v, .. } => {
-                let n = Vec3::from(u.cross(v)).normalize();
+            Prim::Quad { quad, .. } => {
+                let n = Vec3::from(self.quads[quad as usize].geometry.n).normalize();
                 (n, n)
             }
             Prim::Tri {

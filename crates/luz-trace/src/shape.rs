@@ -4,7 +4,7 @@
 //! `None`), plus what shading needs. Edges and corners count as inside (closed shapes),
 //! so rays along shared edges of a mesh never slip through.
 
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 
 /// Smallest ray parameter accepted, relative to the scene scale (avoids self-hits).
 pub const T_MIN: f32 = 1e-4;
@@ -12,6 +12,7 @@ pub const T_MIN: f32 = 1e-4;
 /// Nearest hit of the ray `o + t·d` (unit `d`) with the sphere of `center` and `radius`,
 /// for `t` in `(tmin, tmax)`. Solved in the numerically stable form (no cancellation
 /// when the ray starts far away).
+#[inline(always)]
 pub fn intersect_sphere(
     center: Vec3,
     radius: f32,
@@ -53,39 +54,79 @@ pub fn intersect_quad(
     tmin: f32,
     tmax: f32,
 ) -> Option<(f32, f32, f32)> {
-    let n = u.cross(v);
-    let denom = n.dot(d);
-    if denom == 0.0 {
-        return None;
+    QuadGeometry::new(corner, u, v).intersect(o, d, tmin, tmax)
+}
+
+/// A parallelogram `corner + s·u + t·v` with its plane and dual basis precomputed, so a
+/// ray test costs three dot products and one division (SPEC §8).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QuadGeometry {
+    /// Corner.
+    pub corner: Vec3A,
+    /// Unnormalised plane normal `u × v`.
+    pub n: Vec3A,
+    /// Dual vector of `u`: `(v × n)/|n|²`, so `s = (p − corner)·du`.
+    pub du: Vec3A,
+    /// Dual vector of `v`: `(n × u)/|n|²`, so `t = (p − corner)·dv`.
+    pub dv: Vec3A,
+}
+
+impl QuadGeometry {
+    /// Precomputes the plane and dual basis of the parallelogram (edges not parallel).
+    pub fn new(corner: Vec3, u: Vec3, v: Vec3) -> Self {
+        let n = u.cross(v);
+        let nn = n.length_squared();
+        QuadGeometry {
+            corner: corner.into(),
+            n: n.into(),
+            du: (v.cross(n) / nn).into(),
+            dv: (n.cross(u) / nn).into(),
+        }
     }
-    let t = n.dot(corner - o) / denom;
-    if !(t > tmin && t < tmax) {
-        return None;
-    }
-    let p = o + d * t - corner;
-    // Coordinates in the (u, v) basis through the dual basis (u·u etc.).
-    let nn = n.length_squared();
-    let s = p.cross(v).dot(n) / nn;
-    let w = u.cross(p).dot(n) / nn;
-    if (0.0..=1.0).contains(&s) && (0.0..=1.0).contains(&w) {
-        Some((t, s, w))
-    } else {
-        None
+
+    /// Nearest hit in `(tmin, tmax)` of the ray `o + t·d`: `(t, s, t_param)`; edges are
+    /// inside.
+    #[inline(always)]
+    pub fn intersect(
+        &self,
+        o: impl Into<Vec3A>,
+        d: impl Into<Vec3A>,
+        tmin: f32,
+        tmax: f32,
+    ) -> Option<(f32, f32, f32)> {
+        let (o, d) = (o.into(), d.into());
+        let denom = self.n.dot(d);
+        if denom == 0.0 {
+            return None;
+        }
+        let t = self.n.dot(self.corner - o) / denom;
+        if !(t > tmin && t < tmax) {
+            return None;
+        }
+        let p = o + d * t - self.corner;
+        let s = p.dot(self.du);
+        let w = p.dot(self.dv);
+        if (0.0..=1.0).contains(&s) && (0.0..=1.0).contains(&w) {
+            Some((t, s, w))
+        } else {
+            None
+        }
     }
 }
 
 /// Möller–Trumbore hit of the ray with the triangle `(v0, v0 + e1, v0 + e2)`; returns
 /// `(t, b1, b2)` with barycentrics `(1 − b1 − b2, b1, b2)`. Edges are inside.
 #[inline(always)]
-pub fn intersect_triangle(
-    v0: Vec3,
-    e1: Vec3,
-    e2: Vec3,
-    o: Vec3,
-    d: Vec3,
+pub fn intersect_triangle<V: Into<Vec3A>>(
+    v0: V,
+    e1: V,
+    e2: V,
+    o: V,
+    d: V,
     tmin: f32,
     tmax: f32,
 ) -> Option<(f32, f32, f32)> {
+    let (v0, e1, e2, o, d) = (v0.into(), e1.into(), e2.into(), o.into(), d.into());
     let p = d.cross(e2);
     let det = e1.dot(p);
     if det == 0.0 || !det.is_finite() {
