@@ -14,6 +14,8 @@
 //!   [`LinearSystem`]s.
 //! * Solvers: [`art`] (Kaczmarz, SPEC §5, with an [`Order`]) and [`sirt`], reporting the
 //!   residual per iteration.
+//! * [`Smoothing`]: a lattice convolution of the coefficients, so that SMAN sees a smoothed
+//!   reconstruction instead of the ringing of a sharp fit.
 //!
 //! ```
 //! use luz_art::{art, BccGrid, Params, VoxelData, VoxelSystem, LinearSystem};
@@ -38,6 +40,7 @@ pub mod footprint;
 pub mod grid;
 pub mod projection_system;
 pub mod roots;
+pub mod smoothing;
 pub mod solid;
 pub mod solver;
 pub mod system;
@@ -50,6 +53,7 @@ pub use error::ArtError;
 pub use footprint::Footprint;
 pub use grid::BccGrid;
 pub use projection_system::{ProjectionSystem, Projections};
+pub use smoothing::Smoothing;
 pub use solid::Solid;
 pub use solver::{Params, Report, art, art_observed, residual, sirt, sirt_observed};
 pub use system::{Entries, LinearSystem, Order, Schedule, view_order};

@@ -10,8 +10,8 @@ use crate::demo::{DemoContext, Figure};
 use anyhow::{Context, bail};
 use glam::DVec3;
 use luz_art::{
-    Band, BccGrid, Coefficients, Order, ParallelBeam, Params, ProjectionSystem, Projections,
-    Report, VoxelData, VoxelSystem, hemisphere_directions,
+    Band, BccGrid, Coefficients, LinearSystem, Order, ParallelBeam, Params, ProjectionSystem,
+    Projections, Report, Smoothing, VoxelData, VoxelSystem, hemisphere_directions,
 };
 use luz_normals::{ErrorStats, Gman, Interpolation, NormalEstimator, Sman, Sobel, Source};
 use luz_surface::{
@@ -76,7 +76,7 @@ pub struct Args {
     /// Detector width = height in unit pixels (default: the volume's largest side + 8).
     #[arg(long)]
     pub detector: Option<usize>,
-    /// Iterations.
+    /// Iterations (0 with --source voxels: the weighted-average initialisation only).
     #[arg(long, default_value_t = 25)]
     pub iterations: usize,
     /// Relaxation λ in (0, 2) (default 0.1 for voxels, 0.5 for projections).
@@ -92,12 +92,42 @@ pub struct Args {
     /// every voxel.
     #[arg(long, default_value_t = 6)]
     pub band: usize,
-    /// Write the coefficients (NRRD with luz keys, docs/art.md).
+    /// Radius R of the lattice smoothing applied to the coefficients before SMAN (0 = none;
+    /// docs/art.md). Default: 0 for the weighted average alone (--iterations 0), else 4.
+    #[arg(long)]
+    pub smooth: Option<f64>,
+    /// Write the coefficients SMAN uses (smoothed if --smooth > 0; NRRD with luz keys,
+    /// docs/art.md).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Print a JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+}
+
+/// The default smoothing radius of `luz art` (docs/art.md "Smoothing"): none for the
+/// weighted average alone, which is already a blob-weighted smoothing of the voxels; R = 4
+/// after ART iterations, which sharpen the fit.
+pub fn default_smoothing(iterations: usize) -> f64 {
+    if iterations == 0 {
+        0.0
+    } else {
+        DEFAULT_SMOOTHING
+    }
+}
+
+/// Smoothing radius used after ART iterations (measured in docs/art.md).
+pub const DEFAULT_SMOOTHING: f64 = 4.0;
+
+/// The smoothing of radius `radius` on the SMAN lattice, or None for radius 0.
+pub fn smoothing(radius: f64) -> anyhow::Result<Option<Smoothing>> {
+    if radius == 0.0 {
+        return Ok(None);
+    }
+    Ok(Some(Smoothing::new(
+        radius,
+        luz_normals::sman::SMAN_SPACING,
+    )?))
 }
 
 /// A reconstruction problem: volumes in voxel coordinates and, for phantoms, the solid.
@@ -213,6 +243,8 @@ pub struct Settings {
     pub solver: Solver,
     /// Band half-width (voxel source), 0 = all voxels.
     pub band: usize,
+    /// Radius of the lattice smoothing before SMAN (0 = none).
+    pub smooth: f64,
 }
 
 /// The result of a reconstruction.
@@ -240,10 +272,20 @@ pub fn reconstruct(
     let blob = Sman::thesis_blob();
     let grid = problem.grid()?;
     let data = problem.data()?;
-    let solve = |system: &dyn luz_art::LinearSystem,
+    let solve = |system: &dyn LinearSystem,
                  c: &mut [f64],
                  observe: &mut dyn FnMut(usize, &[f64])|
      -> anyhow::Result<Report> {
+        if s.params.iterations == 0 {
+            // The starting coefficients alone (weighted average of the voxels).
+            return Ok(Report {
+                iterations: 0,
+                initial_residual: luz_art::residual(system, c),
+                residuals: Vec::new(),
+                iteration_seconds: Vec::new(),
+                seconds: 0.0,
+            });
+        }
         Ok(match s.solver {
             Solver::Art => luz_art::art_observed(system, &s.params, c, observe)?,
             Solver::Sirt => luz_art::sirt_observed(system, &s.params, c, observe)?,
@@ -267,6 +309,9 @@ pub fn reconstruct(
             )
         }
         DataSource::Projections => {
+            if s.params.iterations == 0 {
+                bail!("reconstruction from projections needs at least one iteration");
+            }
             let [nx, ny, nz] = problem.dims();
             let side = s.detector.unwrap_or(nx.max(ny).max(nz) + 8);
             let centre = DVec3::new(nx as f64 - 1.0, ny as f64 - 1.0, nz as f64 - 1.0) / 2.0;
@@ -298,26 +343,121 @@ pub fn reconstruct(
     })
 }
 
-/// SMAN normals of `mesh` from `coefficients` (blobs near the vertices only) and their
-/// error against the problem's shape: (stats, seconds of the normal computation alone).
+/// SMAN normals of `mesh` from `coefficients` (blobs near the vertices only), smoothed
+/// first if `smooth` > 0, and their error against the problem's shape: (stats, seconds of
+/// the smoothing and normal computation).
 pub fn sman_error(
     problem: &Problem,
     mesh: &QuadMesh,
     coefficients: &Coefficients,
+    smooth: f64,
 ) -> anyhow::Result<(Option<ErrorStats>, f64)> {
-    let points: Vec<DVec3> = (0..mesh.vertices.len())
-        .map(|i| mesh.vertex_voxel(i))
-        .collect();
-    let expansion = coefficients.to_expansion_near(&points)?.with_table(4096)?;
-    let sman = Sman::new(expansion)?;
     let t = Instant::now();
-    let n = sman.estimate(&Source::binary(&problem.binary), mesh)?;
+    let n = sman_normals(mesh, coefficients, &smoothing(smooth)?)?;
     let seconds = t.elapsed().as_secs_f64();
     let stats = match &problem.shape {
-        Some(s) => Some(ErrorStats::against_shape(&n.normals, mesh, s.as_ref())?),
+        Some(s) => Some(ErrorStats::against_shape(&n, mesh, s.as_ref())?),
         None => None,
     };
     Ok((stats, seconds))
+}
+
+/// SMAN normals of `mesh` from `coefficients`, smoothed near the vertices first when a
+/// smoothing is given.
+pub fn sman_normals(
+    mesh: &QuadMesh,
+    coefficients: &Coefficients,
+    smoothing: &Option<Smoothing>,
+) -> anyhow::Result<Vec<DVec3>> {
+    let points: Vec<DVec3> = (0..mesh.vertices.len())
+        .map(|i| mesh.vertex_voxel(i))
+        .collect();
+    let smoothed;
+    let c = match smoothing {
+        Some(k) => {
+            smoothed = k.apply_near(coefficients, &points);
+            &smoothed
+        }
+        None => coefficients,
+    };
+    let expansion = c.to_expansion_near(&points)?.with_table(4096)?;
+    let sman = Sman::new(expansion)?;
+    Ok(luz_normals::expansion_normals(sman.expansion(), mesh)?.normals)
+}
+
+/// `--method sman[:FILE]` of `luz normals`: SMAN from a coefficient file, or, without one,
+/// from coefficients reconstructed from the source's voxels first (weighted average and 25
+/// ART iterations, λ = 0.1, band 6, then the default smoothing), printing both times.
+pub struct SmanMethod {
+    /// The coefficient file, if given.
+    pub file: Option<PathBuf>,
+}
+
+impl NormalEstimator for SmanMethod {
+    fn name(&self) -> String {
+        match &self.file {
+            Some(f) => format!("sman(file={})", f.display()),
+            None => format!("sman(voxels, art 25 x 0.1, smooth {DEFAULT_SMOOTHING})"),
+        }
+    }
+
+    fn estimate(
+        &self,
+        source: &Source<'_>,
+        mesh: &QuadMesh,
+    ) -> Result<luz_normals::VertexNormals, luz_normals::NormalsError> {
+        let fail = |e: anyhow::Error| luz_normals::NormalsError::BadParameter {
+            name: "sman",
+            value: format!("{e:#}"),
+            rule: "the SMAN coefficients could not be made",
+        };
+        let expansion = match &self.file {
+            Some(path) => {
+                let c = Coefficients::read(path).map_err(|e| fail(e.into()))?;
+                let points: Vec<DVec3> = (0..mesh.vertices.len())
+                    .map(|i| mesh.vertex_voxel(i))
+                    .collect();
+                c.to_expansion_near(&points).map_err(|e| fail(e.into()))?
+            }
+            None => {
+                let t = Instant::now();
+                let [nx, ny, nz] = source.dims();
+                let values: Vec<f32> = (0..nx * ny * nz)
+                    .map(|i| {
+                        let (x, y, z) = (i % nx, (i / nx) % ny, i / (nx * ny));
+                        source.value(x as i64, y as i64, z as i64) as f32
+                    })
+                    .collect();
+                let problem = Problem {
+                    binary: source.binary_volume().clone(),
+                    values,
+                    threshold: 0.5,
+                    shape: None,
+                    solid: None,
+                };
+                let out = reconstruct(&problem, &voxel_settings(6, 25), |_, _| {}).map_err(fail)?;
+                let points: Vec<DVec3> = (0..mesh.vertices.len())
+                    .map(|i| mesh.vertex_voxel(i))
+                    .collect();
+                let k = smoothing(DEFAULT_SMOOTHING).map_err(fail)?;
+                let c = match &k {
+                    Some(k) => k.apply_near(&out.coefficients, &points),
+                    None => out.coefficients,
+                };
+                eprintln!(
+                    "sman: coefficients from the voxels in {:.3} s ({} ART iterations)",
+                    t.elapsed().as_secs_f64(),
+                    out.report.iterations
+                );
+                c.to_expansion_near(&points).map_err(|e| fail(e.into()))?
+            }
+        };
+        let t = Instant::now();
+        let sman = Sman::new(expansion.with_table(4096)?)?;
+        let n = sman.estimate(source, mesh);
+        eprintln!("sman: normals in {:.3} s", t.elapsed().as_secs_f64());
+        n
+    }
 }
 
 fn parse_order(s: &str) -> anyhow::Result<Order> {
@@ -347,18 +487,30 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         },
         solver: args.solver,
         band: args.band,
+        smooth: args
+            .smooth
+            .unwrap_or_else(|| default_smoothing(args.iterations)),
     };
+    if !(settings.smooth == 0.0 || settings.smooth.is_finite() && settings.smooth > 1.2) {
+        bail!(
+            "--smooth {} is invalid: 0 (none) or a radius > 1.2 voxels",
+            settings.smooth
+        );
+    }
     let total = Instant::now();
     let out = reconstruct(&problem, &settings, |_, _| {})?;
     let seconds = total.elapsed().as_secs_f64();
     if let Some(path) = &args.out {
-        out.coefficients.write(path)?;
+        match smoothing(settings.smooth)? {
+            Some(k) => k.apply(&out.coefficients).write(path)?,
+            None => out.coefficients.write(path)?,
+        }
     }
     let mesh = track(&problem.binary, Connectivity::Six)?;
     let (stats, normal_seconds) = if mesh.vertices.is_empty() {
         (None, 0.0)
     } else {
-        sman_error(&problem, &mesh, &out.coefficients)?
+        sman_error(&problem, &mesh, &out.coefficients, settings.smooth)?
     };
     if args.json {
         let mut j = serde_json::json!({
@@ -369,6 +521,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "iterations": out.report.iterations,
             "lambda": lambda,
             "order": settings.params.order.to_string(),
+            "smooth": settings.smooth,
             "initial_residual": out.report.initial_residual,
             "residuals": out.report.residuals,
             "seconds_per_iteration": out.report.iteration_seconds,
@@ -402,7 +555,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
         if let Some(s) = stats {
             println!(
-                "SMAN on {} vertices in {:.3} s: rms {:.4e}, mean {:.3}°, p95 {:.3}°, max {:.3}°",
+                "SMAN (smoothing R = {}) on {} vertices in {:.3} s: rms {:.4e}, mean {:.3}°, p95 {:.3}°, max {:.3}°",
+                settings.smooth,
                 mesh.vertices.len(),
                 normal_seconds,
                 s.rms,
@@ -466,6 +620,7 @@ fn voxel_settings(band: usize, iterations: usize) -> Settings {
         },
         solver: Solver::Art,
         band,
+        smooth: default_smoothing(iterations),
     }
 }
 
@@ -482,6 +637,7 @@ fn projection_settings(views: usize, iterations: usize) -> Settings {
         },
         solver: Solver::Art,
         band: 0,
+        smooth: DEFAULT_SMOOTHING,
     }
 }
 
@@ -516,8 +672,9 @@ fn sweep(
             let (r, s) = baseline(&binary, &mesh, &Gman::thesis()?)?;
             push("gman", r, s, log);
             for (label, problem) in [("sman-binary-voxels", &binary), ("sman-gray-voxels", &gray)] {
-                let o = reconstruct(problem, &voxel_settings(6, iterations), |_, _| {})?;
-                let (st, s) = sman_error(problem, &mesh, &o.coefficients)?;
+                let settings = voxel_settings(6, iterations);
+                let o = reconstruct(problem, &settings, |_, _| {})?;
+                let (st, s) = sman_error(problem, &mesh, &o.coefficients, settings.smooth)?;
                 let per_it = o.report.seconds / o.report.iterations as f64;
                 let _ = writeln!(
                     log,
@@ -527,8 +684,9 @@ fn sweep(
                 push(label, st.context("phantom")?.rms, s, log);
             }
             if projection_sizes.contains(&d) {
-                let o = reconstruct(&binary, &projection_settings(views, iterations), |_, _| {})?;
-                let (st, s) = sman_error(&binary, &mesh, &o.coefficients)?;
+                let settings = projection_settings(views, iterations);
+                let o = reconstruct(&binary, &settings, |_, _| {})?;
+                let (st, s) = sman_error(&binary, &mesh, &o.coefficients, settings.smooth)?;
                 let per_it = o.report.seconds / o.report.iterations as f64;
                 let _ = writeln!(
                     log,
@@ -618,7 +776,7 @@ fn convergence(
         let blob = Sman::thesis_blob();
         let o = reconstruct(p, &s, |it, c| {
             if let Ok(coeffs) = Coefficients::from_values(grid, blob, c.to_vec()) {
-                if let Ok((Some(st), _)) = sman_error(p, &mesh, &coeffs) {
+                if let Ok((Some(st), _)) = sman_error(p, &mesh, &coeffs, s.smooth) {
                     curve.push((it as f64, st.rms));
                 }
             }

@@ -13,7 +13,7 @@ use crate::demo::{DemoContext, Figure};
 use anyhow::Context as _;
 use glam::{DVec3, Vec3};
 use luz_art::{Order, Params};
-use luz_normals::{ErrorStats, FaceAverage, Gman, NormalEstimator, Sman, Sobel, Source};
+use luz_normals::{ErrorStats, FaceAverage, Gman, NormalEstimator, Sobel, Source};
 use luz_surface::{Connectivity, QuadMesh, Shape, track};
 use luz_trace::{
     Camera, IntegratorKind, Material, Mesh, PointLight, SceneBuilder, Settings, Shape as Object,
@@ -134,21 +134,18 @@ fn sman_panel(problem: &Problem, mesh: &QuadMesh, iterations: usize) -> anyhow::
         },
         solver: Solver::Art,
         band: 6,
+        smooth: crate::art::default_smoothing(iterations),
     };
     let out = crate::art::reconstruct(problem, &settings, |_, _| {})?;
-    let points: Vec<DVec3> = (0..mesh.vertices.len())
-        .map(|i| mesh.vertex_voxel(i))
-        .collect();
-    let expansion = out
-        .coefficients
-        .to_expansion_near(&points)?
-        .with_table(4096)?;
-    let sman = Sman::new(expansion)?;
-    let n = sman.estimate(&Source::binary(&problem.binary), mesh)?;
+    let normals = crate::art::sman_normals(
+        mesh,
+        &out.coefficients,
+        &crate::art::smoothing(settings.smooth)?,
+    )?;
     Ok(Panel {
         label: "SMAN".into(),
         stem: "sman",
-        normals: n.normals,
+        normals,
         seconds: t.elapsed().as_secs_f64(),
     })
 }

@@ -75,8 +75,12 @@ pub fn method_from_str(spec: &str) -> anyhow::Result<Box<dyn NormalEstimator>> {
             luz_normals::CovarianceBlob::DEFAULT_ALPHA,
             number("support radius")?.unwrap_or(luz_normals::CovarianceBlob::DEFAULT_SUPPORT),
         )?),
-        // Further estimators: one arm each here (covariance: `ii`, `covariance-blob`;
-        // art: `sman`).
+        // SMAN (SPEC §4): `sman` reconstructs coefficients from the source's voxels first,
+        // `sman:FILE` reads a coefficient file written by `luz art --out`.
+        "sman" => Box::new(crate::art::SmanMethod {
+            file: arg.map(PathBuf::from),
+        }),
+        // Further estimators: one arm each here (covariance: `ii`, `covariance-blob`).
         _ => bail!("unknown method {spec:?}: expected one of {METHODS}"),
     })
 }
