@@ -32,17 +32,12 @@ fn constants_stay_constant_and_linear_fields_stay_linear_inside() {
     let lin = Coefficients::from_values(grid, blob(), linear.clone()).unwrap();
     let smooth = k.apply(&lin);
     let mut inside = 0;
-    for j in 0..grid.len() {
+    for (j, (&got, &want)) in smooth.values().iter().zip(&linear).enumerate() {
         let p = grid.point(j);
         // Far enough from the box that the kernel's support is whole and symmetric.
         if p.abs().max_element() < 6.0 - 3.0 - 0.5 {
             inside += 1;
-            assert!(
-                (smooth.values()[j] - linear[j]).abs() < 1e-9,
-                "at {p}: {} vs {}",
-                smooth.values()[j],
-                linear[j]
-            );
+            assert!((got - want).abs() < 1e-9, "at {p}: {got} vs {want}");
         }
     }
     assert!(inside > 50);

@@ -6,6 +6,13 @@
 //! and the numbers it measured. This module runs the parts in order, keeps going when one
 //! fails (the failure is shown on the page and the exit status is non-zero), and writes
 //! `index.html`, a single page that works offline straight from disk.
+//!
+//! **Re-running.** After a part succeeds its figures are recorded in
+//! `OUT/.cache/PART.json` with a key made of everything the part's output depends on: the
+//! `luz` executable itself (so any code change counts), the mode (`--quick` or full) and the
+//! names, sizes and modification times of the files in the data directory. A later run with
+//! the same key whose files are all still present reuses the part and says so on the
+//! terminal and on the page; `--force` redoes everything.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -17,9 +24,12 @@ pub struct Args {
     /// Output directory (created if missing).
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
-    /// Smaller sizes and coarser sweeps (finishes in about two minutes).
+    /// Smaller sizes and coarser sweeps (finishes in under two minutes).
     #[arg(long)]
     pub quick: bool,
+    /// Redo every part, even those whose inputs did not change since the last run.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// What every demo part receives.
@@ -44,7 +54,7 @@ impl DemoContext {
 }
 
 /// One item of the gallery: a file under the output directory and what it shows.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Figure {
     /// Section heading the figure belongs to (e.g. "Surface tracking").
     pub section: String,
@@ -106,18 +116,39 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         data: data_dir(),
     };
     let started = Instant::now();
+    let build = build_key();
     let mut figures = Vec::new();
     let mut failures = Vec::new();
+    let mut reused = Vec::new();
     for (name, part) in PARTS {
         let t = Instant::now();
+        let key = part_key(&build, name, &ctx);
+        let cache = PartCache::path(&ctx.out, name);
+        if !args.force
+            && let Some(cached) = PartCache::load(&cache, &key, &ctx.out)
+        {
+            eprintln!(
+                "luz demo: {name}: inputs unchanged since the last run (same luz build, mode                  and data); reusing its {} figure(s) (made in {:.1} s; --force redoes it)",
+                cached.figures.len(),
+                cached.seconds
+            );
+            figures.extend(cached.figures);
+            reused.push(name);
+            continue;
+        }
         eprintln!("luz demo: {name} …");
         match part(&ctx) {
             Ok(mut f) => {
-                eprintln!(
-                    "luz demo: {name}: {} figure(s) in {:.1} s",
-                    f.len(),
-                    t.elapsed().as_secs_f64()
-                );
+                let seconds = t.elapsed().as_secs_f64();
+                eprintln!("luz demo: {name}: {} figure(s) in {seconds:.1} s", f.len());
+                let record = PartCache {
+                    key,
+                    seconds,
+                    figures: f.clone(),
+                };
+                if let Err(e) = record.store(&cache) {
+                    eprintln!("luz demo: could not record {name} for re-runs: {e:#}");
+                }
                 figures.append(&mut f);
             }
             Err(e) => {
@@ -132,6 +163,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         index_html(
             &figures,
             &failures,
+            &reused,
             args.quick,
             started.elapsed().as_secs_f64(),
         ),
@@ -161,6 +193,77 @@ pub fn data_dir() -> PathBuf {
     PathBuf::from("data")
 }
 
+/// What a part's output depends on besides its own inputs: the running executable.
+fn build_key() -> String {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    match std::env::current_exe().and_then(std::fs::read) {
+        Ok(bytes) => bytes.hash(&mut h),
+        // Without the executable's bytes nothing can be known to be unchanged.
+        Err(_) => std::time::SystemTime::now().hash(&mut h),
+    }
+    format!("{:016x}", h.finish())
+}
+
+/// The cache key of one part: the build, the part, the mode and the data files' names,
+/// sizes and modification times.
+fn part_key(build: &str, part: &str, ctx: &DemoContext) -> String {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    (build, part, ctx.quick).hash(&mut h);
+    let mut files: Vec<_> = std::fs::read_dir(&ctx.data)
+        .map(|d| d.filter_map(Result::ok).collect())
+        .unwrap_or_default();
+    files.sort_by_key(|e| e.file_name());
+    for e in files {
+        e.file_name().hash(&mut h);
+        if let Ok(m) = e.metadata() {
+            m.len().hash(&mut h);
+            m.modified().ok().hash(&mut h);
+        }
+    }
+    format!("{build}-{:016x}", h.finish())
+}
+
+/// A part's figures recorded for re-runs (module docs).
+#[derive(serde::Serialize, serde::Deserialize)]
+struct PartCache {
+    key: String,
+    seconds: f64,
+    figures: Vec<Figure>,
+}
+
+impl PartCache {
+    fn path(out: &Path, part: &str) -> PathBuf {
+        let slug: String = part
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() {
+                    c.to_ascii_lowercase()
+                } else {
+                    '-'
+                }
+            })
+            .collect();
+        out.join(".cache").join(format!("{slug}.json"))
+    }
+
+    /// The record at `path` if its key is `key` and every figure file is still in `out`.
+    fn load(path: &Path, key: &str, out: &Path) -> Option<PartCache> {
+        let record: PartCache = serde_json::from_slice(&std::fs::read(path).ok()?).ok()?;
+        (record.key == key && record.figures.iter().all(|f| out.join(&f.file).is_file()))
+            .then_some(record)
+    }
+
+    fn store(&self, path: &Path) -> anyhow::Result<()> {
+        if let Some(parent) = path.parent() {
+            std::fs::create_dir_all(parent)?;
+        }
+        std::fs::write(path, serde_json::to_vec_pretty(self)?)?;
+        Ok(())
+    }
+}
+
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
@@ -171,6 +274,7 @@ fn escape(s: &str) -> String {
 fn index_html(
     figures: &[Figure],
     failures: &[(&str, String)],
+    reused: &[&str],
     quick: bool,
     seconds: f64,
 ) -> String {
@@ -193,6 +297,14 @@ fn index_html(
         if quick { " --quick" } else { "" },
         seconds
     );
+    if !reused.is_empty() {
+        let _ = writeln!(
+            h,
+            "<p>Reused from an earlier run with the same luz build, mode and data (their \
+             figures and numbers are from that run; <code>--force</code> redoes them): {}.</p>",
+            escape(&reused.join(", "))
+        );
+    }
     for (name, err) in failures {
         let _ = writeln!(
             h,
@@ -236,6 +348,102 @@ fn index_html(
         }
         h.push_str("</figcaption>\n</figure>\n");
     }
+    // A page opened from disk has nothing to report to; the check only leaves its result
+    // where a headless browser (scripts/check-demo-page) can read it.
+    h.push_str(
+        "<script>\nwindow.addEventListener('load', function () {\n\
+         var bad = Array.prototype.filter.call(document.images, function (i) {\n\
+         return !i.complete || i.naturalWidth === 0; });\n\
+         document.body.setAttribute('data-broken-images', String(bad.length));\n\
+         bad.forEach(function (i) { console.error('image did not load: ' + i.src); });\n\
+         });\n</script>\n",
+    );
     h.push_str("</body>\n</html>\n");
     h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("luz-demo-test-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    #[test]
+    fn a_recorded_part_is_reused_only_with_the_same_key_and_its_files_present() {
+        let out = scratch("cache");
+        std::fs::write(out.join("a.png"), b"png").unwrap();
+        let record = PartCache {
+            key: "k1".into(),
+            seconds: 2.5,
+            figures: vec![Figure::new("S", "a.png", "A", "caption", "luz x").number("rms", 1e-3)],
+        };
+        let path = PartCache::path(&out, "ART and SMAN");
+        assert!(path.ends_with(".cache/art-and-sman.json"));
+        record.store(&path).unwrap();
+        let back = PartCache::load(&path, "k1", &out).expect("same key reuses");
+        assert_eq!(back.figures.len(), 1);
+        assert_eq!(
+            back.figures[0].numbers,
+            vec![("rms".into(), "0.001".into())]
+        );
+        assert!(
+            PartCache::load(&path, "k2", &out).is_none(),
+            "other key redoes"
+        );
+        std::fs::remove_file(out.join("a.png")).unwrap();
+        assert!(
+            PartCache::load(&path, "k1", &out).is_none(),
+            "missing file redoes"
+        );
+        let _ = std::fs::remove_dir_all(&out);
+    }
+
+    #[test]
+    fn the_key_changes_with_the_mode_the_part_and_the_data() {
+        let data = scratch("data");
+        let ctx = |quick| DemoContext {
+            out: data.clone(),
+            quick,
+            data: data.clone(),
+        };
+        let k = part_key("b", "Normals", &ctx(true));
+        assert_eq!(k, part_key("b", "Normals", &ctx(true)));
+        assert_ne!(k, part_key("b", "Normals", &ctx(false)));
+        assert_ne!(k, part_key("b", "Blobs", &ctx(true)));
+        assert_ne!(k, part_key("c", "Normals", &ctx(true)));
+        std::fs::write(data.join("new.raw"), b"1234").unwrap();
+        assert_ne!(k, part_key("b", "Normals", &ctx(true)));
+        let _ = std::fs::remove_dir_all(&data);
+    }
+
+    #[test]
+    fn the_page_shows_every_figure_and_names_reused_and_failed_parts() {
+        let figures = vec![
+            Figure::new("Sec <1>", "x/a.png", "A & B", "cap", "luz a"),
+            Figure::new("Sec <1>", "x/t.csv", "Table", "cap", "luz b"),
+        ];
+        let page = index_html(
+            &figures,
+            &[("Render", "boom".into())],
+            &["Blobs"],
+            true,
+            3.0,
+        );
+        assert_eq!(page.matches("<h2>").count(), 1);
+        assert!(page.contains("<h2>Sec &lt;1&gt;</h2>"));
+        assert!(page.contains("<img src=\"x/a.png\" alt=\"A &amp; B\">"));
+        assert!(page.contains("<a href=\"x/t.csv\">x/t.csv</a>"));
+        assert!(page.contains("Reused from an earlier run") && page.contains("Blobs"));
+        assert!(page.contains("Part <b>Render</b> failed: boom"));
+        assert!(page.contains("luz demo --quick"));
+        assert!(
+            !page.contains("http://") && !page.contains("https://"),
+            "offline page"
+        );
+    }
 }

@@ -68,7 +68,14 @@ fn li<R: Radiance>(
 ) -> R {
     ctx.rays += 1;
     if !scene.has_filters() {
-        return shade(scene, ray, scene.intersect_with(&mut ctx.query, ray), depth, sampler, ctx);
+        return shade(
+            scene,
+            ray,
+            scene.intersect_with(&mut ctx.query, ray),
+            depth,
+            sampler,
+            ctx,
+        );
     }
     // One traversal finds the closest opaque hit and the filters in front of it.
     let start = ctx.path_filters.len();

@@ -54,6 +54,6 @@ pub use ray::Ray;
 pub use render::{RenderStats, render, render_as, render_with_progress};
 pub use sampler::Sampler;
 pub use scene::{
-    Filter, FilterHit, IntegratorKind, MaterialId, PolarizationMode, RayQuery, Scene,
-    SceneBuilder, Settings, Shape,
+    Filter, FilterHit, IntegratorKind, MaterialId, PolarizationMode, RayQuery, Scene, SceneBuilder,
+    Settings, Shape,
 };
