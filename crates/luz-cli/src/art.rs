@@ -130,6 +130,10 @@ pub fn smoothing(radius: f64) -> anyhow::Result<Option<Smoothing>> {
     )?))
 }
 
+/// Empty voxels around a phantom on every side (room for the blobs of the fit; `luz normals
+/// --phantom` uses the same grid, so coefficient files of phantoms apply to both).
+pub const PHANTOM_MARGIN: usize = 3;
+
 /// A reconstruction problem: volumes in voxel coordinates and, for phantoms, the solid.
 pub struct Problem {
     /// The binary volume the surface is tracked on.
@@ -147,7 +151,7 @@ pub struct Problem {
 impl Problem {
     /// A phantom of size `d` with a 3-voxel margin; gray values on request.
     pub fn phantom(kind: PhantomKind, d: usize, gray: bool) -> anyhow::Result<Self> {
-        let grid = PhantomGrid::for_size(d, 3)?;
+        let grid = PhantomGrid::for_size(d, PHANTOM_MARGIN)?;
         let centre = -grid.origin; // the world origin in voxel coordinates
         let (shape, solid): (Box<dyn Shape>, Box<dyn luz_art::Solid>) = match kind {
             PhantomKind::Ball => {
@@ -735,11 +739,13 @@ fn sweep(
     Ok(points)
 }
 
-/// ART convergence on a torus: residual and SMAN rms vs iteration for several λ and orders.
+/// ART convergence on a torus: residual and SMAN rms vs iteration for several λ and orders
+/// (`quick`: projections in the spread order only, the costliest runs).
 fn convergence(
     out: &Path,
     d: usize,
     iterations: usize,
+    quick: bool,
     log: &mut String,
 ) -> anyhow::Result<Vec<(String, f64)>> {
     let problem = Problem::phantom(PhantomKind::Torus, d, true)?;
@@ -758,7 +764,12 @@ fn convergence(
         s.params.order = order;
         cases.push((format!("voxels λ=0.1 {order}"), s));
     }
-    for order in [Order::Sequential, Order::Random { seed: 1 }, Order::Spread] {
+    let projection_orders: &[Order] = if quick {
+        &[Order::Spread]
+    } else {
+        &[Order::Sequential, Order::Random { seed: 1 }, Order::Spread]
+    };
+    for &order in projection_orders {
         let mut s = projection_settings(60, iterations);
         s.params.order = order;
         s.params.lambda = 0.5;
@@ -830,7 +841,7 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<()> {
     } else {
         (vec![231, 281, 331, 381, 421], vec![], 200, 61)
     };
-    convergence(&args.out, conv, 25, &mut log)?;
+    convergence(&args.out, conv, 25, false, &mut log)?;
     sweep(&args.out, &sizes, &proj, views, 25, &mut log)?;
     if !args.quick {
         sweep(
@@ -863,7 +874,7 @@ pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
     } else {
         (25, vec![41, 61, 81], vec![31], 25)
     };
-    let finals = convergence(&dir, conv, iters, &mut log)?;
+    let finals = convergence(&dir, conv, iters, ctx.quick, &mut log)?;
     let points = sweep(&dir, &sizes, &proj, 60, iters, &mut log)?;
     std::fs::write(dir.join("sman_demo.txt"), &log)?;
     let mut figures = vec![
@@ -890,7 +901,7 @@ pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
             "ART and SMAN",
             &format!("art/sman_rms_vs_d_{shape}.png"),
             &format!("SMAN vs GMAN vs Sobel+tricubic, {shape}"),
-            "Normal rms vs D: Sobel+tricubic and GMAN from the binary voxels; SMAN from ART coefficients fitted to the binary voxels, to the gray-level (partial-volume) voxels, and to exact projections.",
+            "Normal rms vs D: Sobel+tricubic and GMAN from the binary voxels; SMAN from ART coefficients fitted to the binary voxels, to the gray-level (partial-volume) voxels, and to exact projections, smoothed on the lattice (R = 4, docs/art.md) before the normals.",
             "luz bench sman --quick",
         );
         let dmax = sizes.iter().copied().max().unwrap_or(0);

@@ -19,7 +19,8 @@ use std::time::Instant;
 /// The method names `method_from_str` accepts, for help and error messages.
 pub const METHODS: &str = "face-average, sobel-trilinear, sobel-tricubic (Catmull-Rom), \
      sobel-bspline (cubic B-spline), gman[:ALPHA], ii[:R] (integral invariant, ball radius R, \
-     default 5), covariance-blob[:A] (blob-weighted covariance, support A, default 5)";
+     default 5), covariance-blob[:A] (blob-weighted covariance, support A, default 5), sman[:FILE] \
+     (SMAN from a coefficient file of `luz art --out`, or reconstructed from the voxels)";
 
 /// Parses a method name into a boxed estimator.
 ///
@@ -116,12 +117,16 @@ pub struct Args {
     /// Threshold for --volume: a voxel is object iff its value is >= t.
     #[arg(long)]
     pub threshold: Option<f64>,
-    /// Method: face-average, sobel-trilinear, sobel-tricubic, sobel-bspline, gman[:ALPHA].
+    /// Method: face-average, sobel-trilinear, sobel-tricubic, sobel-bspline, gman[:ALPHA],
+    /// ii[:R], covariance-blob[:A], sman[:FILE].
     #[arg(long, default_value = "gman")]
     pub method: String,
     /// GMAN taper α (same as --method gman:ALPHA).
     #[arg(long)]
     pub alpha: Option<f64>,
+    /// SMAN coefficient file written by `luz art --out` (same as --method sman:FILE).
+    #[arg(long)]
+    pub coefficients: Option<PathBuf>,
     /// Write the mesh with its normals (.ply or .obj).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -158,7 +163,9 @@ impl Case {
             (PhantomKind::Torus, None) => Box::new(Torus::of_size(size)?),
             (PhantomKind::Torus, Some(r)) => Box::new(Torus::of_size_with_tube(size, r)?),
         };
-        let grid = PhantomGrid::for_size(size, 1)?;
+        // The same grid as `luz art --phantom` (margin 3), so that a coefficient file it
+        // writes is in this volume's voxel coordinates.
+        let grid = PhantomGrid::for_size(size, crate::art::PHANTOM_MARGIN)?;
         let binary = voxelize(shape.as_ref(), &grid)?;
         let gray = if gray {
             Some(voxelize_fraction(shape.as_ref(), &grid, 8)?)
@@ -264,6 +271,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Some(a) if args.method == "gman" => format!("gman:{a}"),
         Some(_) => bail!("--alpha applies to --method gman only"),
         None => args.method.clone(),
+    };
+    let spec = match &args.coefficients {
+        Some(f) if spec == "sman" => format!("sman:{}", f.display()),
+        Some(_) => bail!("--coefficients applies to --method sman only"),
+        None => spec,
     };
     let estimator = method_from_str(&spec)?;
     let case = match (&args.phantom, &args.volume) {

@@ -541,3 +541,68 @@ fn surfel_centred_normals_match_the_analytic_ball_and_sit_on_the_surface() {
     // the surfel centres: 3.7e-4).
     assert!(e.rms < 7.5e-4, "{e:?}");
 }
+
+/// The torus's inner equator when the kernel reaches across the hole: a torus with a hole
+/// of radius 3 (R = 12, r = 9, so the far tube is 6 voxels away across the axis) and kernel
+/// radii 3, 5 (inside the hole) and 7 (reaching the far tube). Measured
+/// (docs/covariance.md): at r = 3 and 5 the inner equator is as good as elsewhere; at
+/// r = 7 the mass across the hole stretches the covariance along the normal until the
+/// smallest-variance axis is a tangent, and the inner-equator normals are 90° wrong —
+/// finite and unit, but worse than GMAN's there — while the outer equator is unaffected.
+#[test]
+fn torus_inner_equator_with_the_kernel_across_the_hole() {
+    let torus = Torus::new(DVec3::ZERO, 12.0, 9.0).unwrap();
+    let (v, mesh) = phantom(&torus, 42);
+    let src = Source::binary(&v);
+    let truth = luz_normals::analytic_normals(&mesh, &torus);
+    let band = |inner: bool| -> Vec<usize> {
+        (0..mesh.vertices.len())
+            .filter(|&i| {
+                let p = mesh.vertices[i];
+                let rho = (p.x * p.x + p.y * p.y).sqrt();
+                p.z.abs() < 1.0 && if inner { rho < 12.0 } else { rho > 12.0 }
+            })
+            .collect()
+    };
+    let (inner, outer) = (band(true), band(false));
+    assert!(inner.len() > 20 && outer.len() > 20);
+    let mean_deg = |normals: &[DVec3], idx: &[usize]| {
+        idx.iter()
+            .map(|&i| {
+                normals[i]
+                    .dot(truth[i])
+                    .clamp(-1.0, 1.0)
+                    .acos()
+                    .to_degrees()
+            })
+            .sum::<f64>()
+            / idx.len() as f64
+    };
+    let gman = luz_normals::Gman::thesis()
+        .unwrap()
+        .estimate(&src, &mesh)
+        .unwrap()
+        .normals;
+    let mut inner_errors = Vec::new();
+    for radius in [3.0, 5.0, 7.0] {
+        let n = IntegralInvariant::new(radius)
+            .unwrap()
+            .estimate(&src, &mesh)
+            .unwrap()
+            .normals;
+        assert!(n.iter().all(|&x| is_unit(x)));
+        let (ei, eo) = (mean_deg(&n, &inner), mean_deg(&n, &outer));
+        assert!(eo < 3.0, "outer equator at r = {radius}: {eo}°");
+        inner_errors.push(ei);
+    }
+    let gi = mean_deg(&gman, &inner);
+    assert!(
+        inner_errors[0] < 3.0 && inner_errors[1] < 3.0,
+        "{inner_errors:?}"
+    );
+    assert!(inner_errors[2] > 45.0, "{inner_errors:?}");
+    assert!(
+        gi < 5.0 && inner_errors[2] > gi,
+        "{inner_errors:?} vs GMAN {gi}"
+    );
+}
