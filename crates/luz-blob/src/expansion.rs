@@ -305,8 +305,8 @@ impl BlobExpansion {
         points.par_iter().map(|&x| self.gradient(x)).collect()
     }
 
-    /// v sampled on the cubic grid `origin + step·(i, j, k)`, 0 ≤ i < dims[0] etc., in
-    /// parallel; returned with i varying fastest (index i + dims[0]·(j + dims[1]·k)).
+    /// v sampled on the cubic grid `origin + step·(i, j, k)`, `0 ≤ i < dims[0]` etc., in
+    /// parallel; returned with i varying fastest (index `i + dims[0]·(j + dims[1]·k)`).
     pub fn sample_cubic(
         &self,
         origin: DVec3,
