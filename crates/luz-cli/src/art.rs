@@ -552,11 +552,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             out.report.seconds,
             out.setup_seconds
         );
-        println!(
-            "residual ‖y − Ac‖/‖y‖: {:.4e} → {:.4e}",
-            out.report.initial_residual,
-            out.report.residuals.last().copied().unwrap_or(f64::NAN)
-        );
+        match out.report.residuals.last() {
+            Some(last) => println!(
+                "residual ‖y − Ac‖/‖y‖: {:.4e} → {last:.4e}",
+                out.report.initial_residual
+            ),
+            None => println!(
+                "residual ‖y − Ac‖/‖y‖: {:.4e} (no iterations)",
+                out.report.initial_residual
+            ),
+        }
         if let Some(s) = stats {
             println!(
                 "SMAN (smoothing R = {}) on {} vertices in {:.3} s: rms {:.4e}, mean {:.3}°, p95 {:.3}°, max {:.3}°",
