@@ -12,6 +12,15 @@ use std::time::Instant;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let d: usize = std::env::args().nth(1).map_or(Ok(101), |s| s.parse())?;
+    run(d)?;
+    Ok(())
+}
+
+/// One row of the table: method name, whether the source was the gray volume, rms.
+type Row = (String, bool, f64);
+
+/// Prints the comparison table for the torus of size `d` and returns its rows.
+fn run(d: usize) -> Result<Vec<Row>, Box<dyn std::error::Error>> {
     // A torus of size D fits a D³ grid: R = D/3, r = D/6 (luz-surface's convention).
     let torus = Torus::of_size(d)?;
     let grid = PhantomGrid::for_size(d, 2)?;
@@ -34,6 +43,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "{:<34} {:>6} {:>12} {:>9} {:>9} {:>9}",
         "method", "source", "rms", "mean°", "p95°", "ms"
     );
+    let mut rows = Vec::new();
     for source in [Source::binary(&binary), Source::with_gray(&binary, &gray)?] {
         for e in &estimators {
             let t = Instant::now();
@@ -49,7 +59,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 s.p95_deg,
                 secs * 1e3
             );
+            rows.push((e.name(), source.is_gray(), s.rms));
         }
     }
-    Ok(())
+    Ok(rows)
+}
+
+/// CI runs this example at a small size (`cargo test --example compare_estimators`): GMAN
+/// beats face averaging, and every method does better from the gray levels.
+#[test]
+fn gman_beats_face_average_and_gray_beats_binary() {
+    let rows = run(41).unwrap();
+    let rms = |i: usize| rows[i].2;
+    let n = rows.len() / 2;
+    assert!(rms(3) < rms(0), "{rows:?}");
+    for i in 1..n {
+        assert!(rms(n + i) < rms(i), "{rows:?}");
+    }
 }

@@ -14,6 +14,11 @@ use luz::trace::{
 use std::path::Path;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
+    run(Path::new("out/examples"))
+}
+
+/// Builds and renders the scene and writes its PNG and EXR to `out`.
+fn run(out: &Path) -> Result<(), Box<dyn std::error::Error>> {
     let cam = Camera::look_at(
         Vec3::new(0.0, 0.5, 6.0),
         Vec3::ZERO,
@@ -77,7 +82,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     let scene = b.build()?;
     let (image, stats) = render(&scene);
-    let out = Path::new("out/examples");
     std::fs::create_dir_all(out)?;
     image.write_png(
         &out.join("polarized_scene.png"),
@@ -92,4 +96,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         stats.mrays_per_s()
     );
     Ok(())
+}
+
+/// CI runs this example (`cargo test --example polarized_scene`).
+#[test]
+fn scene_renders_through_the_polarized_path() {
+    let out = std::env::temp_dir().join("luz-example-polarized-scene");
+    run(&out).unwrap();
+    assert!(out.join("polarized_scene.png").is_file());
+    assert!(out.join("polarized_scene.exr").is_file());
 }
