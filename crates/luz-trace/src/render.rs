@@ -16,8 +16,37 @@ use std::time::Instant;
 /// Tile edge in pixels.
 pub const TILE: u32 = 16;
 
-/// One finished tile: index, radiance, Stokes vectors (polarized renders), rays traced.
-type TileResult = (u32, Vec<Vec3>, Vec<[Vec4; 3]>, u64);
+/// The pixels of one tile inside the image: one slice per tile row, of the radiance and
+/// (polarized renders) of the Stokes vectors.
+struct TileTarget<'a> {
+    index: u32,
+    rgb: Vec<&'a mut [Vec3]>,
+    stokes: Vec<&'a mut [[Vec4; 3]]>,
+}
+
+/// A vector of `n` copies of `value`, filled in parallel (the first touch of a large
+/// image's pages then happens on every thread rather than on the caller's alone).
+fn filled<T: Copy + Send + Sync>(value: T, n: usize) -> Vec<T> {
+    let mut v = Vec::with_capacity(n);
+    v.par_extend(rayon::iter::repeat_n(value, n));
+    v
+}
+
+/// Splits the row-major `pixels` (width `w`) into the tiles' row slices, appended to
+/// `push(tile, slice)`.
+fn split_tiles<'a, T>(
+    pixels: &'a mut [T],
+    w: u32,
+    tiles_x: u32,
+    mut push: impl FnMut(usize, &'a mut [T]),
+) {
+    for (y, row) in pixels.chunks_mut(w as usize).enumerate() {
+        let base = (y as u32 / TILE * tiles_x) as usize;
+        for (i, piece) in row.chunks_mut(TILE as usize).enumerate() {
+            push(base + i, piece);
+        }
+    }
+}
 
 /// Figures of one render.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -68,18 +97,35 @@ pub fn render_as<R: Radiance>(
     let done = AtomicUsize::new(0);
     let spp = scene.settings.spp.max(1);
     let seed = scene.settings.seed;
-    let results: Vec<TileResult> = (0..tiles_x * tiles_y)
+    // Tiles write straight into the image (no per-tile buffers and no serial copy
+    // afterwards: the Stokes layers are 48 bytes per pixel).
+    let n = (w * h) as usize;
+    let mut rgb = filled(Vec3::ZERO, n);
+    let mut stokes = if R::POLARIZED {
+        filled([Vec4::ZERO; 3], n)
+    } else {
+        Vec::new()
+    };
+    let mut targets: Vec<TileTarget> = (0..total as u32)
+        .map(|index| TileTarget {
+            index,
+            rgb: Vec::with_capacity(TILE as usize),
+            stokes: Vec::with_capacity(if R::POLARIZED { TILE as usize } else { 0 }),
+        })
+        .collect();
+    split_tiles(&mut rgb, w, tiles_x, |t, s| targets[t].rgb.push(s));
+    split_tiles(&mut stokes, w, tiles_x, |t, s| targets[t].stokes.push(s));
+    let rays: u64 = targets
         .into_par_iter()
-        .map(|tile| {
+        .map(|mut target| {
+            let tile = target.index;
             let tx = (tile % tiles_x) * TILE;
             let ty = (tile / tiles_x) * TILE;
             let tw = TILE.min(w - tx);
             let th = TILE.min(h - ty);
             let mut ctx = Context::default();
-            let mut rgb = Vec::with_capacity((tw * th) as usize);
-            let mut stokes = Vec::new();
-            for y in ty..ty + th {
-                for x in tx..tx + tw {
+            for (j, y) in (ty..ty + th).enumerate() {
+                for (i, x) in (tx..tx + tw).enumerate() {
                     let mut sampler = Sampler::new(seed, (y * w + x) as u64);
                     let mut sum = Vec3::ZERO;
                     let mut st = [Vec4::ZERO; 3];
@@ -100,40 +146,23 @@ pub fn render_as<R: Radiance>(
                             }
                         }
                     }
-                    rgb.push(sum / spp as f32);
+                    target.rgb[j][i] = sum / spp as f32;
                     if R::POLARIZED {
-                        stokes.push(st.map(|v| v / spp as f32));
+                        target.stokes[j][i] = st.map(|v| v / spp as f32);
                     }
                 }
             }
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
             progress(d, total);
-            (tile, rgb, stokes, ctx.rays)
+            ctx.rays
         })
-        .collect();
-    let mut image = Image {
+        .sum();
+    let image = Image {
         width: w,
         height: h,
-        rgb: vec![Vec3::ZERO; (w * h) as usize],
-        stokes: R::POLARIZED.then(|| vec![[Vec4::ZERO; 3]; (w * h) as usize]),
+        rgb,
+        stokes: R::POLARIZED.then_some(stokes),
     };
-    let mut rays = 0;
-    for (tile, rgb, stokes, r) in results {
-        rays += r;
-        let tx = (tile % tiles_x) * TILE;
-        let ty = (tile / tiles_x) * TILE;
-        let tw = TILE.min(w - tx);
-        for (i, v) in rgb.into_iter().enumerate() {
-            let (x, y) = (tx + i as u32 % tw, ty + i as u32 / tw);
-            image.rgb[(y * w + x) as usize] = v;
-        }
-        if let Some(all) = &mut image.stokes {
-            for (i, v) in stokes.into_iter().enumerate() {
-                let (x, y) = (tx + i as u32 % tw, ty + i as u32 / tw);
-                all[(y * w + x) as usize] = v;
-            }
-        }
-    }
     let stats = RenderStats {
         seconds: start.elapsed().as_secs_f64(),
         rays,
