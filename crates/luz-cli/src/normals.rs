@@ -516,6 +516,59 @@ impl Bench {
         Ok(())
     }
 
+    /// The real volumes shipped in `data/`, at their documented thresholds. They have no
+    /// analytic normals, so every method, from the binary volume and from the gray levels,
+    /// is compared with GMAN from the gray levels — the most accurate method on the gray
+    /// phantoms (rms ≈ 1.2e-4, mean 0.4°, D = 231…421) — and timed; fallbacks are counted.
+    fn real_volumes(&mut self) -> anyhow::Result<()> {
+        let data = crate::demo::data_dir();
+        let volumes = [
+            ("tooth_103x94x161_uint8.raw", 120.0),
+            ("neghip_64x64x64_uint8.raw", 88.0),
+            ("headsq_64x64x93_int16.raw", 500.0),
+            ("headsq_64x64x93_int16.raw", 1150.0),
+        ];
+        let mut csv = String::from(
+            "volume,threshold,vertices,method,source,mean_deg,p95_deg,max_deg,seconds,fallbacks\n",
+        );
+        for (file, threshold) in volumes {
+            let path = data.join(file);
+            let v =
+                io::read_volume(&path).with_context(|| format!("reading {}", path.display()))?;
+            let binary = v.threshold(threshold);
+            let gray = Case::from_volumes(binary.clone(), Some(v.to_f32()), None)?;
+            let plain = Case::from_volumes(binary, None, None)?;
+            let reference = measure(&gray, &Gman::thesis()?, 1)?.normals.normals;
+            self.say(format!(
+                "{file} at threshold {threshold}: {} vertices, tracked in {:.3} s; angles to GMAN from the gray levels",
+                gray.mesh.vertices.len(),
+                gray.track_seconds
+            ));
+            for spec in SWEEP_METHODS {
+                for (src, case) in [("binary", &plain), ("gray", &gray)] {
+                    let r = measure(case, method_from_str(spec)?.as_ref(), 1)?;
+                    let s = ErrorStats::compare(&r.normals.normals, &reference)?;
+                    self.say(format!(
+                        "  {spec:16} {src:6} mean {:6.3}° p95 {:6.3}° max {:7.3}° ({:.3} s, {} fallbacks)",
+                        s.mean_deg, s.p95_deg, s.max_deg, r.seconds, r.normals.fallbacks
+                    ));
+                    let _ = writeln!(
+                        csv,
+                        "{file},{threshold},{},{spec},{src},{:.4},{:.4},{:.4},{:.6},{}",
+                        case.mesh.vertices.len(),
+                        s.mean_deg,
+                        s.p95_deg,
+                        s.max_deg,
+                        r.seconds,
+                        r.normals.fallbacks
+                    );
+                }
+            }
+        }
+        std::fs::write(self.out.join("real_volumes.csv"), csv)?;
+        Ok(())
+    }
+
     /// GMAN ms against α on the D = 421 ball, with the Sobel levels.
     fn ms_vs_alpha(&mut self) -> anyhow::Result<()> {
         let d = 421;
@@ -710,6 +763,7 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<()> {
     b.frontier()?;
     b.ms_vs_alpha()?;
     b.sweeps()?;
+    b.real_volumes()?;
     write_csv(&args.out.join("normals.csv"), &b.points)?;
     let log = b.log.clone();
     std::fs::write(args.out.join("normals.txt"), log)?;
