@@ -45,7 +45,7 @@ pub struct Args {
 }
 
 /// The built-in example scenes: name and description.
-pub const EXAMPLES: [(&str, &str); 14] = [
+pub const EXAMPLES: [(&str, &str); 30] = [
     (
         "bunny",
         "the thesis's set-up: Stanford bunny on a matte plane, one point light, 640x420, whitted",
@@ -84,6 +84,70 @@ pub const EXAMPLES: [(&str, &str); 14] = [
         "hexagon-aperture diffraction pattern on a sphere",
     ),
     (
+        "plane-hexagon",
+        "the plane-circle scene with the hexagon-aperture pattern",
+    ),
+    (
+        "plane-cd-pit",
+        "the plane-circle scene with the CD-pit pattern",
+    ),
+    (
+        "sphere-circle",
+        "the sphere-hexagon scene with the circle-aperture pattern",
+    ),
+    (
+        "sphere-cd-pit",
+        "the sphere-hexagon scene with the CD-pit pattern",
+    ),
+    (
+        "bunny-circle",
+        "the bunny-diffraction scene with the circle-aperture pattern",
+    ),
+    (
+        "bunny-hexagon",
+        "the bunny-diffraction scene with the hexagon-aperture pattern",
+    ),
+    (
+        "plane-circle-light",
+        "plane-circle with the back light moved right and further back",
+    ),
+    (
+        "plane-circle-camera",
+        "plane-circle seen from a camera moved to the left",
+    ),
+    (
+        "sphere-hexagon-light",
+        "sphere-hexagon with the front light moved from the right to the left",
+    ),
+    (
+        "sphere-hexagon-camera",
+        "sphere-hexagon seen from a camera moved to the right and down",
+    ),
+    (
+        "bunny-diffraction-light",
+        "bunny-diffraction with the light moved from the right to the left",
+    ),
+    (
+        "bunny-diffraction-camera",
+        "bunny-diffraction seen from a camera moved to the left",
+    ),
+    (
+        "spheres-scales",
+        "three hexagon-pattern spheres side by side, pattern scales 0.15, 0.3 and 0.6",
+    ),
+    (
+        "plane-circle-point",
+        "circle pattern on a plane under one point light (left)",
+    ),
+    (
+        "plane-circle-area",
+        "the same plane under one quad area light with the point light's intensity (right)",
+    ),
+    (
+        "plane-circle-both",
+        "the same plane under both lights: a sharp and a blurred pattern",
+    ),
+    (
         "filter-all",
         "0° polarized light through a 90° filter blocking all channels, over a diffraction plane",
     ),
@@ -105,7 +169,7 @@ pub const EXAMPLES: [(&str, &str); 14] = [
 pub fn run(args: Args) -> anyhow::Result<()> {
     if args.list {
         for (name, what) in EXAMPLES {
-            println!("{name:20} {what}");
+            println!("{name:25} {what}");
         }
         return Ok(());
     }
@@ -173,11 +237,13 @@ fn summary_json(s: &RenderStats) -> String {
 
 /// A corner-centred colour pattern of an aperture from luz-fraunhofer: 256² bins of a 64²
 /// aperture, log display (SPEC §6), thesis composite (red at 645 nm, green and blue scaled).
+/// The CD pit is 8 pixels long, as in `luz pattern --aperture cd-pit`: a pit of only a
+/// pixel or two would give a featureless pattern that fills the whole texture.
 pub fn aperture_pattern(kind: &str) -> anyhow::Result<PatternTexture> {
     let ap = match kind {
         "circle" => Aperture::circle(64, 5.0, 1e-6, 4)?,
         "hexagon" => Aperture::hexagon(64, 6.0, 1e-6, 4)?,
-        "cd-pit" => Aperture::cd_pit(64, 0.4e-6, 4)?,
+        "cd-pit" => Aperture::cd_pit(64, luz_fraunhofer::aperture::cd::SHORTEST_PIT / 8.0, 4)?,
         other => anyhow::bail!("unknown aperture `{other}` (circle, hexagon, cd-pit)"),
     };
     let pattern = FarField::new(64, 64, 4)?.intensity(&ap)?;
@@ -212,7 +278,17 @@ fn floor(b: &mut SceneBuilder, material: Material, size: f32) -> anyhow::Result<
 }
 
 fn diffraction(pattern: &str, scale: f32, base: Material) -> anyhow::Result<Material> {
-    let mut d = Diffraction::new(base, Arc::new(aperture_pattern(pattern)?), scale)?;
+    diffraction_with(Arc::new(aperture_pattern(pattern)?), scale, base)
+}
+
+/// The examples' diffraction material over `base` with a computed pattern: strength 1.5,
+/// falloff from 0.3 to 0.8 (sine of the angle from the specular direction).
+fn diffraction_with(
+    pattern: Arc<PatternTexture>,
+    scale: f32,
+    base: Material,
+) -> anyhow::Result<Material> {
+    let mut d = Diffraction::new(base, pattern, scale)?;
     d.strength = 1.5;
     d.inner = 0.3;
     d.outer = 0.8;
@@ -254,28 +330,48 @@ fn plate(b: &mut SceneBuilder, angle_deg: f32, mask: [bool; 3]) -> anyhow::Resul
 
 /// A built-in example scene by name (see [`EXAMPLES`]).
 pub fn example(name: &str, data: &Path) -> anyhow::Result<Scene> {
-    let bunny_cam = || {
-        Camera::look_at(
-            Vec3::new(0.0, 1.6, 5.0),
-            Vec3::new(0.0, 0.8, 0.0),
-            Vec3::Y,
-            35.0,
-            640,
-            420,
-        )
+    let bunny_cam = |position: Vec3| {
+        Camera::look_at(position, Vec3::new(0.0, 0.8, 0.0), Vec3::Y, 35.0, 640, 420)
     };
-    let light = Vec3::new(2.0, 4.0, 3.0);
+    let bunny_eye = Vec3::new(0.0, 1.6, 5.0);
     let mut settings = Settings::default();
     let b = match name {
-        "bunny" | "bunny-local" | "bunny-area" | "bunny-polarized" | "bunny-diffraction"
-        | "bunny-both" => {
+        "bunny"
+        | "bunny-local"
+        | "bunny-area"
+        | "bunny-polarized"
+        | "bunny-diffraction"
+        | "bunny-both"
+        | "bunny-circle"
+        | "bunny-hexagon"
+        | "bunny-diffraction-light"
+        | "bunny-diffraction-camera" => {
             if name == "bunny-local" {
                 settings.integrator = IntegratorKind::Local;
             }
-            let mut b = SceneBuilder::new(bunny_cam()?).settings(settings);
+            let eye = if name == "bunny-diffraction-camera" {
+                Vec3::new(-3.0, 2.2, 4.0)
+            } else {
+                bunny_eye
+            };
+            let light = if name == "bunny-diffraction-light" {
+                Vec3::new(-2.5, 4.0, 2.0)
+            } else {
+                Vec3::new(2.0, 4.0, 3.0)
+            };
+            let mut b = SceneBuilder::new(bunny_cam(eye)?).settings(settings);
             floor(&mut b, grey(), 6.0)?;
-            let mat = if name == "bunny-diffraction" || name == "bunny-both" {
-                diffraction("cd-pit", 0.6, plastic(Vec3::new(0.5, 0.5, 0.55)))?
+            let pattern = match name {
+                "bunny-circle" => Some("circle"),
+                "bunny-hexagon" => Some("hexagon"),
+                "bunny-diffraction"
+                | "bunny-both"
+                | "bunny-diffraction-light"
+                | "bunny-diffraction-camera" => Some("cd-pit"),
+                _ => None,
+            };
+            let mat = if let Some(pattern) = pattern {
+                diffraction(pattern, 0.6, plastic(Vec3::new(0.5, 0.5, 0.55)))?
             } else if name == "bunny-local" {
                 Material::thesis_phong()
             } else {
@@ -310,7 +406,7 @@ pub fn example(name: &str, data: &Path) -> anyhow::Result<Scene> {
             b
         }
         "bunny-polarizer" | "bunny-polarizer-90" => {
-            let mut b = SceneBuilder::new(bunny_cam()?).settings(settings);
+            let mut b = SceneBuilder::new(bunny_cam(bunny_eye)?).settings(settings);
             floor(&mut b, grey(), 6.0)?;
             let angle = if name == "bunny-polarizer" {
                 180.0
@@ -338,18 +434,33 @@ pub fn example(name: &str, data: &Path) -> anyhow::Result<Scene> {
             );
             b
         }
-        "plane-circle" | "sphere-hexagon" => {
-            let cam = Camera::look_at(
-                Vec3::new(0.0, 2.0, 5.0),
-                Vec3::new(0.0, 0.3, 0.0),
-                Vec3::Y,
-                40.0,
-                640,
-                420,
-            )?;
+        "plane-circle"
+        | "plane-hexagon"
+        | "plane-cd-pit"
+        | "plane-circle-light"
+        | "plane-circle-camera"
+        | "sphere-hexagon"
+        | "sphere-circle"
+        | "sphere-cd-pit"
+        | "sphere-hexagon-light"
+        | "sphere-hexagon-camera" => {
+            let plane = name.starts_with("plane");
+            let pattern = if name.contains("hexagon") {
+                "hexagon"
+            } else if name.contains("cd-pit") {
+                "cd-pit"
+            } else {
+                "circle"
+            };
+            let eye = match name {
+                "plane-circle-camera" => Vec3::new(-2.0, 2.5, 4.5),
+                "sphere-hexagon-camera" => Vec3::new(3.0, 1.2, 4.5),
+                _ => Vec3::new(0.0, 2.0, 5.0),
+            };
+            let cam = Camera::look_at(eye, Vec3::new(0.0, 0.3, 0.0), Vec3::Y, 40.0, 640, 420)?;
             let mut b = SceneBuilder::new(cam).settings(settings);
-            if name == "plane-circle" {
-                floor(&mut b, diffraction("circle", 0.5, grey())?, 6.0)?;
+            if plane {
+                floor(&mut b, diffraction(pattern, 0.5, grey())?, 6.0)?;
                 let ball = b.material(plastic(Vec3::new(0.7, 0.2, 0.2)))?;
                 b.shape(
                     Shape::Sphere {
@@ -361,7 +472,7 @@ pub fn example(name: &str, data: &Path) -> anyhow::Result<Scene> {
                 )?;
             } else {
                 floor(&mut b, grey(), 6.0)?;
-                let m = b.material(diffraction("hexagon", 0.6, plastic(Vec3::splat(0.3)))?)?;
+                let m = b.material(diffraction(pattern, 0.6, plastic(Vec3::splat(0.3)))?)?;
                 b.shape(
                     Shape::Sphere {
                         center: Vec3::new(0.0, 0.9, 0.0),
@@ -371,14 +482,105 @@ pub fn example(name: &str, data: &Path) -> anyhow::Result<Scene> {
                     None,
                 )?;
             }
+            // A back light (its pattern lies on the floor in front of the camera) and a
+            // front light (its pattern lies on the sphere's upper right).
+            let back = if name == "plane-circle-light" {
+                Vec3::new(2.5, 3.0, -5.0)
+            } else {
+                Vec3::new(0.0, 3.0, -3.0)
+            };
+            let front = if name == "sphere-hexagon-light" {
+                Vec3::new(-3.0, 3.0, 4.0)
+            } else {
+                Vec3::new(3.0, 4.0, 4.0)
+            };
+            b.point_light(PointLight::new(back, Vec3::splat(20.0))?);
+            b.point_light(PointLight::new(front, Vec3::splat(10.0))?);
+            b
+        }
+        "spheres-scales" => {
+            let cam = Camera::look_at(
+                Vec3::new(0.0, 1.4, 5.0),
+                Vec3::new(0.0, 0.6, 0.0),
+                Vec3::Y,
+                40.0,
+                640,
+                420,
+            )?;
+            let mut b = SceneBuilder::new(cam).settings(settings);
+            floor(&mut b, grey(), 6.0)?;
+            let pattern = Arc::new(aperture_pattern("hexagon")?);
+            for (x, scale) in [(-1.45, 0.15), (0.0, 0.3), (1.45, 0.6)] {
+                let m = b.material(diffraction_with(
+                    pattern.clone(),
+                    scale,
+                    plastic(Vec3::splat(0.3)),
+                )?)?;
+                b.shape(
+                    Shape::Sphere {
+                        center: Vec3::new(x, 0.6, 0.0),
+                        radius: 0.6,
+                    },
+                    m,
+                    None,
+                )?;
+            }
             b.point_light(PointLight::new(
-                Vec3::new(0.0, 3.0, -3.0),
-                Vec3::splat(20.0),
+                Vec3::new(0.0, 4.0, 4.0),
+                Vec3::splat(25.0),
             )?);
-            b.point_light(PointLight::new(
-                Vec3::new(3.0, 4.0, 4.0),
-                Vec3::splat(10.0),
-            )?);
+            b
+        }
+        "plane-circle-point" | "plane-circle-area" | "plane-circle-both" => {
+            let cam = Camera::look_at(
+                Vec3::new(0.0, 4.0, 6.0),
+                Vec3::ZERO,
+                Vec3::Y,
+                45.0,
+                640,
+                420,
+            )?;
+            let mut b = SceneBuilder::new(cam).settings(settings);
+            b.settings_mut().area_samples = 32;
+            let mut d = Diffraction::new(grey(), Arc::new(aperture_pattern("circle")?), 1.5)?;
+            d.strength = 1.5;
+            d.inner = 0.1;
+            d.outer = 0.3;
+            floor(&mut b, Material::Diffraction(d), 6.0)?;
+            let ball = b.material(plastic(Vec3::new(0.2, 0.4, 0.8)))?;
+            b.shape(
+                Shape::Sphere {
+                    center: Vec3::new(0.0, 0.4, 0.0),
+                    radius: 0.4,
+                },
+                ball,
+                None,
+            )?;
+            // Mirror-image positions: the point light's pattern lies left, the lamp's right.
+            let intensity = 20.0;
+            if name != "plane-circle-area" {
+                b.point_light(PointLight::new(
+                    Vec3::new(-4.0, 3.0, -2.0),
+                    Vec3::splat(intensity),
+                )?);
+            }
+            if name != "plane-circle-point" {
+                // A downward-facing square whose intensity along its normal matches the
+                // point light's (radiance × area).
+                let side = 0.4;
+                let lamp = b.material(Material::Emissive {
+                    radiance: Vec3::splat(intensity / (side * side)),
+                })?;
+                b.shape(
+                    Shape::Quad {
+                        corner: Vec3::new(4.0 - side / 2.0, 3.0, -2.0 - side / 2.0),
+                        u: Vec3::new(side, 0.0, 0.0),
+                        v: Vec3::new(0.0, 0.0, side),
+                    },
+                    lamp,
+                    None,
+                )?;
+            }
             b
         }
         "filter-all" | "filter-red" | "light-45" | "red-diffraction" => {
@@ -485,11 +687,75 @@ pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
         ),
         (
             "plane-circle",
-            "Circle-aperture pattern on the floor around the specular reflection of each of two point lights.",
+            "Circle-aperture pattern on the floor around the specular reflection of the back light (the front light's reflection falls below the view).",
         ),
         (
             "sphere-hexagon",
             "Hexagon-aperture pattern on a sphere; the pattern follows the specular direction across the curved surface.",
+        ),
+        (
+            "plane-hexagon",
+            "The plane-circle scene with the hexagon aperture: a six-armed star of fringes around the same specular point.",
+        ),
+        (
+            "plane-cd-pit",
+            "The plane-circle scene with one CD pit (0.83 × 0.5 µm, along the floor's x axis): elliptical fringes, long across the pit (its narrow direction spreads the light most).",
+        ),
+        (
+            "sphere-circle",
+            "The sphere-hexagon scene with the circle aperture: round rings around the sphere's highlight.",
+        ),
+        (
+            "sphere-cd-pit",
+            "The sphere-hexagon scene with the CD pit: an elliptical lobe with coloured rings at the highlight.",
+        ),
+        (
+            "bunny-circle",
+            "The bunny-diffraction scene with the circle aperture: ring fragments around every highlight, bent by the bumpy surface.",
+        ),
+        (
+            "bunny-hexagon",
+            "The bunny-diffraction scene with the hexagon aperture: finer fringes than the CD pit at the same scale.",
+        ),
+        (
+            "plane-circle-light",
+            "Compare with plane-circle: the back light moved from (0, 3, −3) to (2.5, 3, −5). The rings move right and up with the specular point, the ball's shadow turns.",
+        ),
+        (
+            "plane-circle-camera",
+            "Compare with plane-circle: same lights, camera moved from (0, 2, 5) to (−2, 2.5, 4.5). The rings now sit on another spot of the floor, in front of the red ball and partly cut by its shadow: the pattern follows the mirror direction, it is not painted on the floor.",
+        ),
+        (
+            "sphere-hexagon-light",
+            "Compare with sphere-hexagon: the front light moved from the right (3, 4, 4) to the left (−3, 3, 4). The star moves to the sphere's upper left.",
+        ),
+        (
+            "sphere-hexagon-camera",
+            "Compare with sphere-hexagon: camera moved right and down, same lights. The star sits where the sphere's normal halves the angle between light and camera, now near the middle of the visible disc.",
+        ),
+        (
+            "bunny-diffraction-light",
+            "Compare with bunny-diffraction: the light moved from the right (2, 4, 3) to the left (−2.5, 4, 2). The coloured highlights move to the head and the left flank, the shadow swings to the right.",
+        ),
+        (
+            "bunny-diffraction-camera",
+            "Compare with bunny-diffraction: seen from the left, same light. The highlights and their fringes appear on other parts of the body.",
+        ),
+        (
+            "spheres-scales",
+            "Hexagon pattern at scale 0.15, 0.3 and 0.6 (left to right; texture widths per unit sine of the angle from the specular direction). A larger scale packs more of the pattern into the same angle: the left sphere shows the magnified central lobe and first ring, the right one the whole star.",
+        ),
+        (
+            "plane-circle-point",
+            "One point light (left, out of view): sharp rings around its specular point and a hard shadow of the ball.",
+        ),
+        (
+            "plane-circle-area",
+            "One 0.4 × 0.4 quad area light in the mirror position (right), with the point light's intensity along its normal, 32 samples per shading point: the same rings blurred by the lamp's size (slight Monte Carlo noise), and a soft shadow.",
+        ),
+        (
+            "plane-circle-both",
+            "Both lights: a sharp pattern (point light) and a blurred one (area light), each at its own light's specular point, and two shadows.",
         ),
         (
             "bunny-polarized",
@@ -520,13 +786,20 @@ pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
             "The polarizer bunny at 90°: crossed with the light, its shadow is black while the bunny itself stays clear.",
         ),
     ];
-    let quick_skip = ["bunny-area", "sphere-hexagon", "bunny-polarizer-90"];
+    // sphere-hexagon stays in quick mode: its light and camera variants are compared with it.
+    let quick_skip = ["bunny-area", "bunny-polarizer-90"];
     let mut timings = Vec::new();
     for (name, caption) in list {
         if ctx.quick && quick_skip.contains(name) {
             continue;
         }
-        let scene = example(name, &ctx.data)?;
+        let mut scene = example(name, &ctx.data)?;
+        if ctx.quick && !scene.area_lights.is_empty() {
+            // Area lights cost `area_samples` shadow rays per shading point: in quick mode
+            // render a quarter of the pixels.
+            scene.camera.width /= 2;
+            scene.camera.height /= 2;
+        }
         let (image, stats) = luz_trace::render(&scene);
         let file = format!("render/{name}.png");
         image.write_png(&ctx.file(&file)?, ToneMap::Clamp { exposure: 1.0 })?;
@@ -539,6 +812,7 @@ pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
                 caption,
                 &format!("luz render --example {name} --out {name}.png"),
             )
+            .number("size", format!("{}x{}", image.width, image.height))
             .number("seconds", format!("{:.3}", stats.seconds))
             .number("Mrays/s", format!("{:.2}", stats.mrays_per_s()))
             .number("polarized path", stats.polarized),
