@@ -159,6 +159,18 @@ fn benches(c: &mut Criterion) {
             )
         })
     });
+    // The plate scene through plain RGB (the filter then halves every channel): the
+    // same scene as `whitted_polarized` without Stokes vectors.
+    let plate = bunny_scene(IntegratorKind::Whitted, Variant::Polarized);
+    g.bench_function("whitted_polarized_scene_rgb_path", |bch| {
+        bch.iter(|| {
+            black_box(
+                luz_trace::render_as::<luz_trace::Rgb>(&plate, &|_, _| {})
+                    .1
+                    .rays,
+            )
+        })
+    });
     g.finish();
 }
 

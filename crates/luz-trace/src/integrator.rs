@@ -30,6 +30,7 @@ pub struct Context {
 
 /// `value` after the filters `filters` (ordered nearest to the receiver first), for light
 /// propagating along `prop`: the light meets the farthest filter first.
+#[inline]
 fn apply_filters<R: Radiance>(filters: &[FilterHit], prop: Vec3, value: R) -> R {
     let mut v = value;
     for f in filters.iter().rev() {
@@ -82,6 +83,9 @@ fn li<R: Radiance>(
     let hit = scene.intersect_through_filters(&mut ctx.query, ray, &mut ctx.path_filters);
     let end = ctx.path_filters.len();
     let l: R = shade(scene, ray, hit, depth, sampler, ctx);
+    if end == start {
+        return l;
+    }
     let l = apply_filters(&ctx.path_filters[start..end], -ray.dir, l);
     ctx.path_filters.truncate(start);
     l

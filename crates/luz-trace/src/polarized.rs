@@ -94,7 +94,8 @@ impl PolarizedRgb {
         self.s.iter().all(|s| s.x == 0.0)
     }
 
-    /// The same light expressed in the frame with horizontal axis `new_x` (⟂ `dir`).
+    /// The same light expressed in the frame with horizontal axis `new_x` (unit, ⟂ `dir`).
+    #[inline]
     pub fn in_frame(self, new_x: Vec3) -> Self {
         if !self.polarized {
             return PolarizedRgb { x: new_x, ..self };
@@ -200,11 +201,13 @@ impl Radiance for PolarizedRgb {
         }
     }
 
+    #[inline]
     fn polarizer(self, axis: Vec3, mask: [bool; 3], t: f32) -> Self {
         if self.is_black() || mask == [false; 3] {
             return self;
         }
-        let v = self.in_frame(perpendicular(axis, self.dir));
+        // `axis` is unit and ⟂ the beam (the trait's contract): it is the new frame's x.
+        let v = self.in_frame(axis);
         // The ideal polarizer along the frame's x axis (SPEC §7, corrected, φ = 0):
         // luz-polar's `Mueller::linear_polarizer(0)` = ½[[1,1,0,0],[1,1,0,0],0,0] times t.
         let mut s = v.s;
@@ -286,7 +289,18 @@ impl Radiance for PolarizedRgb {
         if !self.polarized {
             return self.s;
         }
-        self.in_frame(perpendicular(x, self.dir)).s
+        // The rotation angle needs neither a unit axis nor a new frame (`double_angle`
+        // is scale-invariant): only the Stokes vectors are asked for.
+        let (c2, s2) = double_angle(self.dir, self.x, x);
+        self.s.map(|v| rotate(v, c2, s2))
+    }
+
+    #[inline]
+    fn stokes_with(&self, x: impl FnOnce() -> Vec3) -> [Vec4; 3] {
+        if !self.polarized {
+            return self.s;
+        }
+        self.stokes(x())
     }
 }
 

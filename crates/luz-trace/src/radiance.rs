@@ -43,15 +43,22 @@ pub trait Radiance: Copy + Send + Sync + std::fmt::Debug + 'static {
     /// Sum of two beams travelling the same way (the second is rotated into the first's
     /// frame when needed).
     fn plus(self, other: Self) -> Self;
-    /// Through an ideal linear polarizer with transmission axis `axis` (⟂ propagation)
-    /// for the channels of `mask`, with transmittance `t`; other channels pass unchanged.
+    /// Through an ideal linear polarizer with transmission axis `axis` (unit, ⟂
+    /// propagation) for the channels of `mask`, with transmittance `t`; other channels
+    /// pass unchanged.
     fn polarizer(self, axis: Vec3, mask: [bool; 3], t: f32) -> Self;
     /// Specular reflection or transmission with Fresnel (luz-polar), leaving along
     /// `geometry.dir_out`.
     fn specular(self, geometry: &Specular) -> Self;
     /// The Stokes vectors per channel in the frame with horizontal axis `x`
-    /// (⟂ propagation); RGB gives `(I, 0, 0, 0)`.
+    /// (⟂ propagation; its length does not matter); RGB gives `(I, 0, 0, 0)`.
     fn stokes(&self, x: Vec3) -> [Vec4; 3];
+    /// As [`Radiance::stokes`], computing the axis only if the value needs one
+    /// (unpolarized light reads the same in every frame, SPEC §7).
+    #[inline]
+    fn stokes_with(&self, x: impl FnOnce() -> Vec3) -> [Vec4; 3] {
+        self.stokes(x())
+    }
 }
 
 /// Plain RGB radiance.

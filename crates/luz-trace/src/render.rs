@@ -139,8 +139,7 @@ pub fn render_as<R: Radiance>(
                         let l: R = radiance(scene, &ray, &mut sampler, &mut ctx);
                         sum += l.intensity();
                         if R::POLARIZED {
-                            let xa = perpendicular(cam.right, -ray.dir);
-                            let v = l.stokes(xa);
+                            let v = l.stokes_with(|| perpendicular(cam.right, -ray.dir));
                             for c in 0..3 {
                                 st[c] += v[c];
                             }
