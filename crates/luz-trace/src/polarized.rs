@@ -90,8 +90,9 @@ impl SpElement {
 }
 
 impl PolarizedRgb {
+    #[inline]
     fn is_black(&self) -> bool {
-        self.s.iter().all(|s| s.x == 0.0)
+        self.s[0].x == 0.0 && self.s[1].x == 0.0 && self.s[2].x == 0.0
     }
 
     /// The same light expressed in the frame with horizontal axis `new_x` (unit, ⟂ `dir`).
@@ -206,21 +207,34 @@ impl Radiance for PolarizedRgb {
         if self.is_black() || mask == [false; 3] {
             return self;
         }
-        // `axis` is unit and ⟂ the beam (the trait's contract): it is the new frame's x.
-        let v = self.in_frame(axis);
         // The ideal polarizer along the frame's x axis (SPEC §7, corrected, φ = 0):
-        // luz-polar's `Mueller::linear_polarizer(0)` = ½[[1,1,0,0],[1,1,0,0],0,0] times t.
-        let mut s = v.s;
-        for c in 0..3 {
-            if mask[c] {
-                let i = 0.5 * t * (s[c].x + s[c].y);
-                s[c] = Vec4::new(i, i, 0.0, 0.0);
+        // luz-polar's `Mueller::linear_polarizer(0)` = ½[[1,1,0,0],[1,1,0,0],0,0] times t,
+        // so a channel leaves as ½ t (s₀ + s₁) (1, 1, 0, 0).
+        let h = 0.5 * t;
+        let pass = |v: Vec4, m: bool| {
+            if m {
+                let i = h * (v.x + v.y);
+                Vec4::new(i, i, 0.0, 0.0)
+            } else {
+                v
             }
-        }
+        };
+        // `axis` is unit and ⟂ the beam (the trait's contract): it is the new frame's x.
+        // Unpolarized light needs no rotation into it (s₁ = s₂ = s₃ = 0 in every frame).
+        let s = if self.polarized {
+            self.in_frame(axis).s
+        } else {
+            self.s
+        };
         PolarizedRgb {
-            s,
+            dir: self.dir,
+            x: axis,
+            s: [
+                pass(s[0], mask[0]),
+                pass(s[1], mask[1]),
+                pass(s[2], mask[2]),
+            ],
             polarized: true,
-            ..v
         }
     }
 

@@ -10,26 +10,19 @@ use crate::sampler::Sampler;
 use crate::scene::Scene;
 use glam::{Vec3, Vec4};
 use rayon::prelude::*;
+use std::mem::MaybeUninit;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 /// Tile edge in pixels.
 pub const TILE: u32 = 16;
 
-/// The pixels of one tile inside the image: one slice per tile row, of the radiance and
-/// (polarized renders) of the Stokes vectors.
+/// The pixels of one tile inside the image's (not yet initialized) buffers: one slice per
+/// tile row, of the radiance and (polarized renders) of the Stokes vectors.
 struct TileTarget<'a> {
     index: u32,
-    rgb: Vec<&'a mut [Vec3]>,
-    stokes: Vec<&'a mut [[Vec4; 3]]>,
-}
-
-/// A vector of `n` copies of `value`, filled in parallel (the first touch of a large
-/// image's pages then happens on every thread rather than on the caller's alone).
-fn filled<T: Copy + Send + Sync>(value: T, n: usize) -> Vec<T> {
-    let mut v = Vec::with_capacity(n);
-    v.par_extend(rayon::iter::repeat_n(value, n));
-    v
+    rgb: Vec<&'a mut [MaybeUninit<Vec3>]>,
+    stokes: Vec<&'a mut [MaybeUninit<[Vec4; 3]>]>,
 }
 
 /// Splits the row-major `pixels` (width `w`) into the tiles' row slices, appended to
@@ -97,15 +90,14 @@ pub fn render_as<R: Radiance>(
     let done = AtomicUsize::new(0);
     let spp = scene.settings.spp.max(1);
     let seed = scene.settings.seed;
-    // Tiles write straight into the image (no per-tile buffers and no serial copy
-    // afterwards: the Stokes layers are 48 bytes per pixel).
+    // Tiles write straight into the image's buffers: no per-tile buffers, no serial copy
+    // afterwards and no zero fill first (the Stokes layers are 48 bytes per pixel, 13 MB
+    // at 640×420: a fill is a pass over memory that also evicts the caches before the
+    // tiles write the same bytes again).
     let n = (w * h) as usize;
-    let mut rgb = filled(Vec3::ZERO, n);
-    let mut stokes = if R::POLARIZED {
-        filled([Vec4::ZERO; 3], n)
-    } else {
-        Vec::new()
-    };
+    let n_stokes = if R::POLARIZED { n } else { 0 };
+    let mut rgb: Vec<Vec3> = Vec::with_capacity(n);
+    let mut stokes: Vec<[Vec4; 3]> = Vec::with_capacity(n_stokes);
     let mut targets: Vec<TileTarget> = (0..total as u32)
         .map(|index| TileTarget {
             index,
@@ -113,19 +105,30 @@ pub fn render_as<R: Radiance>(
             stokes: Vec::with_capacity(if R::POLARIZED { TILE as usize } else { 0 }),
         })
         .collect();
-    split_tiles(&mut rgb, w, tiles_x, |t, s| targets[t].rgb.push(s));
-    split_tiles(&mut stokes, w, tiles_x, |t, s| targets[t].stokes.push(s));
+    split_tiles(&mut rgb.spare_capacity_mut()[..n], w, tiles_x, |t, s| {
+        targets[t].rgb.push(s)
+    });
+    split_tiles(
+        &mut stokes.spare_capacity_mut()[..n_stokes],
+        w,
+        tiles_x,
+        |t, s| targets[t].stokes.push(s),
+    );
     let rays: u64 = targets
         .into_par_iter()
-        .map(|mut target| {
-            let tile = target.index;
+        .map(|target| {
+            let TileTarget {
+                index: tile,
+                rgb: rows,
+                stokes: mut stokes_rows,
+            } = target;
             let tx = (tile % tiles_x) * TILE;
             let ty = (tile / tiles_x) * TILE;
-            let tw = TILE.min(w - tx);
-            let th = TILE.min(h - ty);
             let mut ctx = Context::default();
-            for (j, y) in (ty..ty + th).enumerate() {
-                for (i, x) in (tx..tx + tw).enumerate() {
+            for (j, row) in rows.into_iter().enumerate() {
+                let y = ty + j as u32;
+                for (i, px) in row.iter_mut().enumerate() {
+                    let x = tx + i as u32;
                     let mut sampler = Sampler::new(seed, (y * w + x) as u64);
                     let mut sum = Vec3::ZERO;
                     let mut st = [Vec4::ZERO; 3];
@@ -145,9 +148,9 @@ pub fn render_as<R: Radiance>(
                             }
                         }
                     }
-                    target.rgb[j][i] = sum / spp as f32;
+                    px.write(sum / spp as f32);
                     if R::POLARIZED {
-                        target.stokes[j][i] = st.map(|v| v / spp as f32);
+                        stokes_rows[j][i].write(st.map(|v| v / spp as f32));
                     }
                 }
             }
@@ -156,6 +159,15 @@ pub fn render_as<R: Radiance>(
             ctx.rays
         })
         .sum();
+    // SAFETY: `split_tiles` cut the first `n` spare elements of `rgb` into disjoint row
+    // slices that cover all of them, and every tile wrote every element of its slices (the
+    // loops run over the slices themselves); the Stokes buffer (`n_stokes` = `n` when
+    // polarized, else 0) was cut the same way and written at the same positions. A panic
+    // in a tile propagates out of the iterator before this point.
+    unsafe {
+        rgb.set_len(n);
+        stokes.set_len(n_stokes);
+    }
     let image = Image {
         width: w,
         height: h,
