@@ -655,15 +655,17 @@ impl Scene {
         filters: &mut Vec<FilterHit>,
     ) -> f32 {
         let t = self.prims[id].intersect(&self.quads, o, d, tmax);
+        if t == f32::INFINITY {
+            // A miss, opaque or not (most tests): no filter lookup.
+            return t;
+        }
         let f = self.prim_filter[id];
         if f != u32::MAX {
-            if t.is_finite() {
-                filters.push(FilterHit {
-                    t,
-                    prim: id as u32,
-                    filter: self.filters[f as usize],
-                });
-            }
+            filters.push(FilterHit {
+                t,
+                prim: id as u32,
+                filter: self.filters[f as usize],
+            });
             return f32::INFINITY;
         }
         t
@@ -696,10 +698,15 @@ impl Scene {
 
     /// Keeps the filter hits from `start` on that lie before `end_t`, sorted nearest
     /// first, each primitive once.
+    #[inline(always)]
     fn finish_filters(&self, filters: &mut Vec<FilterHit>, start: usize, end_t: f32) {
-        if filters.len() == start {
-            return;
+        if filters.len() != start {
+            Self::finish_filter_hits(filters, start, end_t);
         }
+    }
+
+    /// The body of [`Scene::finish_filters`] when some filter was met.
+    fn finish_filter_hits(filters: &mut Vec<FilterHit>, start: usize, end_t: f32) {
         let mut kept = start;
         for i in start..filters.len() {
             if filters[i].t < end_t {
