@@ -700,7 +700,13 @@ impl Scene {
     /// first, each primitive once.
     #[inline(always)]
     fn finish_filters(&self, filters: &mut Vec<FilterHit>, start: usize, end_t: f32) {
-        if filters.len() != start {
+        let n = filters.len() - start;
+        if n == 1 {
+            // One filter met (the usual case): keep it if it lies before `end_t`.
+            if filters[start].t >= end_t {
+                filters.truncate(start);
+            }
+        } else if n > 1 {
             Self::finish_filter_hits(filters, start, end_t);
         }
     }
