@@ -33,7 +33,7 @@ fn split_tiles<'a, T>(
     tiles_x: u32,
     mut push: impl FnMut(usize, &'a mut [T]),
 ) {
-    for (y, row) in pixels.chunks_mut(w as usize).enumerate() {
+    for (y, row) in pixels.chunks_mut(w.max(1) as usize).enumerate() {
         let base = (y as u32 / TILE * tiles_x) as usize;
         for (i, piece) in row.chunks_mut(TILE as usize).enumerate() {
             push(base + i, piece);
@@ -191,4 +191,65 @@ fn stratified(s: u32, n: u32, sampler: &mut Sampler) -> (f32, f32) {
         ((cell % k) as f32 + a) / k as f32,
         ((cell / k) as f32 + b) / k as f32,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::Camera;
+    use crate::light::PointLight;
+    use crate::material::Material;
+    use crate::scene::{SceneBuilder, Shape};
+
+    fn scene(width: u32, height: u32) -> Scene {
+        let cam =
+            Camera::look_at(Vec3::new(0.0, 0.0, 3.0), Vec3::ZERO, Vec3::Y, 50.0, 8, 8).unwrap();
+        let mut b = SceneBuilder::new(cam);
+        let m = b
+            .material(Material::Matte {
+                albedo: Vec3::splat(0.5),
+            })
+            .unwrap();
+        b.shape(
+            Shape::Sphere {
+                center: Vec3::ZERO,
+                radius: 1.0,
+            },
+            m,
+            None,
+        )
+        .unwrap();
+        b.point_light(PointLight::new(Vec3::new(1.0, 2.0, 3.0), Vec3::splat(10.0)).unwrap());
+        let mut s = b.build().unwrap();
+        s.camera.width = width;
+        s.camera.height = height;
+        s
+    }
+
+    #[test]
+    fn every_pixel_is_written_whatever_the_tile_remainder() {
+        // Sizes that are not multiples of the tile edge, and an empty image.
+        for (w, h) in [(37, 21), (16, 16), (1, 33), (0, 5)] {
+            let s = scene(w, h);
+            let (rgb, _) = render_as::<Rgb>(&s, &|_, _| {});
+            let (pol, _) = render_as::<PolarizedRgb>(&s, &|_, _| {});
+            let n = (w * h) as usize;
+            assert_eq!(rgb.rgb.len(), n);
+            assert!(rgb.stokes.is_none());
+            let st = pol.stokes.as_ref().unwrap();
+            assert_eq!((pol.rgb.len(), st.len()), (n, n));
+            for y in 0..h {
+                for x in 0..w {
+                    let (a, b) = (rgb.pixel(x, y), pol.pixel(x, y));
+                    assert!(a.is_finite() && (a - b).abs().max_element() <= 1e-6 * a.max_element());
+                    let s0 = st[(y * w + x) as usize].map(|v| v.x);
+                    assert_eq!(Vec3::from_array(s0), b);
+                }
+            }
+            // Light reaches the sphere in the middle of every non-empty image.
+            if n > 0 {
+                assert!(rgb.pixel(w / 2, h / 2).max_element() > 0.0);
+            }
+        }
+    }
 }
