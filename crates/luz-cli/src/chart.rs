@@ -245,18 +245,36 @@ fn dash_segments(x0: f64, x1: f64, n: usize) -> impl Iterator<Item = (f64, f64)>
     })
 }
 
-/// Short human form of a number for axis labels.
+/// Short human form of a number for axis labels: three significant digits, so that the
+/// ticks of a log axis (placed at fractional powers of ten, e.g. 10^-2.8 = 1.58e-3) read
+/// as their true values.
 pub fn format_number(v: f64) -> String {
     let a = v.abs();
-    if a == 0.0 {
-        "0".into()
-    } else if !(1e-3..1e5).contains(&a) {
-        format!("{v:.1e}")
-    } else if a >= 100.0 {
-        format!("{v:.0}")
-    } else if a >= 1.0 {
-        format!("{v:.2}")
-    } else {
-        format!("{v:.3}")
+    if a == 0.0 || !a.is_finite() {
+        return if a == 0.0 { "0".into() } else { v.to_string() };
+    }
+    if !(1e-3..1e5).contains(&a) {
+        return format!("{v:.2e}");
+    }
+    let digits = (2 - a.log10().floor() as i32).clamp(0, 5) as usize;
+    format!("{v:.digits$}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::format_number;
+
+    #[test]
+    fn labels_keep_three_significant_digits() {
+        assert_eq!(format_number(10f64.powf(-2.8)), "0.00158");
+        assert_eq!(format_number(10f64.powf(-2.6)), "0.00251");
+        assert_eq!(format_number(0.0159), "0.0159");
+        assert_eq!(format_number(6.31e-4), "6.31e-4");
+        assert_eq!(format_number(25.12), "25.1");
+        assert_eq!(format_number(1.5), "1.50");
+        assert_eq!(format_number(158.4), "158");
+        assert_eq!(format_number(-0.5), "-0.500");
+        assert_eq!(format_number(0.0), "0");
+        assert_eq!(format_number(2.0e6), "2.00e6");
     }
 }
