@@ -128,7 +128,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             && let Some(cached) = PartCache::load(&cache, &key, &ctx.out)
         {
             eprintln!(
-                "luz demo: {name}: inputs unchanged since the last run (same luz build, mode                  and data); reusing its {} figure(s) (made in {:.1} s; --force redoes it)",
+                "luz demo: {name}: inputs unchanged since the last run (same luz build, mode and data); reusing its {} figure(s) (made in {:.1} s; --force redoes it)",
                 cached.figures.len(),
                 cached.seconds
             );
@@ -292,10 +292,15 @@ fn index_html(
     );
     let _ = writeln!(
         h,
-        "<p>Every figure below was made by <code>luz demo{}</code> in {:.1} s; \
+        "<p>Every figure below was made by <code>luz demo{}</code> (this run: {:.1} s{}); \
          each caption gives the command that remakes it alone.</p>",
         if quick { " --quick" } else { "" },
-        seconds
+        seconds,
+        if reused.is_empty() {
+            ""
+        } else {
+            ", reusing earlier parts"
+        }
     );
     if !reused.is_empty() {
         let _ = writeln!(
