@@ -127,11 +127,7 @@ impl Coefficients {
     /// `points`: it has the same value and gradient as the whole expansion at those points
     /// (SPEC §4: only blobs within a of V contribute), with far fewer stored coefficients.
     pub fn to_expansion_near(&self, points: &[DVec3]) -> Result<BlobExpansion, ArtError> {
-        let mut keep = vec![false; self.values.len()];
-        for &p in points {
-            self.grid
-                .for_each_within(p, self.blob.a(), |i, _| keep[i] = true);
-        }
+        let keep = self.grid.within_any(points, self.blob.a());
         let items = keep
             .iter()
             .enumerate()

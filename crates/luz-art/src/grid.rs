@@ -174,6 +174,19 @@ impl BccGrid {
         (a.min(n) as usize)..(b.min(n) as usize)
     }
 
+    /// For every grid point, whether it lies within `radius` of at least one of `points`
+    /// (the blobs that can contribute at those points, SPEC §4); the points are visited
+    /// in parallel.
+    pub fn within_any(&self, points: &[DVec3], radius: f64) -> Vec<bool> {
+        use rayon::prelude::*;
+        use std::sync::atomic::{AtomicBool, Ordering};
+        let marks: Vec<AtomicBool> = (0..self.len()).map(|_| AtomicBool::new(false)).collect();
+        points.par_iter().with_min_len(256).for_each(|&p| {
+            self.for_each_within(p, radius, |i, _| marks[i].store(true, Ordering::Relaxed));
+        });
+        marks.into_iter().map(AtomicBool::into_inner).collect()
+    }
+
     /// Calls `f(i, r²)` for every grid point i within distance `radius` of `x` (r² its
     /// squared distance), layer by layer with consecutive indices inside a row.
     #[inline]

@@ -72,10 +72,7 @@ impl Smoothing {
     /// [`Self::apply`], at the cost of the blobs near the points only.
     pub fn apply_near(&self, c: &Coefficients, points: &[DVec3]) -> Coefficients {
         let grid = c.grid();
-        let mut keep = vec![false; grid.len()];
-        for &p in points {
-            grid.for_each_within(p, c.blob().a(), |i, _| keep[i] = true);
-        }
+        let keep = grid.within_any(points, c.blob().a());
         let values = keep
             .par_iter()
             .enumerate()

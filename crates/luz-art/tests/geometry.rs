@@ -209,3 +209,24 @@ fn beam_rays_project_back_to_their_pixels() {
     assert!(ParallelBeam::new(vec![DVec3::ZERO], 5, 4, 0.5, DVec3::ZERO).is_err());
     assert!(ParallelBeam::new(vec![DVec3::Z], 0, 4, 0.5, DVec3::ZERO).is_err());
 }
+
+#[test]
+fn within_any_marks_exactly_the_points_near_some_query_point() {
+    let grid = BccGrid::covering(DVec3::splat(-3.0), DVec3::splat(3.0), 0.5f64.sqrt()).unwrap();
+    let points: Vec<DVec3> = (0..300)
+        .map(|i| {
+            let t = i as f64 * 0.37;
+            DVec3::new(2.5 * t.sin(), 2.5 * (1.3 * t).cos(), 2.5 * (0.7 * t).sin())
+        })
+        .collect();
+    let radius = 1.3;
+    let marks = grid.within_any(&points, radius);
+    for (i, &m) in marks.iter().enumerate() {
+        let p = grid.point(i);
+        let near = points
+            .iter()
+            .any(|&q| (q - p).length_squared() <= radius * radius);
+        assert_eq!(m, near, "grid point {i} at {p}");
+    }
+    assert!(marks.iter().any(|&m| m) && !marks.iter().all(|&m| m));
+}
