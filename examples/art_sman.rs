@@ -80,8 +80,8 @@ fn run(
         .map(|i| mesh.vertex_voxel(i))
         .collect();
     let coefficients = Coefficients::from_values(lattice, blob, c)?;
-    let smoothed =
-        Smoothing::new(4.0, luz::normals::sman::SMAN_SPACING)?.apply_near(&coefficients, &points);
+    let smoothed = Smoothing::new(Smoothing::DEFAULT_RADIUS, luz::normals::sman::SMAN_SPACING)?
+        .apply_near(&coefficients, &points);
     let sman = Sman::new(smoothed.to_expansion_near(&points)?.with_table(4096)?)?;
     let source = Source::binary(&binary);
     let sman_normals = sman.estimate(&source, &mesh)?.normals;

@@ -30,6 +30,10 @@ pub struct Smoothing {
 }
 
 impl Smoothing {
+    /// The radius used after ART iterations (docs/art.md "Smoothing": safe for tubes down
+    /// to about 3 voxels; larger radii trade detail for smoothness).
+    pub const DEFAULT_RADIUS: f64 = 4.0;
+
     /// The kernel of radius `radius` (voxel units) for a bcc lattice of spacing `spacing`
     /// (α from SPEC eq 3.7; the radius must exceed x₁/(2π)·√2·Δβ, 1.11 for Δβ = 1/√2).
     pub fn new(radius: f64, spacing: f64) -> Result<Self, ArtError> {

@@ -112,12 +112,9 @@ pub fn default_smoothing(iterations: usize) -> f64 {
     if iterations == 0 {
         0.0
     } else {
-        DEFAULT_SMOOTHING
+        Smoothing::DEFAULT_RADIUS
     }
 }
-
-/// Smoothing radius used after ART iterations (measured in docs/art.md).
-pub const DEFAULT_SMOOTHING: f64 = 4.0;
 
 /// The smoothing of radius `radius` on the SMAN lattice, or None for radius 0.
 pub fn smoothing(radius: f64) -> anyhow::Result<Option<Smoothing>> {
@@ -347,17 +344,16 @@ pub fn reconstruct(
     })
 }
 
-/// SMAN normals of `mesh` from `coefficients` (blobs near the vertices only), smoothed
-/// first if `smooth` > 0, and their error against the problem's shape: (stats, seconds of
-/// the smoothing and normal computation).
+/// SMAN normals of `mesh` from `coefficients` (see [`sman_for`]) and their error against
+/// the problem's shape: (stats, seconds of the smoothing and normal computation).
 pub fn sman_error(
     problem: &Problem,
     mesh: &QuadMesh,
     coefficients: &Coefficients,
-    smooth: f64,
+    smoothing: Option<&Smoothing>,
 ) -> anyhow::Result<(Option<ErrorStats>, f64)> {
     let t = Instant::now();
-    let n = sman_normals(mesh, coefficients, &smoothing(smooth)?)?;
+    let n = sman_normals(mesh, coefficients, smoothing)?;
     let seconds = t.elapsed().as_secs_f64();
     let stats = match &problem.shape {
         Some(s) => Some(ErrorStats::against_shape(&n, mesh, s.as_ref())?),
@@ -366,13 +362,13 @@ pub fn sman_error(
     Ok((stats, seconds))
 }
 
-/// SMAN normals of `mesh` from `coefficients`, smoothed near the vertices first when a
-/// smoothing is given.
-pub fn sman_normals(
+/// The SMAN estimator of `mesh` from `coefficients`: smoothed near the vertices first
+/// when a smoothing is given, then restricted to the blobs within reach of the vertices.
+pub fn sman_for(
     mesh: &QuadMesh,
     coefficients: &Coefficients,
-    smoothing: &Option<Smoothing>,
-) -> anyhow::Result<Vec<DVec3>> {
+    smoothing: Option<&Smoothing>,
+) -> anyhow::Result<Sman> {
     let points: Vec<DVec3> = (0..mesh.vertices.len())
         .map(|i| mesh.vertex_voxel(i))
         .collect();
@@ -384,8 +380,16 @@ pub fn sman_normals(
         }
         None => coefficients,
     };
-    let expansion = c.to_expansion_near(&points)?.with_table(4096)?;
-    let sman = Sman::new(expansion)?;
+    Ok(Sman::new(c.to_expansion_near(&points)?.with_table(4096)?)?)
+}
+
+/// SMAN normals of `mesh` from `coefficients` (see [`sman_for`]).
+pub fn sman_normals(
+    mesh: &QuadMesh,
+    coefficients: &Coefficients,
+    smoothing: Option<&Smoothing>,
+) -> anyhow::Result<Vec<DVec3>> {
+    let sman = sman_for(mesh, coefficients, smoothing)?;
     Ok(luz_normals::expansion_normals(sman.expansion(), mesh)?.normals)
 }
 
@@ -401,7 +405,10 @@ impl NormalEstimator for SmanMethod {
     fn name(&self) -> String {
         match &self.file {
             Some(f) => format!("sman(file={})", f.display()),
-            None => format!("sman(voxels, art 25 x 0.1, smooth {DEFAULT_SMOOTHING})"),
+            None => format!(
+                "sman(voxels, art 25 x 0.1, smooth {})",
+                Smoothing::DEFAULT_RADIUS
+            ),
         }
     }
 
@@ -415,13 +422,11 @@ impl NormalEstimator for SmanMethod {
             value: format!("{e:#}"),
             rule: "the SMAN coefficients could not be made",
         };
-        let expansion = match &self.file {
+        let sman = match &self.file {
+            // A file from `luz art --out` holds the coefficients SMAN uses (smoothed there).
             Some(path) => {
                 let c = Coefficients::read(path).map_err(|e| fail(e.into()))?;
-                let points: Vec<DVec3> = (0..mesh.vertices.len())
-                    .map(|i| mesh.vertex_voxel(i))
-                    .collect();
-                c.to_expansion_near(&points).map_err(|e| fail(e.into()))?
+                sman_for(mesh, &c, None).map_err(fail)?
             }
             None => {
                 let t = Instant::now();
@@ -439,25 +444,19 @@ impl NormalEstimator for SmanMethod {
                     shape: None,
                     solid: None,
                 };
-                let out = reconstruct(&problem, &voxel_settings(6, 25), |_, _| {}).map_err(fail)?;
-                let points: Vec<DVec3> = (0..mesh.vertices.len())
-                    .map(|i| mesh.vertex_voxel(i))
-                    .collect();
-                let k = smoothing(DEFAULT_SMOOTHING).map_err(fail)?;
-                let c = match &k {
-                    Some(k) => k.apply_near(&out.coefficients, &points),
-                    None => out.coefficients,
-                };
+                let settings = voxel_settings(6, 25);
+                let out = reconstruct(&problem, &settings, |_, _| {}).map_err(fail)?;
+                let k = smoothing(settings.smooth).map_err(fail)?;
+                let sman = sman_for(mesh, &out.coefficients, k.as_ref()).map_err(fail)?;
                 eprintln!(
                     "sman: coefficients from the voxels in {:.3} s ({} ART iterations)",
                     t.elapsed().as_secs_f64(),
                     out.report.iterations
                 );
-                c.to_expansion_near(&points).map_err(|e| fail(e.into()))?
+                sman
             }
         };
         let t = Instant::now();
-        let sman = Sman::new(expansion.with_table(4096)?)?;
         let n = sman.estimate(source, mesh);
         eprintln!("sman: normals in {:.3} s", t.elapsed().as_secs_f64());
         n
@@ -495,17 +494,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .smooth
             .unwrap_or_else(|| default_smoothing(args.iterations)),
     };
-    if !(settings.smooth == 0.0 || settings.smooth.is_finite() && settings.smooth > 1.2) {
-        bail!(
-            "--smooth {} is invalid: 0 (none) or a radius > 1.2 voxels",
-            settings.smooth
-        );
-    }
+    // Built before the reconstruction so that a bad --smooth fails at once.
+    let kernel = smoothing(settings.smooth).context("--smooth")?;
     let total = Instant::now();
     let out = reconstruct(&problem, &settings, |_, _| {})?;
     let seconds = total.elapsed().as_secs_f64();
     if let Some(path) = &args.out {
-        match smoothing(settings.smooth)? {
+        match &kernel {
             Some(k) => k.apply(&out.coefficients).write(path)?,
             None => out.coefficients.write(path)?,
         }
@@ -514,7 +509,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (stats, normal_seconds) = if mesh.vertices.is_empty() {
         (None, 0.0)
     } else {
-        sman_error(&problem, &mesh, &out.coefficients, settings.smooth)?
+        sman_error(&problem, &mesh, &out.coefficients, kernel.as_ref())?
     };
     if args.json {
         let mut j = serde_json::json!({
@@ -616,7 +611,9 @@ fn baseline(
     ))
 }
 
-fn voxel_settings(band: usize, iterations: usize) -> Settings {
+/// Settings for fitting voxel values: the thesis's ART (λ = 0.1, spread order) on a band of
+/// `band` voxels around the threshold, `iterations` sweeps, the default smoothing.
+pub fn voxel_settings(band: usize, iterations: usize) -> Settings {
     Settings {
         source: DataSource::Voxels,
         projections: 0,
@@ -646,7 +643,7 @@ fn projection_settings(views: usize, iterations: usize) -> Settings {
         },
         solver: Solver::Art,
         band: 0,
-        smooth: DEFAULT_SMOOTHING,
+        smooth: Smoothing::DEFAULT_RADIUS,
     }
 }
 
@@ -683,7 +680,8 @@ fn sweep(
             for (label, problem) in [("sman-binary-voxels", &binary), ("sman-gray-voxels", &gray)] {
                 let settings = voxel_settings(6, iterations);
                 let o = reconstruct(problem, &settings, |_, _| {})?;
-                let (st, s) = sman_error(problem, &mesh, &o.coefficients, settings.smooth)?;
+                let k = smoothing(settings.smooth)?;
+                let (st, s) = sman_error(problem, &mesh, &o.coefficients, k.as_ref())?;
                 let per_it = o.report.seconds / o.report.iterations as f64;
                 let _ = writeln!(
                     log,
@@ -695,7 +693,8 @@ fn sweep(
             if projection_sizes.contains(&d) {
                 let settings = projection_settings(views, iterations);
                 let o = reconstruct(&binary, &settings, |_, _| {})?;
-                let (st, s) = sman_error(&binary, &mesh, &o.coefficients, settings.smooth)?;
+                let k = smoothing(settings.smooth)?;
+                let (st, s) = sman_error(&binary, &mesh, &o.coefficients, k.as_ref())?;
                 let per_it = o.report.seconds / o.report.iterations as f64;
                 let _ = writeln!(
                     log,
@@ -790,9 +789,10 @@ fn convergence(
         let mut curve = Vec::new();
         let grid = p.grid()?;
         let blob = Sman::thesis_blob();
+        let k = smoothing(s.smooth)?;
         let o = reconstruct(p, &s, |it, c| {
             if let Ok(coeffs) = Coefficients::from_values(grid, blob, c.to_vec()) {
-                if let Ok((Some(st), _)) = sman_error(p, &mesh, &coeffs, s.smooth) {
+                if let Ok((Some(st), _)) = sman_error(p, &mesh, &coeffs, k.as_ref()) {
                     curve.push((it as f64, st.rms));
                 }
             }

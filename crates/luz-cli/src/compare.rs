@@ -8,11 +8,10 @@
 //! computed from the gray levels. The camera distance is fitted to the mesh so that the
 //! object fills the frame.
 
-use crate::art::{DataSource, PhantomKind, Problem, Settings as ArtSettings, Solver};
+use crate::art::{PhantomKind, Problem};
 use crate::demo::{DemoContext, Figure};
 use anyhow::Context as _;
 use glam::{DVec3, Vec3};
-use luz_art::{Order, Params};
 use luz_normals::{ErrorStats, FaceAverage, Gman, NormalEstimator, Sobel, Source};
 use luz_surface::{Connectivity, QuadMesh, Shape, track};
 use luz_trace::{
@@ -122,26 +121,10 @@ fn standard_panels(source: &Source<'_>, mesh: &QuadMesh) -> anyhow::Result<Vec<P
 /// reconstruction.
 fn sman_panel(problem: &Problem, mesh: &QuadMesh, iterations: usize) -> anyhow::Result<Panel> {
     let t = Instant::now();
-    let settings = ArtSettings {
-        source: DataSource::Voxels,
-        projections: 0,
-        detector: None,
-        params: Params {
-            lambda: 0.1,
-            iterations,
-            tolerance: None,
-            order: Order::Spread,
-        },
-        solver: Solver::Art,
-        band: 6,
-        smooth: crate::art::default_smoothing(iterations),
-    };
+    let settings = crate::art::voxel_settings(6, iterations);
     let out = crate::art::reconstruct(problem, &settings, |_, _| {})?;
-    let normals = crate::art::sman_normals(
-        mesh,
-        &out.coefficients,
-        &crate::art::smoothing(settings.smooth)?,
-    )?;
+    let kernel = crate::art::smoothing(settings.smooth)?;
+    let normals = crate::art::sman_normals(mesh, &out.coefficients, kernel.as_ref())?;
     Ok(Panel {
         label: "SMAN".into(),
         stem: "sman",
