@@ -9,7 +9,7 @@
 
 use glam::Vec3;
 use luz::trace::{
-    Camera, LinearPolarization, Material, PointLight, SceneBuilder, Shape, ToneMap, render,
+    Camera, LinearPolarization, Material, PointLight, Primitive, SceneBuilder, ToneMap, render,
 };
 use std::path::Path;
 
@@ -48,7 +48,7 @@ fn run(out: &Path) -> Result<(), Box<dyn std::error::Error>> {
     })?;
 
     b.shape(
-        Shape::Sphere {
+        Primitive::Sphere {
             center: Vec3::new(0.0, 0.0, 0.0),
             radius: 1.0,
         },
@@ -56,7 +56,7 @@ fn run(out: &Path) -> Result<(), Box<dyn std::error::Error>> {
         None,
     )?;
     b.shape(
-        Shape::Quad {
+        Primitive::Quad {
             corner: Vec3::new(-4.0, -1.0, -4.0),
             u: Vec3::new(0.0, 0.0, 8.0),
             v: Vec3::new(8.0, 0.0, 0.0),
@@ -67,7 +67,7 @@ fn run(out: &Path) -> Result<(), Box<dyn std::error::Error>> {
     // Two filter plates between the sphere and the camera, facing the camera.
     for (x, m) in [(-1.1f32, all), (0.0, red)] {
         b.shape(
-            Shape::Quad {
+            Primitive::Quad {
                 corner: Vec3::new(x, -1.0, 2.0),
                 u: Vec3::new(1.1, 0.0, 0.0),
                 v: Vec3::new(0.0, 2.2, 0.0),

@@ -6,7 +6,7 @@ use glam::DVec3;
 
 /// A line `origin + t·direction`, t ∈ ℝ, with a unit direction.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Ray {
+pub struct Line {
     /// A point of the line (on the detector plane through the geometry's centre).
     pub origin: DVec3,
     /// Unit direction.
@@ -164,11 +164,11 @@ impl ParallelBeam {
     }
 
     /// The ray through pixel `(i, j)` of `view`.
-    pub fn ray(&self, view: usize, i: usize, j: usize) -> Ray {
+    pub fn ray(&self, view: usize, i: usize, j: usize) -> Line {
         let (u, v) = self.frames[view];
         let cu = (i as f64 - (self.width as f64 - 1.0) / 2.0) * self.pixel;
         let cv = (j as f64 - (self.height as f64 - 1.0) / 2.0) * self.pixel;
-        Ray {
+        Line {
             origin: self.centre + cu * u + cv * v,
             direction: self.directions[view],
         }

@@ -47,7 +47,7 @@ pub mod system;
 pub mod voxel_system;
 pub mod voxels;
 
-pub use beam::{ParallelBeam, Ray, hemisphere_directions, orthonormal_basis};
+pub use beam::{Line, ParallelBeam, hemisphere_directions, orthonormal_basis};
 pub use coefficients::Coefficients;
 pub use error::ArtError;
 pub use footprint::Footprint;

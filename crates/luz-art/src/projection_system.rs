@@ -1,7 +1,7 @@
 //! Projection data and the projection model of SPEC §5: `y_i = Σ_j p(s_ij) c_j`, with
 //! p the blob's X-ray transform and s_ij the distance from blob j's centre to ray i.
 
-use crate::beam::{ParallelBeam, Ray};
+use crate::beam::{Line, ParallelBeam};
 use crate::error::ArtError;
 use crate::footprint::Footprint;
 use crate::grid::BccGrid;
@@ -52,7 +52,7 @@ impl Projections {
         Projections { beam, values }
     }
 
-    fn per_ray(beam: &ParallelBeam, f: impl Fn(&Ray) -> f64 + Sync) -> Vec<f64> {
+    fn per_ray(beam: &ParallelBeam, f: impl Fn(&Line) -> f64 + Sync) -> Vec<f64> {
         let (w, h) = (beam.width(), beam.height());
         (0..beam.ray_count())
             .into_par_iter()
@@ -147,7 +147,7 @@ impl ProjectionSystem {
             .collect()
     }
 
-    fn ray(&self, i: usize) -> Ray {
+    fn ray(&self, i: usize) -> Line {
         let b = &self.data.beam;
         let per = b.rays_per_view();
         let p = i % per;

@@ -4,7 +4,7 @@
 //! These mirror the phantoms of the surface crate (same parameters: ball of radius ρ, torus
 //! with axis z, tube-centre radius R, tube radius r) without depending on it.
 
-use crate::beam::Ray;
+use crate::beam::Line;
 use crate::error::{ArtError, positive};
 use crate::roots::{eval, roots_in};
 use glam::DVec3;
@@ -12,7 +12,7 @@ use glam::DVec3;
 /// A solid whose indicator can be integrated exactly along a line.
 pub trait Solid: Sync {
     /// Length of the part of `ray`'s line (t ∈ ℝ) inside the solid.
-    fn chord(&self, ray: &Ray) -> f64;
+    fn chord(&self, ray: &Line) -> f64;
 
     /// Whether `p` is inside (closed solid).
     fn contains(&self, p: DVec3) -> bool;
@@ -40,7 +40,7 @@ impl Ball {
 
 impl Solid for Ball {
     /// `2√(ρ² − s²)` for a line at distance s < ρ from the centre.
-    fn chord(&self, ray: &Ray) -> f64 {
+    fn chord(&self, ray: &Line) -> f64 {
         let q = ray.origin - self.centre;
         let b = q.dot(ray.direction);
         let s2 = (q - b * ray.direction).length_squared();
@@ -92,7 +92,7 @@ impl Solid for Torus {
     /// real roots in the bounding sphere are isolated through its derivatives and refined
     /// by bisection ([`roots_in`]), which stays accurate for grazing rays and double roots.
     /// The chord is the total length of the pieces where f < 0.
-    fn chord(&self, ray: &Ray) -> f64 {
+    fn chord(&self, ray: &Line) -> f64 {
         let scale = self.major + self.minor;
         let d = ray.direction;
         let q = ray.origin - self.centre;

@@ -1,7 +1,7 @@
 //! A read-only view of a voxel volume and its exact line integrals (a voxel-traversal
 //! projector), so users can reconstruct from their own data.
 
-use crate::beam::Ray;
+use crate::beam::Line;
 use crate::error::{ArtError, positive};
 use glam::DVec3;
 
@@ -98,7 +98,7 @@ impl<'a> VoxelData<'a> {
     /// The line integral of the piecewise-constant volume along `ray`'s line: Σ value ×
     /// length of the line inside the voxel, by exact traversal of the voxels the line
     /// crosses (Amanatides & Woo 1987). Outside the volume the value is 0.
-    pub fn line_integral(&self, ray: &Ray) -> f64 {
+    pub fn line_integral(&self, ray: &Line) -> f64 {
         let (lo, hi) = self.bounds();
         let d = ray.direction;
         let o = ray.origin;

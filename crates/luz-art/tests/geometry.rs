@@ -3,10 +3,10 @@
 use glam::{DVec3, IVec3};
 use luz_art::roots::roots_in;
 use luz_art::solid::{Ball, Torus};
-use luz_art::{BccGrid, ParallelBeam, Ray, Solid, VoxelData, hemisphere_directions};
+use luz_art::{BccGrid, Line, ParallelBeam, Solid, VoxelData, hemisphere_directions};
 use proptest::prelude::*;
 
-fn march<S: Solid>(s: &S, ray: &Ray, half: f64, n: usize) -> f64 {
+fn march<S: Solid>(s: &S, ray: &Line, half: f64, n: usize) -> f64 {
     let dt = 2.0 * half / n as f64;
     (0..n)
         .filter(|&k| s.contains(ray.origin + ray.direction * (-half + (k as f64 + 0.5) * dt)))
@@ -51,7 +51,7 @@ fn directions_are_unit_and_on_the_upper_hemisphere() {
 #[test]
 fn ball_chord_is_analytic() {
     let ball = Ball::new(DVec3::new(1.0, 2.0, 3.0), 5.0).unwrap();
-    let ray = Ray {
+    let ray = Line {
         origin: DVec3::new(1.0 + 3.0, 2.0, -40.0),
         direction: DVec3::Z,
     };
@@ -62,19 +62,19 @@ fn ball_chord_is_analytic() {
 fn torus_chord_through_hole_and_across_tubes() {
     let t = Torus::new(DVec3::ZERO, 10.0, 3.0).unwrap();
     // Along the axis: nothing.
-    let axis = Ray {
+    let axis = Line {
         origin: DVec3::ZERO,
         direction: DVec3::Z,
     };
     assert_eq!(t.chord(&axis), 0.0);
     // Along x through the centre: both tubes, 4r.
-    let across = Ray {
+    let across = Line {
         origin: DVec3::new(-50.0, 0.0, 0.0),
         direction: DVec3::X,
     };
     assert!((t.chord(&across) - 12.0).abs() < 1e-9);
     // Vertical through a tube centre: 2r.
-    let down = Ray {
+    let down = Line {
         origin: DVec3::new(10.0, 0.0, 7.0),
         direction: -DVec3::Z,
     };
@@ -82,14 +82,14 @@ fn torus_chord_through_hole_and_across_tubes() {
     // Grazing the top of the tube (z = r - ε, horizontal through the ring plane's
     // tangent): the chord is 2√(2Rε)-ish per crossing and must be small and non-negative.
     let eps = 1e-6;
-    let graze = Ray {
+    let graze = Line {
         origin: DVec3::new(-50.0, 0.0, 3.0 - eps),
         direction: DVec3::X,
     };
     let c = t.chord(&graze);
     assert!((0.0..0.05).contains(&c), "grazing chord {c}");
     // Above the torus: nothing.
-    let above = Ray {
+    let above = Line {
         origin: DVec3::new(-50.0, 0.0, 3.0 + 1e-9),
         direction: DVec3::X,
     };
@@ -102,7 +102,7 @@ fn torus_chord_matches_ray_marching_on_a_grazing_family() {
     // Rays tangent to the inner equator (through the hole, touching the tube).
     for k in 0..20 {
         let y = 9.0 - 2.5 + (k as f64 - 10.0) * 1e-3;
-        let ray = Ray {
+        let ray = Line {
             origin: t.centre + DVec3::new(0.0, y, 0.0),
             direction: DVec3::X,
         };
@@ -124,7 +124,7 @@ proptest! {
     ) {
         let t = Torus::new(DVec3::ZERO, 9.0, 3.0).unwrap();
         let d = DVec3::new(th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos());
-        let ray = Ray { origin: DVec3::new(ox, oy, oz), direction: d };
+        let ray = Line { origin: DVec3::new(ox, oy, oz), direction: d };
         let exact = t.chord(&ray);
         let marched = march(&t, &ray, 40.0, 200_000);
         prop_assert!((exact - marched).abs() < 2e-3, "{} vs {}", exact, marched);
@@ -140,7 +140,7 @@ proptest! {
         let spacing = DVec3::new(1.0, 0.5, 0.75);
         let data = VoxelData::new(&values, dims, DVec3::new(0.2, 0.1, 0.0), spacing).unwrap();
         let d = DVec3::new(th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos());
-        let ray = Ray { origin: DVec3::new(ox, oy, oz), direction: d };
+        let ray = Line { origin: DVec3::new(ox, oy, oz), direction: d };
         let (lo, hi) = data.bounds();
         let mut t0 = f64::NEG_INFINITY;
         let mut t1 = f64::INFINITY;
@@ -175,7 +175,7 @@ proptest! {
 fn voxel_projector_sums_values_along_an_axis() {
     let values: Vec<f32> = (0..27).map(|v| v as f32).collect();
     let data = VoxelData::new(&values, [3, 3, 3], DVec3::ZERO, DVec3::ONE).unwrap();
-    let ray = Ray {
+    let ray = Line {
         origin: DVec3::new(1.0, 2.0, -10.0),
         direction: DVec3::Z,
     };

@@ -15,7 +15,7 @@ use luz_art::{
 };
 use luz_normals::{ErrorStats, Gman, Interpolation, NormalEstimator, Sman, Sobel, Source};
 use luz_surface::{
-    BinaryVolume, Connectivity, PhantomGrid, QuadMesh, Shape, Volume, track, voxelize,
+    AnalyticShape, BinaryVolume, Connectivity, PhantomGrid, QuadMesh, Volume, track, voxelize,
     voxelize_fraction,
 };
 use std::fmt::Write as _;
@@ -140,7 +140,7 @@ pub struct Problem {
     /// Band threshold on `values`.
     pub threshold: f64,
     /// The analytic shape (world coordinates of the surface crate).
-    pub shape: Option<Box<dyn Shape>>,
+    pub shape: Option<Box<dyn AnalyticShape>>,
     /// The same solid for exact projections, in voxel coordinates.
     pub solid: Option<Box<dyn luz_art::Solid>>,
 }
@@ -150,7 +150,7 @@ impl Problem {
     pub fn phantom(kind: PhantomKind, d: usize, gray: bool) -> anyhow::Result<Self> {
         let grid = PhantomGrid::for_size(d, PHANTOM_MARGIN)?;
         let centre = -grid.origin; // the world origin in voxel coordinates
-        let (shape, solid): (Box<dyn Shape>, Box<dyn luz_art::Solid>) = match kind {
+        let (shape, solid): (Box<dyn AnalyticShape>, Box<dyn luz_art::Solid>) = match kind {
             PhantomKind::Ball => {
                 let b = luz_surface::Ball::of_size(d)?;
                 (

@@ -13,9 +13,9 @@ use crate::demo::{DemoContext, Figure};
 use anyhow::Context as _;
 use glam::{DVec3, Vec3};
 use luz_normals::{ErrorStats, FaceAverage, Gman, NormalEstimator, Sobel, Source};
-use luz_surface::{Connectivity, QuadMesh, Shape, track};
+use luz_surface::{AnalyticShape, Connectivity, QuadMesh, track};
 use luz_trace::{
-    Camera, IntegratorKind, Material, Mesh, PointLight, SceneBuilder, Settings, Shape as Object,
+    Camera, IntegratorKind, Material, Mesh, PointLight, Primitive, RenderSettings, SceneBuilder,
     ToneMap,
 };
 use plotters::prelude::*;
@@ -180,7 +180,7 @@ fn torus(ctx: &DemoContext, d: usize) -> anyhow::Result<Figure> {
         COMMAND,
     );
     for p in &panels {
-        let e = ErrorStats::against_shape(&p.normals, &mesh, &shape as &dyn Shape)?;
+        let e = ErrorStats::against_shape(&p.normals, &mesh, &shape as &dyn AnalyticShape)?;
         fig = fig
             .number(&format!("rms {}", p.label), format!("{:.4}", e.rms))
             .number(
@@ -305,14 +305,14 @@ fn render_row(
             Vec::new(),
             mesh.quads.clone(),
         )?;
-        let mut b = SceneBuilder::new(camera).settings(Settings {
+        let mut b = SceneBuilder::new(camera).settings(RenderSettings {
             integrator: IntegratorKind::Local,
             shadows: false,
             background: Vec3::splat(0.02),
-            ..Settings::default()
+            ..RenderSettings::default()
         });
         let mat = b.material(Material::thesis_phong())?;
-        b.shape(Object::Mesh(m), mat, None)?;
+        b.shape(Primitive::Mesh(m), mat, None)?;
         b.point_light(PointLight::new(light, Vec3::ONE)?);
         let scene = b.build()?;
         let (image, stats) = luz_trace::render(&scene);

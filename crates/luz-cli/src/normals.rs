@@ -9,8 +9,8 @@ use luz_normals::{
     ErrorStats, FaceAverage, Gman, Interpolation, NormalEstimator, Sobel, Source, THESIS_ALPHA,
 };
 use luz_surface::{
-    Ball, BinaryVolume, Connectivity, PhantomGrid, QuadMesh, Shape, Torus, Volume, io, track,
-    voxelize, voxelize_fraction,
+    AnalyticShape, Ball, BinaryVolume, Connectivity, PhantomGrid, QuadMesh, Torus, Volume, io,
+    track, voxelize, voxelize_fraction,
 };
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -144,7 +144,7 @@ pub struct Case {
     /// The tracked surface.
     pub mesh: QuadMesh,
     /// The analytic solid of a phantom.
-    pub shape: Option<Box<dyn Shape>>,
+    pub shape: Option<Box<dyn AnalyticShape>>,
     /// Seconds spent tracking.
     pub track_seconds: f64,
 }
@@ -157,7 +157,7 @@ impl Case {
         tube: Option<f64>,
         gray: bool,
     ) -> anyhow::Result<Self> {
-        let shape: Box<dyn Shape> = match (kind, tube) {
+        let shape: Box<dyn AnalyticShape> = match (kind, tube) {
             (PhantomKind::Ball, None) => Box::new(Ball::of_size(size)?),
             (PhantomKind::Ball, Some(_)) => bail!("--tube applies to the torus only"),
             (PhantomKind::Torus, None) => Box::new(Torus::of_size(size)?),
@@ -178,7 +178,7 @@ impl Case {
     fn from_volumes(
         binary: BinaryVolume,
         gray: Option<Volume<f32>>,
-        shape: Option<Box<dyn Shape>>,
+        shape: Option<Box<dyn AnalyticShape>>,
     ) -> anyhow::Result<Self> {
         let t = Instant::now();
         let mesh = track(&binary, Connectivity::Six)?;

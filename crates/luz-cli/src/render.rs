@@ -11,7 +11,8 @@ use luz_polar::Stokes;
 use luz_polar::visualize::{DopRamp, aolp_rgb, dop_rgb, to_rgb8};
 use luz_trace::{
     Camera, Diffraction, Image, IntegratorKind, LinearPolarization, Material, Mesh, PatternTexture,
-    PointLight, PolarizationMode, RenderStats, Scene, SceneBuilder, Settings, Shape, ToneMap,
+    PointLight, PolarizationMode, Primitive, RenderSettings, RenderStats, Scene, SceneBuilder,
+    ToneMap,
 };
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -266,7 +267,7 @@ fn bunny_mesh(data: &Path) -> anyhow::Result<Mesh> {
 fn floor(b: &mut SceneBuilder, material: Material, size: f32) -> anyhow::Result<()> {
     let m = b.material(material)?;
     b.shape(
-        Shape::Quad {
+        Primitive::Quad {
             corner: Vec3::new(-size, 0.0, size),
             u: Vec3::new(2.0 * size, 0.0, 0.0),
             v: Vec3::new(0.0, 0.0, -2.0 * size),
@@ -317,7 +318,7 @@ fn plate(b: &mut SceneBuilder, angle_deg: f32, mask: [bool; 3]) -> anyhow::Resul
         transmittance: 1.0,
     })?;
     b.shape(
-        Shape::Quad {
+        Primitive::Quad {
             corner: Vec3::new(-2.5, -0.5, 2.2),
             u: Vec3::new(2.5, 0.0, 0.0),
             v: Vec3::new(0.0, 3.5, 0.0),
@@ -334,7 +335,7 @@ pub fn example(name: &str, data: &Path) -> anyhow::Result<Scene> {
         Camera::look_at(position, Vec3::new(0.0, 0.8, 0.0), Vec3::Y, 35.0, 640, 420)
     };
     let bunny_eye = Vec3::new(0.0, 1.6, 5.0);
-    let mut settings = Settings::default();
+    let mut settings = RenderSettings::default();
     let b = match name {
         "bunny"
         | "bunny-local"
@@ -378,13 +379,13 @@ pub fn example(name: &str, data: &Path) -> anyhow::Result<Scene> {
                 plastic(Vec3::new(0.75, 0.7, 0.6))
             };
             let m = b.material(mat)?;
-            b.shape(Shape::Mesh(bunny_mesh(data)?), m, None)?;
+            b.shape(Primitive::Mesh(bunny_mesh(data)?), m, None)?;
             if name == "bunny-area" {
                 let lamp = b.material(Material::Emissive {
                     radiance: Vec3::splat(12.0),
                 })?;
                 b.shape(
-                    Shape::Quad {
+                    Primitive::Quad {
                         corner: Vec3::new(1.5, 4.0, 2.5),
                         u: Vec3::new(1.0, 0.0, 0.0),
                         v: Vec3::new(0.0, 0.0, 1.0),
@@ -418,10 +419,10 @@ pub fn example(name: &str, data: &Path) -> anyhow::Result<Scene> {
                 mask: [true; 3],
                 transmittance: 1.0,
             })?;
-            b.shape(Shape::Mesh(bunny_mesh(data)?), m, None)?;
+            b.shape(Primitive::Mesh(bunny_mesh(data)?), m, None)?;
             let ball = b.material(plastic(Vec3::new(0.2, 0.4, 0.8)))?;
             b.shape(
-                Shape::Sphere {
+                Primitive::Sphere {
                     center: Vec3::new(-1.6, 0.5, -1.0),
                     radius: 0.5,
                 },
@@ -463,7 +464,7 @@ pub fn example(name: &str, data: &Path) -> anyhow::Result<Scene> {
                 floor(&mut b, diffraction(pattern, 0.5, grey())?, 6.0)?;
                 let ball = b.material(plastic(Vec3::new(0.7, 0.2, 0.2)))?;
                 b.shape(
-                    Shape::Sphere {
+                    Primitive::Sphere {
                         center: Vec3::new(-1.2, 0.5, -0.5),
                         radius: 0.5,
                     },
@@ -474,7 +475,7 @@ pub fn example(name: &str, data: &Path) -> anyhow::Result<Scene> {
                 floor(&mut b, grey(), 6.0)?;
                 let m = b.material(diffraction(pattern, 0.6, plastic(Vec3::splat(0.3)))?)?;
                 b.shape(
-                    Shape::Sphere {
+                    Primitive::Sphere {
                         center: Vec3::new(0.0, 0.9, 0.0),
                         radius: 0.9,
                     },
@@ -517,7 +518,7 @@ pub fn example(name: &str, data: &Path) -> anyhow::Result<Scene> {
                     plastic(Vec3::splat(0.3)),
                 )?)?;
                 b.shape(
-                    Shape::Sphere {
+                    Primitive::Sphere {
                         center: Vec3::new(x, 0.6, 0.0),
                         radius: 0.6,
                     },
@@ -549,7 +550,7 @@ pub fn example(name: &str, data: &Path) -> anyhow::Result<Scene> {
             floor(&mut b, Material::Diffraction(d), 6.0)?;
             let ball = b.material(plastic(Vec3::new(0.2, 0.4, 0.8)))?;
             b.shape(
-                Shape::Sphere {
+                Primitive::Sphere {
                     center: Vec3::new(0.0, 0.4, 0.0),
                     radius: 0.4,
                 },
@@ -572,7 +573,7 @@ pub fn example(name: &str, data: &Path) -> anyhow::Result<Scene> {
                     radiance: Vec3::splat(intensity / (side * side)),
                 })?;
                 b.shape(
-                    Shape::Quad {
+                    Primitive::Quad {
                         corner: Vec3::new(4.0 - side / 2.0, 3.0, -2.0 - side / 2.0),
                         u: Vec3::new(side, 0.0, 0.0),
                         v: Vec3::new(0.0, 0.0, side),
@@ -596,7 +597,7 @@ pub fn example(name: &str, data: &Path) -> anyhow::Result<Scene> {
             floor(&mut b, diffraction("circle", 0.5, grey())?, 6.0)?;
             let ball = b.material(plastic(Vec3::new(0.8, 0.8, 0.8)))?;
             b.shape(
-                Shape::Sphere {
+                Primitive::Sphere {
                     center: Vec3::new(1.2, 0.5, 0.5),
                     radius: 0.5,
                 },
@@ -617,7 +618,7 @@ pub fn example(name: &str, data: &Path) -> anyhow::Result<Scene> {
             })?;
             let lp = Vec3::new(0.0, 3.0, -3.0);
             b.shape(
-                Shape::Quad {
+                Primitive::Quad {
                     corner: lp + Vec3::new(1.5, -0.3, -1.5),
                     u: Vec3::new(-3.0, 0.0, 0.0),
                     v: Vec3::new(0.0, 0.0, 3.0),

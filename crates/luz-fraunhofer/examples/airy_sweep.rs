@@ -6,7 +6,7 @@
 use luz_fraunhofer::validation::{AIRY_SECONDARY_MAXIMA, AIRY_ZEROS, airy_bins};
 use luz_fraunhofer::{Aperture, FarField};
 
-fn main() -> Result<(), luz_fraunhofer::Error> {
+fn main() -> Result<(), luz_fraunhofer::FraunhoferError> {
     println!(
         "| R (px) | supersampling | FFT size | ring 1 err % | ring 2 err % | ring 3 err % | max 1 height err % |"
     );

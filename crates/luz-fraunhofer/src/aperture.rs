@@ -5,7 +5,7 @@
 //! shape, estimated with s × s sub-samples. A signed distance bound decides which pixels
 //! are wholly inside or outside, so only pixels on the edge are sub-sampled.
 
-use crate::error::{Error, Result, invalid};
+use crate::error::{FraunhoferError, Result, invalid};
 use rayon::prelude::*;
 use std::path::Path;
 
@@ -24,7 +24,7 @@ pub mod cd {
 
 /// A shape in pixel coordinates that can be painted into an [`Aperture`].
 #[derive(Debug, Clone, PartialEq)]
-pub enum Shape {
+pub enum ApertureShape {
     /// Disc of centre (cx, cy) and radius r.
     Circle {
         /// Centre x.
@@ -73,14 +73,14 @@ pub enum Shape {
     },
 }
 
-impl Shape {
+impl ApertureShape {
     /// A lower bound of the signed distance to the boundary, positive inside: exact for
     /// circles and stadiums, a half-plane bound for polygons and rectangles (enough to
     /// classify a pixel as wholly inside or outside).
     pub fn signed_distance(&self, x: f64, y: f64) -> f64 {
         match *self {
-            Shape::Circle { cx, cy, r } => r - (x - cx).hypot(y - cy),
-            Shape::Polygon {
+            ApertureShape::Circle { cx, cy, r } => r - (x - cx).hypot(y - cy),
+            ApertureShape::Polygon {
                 cx,
                 cy,
                 r,
@@ -98,8 +98,10 @@ impl Shape {
                     })
                     .fold(f64::INFINITY, f64::min)
             }
-            Shape::Rect { cx, cy, hw, hh } => (hw - (x - cx).abs()).min(hh - (y - cy).abs()),
-            Shape::Stadium {
+            ApertureShape::Rect { cx, cy, hw, hh } => {
+                (hw - (x - cx).abs()).min(hh - (y - cy).abs())
+            }
+            ApertureShape::Stadium {
                 x0,
                 x1,
                 y: sy,
@@ -114,11 +116,11 @@ impl Shape {
     /// Bounding box (x_min, y_min, x_max, y_max) in pixel units.
     pub fn bounds(&self) -> (f64, f64, f64, f64) {
         match *self {
-            Shape::Circle { cx, cy, r } | Shape::Polygon { cx, cy, r, .. } => {
+            ApertureShape::Circle { cx, cy, r } | ApertureShape::Polygon { cx, cy, r, .. } => {
                 (cx - r, cy - r, cx + r, cy + r)
             }
-            Shape::Rect { cx, cy, hw, hh } => (cx - hw, cy - hh, cx + hw, cy + hh),
-            Shape::Stadium { x0, x1, y, radius } => (
+            ApertureShape::Rect { cx, cy, hw, hh } => (cx - hw, cy - hh, cx + hw, cy + hh),
+            ApertureShape::Stadium { x0, x1, y, radius } => (
                 x0.min(x1) - radius,
                 y - radius,
                 x0.max(x1) + radius,
@@ -143,12 +145,12 @@ impl Shape {
             }
         };
         match *self {
-            Shape::Circle { cx, cy, r } => {
+            ApertureShape::Circle { cx, cy, r } => {
                 finite("cx", cx)?;
                 finite("cy", cy)?;
                 positive("radius", r)
             }
-            Shape::Polygon {
+            ApertureShape::Polygon {
                 cx,
                 cy,
                 r,
@@ -167,13 +169,13 @@ impl Shape {
                 }
                 positive("radius", r)
             }
-            Shape::Rect { cx, cy, hw, hh } => {
+            ApertureShape::Rect { cx, cy, hw, hh } => {
                 finite("cx", cx)?;
                 finite("cy", cy)?;
                 positive("half width", hw)?;
                 positive("half height", hh)
             }
-            Shape::Stadium { x0, x1, y, radius } => {
+            ApertureShape::Stadium { x0, x1, y, radius } => {
                 finite("x0", x0)?;
                 finite("x1", x1)?;
                 finite("y", y)?;
@@ -249,7 +251,7 @@ impl Aperture {
         check_size(width, height)?;
         check_pitch(pitch)?;
         if data.len() != width * height {
-            return Err(Error::SizeMismatch {
+            return Err(FraunhoferError::SizeMismatch {
                 what: "aperture data",
                 got: data.len(),
                 width,
@@ -278,7 +280,7 @@ impl Aperture {
 
     /// Reads a grayscale (or colour, converted to luma) PNG or TGA file; white = 1.
     pub fn from_image_file(path: &Path, pitch: f64) -> Result<Self> {
-        let img = image::open(path).map_err(|source| Error::Image {
+        let img = image::open(path).map_err(|source| FraunhoferError::Image {
             path: path.display().to_string(),
             source,
         })?;
@@ -324,7 +326,7 @@ impl Aperture {
 
     /// Paints `shape` with anti-aliased coverage (s × s sub-samples per edge pixel),
     /// combining with what is there by the maximum (a union of shapes).
-    pub fn paint(&mut self, shape: &Shape, supersample: usize) -> Result<()> {
+    pub fn paint(&mut self, shape: &ApertureShape, supersample: usize) -> Result<()> {
         shape.validate()?;
         check_supersample(supersample)?;
         let (x0, y0, x1, y1) = shape.bounds();
@@ -375,7 +377,7 @@ impl Aperture {
         let mut a = Aperture::opaque(size, size, pitch)?;
         let c = size as f64 / 2.0;
         a.paint(
-            &Shape::Circle {
+            &ApertureShape::Circle {
                 cx: c,
                 cy: c,
                 r: radius,
@@ -395,7 +397,7 @@ impl Aperture {
     ) -> Result<Self> {
         let mut a = Aperture::opaque(size, size, pitch)?;
         let c = size as f64 / 2.0;
-        let shape = Shape::Polygon {
+        let shape = ApertureShape::Polygon {
             cx: c,
             cy: c,
             r: radius,
@@ -440,7 +442,7 @@ impl Aperture {
         let c = size as f64 / 2.0;
         let first = c - spacing * (n as f64 - 1.0) / 2.0;
         for k in 0..n {
-            let shape = Shape::Rect {
+            let shape = ApertureShape::Rect {
                 cx: first + spacing * k as f64,
                 cy: c,
                 hw: width / 2.0,
@@ -482,7 +484,7 @@ impl Aperture {
         let fy = c - spacing * (ny as f64 - 1.0) / 2.0;
         for j in 0..ny {
             for i in 0..nx {
-                let shape = Shape::Rect {
+                let shape = ApertureShape::Rect {
                     cx: fx + spacing * i as f64,
                     cy: fy + spacing * j as f64,
                     hw: hole / 2.0,
@@ -503,7 +505,7 @@ impl Aperture {
         let radius = cd::PIT_WIDTH / 2.0 / pitch;
         let half_seg = (cd::SHORTEST_PIT - cd::PIT_WIDTH).max(0.0) / 2.0 / pitch;
         a.paint(
-            &Shape::Stadium {
+            &ApertureShape::Stadium {
                 x0: c - half_seg,
                 x1: c + half_seg,
                 y: c,
@@ -532,7 +534,7 @@ impl Aperture {
             while x < extent {
                 let len = (3 + rng.below(9)) as f64 * t;
                 if pit {
-                    let shape = Shape::Stadium {
+                    let shape = ApertureShape::Stadium {
                         x0: x + radius,
                         x1: (x + len - radius).max(x + radius),
                         y,

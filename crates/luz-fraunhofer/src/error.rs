@@ -2,7 +2,7 @@
 
 /// Errors of aperture builders, transforms, colour composition and file output.
 #[derive(Debug, thiserror::Error)]
-pub enum Error {
+pub enum FraunhoferError {
     /// A parameter is outside its valid range.
     #[error("{name} = {value} is invalid: {rule}")]
     InvalidParameter {
@@ -62,16 +62,16 @@ pub enum Error {
     UnsupportedExtension(String),
 }
 
-/// Result with this crate's [`Error`].
-pub type Result<T> = std::result::Result<T, Error>;
+/// Result with this crate's [`FraunhoferError`].
+pub type Result<T> = std::result::Result<T, FraunhoferError>;
 
-/// Builds an [`Error::InvalidParameter`].
+/// Builds an [`FraunhoferError::InvalidParameter`].
 pub(crate) fn invalid(
     name: &'static str,
     value: impl std::fmt::Display,
     rule: &'static str,
-) -> Error {
-    Error::InvalidParameter {
+) -> FraunhoferError {
+    FraunhoferError::InvalidParameter {
         name,
         value: value.to_string(),
         rule,

@@ -12,7 +12,7 @@
 //! (Parseval) and the energy ratio is 1 up to rounding.
 
 use crate::aperture::Aperture;
-use crate::error::{Error, Result, invalid};
+use crate::error::{FraunhoferError, Result, invalid};
 use crate::pattern::{Layout, Pattern};
 use num_complex::Complex32;
 use rayon::prelude::*;
@@ -171,7 +171,7 @@ impl FarField {
     /// row-major `width × height`, corner-centred, normalised so Σ I = Σ |field|².
     pub fn intensity_of_field(&self, field: &[Complex32]) -> Result<Pattern> {
         if field.len() != self.width * self.height {
-            return Err(Error::SizeMismatch {
+            return Err(FraunhoferError::SizeMismatch {
                 what: "complex field",
                 got: field.len(),
                 width: self.width,
@@ -195,7 +195,7 @@ impl FarField {
 
     fn check(&self, w: usize, h: usize) -> Result<()> {
         if (w, h) != (self.width, self.height) {
-            return Err(Error::PlanMismatch {
+            return Err(FraunhoferError::PlanMismatch {
                 got_w: w,
                 got_h: h,
                 want_w: self.width,

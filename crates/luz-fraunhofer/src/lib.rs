@@ -17,7 +17,7 @@
 //! // Airy: the first zero of J₁ is at 3.8317, i.e. 3.8317 · 256 / (2π · 8) bins.
 //! assert!((ring - 3.8317 * 256.0 / (2.0 * std::f64::consts::PI * 8.0)).abs() < 0.25);
 //! assert!((pattern.total() / aperture.energy() - 1.0).abs() < 1e-4); // Parseval
-//! # Ok::<(), luz_fraunhofer::Error>(())
+//! # Ok::<(), luz_fraunhofer::FraunhoferError>(())
 //! ```
 
 pub mod aperture;
@@ -32,12 +32,12 @@ pub mod rng;
 pub mod speckle;
 pub mod validation;
 
-pub use aperture::{Aperture, Shape};
+pub use aperture::{Aperture, ApertureShape};
 pub use axes::{PhysicalAxes, fraunhofer_distance, fresnel_number, is_far_field};
 pub use colour::{
     Light, ScaledSampler, SpectralComposite, THESIS_WAVELENGTHS_NM, thesis_composite,
 };
-pub use error::{Error, Result};
+pub use error::FraunhoferError;
 pub use farfield::{FarField, intensity};
 pub use pattern::{Extrema, Extremum, Form, Layout, Normalisation, Pattern, RadialBin};
 pub use rgb::{RgbImage, write_pattern};

@@ -7,7 +7,7 @@
 //! frequency k at index k + ⌊n/2⌋ (numpy's `fftshift`). The conversion is an exact cyclic
 //! shift for even and odd sizes.
 
-use crate::error::{Error, Result, invalid};
+use crate::error::{FraunhoferError, Result, invalid};
 use rayon::prelude::*;
 
 /// Where zero frequency sits in a pattern image.
@@ -244,7 +244,7 @@ impl Pattern {
         data: Vec<f32>,
     ) -> Result<Self> {
         if width == 0 || height == 0 || data.len() != width * height {
-            return Err(Error::SizeMismatch {
+            return Err(FraunhoferError::SizeMismatch {
                 what: "pattern data",
                 got: data.len(),
                 width,

@@ -7,7 +7,7 @@
 //! (u, v) ∈ [0, 1)², wrapped, addresses frequency (u·width, v·height): the pattern centre
 //! sits at (0, 0) and its negative frequencies at u, v near 1.
 
-use crate::error::{Error, Result};
+use crate::error::{FraunhoferError, Result};
 use crate::pattern::{Form, Layout, Normalisation, Pattern, apply_display, convert_layout};
 use rayon::prelude::*;
 use std::path::Path;
@@ -83,7 +83,9 @@ fn kind_of(path: &Path) -> Result<Kind> {
         Some("png") => Ok(Kind::Png),
         Some("tga") => Ok(Kind::Tga),
         Some("exr") => Ok(Kind::Exr),
-        _ => Err(Error::UnsupportedExtension(path.display().to_string())),
+        _ => Err(FraunhoferError::UnsupportedExtension(
+            path.display().to_string(),
+        )),
     }
 }
 
@@ -95,7 +97,7 @@ fn save_8bit(path: &Path, bytes: &[u8], w: usize, h: usize, rgb: bool, kind: &Ki
     } else {
         image::ExtendedColorType::L8
     };
-    let image_err = |source| Error::Image {
+    let image_err = |source| FraunhoferError::Image {
         path: path.display().to_string(),
         source,
     };
@@ -132,7 +134,7 @@ fn save_exr(
         let p = px(x, y);
         (p[0], p[1], p[2])
     })
-    .map_err(|source| Error::Exr {
+    .map_err(|source| FraunhoferError::Exr {
         path: path.display().to_string(),
         source,
     })
@@ -147,7 +149,7 @@ impl RgbImage {
         data: Vec<[f32; 3]>,
     ) -> Result<Self> {
         if width == 0 || height == 0 || data.len() != width * height {
-            return Err(Error::SizeMismatch {
+            return Err(FraunhoferError::SizeMismatch {
                 what: "RGB image",
                 got: data.len(),
                 width,

@@ -8,12 +8,12 @@ use glam::DVec3;
 use luz_normals::covariance::{CovarianceBlob, IntegralInvariant, RowRuns, Sym3, VERTEX_PHASE};
 use luz_normals::{NormalEstimator, Source};
 use luz_surface::{
-    Ball, BinaryVolume, Connectivity, PhantomGrid, QuadMesh, Shape, Torus, track, voxelize,
+    AnalyticShape, Ball, BinaryVolume, Connectivity, PhantomGrid, QuadMesh, Torus, track, voxelize,
 };
 use std::hint::black_box;
 use std::time::Duration;
 
-fn phantom(shape: &dyn Shape, d: usize) -> (BinaryVolume, QuadMesh) {
+fn phantom(shape: &dyn AnalyticShape, d: usize) -> (BinaryVolume, QuadMesh) {
     let volume = voxelize(shape, &PhantomGrid::for_size(d, 2).expect("grid")).expect("phantom");
     let mesh = track(&volume, Connectivity::Six).expect("tracked surface");
     (volume, mesh)
@@ -22,7 +22,7 @@ fn phantom(shape: &dyn Shape, d: usize) -> (BinaryVolume, QuadMesh) {
 fn estimators(c: &mut Criterion) {
     let quick = std::env::var_os("LUZ_BENCH_QUICK").is_some();
     let (db, dt) = if quick { (101, 101) } else { (421, 401) };
-    let cases: Vec<(String, Box<dyn Shape>, usize)> = vec![
+    let cases: Vec<(String, Box<dyn AnalyticShape>, usize)> = vec![
         (
             format!("ball{db}"),
             Box::new(Ball::of_size(db).expect("ball")),

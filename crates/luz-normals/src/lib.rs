@@ -16,7 +16,7 @@
 //! * Gradient methods end in one shared step, [`normals_from_gradients`]; fixed linear
 //!   gradient estimates at voxel corners are a [`VertexKernel`].
 //! * [`ErrorStats`] — ms and rms of SPEC eq 3.5 and angle statistics against a
-//!   [`Shape`](luz_surface::Shape)'s analytic normals.
+//!   [`AnalyticShape`](luz_surface::AnalyticShape)'s analytic normals.
 //!
 //! ```
 //! use luz_normals::{ErrorStats, FaceAverage, NormalEstimator, Sobel, Source};

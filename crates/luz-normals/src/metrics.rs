@@ -2,7 +2,7 @@
 
 use crate::error::NormalsError;
 use glam::DVec3;
-use luz_surface::{QuadMesh, Shape};
+use luz_surface::{AnalyticShape, QuadMesh};
 use rayon::prelude::*;
 
 /// Error statistics of a set of unit normals against reference unit normals.
@@ -78,7 +78,7 @@ impl ErrorStats {
 
     /// The statistics of per-vertex `normals` of `mesh` against `shape`'s analytic normals
     /// at the vertex positions (world coordinates).
-    pub fn against_shape<S: Shape + ?Sized>(
+    pub fn against_shape<S: AnalyticShape + ?Sized>(
         normals: &[DVec3],
         mesh: &QuadMesh,
         shape: &S,
@@ -95,6 +95,6 @@ impl ErrorStats {
 
 /// The analytic outward unit normal of `shape` at every vertex of `mesh` (SPEC §4: ball
 /// `c/|c|`, torus `(c − R(c_x, c_y, 0)/|(c_x, c_y)|)` normalised, c relative to the centre).
-pub fn analytic_normals<S: Shape + ?Sized>(mesh: &QuadMesh, shape: &S) -> Vec<DVec3> {
+pub fn analytic_normals<S: AnalyticShape + ?Sized>(mesh: &QuadMesh, shape: &S) -> Vec<DVec3> {
     mesh.vertices.par_iter().map(|&p| shape.normal(p)).collect()
 }

@@ -8,7 +8,8 @@ use luz_normals::covariance::{
 };
 use luz_normals::{ErrorStats, FaceAverage, NormalEstimator, Source};
 use luz_surface::{
-    Ball, BinaryVolume, Connectivity, PhantomGrid, QuadMesh, Shape, Torus, Volume, track, voxelize,
+    AnalyticShape, Ball, BinaryVolume, Connectivity, PhantomGrid, QuadMesh, Torus, Volume, track,
+    voxelize,
 };
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use ndarray::Array3;
@@ -44,7 +45,7 @@ fn col(r: &Matrix3<f64>, i: usize) -> DVec3 {
     DVec3::new(r[(0, i)], r[(1, i)], r[(2, i)])
 }
 
-fn phantom<S: Shape>(shape: &S, d: usize) -> (BinaryVolume, QuadMesh) {
+fn phantom<S: AnalyticShape>(shape: &S, d: usize) -> (BinaryVolume, QuadMesh) {
     let volume = voxelize(shape, &PhantomGrid::for_size(d, 2).unwrap()).unwrap();
     let mesh = track(&volume, Connectivity::Six).unwrap();
     (volume, mesh)

@@ -13,7 +13,7 @@ use luz_normals::{ErrorStats, FaceAverage, Gman, NormalEstimator, Source};
 use luz_surface::{Ball, Torus};
 use proptest::prelude::*;
 
-fn check<S: luz_surface::Shape>(shape: &S, d: usize) -> Result<(), TestCaseError> {
+fn check<S: luz_surface::AnalyticShape>(shape: &S, d: usize) -> Result<(), TestCaseError> {
     let (vol, mesh) = common::phantom(shape, d, 2);
     let source = Source::binary(&vol);
     let g = Gman::thesis().unwrap().estimate(&source, &mesh).unwrap();

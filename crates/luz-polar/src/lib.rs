@@ -43,7 +43,7 @@ pub mod stokes;
 pub mod surface;
 pub mod visualize;
 
-pub use error::{PolarError, Result};
+pub use error::PolarError;
 pub use frame::{FRAME_TOLERANCE, Frame};
 pub use fresnel::{Fresnel, fresnel};
 pub use jones::{JonesMatrix, JonesVector};

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 /// Everything that can go wrong in luz-surface.
 #[derive(Debug, thiserror::Error)]
-pub enum Error {
+pub enum SurfaceError {
     /// A file could not be opened, read or written.
     #[error("{path}: {error}")]
     Io {
@@ -106,11 +106,11 @@ pub enum Error {
 }
 
 /// Result alias of this crate.
-pub type Result<T> = std::result::Result<T, Error>;
+pub type Result<T> = std::result::Result<T, SurfaceError>;
 
-impl Error {
+impl SurfaceError {
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Error::Io {
+        SurfaceError::Io {
             path: path.into(),
             error: source,
         }

@@ -5,7 +5,7 @@
 //!
 //! * [`Volume<T>`] holds values indexed `data[[z, y, x]]` (x fastest in memory) with spacing
 //!   and origin; [`BinaryVolume`] = `Volume<bool>` is a segmented object.
-//! * [`Shape`] with [`Ball`] and [`Torus`]; [`voxelize`] (voxel-centre rule) and
+//! * [`AnalyticShape`] with [`Ball`] and [`Torus`]; [`voxelize`] (voxel-centre rule) and
 //!   [`voxelize_fraction`] (partial-volume gray levels) on a [`PhantomGrid`].
 //! * [`track`] returns a [`QuadMesh`]: shared vertices at voxel corners, quads
 //!   counter-clockwise seen from outside, the (inside voxel, outward direction) surfel of
@@ -20,7 +20,7 @@
 //! assert_eq!(mesh.euler(), 2);
 //! let normals = mesh.face_average_normals();
 //! assert_eq!(normals.len(), mesh.vertices.len());
-//! # Ok::<(), luz_surface::Error>(())
+//! # Ok::<(), luz_surface::SurfaceError>(())
 //! ```
 
 mod error;
@@ -31,7 +31,7 @@ mod shape;
 mod track;
 mod volume;
 
-pub use error::{Error, Result};
+pub use error::SurfaceError;
 pub use io::{
     AnyVolume, ByteOrder, NrrdEncoding, PlyFormat, Voxel, VoxelType, read_nrrd, read_raw,
     read_raw_with_sidecar, read_volume, write_mesh, write_nrrd, write_obj, write_ply, write_raw,
@@ -39,6 +39,6 @@ pub use io::{
 };
 pub use mesh::{Component, Direction, QuadMesh, Surfel};
 pub use phantom::{PhantomGrid, voxelize, voxelize_fraction};
-pub use shape::{Ball, Shape, Torus};
+pub use shape::{AnalyticShape, Ball, Torus};
 pub use track::{Connectivity, track};
 pub use volume::{BinaryVolume, Volume};

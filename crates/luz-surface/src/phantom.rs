@@ -1,8 +1,8 @@
 //! Voxelisation of analytic shapes: binary phantoms by the voxel-centre rule and gray-level
 //! (partial-volume) phantoms by supersampling (SPEC §1).
 
-use crate::error::{Error, Result};
-use crate::shape::Shape;
+use crate::error::{Result, SurfaceError};
+use crate::shape::AnalyticShape;
 use crate::volume::{BinaryVolume, Volume};
 use glam::DVec3;
 use ndarray::{Array3, Axis};
@@ -30,7 +30,7 @@ impl PhantomGrid {
         let n = d
             .checked_add(margin.saturating_mul(2))
             .filter(|&n| n > 0)
-            .ok_or(Error::BadParameter {
+            .ok_or(SurfaceError::BadParameter {
                 name: "size",
                 value: d.to_string(),
                 rule: "size + 2*margin must be between 1 and usize::MAX",
@@ -53,7 +53,7 @@ impl PhantomGrid {
         crate::volume::check_spacing(self.spacing)?;
         crate::volume::check_origin(self.origin)?;
         if self.dims.contains(&0) {
-            return Err(Error::BadDims {
+            return Err(SurfaceError::BadDims {
                 dims: self.dims,
                 rule: "every dimension must be at least 1".into(),
             });
@@ -64,7 +64,7 @@ impl PhantomGrid {
 
 /// Binary phantom (SPEC §1): a voxel is object iff its **centre** lies in the closed solid.
 /// Runs in parallel over z slices.
-pub fn voxelize<S: Shape + ?Sized>(shape: &S, grid: &PhantomGrid) -> Result<BinaryVolume> {
+pub fn voxelize<S: AnalyticShape + ?Sized>(shape: &S, grid: &PhantomGrid) -> Result<BinaryVolume> {
     grid.check()?;
     let [nx, ny, nz] = grid.dims;
     let mut data = Array3::from_elem((nz, ny, nx), false);
@@ -95,14 +95,14 @@ pub fn voxelize<S: Shape + ?Sized>(shape: &S, grid: &PhantomGrid) -> Result<Bina
 /// `samples_per_axis` must be a power of two from 1 to 64 (8 is a good default). Only
 /// voxels within half a voxel diagonal of the surface are supersampled, and those by
 /// octree refinement on the signed distance, so the cost grows with the surface area.
-pub fn voxelize_fraction<S: Shape + ?Sized>(
+pub fn voxelize_fraction<S: AnalyticShape + ?Sized>(
     shape: &S,
     grid: &PhantomGrid,
     samples_per_axis: usize,
 ) -> Result<Volume<f32>> {
     grid.check()?;
     if !(samples_per_axis.is_power_of_two() && samples_per_axis <= 64) {
-        return Err(Error::BadParameter {
+        return Err(SurfaceError::BadParameter {
             name: "samples_per_axis",
             value: samples_per_axis.to_string(),
             rule: "must be a power of two from 1 to 64",
@@ -130,7 +130,12 @@ pub fn voxelize_fraction<S: Shape + ?Sized>(
 
 /// Number of the `8^levels` sub-cell-centre samples of the box `centre ± half` that lie in
 /// the shape, refining only boxes the signed distance cannot decide.
-fn inside_samples<S: Shape + ?Sized>(shape: &S, centre: DVec3, half: DVec3, levels: u32) -> u64 {
+fn inside_samples<S: AnalyticShape + ?Sized>(
+    shape: &S,
+    centre: DVec3,
+    half: DVec3,
+    levels: u32,
+) -> u64 {
     if levels == 0 {
         return shape.contains(centre) as u64;
     }

@@ -1,14 +1,14 @@
-//! Analytic solids for phantoms: the [`Shape`] trait, [`Ball`] and [`Torus`].
+//! Analytic solids for phantoms: the [`AnalyticShape`] trait, [`Ball`] and [`Torus`].
 //!
 //! Shapes live in world coordinates. The by-size constructors ([`Ball::of_size`],
 //! [`Torus::of_size`]) centre the solid at the world origin; [`crate::PhantomGrid`] then
 //! places the grid so that the origin falls on the grid centre (SPEC §1, docs/surface.md).
 
-use crate::error::{Error, Result};
+use crate::error::{Result, SurfaceError};
 use glam::DVec3;
 
 /// An analytic solid with a known outward unit normal.
-pub trait Shape: Sync {
+pub trait AnalyticShape: Sync {
     /// Signed Euclidean distance to the boundary: negative inside, positive outside. Must be
     /// exact or at least 1-Lipschitz with `|sd| ≤` the true distance (the gray-level
     /// voxeliser relies on this to skip voxels far from the surface).
@@ -38,14 +38,14 @@ impl Ball {
     /// A ball; the radius must be finite and > 0, the centre finite.
     pub fn new(centre: DVec3, radius: f64) -> Result<Self> {
         if !(radius.is_finite() && radius > 0.0) {
-            return Err(Error::BadParameter {
+            return Err(SurfaceError::BadParameter {
                 name: "radius",
                 value: radius.to_string(),
                 rule: "must be finite and > 0",
             });
         }
         if !centre.is_finite() {
-            return Err(Error::BadOrigin {
+            return Err(SurfaceError::BadOrigin {
                 origin: centre.to_array(),
             });
         }
@@ -62,7 +62,7 @@ impl Ball {
     }
 }
 
-impl Shape for Ball {
+impl AnalyticShape for Ball {
     fn signed_distance(&self, p: DVec3) -> f64 {
         (p - self.centre).length() - self.radius
     }
@@ -92,21 +92,21 @@ impl Torus {
     /// A torus; requires finite `0 < minor < major` and a finite centre.
     pub fn new(centre: DVec3, major: f64, minor: f64) -> Result<Self> {
         if !(minor.is_finite() && minor > 0.0) {
-            return Err(Error::BadParameter {
+            return Err(SurfaceError::BadParameter {
                 name: "tube radius",
                 value: minor.to_string(),
                 rule: "must be finite and > 0",
             });
         }
         if !(major.is_finite() && major > minor) {
-            return Err(Error::BadParameter {
+            return Err(SurfaceError::BadParameter {
                 name: "major radius",
                 value: major.to_string(),
                 rule: "must be finite and greater than the tube radius (no self-intersection)",
             });
         }
         if !centre.is_finite() {
-            return Err(Error::BadOrigin {
+            return Err(SurfaceError::BadOrigin {
                 origin: centre.to_array(),
             });
         }
@@ -131,7 +131,7 @@ impl Torus {
         check_size(d, 3)?;
         let d = d as f64;
         if !(tube.is_finite() && tube > 0.0 && tube < d / 4.0) {
-            return Err(Error::BadParameter {
+            return Err(SurfaceError::BadParameter {
                 name: "tube",
                 value: tube.to_string(),
                 rule: "must satisfy 0 < tube < size/4 so that R = size/2 - tube exceeds tube",
@@ -152,7 +152,7 @@ impl Torus {
     }
 }
 
-impl Shape for Torus {
+impl AnalyticShape for Torus {
     fn signed_distance(&self, p: DVec3) -> f64 {
         let q = p - self.centre;
         let rho = (q.x * q.x + q.y * q.y).sqrt() - self.major;
@@ -173,7 +173,7 @@ impl Shape for Torus {
 
 fn check_size(d: usize, min: usize) -> Result<()> {
     if d < min || d > 1 << 20 {
-        return Err(Error::BadParameter {
+        return Err(SurfaceError::BadParameter {
             name: "size",
             value: d.to_string(),
             rule: "phantom size must be between 1 (3 for a torus) and 2^20 voxels",

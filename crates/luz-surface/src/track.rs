@@ -22,7 +22,7 @@
 //!
 //! The volume is closed as if everything outside it were background.
 
-use crate::error::{Error, Result};
+use crate::error::{Result, SurfaceError};
 use crate::mesh::{Component, Direction, QuadMesh, Surfel};
 use crate::volume::BinaryVolume;
 use glam::DVec3;
@@ -49,7 +49,7 @@ impl Connectivity {
         match n {
             6 => Ok(Connectivity::Six),
             18 => Ok(Connectivity::Eighteen),
-            _ => Err(Error::BadParameter {
+            _ => Err(SurfaceError::BadParameter {
                 name: "connectivity",
                 value: n.to_string(),
                 rule: "must be 6 or 18",
@@ -421,7 +421,7 @@ impl Work {
 pub fn track(volume: &BinaryVolume, connectivity: Connectivity) -> Result<QuadMesh> {
     let dims = volume.dims();
     if dims.iter().any(|&d| d >= i32::MAX as usize - 2) {
-        return Err(Error::BadDims {
+        return Err(SurfaceError::BadDims {
             dims,
             rule: "the tracker supports dimensions below 2^31 - 3".into(),
         });

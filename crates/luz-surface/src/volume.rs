@@ -8,7 +8,7 @@
 //! world point `origin + spacing * (x, y, z)` (component-wise). Surface vertices sit at the
 //! voxel corners, i.e. at half-integer *voxel* coordinates.
 
-use crate::error::{Error, Result};
+use crate::error::{Result, SurfaceError};
 use glam::DVec3;
 use ndarray::{Array3, ArrayView3, Zip};
 
@@ -28,7 +28,7 @@ pub(crate) fn check_spacing(spacing: DVec3) -> Result<()> {
     if spacing.is_finite() && spacing.min_element() > 0.0 {
         Ok(())
     } else {
-        Err(Error::BadSpacing {
+        Err(SurfaceError::BadSpacing {
             spacing: spacing.to_array(),
         })
     }
@@ -38,7 +38,7 @@ pub(crate) fn check_origin(origin: DVec3) -> Result<()> {
     if origin.is_finite() {
         Ok(())
     } else {
-        Err(Error::BadOrigin {
+        Err(SurfaceError::BadOrigin {
             origin: origin.to_array(),
         })
     }
@@ -56,7 +56,7 @@ impl<T> Volume<T> {
     pub fn with_geometry(data: Array3<T>, spacing: DVec3, origin: DVec3) -> Result<Self> {
         let (nz, ny, nx) = data.dim();
         if nx == 0 || ny == 0 || nz == 0 {
-            return Err(Error::BadDims {
+            return Err(SurfaceError::BadDims {
                 dims: [nx, ny, nz],
                 rule: "every dimension must be at least 1".into(),
             });
@@ -68,7 +68,7 @@ impl<T> Volume<T> {
         } else {
             let dim = data.dim();
             let v: Vec<T> = data.into_iter().collect();
-            Array3::from_shape_vec(dim, v).map_err(|e| Error::BadDims {
+            Array3::from_shape_vec(dim, v).map_err(|e| SurfaceError::BadDims {
                 dims: [nx, ny, nz],
                 rule: e.to_string(),
             })?

@@ -2,9 +2,9 @@
 
 use glam::DVec3;
 use luz_surface::{
-    AnyVolume, Ball, ByteOrder, Connectivity, Error, NrrdEncoding, PhantomGrid, PlyFormat, Volume,
-    Voxel, VoxelType, read_nrrd, read_raw, read_raw_with_sidecar, read_volume, track, voxelize,
-    write_mesh, write_nrrd, write_obj, write_ply, write_raw, write_raw_with_sidecar,
+    AnyVolume, Ball, ByteOrder, Connectivity, NrrdEncoding, PhantomGrid, PlyFormat, SurfaceError,
+    Volume, Voxel, VoxelType, read_nrrd, read_raw, read_raw_with_sidecar, read_volume, track,
+    voxelize, write_mesh, write_nrrd, write_obj, write_ply, write_raw, write_raw_with_sidecar,
 };
 use ndarray::Array3;
 use std::path::PathBuf;
@@ -98,7 +98,7 @@ fn hand_written_detached_big_endian_header_reads() {
 fn unknown_type_is_named() {
     let e = read_nrrd(data("unknown_type.nrrd")).unwrap_err();
     assert!(
-        matches!(&e, Error::UnknownType { name } if name == "complex float"),
+        matches!(&e, SurfaceError::UnknownType { name } if name == "complex float"),
         "{e}"
     );
     assert!(VoxelType::parse("int64").is_err());
@@ -110,7 +110,7 @@ fn truncated_attached_data_is_reported() {
     assert!(
         matches!(
             e,
-            Error::Truncated {
+            SurfaceError::Truncated {
                 expected: 4,
                 found: 3,
                 ..
@@ -136,7 +136,7 @@ fn truncated_and_oversized_gzip_are_reported() {
     std::fs::write(&p, &fixed).unwrap();
     assert!(matches!(
         read_nrrd(&p).unwrap_err(),
-        Error::Truncated { .. }
+        SurfaceError::Truncated { .. }
     ));
     // Claim fewer.
     let smaller =
@@ -146,13 +146,16 @@ fn truncated_and_oversized_gzip_are_reported() {
     std::fs::write(&p, &fixed).unwrap();
     assert!(matches!(
         read_nrrd(&p).unwrap_err(),
-        Error::WrongSize { .. }
+        SurfaceError::WrongSize { .. }
     ));
     // A corrupt stream is an I/O error, not garbage.
     let mut corrupt = text[..header_len].to_vec();
     corrupt.extend_from_slice(b"this is not gzip data");
     std::fs::write(&p, &corrupt).unwrap();
-    assert!(matches!(read_nrrd(&p).unwrap_err(), Error::Io { .. }));
+    assert!(matches!(
+        read_nrrd(&p).unwrap_err(),
+        SurfaceError::Io { .. }
+    ));
 }
 
 #[test]
@@ -163,7 +166,7 @@ fn raw_of_wrong_size_is_reported() {
     assert!(
         matches!(
             e,
-            Error::Truncated {
+            SurfaceError::Truncated {
                 expected: 125,
                 found: 100,
                 ..
@@ -175,7 +178,7 @@ fn raw_of_wrong_size_is_reported() {
     assert!(
         matches!(
             e,
-            Error::WrongSize {
+            SurfaceError::WrongSize {
                 expected: 27,
                 found: 100,
                 ..
@@ -191,7 +194,10 @@ fn raw_of_wrong_size_is_reported() {
         DVec3::ONE,
     )
     .unwrap_err();
-    assert!(matches!(e, Error::Truncated { expected: 200, .. }), "{e}");
+    assert!(
+        matches!(e, SurfaceError::Truncated { expected: 200, .. }),
+        "{e}"
+    );
     let e = read_raw(
         &p,
         [10, 10, 1],
@@ -200,7 +206,7 @@ fn raw_of_wrong_size_is_reported() {
         DVec3::new(1.0, 0.0, 1.0),
     )
     .unwrap_err();
-    assert!(matches!(e, Error::BadSpacing { .. }), "{e}");
+    assert!(matches!(e, SurfaceError::BadSpacing { .. }), "{e}");
 }
 
 #[test]
@@ -215,16 +221,19 @@ fn absurd_dims_are_refused_before_allocating() {
         DVec3::ONE,
     )
     .unwrap_err();
-    assert!(matches!(e, Error::TooLarge { .. }), "{e}");
+    assert!(matches!(e, SurfaceError::TooLarge { .. }), "{e}");
     let e = read_raw(&p, [0, 1, 1], VoxelType::U8, ByteOrder::Little, DVec3::ONE).unwrap_err();
-    assert!(matches!(e, Error::BadDims { .. }), "{e}");
+    assert!(matches!(e, SurfaceError::BadDims { .. }), "{e}");
     let h = tmp("absurd.nrrd");
     std::fs::write(
         &h,
         "NRRD0004\ntype: double\ndimension: 3\nsizes: 100000 100000 100000\nencoding: gzip\n\n",
     )
     .unwrap();
-    assert!(matches!(read_nrrd(&h).unwrap_err(), Error::TooLarge { .. }));
+    assert!(matches!(
+        read_nrrd(&h).unwrap_err(),
+        SurfaceError::TooLarge { .. }
+    ));
 }
 
 #[test]
@@ -256,28 +265,28 @@ fn malformed_headers_are_reported() {
         let p = tmp(name);
         std::fs::write(&p, text).unwrap();
         let e = read_nrrd(&p).unwrap_err();
-        assert!(matches!(e, Error::BadHeader { .. }), "{name}: {e}");
+        assert!(matches!(e, SurfaceError::BadHeader { .. }), "{name}: {e}");
     }
     let p = tmp("bad.raw");
     std::fs::write(&p, [0u8; 8]).unwrap();
     std::fs::write(tmp("bad.json"), r#"{"dims":[2,2],"dtype":"uint8"}"#).unwrap();
     assert!(matches!(
         read_raw_with_sidecar(&p).unwrap_err(),
-        Error::BadHeader { .. }
+        SurfaceError::BadHeader { .. }
     ));
     std::fs::write(tmp("bad.json"), r#"{"dims":[2,2,2],"dtype":"int128"}"#).unwrap();
     assert!(matches!(
         read_raw_with_sidecar(&p).unwrap_err(),
-        Error::UnknownType { .. }
+        SurfaceError::UnknownType { .. }
     ));
     std::fs::write(tmp("bad.json"), "{not json").unwrap();
     assert!(matches!(
         read_raw_with_sidecar(&p).unwrap_err(),
-        Error::BadHeader { .. }
+        SurfaceError::BadHeader { .. }
     ));
     assert!(matches!(
         read_raw_with_sidecar(tmp("missing.raw")).unwrap_err(),
-        Error::Io { .. }
+        SurfaceError::Io { .. }
     ));
 }
 
@@ -361,7 +370,7 @@ fn ply_binary_and_ascii_hold_the_mesh() {
 
     assert!(matches!(
         write_ply(&a, &mesh, Some(&normals[1..]), PlyFormat::Ascii).unwrap_err(),
-        Error::NormalCount { .. }
+        SurfaceError::NormalCount { .. }
     ));
     assert!(write_mesh(tmp("ball.stl"), &mesh, None).is_err());
     write_mesh(tmp("ball2.ply"), &mesh, None).unwrap();

@@ -3,7 +3,7 @@
 
 use glam::DVec3;
 use luz_surface::{
-    Ball, BinaryVolume, Connectivity, PhantomGrid, Shape, Torus, Volume, track, voxelize,
+    AnalyticShape, Ball, BinaryVolume, Connectivity, PhantomGrid, Torus, Volume, track, voxelize,
     voxelize_fraction,
 };
 use proptest::prelude::*;
@@ -229,8 +229,8 @@ fn gray_phantom_thresholds_to_nearly_the_binary_phantom() {
     let d = 31;
     let grid = PhantomGrid::for_size(d, 2).unwrap();
     for shape in [
-        &Ball::of_size(d).unwrap() as &dyn Shape,
-        &Torus::of_size(d).unwrap() as &dyn Shape,
+        &Ball::of_size(d).unwrap() as &dyn AnalyticShape,
+        &Torus::of_size(d).unwrap() as &dyn AnalyticShape,
     ] {
         let bin = voxelize(shape, &grid).unwrap();
         let gray = voxelize_fraction(shape, &grid, 8).unwrap();

@@ -5,8 +5,8 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::{Mat4, Vec3};
 use luz_trace::{
-    Camera, Diffraction, IntegratorKind, Material, Mesh, PointLight, SceneBuilder, Settings, Shape,
-    render,
+    Camera, Diffraction, IntegratorKind, Material, Mesh, PointLight, Primitive, RenderSettings,
+    SceneBuilder, render,
 };
 use std::hint::black_box;
 use std::path::Path;
@@ -35,9 +35,9 @@ fn bunny_scene(integrator: IntegratorKind, variant: Variant) -> luz_trace::Scene
         420,
     )
     .expect("camera");
-    let mut b = SceneBuilder::new(cam).settings(Settings {
+    let mut b = SceneBuilder::new(cam).settings(RenderSettings {
         integrator,
-        ..Settings::default()
+        ..RenderSettings::default()
     });
     let floor = b
         .material(Material::Matte {
@@ -45,7 +45,7 @@ fn bunny_scene(integrator: IntegratorKind, variant: Variant) -> luz_trace::Scene
         })
         .expect("material");
     b.shape(
-        Shape::Quad {
+        Primitive::Quad {
             corner: Vec3::new(-6.0, 0.0, 6.0),
             u: Vec3::new(12.0, 0.0, 0.0),
             v: Vec3::new(0.0, 0.0, -12.0),
@@ -66,7 +66,7 @@ fn bunny_scene(integrator: IntegratorKind, variant: Variant) -> luz_trace::Scene
         base
     };
     let m = b.material(bunny).expect("material");
-    b.shape(Shape::Mesh(mesh), m, None).expect("bunny");
+    b.shape(Primitive::Mesh(mesh), m, None).expect("bunny");
     if variant == Variant::Area {
         let lamp = b
             .material(Material::Emissive {
@@ -74,7 +74,7 @@ fn bunny_scene(integrator: IntegratorKind, variant: Variant) -> luz_trace::Scene
             })
             .expect("lamp");
         b.shape(
-            Shape::Quad {
+            Primitive::Quad {
                 corner: Vec3::new(1.5, 4.0, 2.5),
                 u: Vec3::new(1.0, 0.0, 0.0),
                 v: Vec3::new(0.0, 0.0, 1.0),
@@ -95,7 +95,7 @@ fn bunny_scene(integrator: IntegratorKind, variant: Variant) -> luz_trace::Scene
             })
             .expect("filter");
         b.shape(
-            Shape::Quad {
+            Primitive::Quad {
                 corner: Vec3::new(-2.5, -0.5, 2.2),
                 u: Vec3::new(2.5, 0.0, 0.0),
                 v: Vec3::new(0.0, 3.5, 0.0),

@@ -10,7 +10,7 @@ use crate::material::Material;
 use crate::radiance::{Radiance, Specular};
 use crate::ray::{Ray, perpendicular, reflect, refract};
 use crate::sampler::Sampler;
-use crate::scene::{FilterHit, IntegratorKind, RayQuery, Scene, SurfaceHit};
+use crate::scene::{FilterHit, IntegratorKind, Interaction, RayQuery, Scene};
 use glam::Vec3;
 use num_complex::Complex64;
 
@@ -95,7 +95,7 @@ fn li<R: Radiance>(
 fn shade<R: Radiance>(
     scene: &Scene,
     ray: &Ray,
-    hit: Option<SurfaceHit>,
+    hit: Option<Interaction>,
     depth: u32,
     sampler: &mut Sampler,
     ctx: &mut Context,
@@ -264,7 +264,7 @@ fn point_value<R: Radiance>(l: &crate::light::PointLight, wi: Vec3, d2: f32) -> 
 fn local_direct<R: Radiance>(
     scene: &Scene,
     m: &Material,
-    hit: &SurfaceHit,
+    hit: &Interaction,
     p: Vec3,
     n: Vec3,
     wo: Vec3,
@@ -302,7 +302,7 @@ fn local_direct<R: Radiance>(
 fn whitted_direct<R: Radiance>(
     scene: &Scene,
     m: &Material,
-    hit: &SurfaceHit,
+    hit: &Interaction,
     p: Vec3,
     n: Vec3,
     wo: Vec3,

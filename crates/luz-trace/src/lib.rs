@@ -1,7 +1,7 @@
 //! A small, fast Whitted ray tracer with Phong-shaded meshes, a Fraunhofer diffraction
 //! material and polarized light transport (SPEC §4, §7, §8).
 //!
-//! * [`Camera`] (pinhole), [`Shape`]s (spheres, quads, triangle/quad [`Mesh`]es with
+//! * [`Camera`] (pinhole), [`Primitive`]s (spheres, quads, triangle/quad [`Mesh`]es with
 //!   vertex normals, from OBJ or memory) in an obvhs CWBVH, [`Material`]s (matte, plastic,
 //!   conductor, mirror, glass, polarizing filter, [`Diffraction`], emitters), point and
 //!   area lights.
@@ -12,12 +12,12 @@
 //!
 //! ```
 //! use glam::Vec3;
-//! use luz_trace::{Camera, Material, PointLight, SceneBuilder, Shape, render};
+//! use luz_trace::{Camera, Material, PointLight, SceneBuilder, Primitive, render};
 //!
 //! let cam = Camera::look_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 30.0, 64, 48)?;
 //! let mut b = SceneBuilder::new(cam);
 //! let white = b.material(Material::Matte { albedo: Vec3::splat(0.8) })?;
-//! b.shape(Shape::Sphere { center: Vec3::ZERO, radius: 1.0 }, white, None)?;
+//! b.shape(Primitive::Sphere { center: Vec3::ZERO, radius: 1.0 }, white, None)?;
 //! b.point_light(PointLight::new(Vec3::new(0.0, 0.0, 5.0), Vec3::splat(10.0))?);
 //! let (image, stats) = render(&b.build()?);
 //! assert!(image.pixel(32, 24).x > 0.0 && !stats.polarized);
@@ -33,16 +33,16 @@ pub mod material;
 pub mod mesh;
 pub mod pattern;
 pub mod polarized;
+pub mod primitive;
 pub mod radiance;
 pub mod ray;
 pub mod render;
 pub mod sampler;
 pub mod scene;
 pub mod scene_file;
-pub mod shape;
 
 pub use camera::Camera;
-pub use error::{Result, TraceError};
+pub use error::TraceError;
 pub use film::{Image, ToneMap};
 pub use light::{AreaLight, Emitter, LinearPolarization, PointLight};
 pub use material::{Diffraction, Material};
@@ -54,6 +54,6 @@ pub use ray::Ray;
 pub use render::{RenderStats, render, render_as, render_with_progress};
 pub use sampler::Sampler;
 pub use scene::{
-    Filter, FilterHit, IntegratorKind, MaterialId, PolarizationMode, RayQuery, Scene, SceneBuilder,
-    Settings, Shape,
+    Filter, FilterHit, IntegratorKind, MaterialId, PolarizationMode, Primitive, RayQuery,
+    RenderSettings, Scene, SceneBuilder,
 };

@@ -101,7 +101,7 @@ pub enum Emitter {
 /// An area light: an emissive shape of constant radiance.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AreaLight {
-    /// Shape of the emitter.
+    /// Primitive of the emitter.
     pub emitter: Emitter,
     /// Emitted radiance per channel.
     pub radiance: Vec3,
@@ -163,7 +163,7 @@ impl AreaLight {
                 let (t1, t2) = crate::ray::orthonormal_basis(axis);
                 let wi = (axis * cos_t + (t1 * phi.cos() + t2 * phi.sin()) * sin_t).normalize();
                 let distance =
-                    crate::shape::intersect_sphere(center, radius, p, wi, 0.0, f32::INFINITY)
+                    crate::primitive::intersect_sphere(center, radius, p, wi, 0.0, f32::INFINITY)
                         .unwrap_or(dc - radius);
                 let solid_angle = 2.0 * PI * (1.0 - cos_max);
                 Some(LightSample {

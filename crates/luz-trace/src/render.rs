@@ -199,7 +199,7 @@ mod tests {
     use crate::camera::Camera;
     use crate::light::PointLight;
     use crate::material::Material;
-    use crate::scene::{SceneBuilder, Shape};
+    use crate::scene::{Primitive, SceneBuilder};
 
     fn scene(width: u32, height: u32) -> Scene {
         let cam =
@@ -211,7 +211,7 @@ mod tests {
             })
             .unwrap();
         b.shape(
-            Shape::Sphere {
+            Primitive::Sphere {
                 center: Vec3::ZERO,
                 radius: 1.0,
             },

@@ -6,8 +6,8 @@ use crate::error::{Result, TraceError, direction, finite, positive};
 use crate::light::{AreaLight, Emitter, PointLight};
 use crate::material::Material;
 use crate::mesh::{Mesh, quad_weights};
+use crate::primitive::{QuadGeometry, T_MIN, intersect_sphere, intersect_triangle};
 use crate::ray::{Ray, perpendicular};
-use crate::shape::{QuadGeometry, T_MIN, intersect_sphere, intersect_triangle};
 use glam::{UVec2, Vec3, Vec3A};
 use obvhs::BvhBuildParams;
 use obvhs::aabb::Aabb;
@@ -38,7 +38,7 @@ pub enum PolarizationMode {
 
 /// Render settings stored with the scene.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Settings {
+pub struct RenderSettings {
     /// Integrator.
     pub integrator: IntegratorKind,
     /// Maximum number of specular bounces (whitted).
@@ -57,9 +57,9 @@ pub struct Settings {
     pub polarization: PolarizationMode,
 }
 
-impl Default for Settings {
+impl Default for RenderSettings {
     fn default() -> Self {
-        Settings {
+        RenderSettings {
             integrator: IntegratorKind::Whitted,
             max_depth: 5,
             spp: 1,
@@ -78,7 +78,7 @@ pub struct MaterialId(pub u32);
 
 /// What an object is made of, geometrically.
 #[derive(Debug, Clone, PartialEq)]
-pub enum Shape {
+pub enum Primitive {
     /// A sphere.
     Sphere {
         /// Centre.
@@ -246,7 +246,7 @@ fn octant_inv4(d: Vec3A) -> u32 {
 
 /// A surface point found by a ray.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SurfaceHit {
+pub struct Interaction {
     /// Ray parameter.
     pub t: f32,
     /// Position.
@@ -273,7 +273,7 @@ pub struct Scene {
     /// The camera.
     pub camera: Camera,
     /// Render settings.
-    pub settings: Settings,
+    pub settings: RenderSettings,
     materials: Vec<Material>,
     objects: Vec<Object>,
     meshes: Vec<MeshData>,
@@ -295,9 +295,9 @@ pub struct Scene {
 #[derive(Debug, Clone)]
 pub struct SceneBuilder {
     camera: Camera,
-    settings: Settings,
+    settings: RenderSettings,
     materials: Vec<Material>,
-    shapes: Vec<(Shape, u32, Option<Vec3>)>,
+    shapes: Vec<(Primitive, u32, Option<Vec3>)>,
     point_lights: Vec<PointLight>,
 }
 
@@ -306,7 +306,7 @@ impl SceneBuilder {
     pub fn new(camera: Camera) -> Self {
         SceneBuilder {
             camera,
-            settings: Settings::default(),
+            settings: RenderSettings::default(),
             materials: Vec::new(),
             shapes: Vec::new(),
             point_lights: Vec::new(),
@@ -314,13 +314,13 @@ impl SceneBuilder {
     }
 
     /// Replaces the settings.
-    pub fn settings(mut self, settings: Settings) -> Self {
+    pub fn settings(mut self, settings: RenderSettings) -> Self {
         self.settings = settings;
         self
     }
 
     /// Mutable access to the settings.
-    pub fn settings_mut(&mut self) -> &mut Settings {
+    pub fn settings_mut(&mut self) -> &mut RenderSettings {
         &mut self.settings
     }
 
@@ -333,7 +333,7 @@ impl SceneBuilder {
 
     /// Adds a shape made of material `m`; `axis` overrides the object's reference axis
     /// (default: a quad's `u` edge, else world x).
-    pub fn shape(&mut self, shape: Shape, m: MaterialId, axis: Option<Vec3>) -> Result<()> {
+    pub fn shape(&mut self, shape: Primitive, m: MaterialId, axis: Option<Vec3>) -> Result<()> {
         let field = format!("shapes[{}]", self.shapes.len());
         if m.0 as usize >= self.materials.len() {
             return Err(TraceError::invalid(
@@ -343,11 +343,11 @@ impl SceneBuilder {
             ));
         }
         match &shape {
-            Shape::Sphere { center, radius } => {
+            Primitive::Sphere { center, radius } => {
                 finite(&format!("{field}.center"), *center)?;
                 positive(&format!("{field}.radius"), *radius)?;
             }
-            Shape::Quad { corner, u, v } => {
+            Primitive::Quad { corner, u, v } => {
                 finite(&format!("{field}.corner"), *corner)?;
                 finite(&format!("{field}.u"), *u)?;
                 finite(&format!("{field}.v"), *v)?;
@@ -359,7 +359,7 @@ impl SceneBuilder {
                     ));
                 }
             }
-            Shape::Mesh(mesh) => mesh.validate(&field)?,
+            Primitive::Mesh(mesh) => mesh.validate(&field)?,
         }
         let axis = match axis {
             Some(a) => Some(direction(&format!("{field}.axis"), a)?),
@@ -388,7 +388,7 @@ impl SceneBuilder {
                 _ => None,
             };
             match shape {
-                Shape::Sphere { center, radius } => {
+                Primitive::Sphere { center, radius } => {
                     prims.push(Prim::Sphere {
                         center: center.into(),
                         radius,
@@ -407,7 +407,7 @@ impl SceneBuilder {
                         });
                     }
                 }
-                Shape::Quad { corner, u, v } => {
+                Primitive::Quad { corner, u, v } => {
                     prims.push(Prim::Quad {
                         quad: quads.len() as u32,
                         object,
@@ -430,7 +430,7 @@ impl SceneBuilder {
                         });
                     }
                 }
-                Shape::Mesh(mesh) => {
+                Primitive::Mesh(mesh) => {
                     if emissive.is_some() {
                         return Err(TraceError::invalid(
                             format!("shapes[{i}].material"),
@@ -571,12 +571,12 @@ impl Scene {
     }
 
     /// The closest surface hit along `ray` (up to `ray.tmax`), filters included.
-    pub fn intersect(&self, ray: &Ray) -> Option<SurfaceHit> {
+    pub fn intersect(&self, ray: &Ray) -> Option<Interaction> {
         self.intersect_with(&mut RayQuery::default(), ray)
     }
 
     /// As [`Scene::intersect`], reusing the traversal state `q`.
-    pub fn intersect_with(&self, q: &mut RayQuery, ray: &Ray) -> Option<SurfaceHit> {
+    pub fn intersect_with(&self, q: &mut RayQuery, ray: &Ray) -> Option<Interaction> {
         let (o, d) = (Vec3A::from(ray.origin), Vec3A::from(ray.dir));
         let prims = &self.prims;
         let quads = &self.quads;
@@ -594,7 +594,7 @@ impl Scene {
         q: &mut RayQuery,
         ray: &Ray,
         filters: &mut Vec<FilterHit>,
-    ) -> Option<SurfaceHit> {
+    ) -> Option<Interaction> {
         if !self.has_filters {
             return self.intersect_with(q, ray);
         }
@@ -819,11 +819,11 @@ impl Scene {
         free
     }
 
-    fn surface(&self, ray: &Ray, id: usize, t: f32) -> SurfaceHit {
+    fn surface(&self, ray: &Ray, id: usize, t: f32) -> Interaction {
         self.surface_of(ray, &self.prims[id], t)
     }
 
-    fn surface_of(&self, ray: &Ray, prim: &Prim, t: f32) -> SurfaceHit {
+    fn surface_of(&self, ray: &Ray, prim: &Prim, t: f32) -> Interaction {
         let point = ray.at(t);
         let object = prim.object();
         let obj = &self.objects[object as usize];
@@ -881,7 +881,7 @@ impl Scene {
                 (ng, ns)
             }
         };
-        SurfaceHit {
+        Interaction {
             t,
             point,
             geometric_normal: ng,

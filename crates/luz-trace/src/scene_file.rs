@@ -48,7 +48,7 @@ use crate::material::{Diffraction, Material};
 use crate::mesh::Mesh;
 use crate::pattern::PatternTexture;
 use crate::scene::{
-    IntegratorKind, MaterialId, PolarizationMode, Scene, SceneBuilder, Settings, Shape,
+    IntegratorKind, MaterialId, PolarizationMode, Primitive, RenderSettings, Scene, SceneBuilder,
 };
 use glam::{EulerRot, Mat4, Quat, Vec3};
 use serde::Deserialize;
@@ -445,7 +445,7 @@ impl SceneFile {
                     material,
                     axis,
                 } => (
-                    Shape::Sphere {
+                    Primitive::Sphere {
                         center: v3(*center),
                         radius: *radius,
                     },
@@ -459,7 +459,7 @@ impl SceneFile {
                     material,
                     axis,
                 } => (
-                    Shape::Quad {
+                    Primitive::Quad {
                         corner: v3(*corner),
                         u: v3(*u),
                         v: v3(*v),
@@ -478,7 +478,7 @@ impl SceneFile {
                     let (t, bt) = crate::ray::orthonormal_basis(n);
                     let (u, v) = (t * size, bt * size);
                     (
-                        Shape::Quad {
+                        Primitive::Quad {
                             corner: v3(*point) - 0.5 * (u + v),
                             u,
                             v,
@@ -523,7 +523,7 @@ impl SceneFile {
                     mesh.transform(m);
                     let axis = q * axis.map(v3).unwrap_or(Vec3::X);
                     (
-                        Shape::Mesh(mesh),
+                        Primitive::Mesh(mesh),
                         lookup(material, format!("{field}.material"))?,
                         Some(axis),
                     )
@@ -554,8 +554,8 @@ impl SceneFile {
 
 impl RenderDesc {
     /// The settings, with defaults for missing values.
-    pub fn settings(&self) -> Result<Settings> {
-        let mut s = Settings::default();
+    pub fn settings(&self) -> Result<RenderSettings> {
+        let mut s = RenderSettings::default();
         if let Some(i) = &self.integrator {
             s.integrator = match i.as_str() {
                 "local" => IntegratorKind::Local,

@@ -3,7 +3,7 @@
 
 use glam::Vec3;
 use luz_trace::{
-    Camera, Diffraction, Material, PatternTexture, PointLight, SceneBuilder, Shape, render,
+    Camera, Diffraction, Material, PatternTexture, PointLight, Primitive, SceneBuilder, render,
 };
 use std::sync::Arc;
 
@@ -23,7 +23,7 @@ fn brightest(camera: Vec3, light: Vec3) -> ((f32, f32), (f32, f32)) {
     let d = Diffraction::new(Material::Matte { albedo: Vec3::ZERO }, peak(), 0.5).unwrap();
     let m = b.material(Material::Diffraction(d)).unwrap();
     b.shape(
-        Shape::Quad {
+        Primitive::Quad {
             corner: Vec3::new(-20.0, 0.0, 20.0),
             u: Vec3::new(40.0, 0.0, 0.0),
             v: Vec3::new(0.0, 0.0, -40.0),

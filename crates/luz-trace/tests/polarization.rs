@@ -3,8 +3,8 @@
 
 use glam::Vec3;
 use luz_trace::{
-    Camera, LinearPolarization, Material, PointLight, PolarizationMode, PolarizedRgb, Rgb,
-    SceneBuilder, Settings, Shape, render, render_as,
+    Camera, LinearPolarization, Material, PointLight, PolarizationMode, PolarizedRgb, Primitive,
+    RenderSettings, Rgb, SceneBuilder, render, render_as,
 };
 
 /// A matte wall at z = 0 seen from z = 2.5; a point light at z = 3 behind the camera,
@@ -12,9 +12,9 @@ use luz_trace::{
 /// between the light and the wall, which camera rays never cross.
 fn filter_scene(filter: Option<Material>) -> luz_trace::Scene {
     let cam = Camera::look_at(Vec3::new(0.0, 0.0, 2.5), Vec3::ZERO, Vec3::Y, 40.0, 40, 30).unwrap();
-    let mut b = SceneBuilder::new(cam).settings(Settings {
+    let mut b = SceneBuilder::new(cam).settings(RenderSettings {
         polarization: PolarizationMode::On,
-        ..Settings::default()
+        ..RenderSettings::default()
     });
     let wall = b
         .material(Material::Matte {
@@ -22,7 +22,7 @@ fn filter_scene(filter: Option<Material>) -> luz_trace::Scene {
         })
         .unwrap();
     b.shape(
-        Shape::Quad {
+        Primitive::Quad {
             corner: Vec3::new(-5.0, -5.0, 0.0),
             u: Vec3::new(10.0, 0.0, 0.0),
             v: Vec3::new(0.0, 10.0, 0.0),
@@ -34,7 +34,7 @@ fn filter_scene(filter: Option<Material>) -> luz_trace::Scene {
     if let Some(f) = filter {
         let m = b.material(f).unwrap();
         b.shape(
-            Shape::Quad {
+            Primitive::Quad {
                 corner: Vec3::new(-20.0, -20.0, 2.8),
                 u: Vec3::new(40.0, 0.0, 0.0),
                 v: Vec3::new(0.0, 40.0, 0.0),
@@ -107,7 +107,7 @@ fn rotating_the_filter_object_rotates_its_axis() {
         let mut b = SceneBuilder::new(cam);
         let wall = b.material(Material::Matte { albedo: Vec3::ONE }).unwrap();
         b.shape(
-            Shape::Quad {
+            Primitive::Quad {
                 corner: Vec3::new(-5.0, -5.0, 0.0),
                 u: Vec3::new(10.0, 0.0, 0.0),
                 v: Vec3::new(0.0, 10.0, 0.0),
@@ -117,7 +117,7 @@ fn rotating_the_filter_object_rotates_its_axis() {
         )
         .unwrap();
         let f = b.material(polarizer(90.0, [true; 3])).unwrap();
-        b.shape(Shape::Quad { corner, u, v }, f, None).unwrap();
+        b.shape(Primitive::Quad { corner, u, v }, f, None).unwrap();
         b.point_light(
             PointLight::new(Vec3::new(0.0, 0.0, 3.0), Vec3::splat(10.0))
                 .unwrap()
@@ -168,7 +168,7 @@ fn unpolarized_scene_renders_the_same_through_both_paths() {
         })
         .unwrap();
     b.shape(
-        Shape::Quad {
+        Primitive::Quad {
             corner: Vec3::new(-4.0, -1.0, 4.0),
             u: Vec3::new(8.0, 0.0, 0.0),
             v: Vec3::new(0.0, 0.0, -8.0),
@@ -178,7 +178,7 @@ fn unpolarized_scene_renders_the_same_through_both_paths() {
     )
     .unwrap();
     b.shape(
-        Shape::Sphere {
+        Primitive::Sphere {
             center: Vec3::new(-1.0, 0.0, 0.0),
             radius: 0.7,
         },
@@ -187,7 +187,7 @@ fn unpolarized_scene_renders_the_same_through_both_paths() {
     )
     .unwrap();
     b.shape(
-        Shape::Sphere {
+        Primitive::Sphere {
             center: Vec3::new(0.8, 0.0, 0.0),
             radius: 0.7,
         },
@@ -196,7 +196,7 @@ fn unpolarized_scene_renders_the_same_through_both_paths() {
     )
     .unwrap();
     b.shape(
-        Shape::Sphere {
+        Primitive::Sphere {
             center: Vec3::new(0.0, 0.2, -1.5),
             radius: 0.6,
         },
@@ -205,7 +205,7 @@ fn unpolarized_scene_renders_the_same_through_both_paths() {
     )
     .unwrap();
     b.shape(
-        Shape::Quad {
+        Primitive::Quad {
             corner: Vec3::new(-0.5, 3.0, -0.5),
             u: Vec3::new(1.0, 0.0, 0.0),
             v: Vec3::new(0.0, 0.0, 1.0),
@@ -229,15 +229,15 @@ fn unpolarized_scene_renders_the_same_through_both_paths() {
 
 #[test]
 fn mirror_keeps_the_degree_of_polarization_and_matte_removes_it() {
-    let settings = Settings {
+    let settings = RenderSettings {
         polarization: PolarizationMode::On,
-        ..Settings::default()
+        ..RenderSettings::default()
     };
     let cam = Camera::look_at(Vec3::new(0.0, 0.0, 3.0), Vec3::ZERO, Vec3::Y, 30.0, 8, 8).unwrap();
     let mut b = SceneBuilder::new(cam).settings(settings);
     let m = b.material(Material::Matte { albedo: Vec3::ONE }).unwrap();
     b.shape(
-        Shape::Sphere {
+        Primitive::Sphere {
             center: Vec3::ZERO,
             radius: 0.5,
         },

@@ -2,7 +2,8 @@
 
 use glam::{DVec3, Vec3};
 use luz_trace::{
-    Camera, IntegratorKind, Material, PointLight, Rgb, SceneBuilder, Settings, Shape, render_as,
+    Camera, IntegratorKind, Material, PointLight, Primitive, RenderSettings, Rgb, SceneBuilder,
+    render_as,
 };
 
 const ALBEDO: f32 = 0.8;
@@ -11,9 +12,9 @@ const INTENSITY: f32 = 30.0;
 fn lambert_sphere_scene(integrator: IntegratorKind) -> (luz_trace::Scene, Vec3) {
     let cam = Camera::look_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 30.0, 96, 72).unwrap();
     let light = Vec3::new(2.0, 3.0, 4.0);
-    let mut b = SceneBuilder::new(cam).settings(Settings {
+    let mut b = SceneBuilder::new(cam).settings(RenderSettings {
         integrator,
-        ..Settings::default()
+        ..RenderSettings::default()
     });
     let m = b
         .material(Material::Matte {
@@ -21,7 +22,7 @@ fn lambert_sphere_scene(integrator: IntegratorKind) -> (luz_trace::Scene, Vec3) 
         })
         .unwrap();
     b.shape(
-        Shape::Sphere {
+        Primitive::Sphere {
             center: Vec3::ZERO,
             radius: 1.0,
         },
@@ -108,10 +109,10 @@ fn lambert_sphere_under_point_light_matches_closed_form_local() {
 #[test]
 fn same_seed_gives_identical_images_and_area_lights_converge() {
     let cam = Camera::look_at(Vec3::new(0.0, 3.0, 3.0), Vec3::ZERO, Vec3::Y, 50.0, 48, 32).unwrap();
-    let mut b = SceneBuilder::new(cam).settings(Settings {
+    let mut b = SceneBuilder::new(cam).settings(RenderSettings {
         area_samples: 8,
         seed: 11,
-        ..Settings::default()
+        ..RenderSettings::default()
     });
     let floor = b
         .material(Material::Matte {
@@ -124,7 +125,7 @@ fn same_seed_gives_identical_images_and_area_lights_converge() {
         })
         .unwrap();
     b.shape(
-        Shape::Quad {
+        Primitive::Quad {
             corner: Vec3::new(-5.0, 0.0, 5.0),
             u: Vec3::new(10.0, 0.0, 0.0),
             v: Vec3::new(0.0, 0.0, -10.0),
@@ -134,7 +135,7 @@ fn same_seed_gives_identical_images_and_area_lights_converge() {
     )
     .unwrap();
     b.shape(
-        Shape::Quad {
+        Primitive::Quad {
             corner: Vec3::new(-0.5, 2.0, -0.5),
             u: Vec3::new(1.0, 0.0, 0.0),
             v: Vec3::new(0.0, 0.0, 1.0),

@@ -6,8 +6,8 @@ mod preview;
 use crate::demo::{DemoContext, Figure};
 use anyhow::Context as _;
 use luz_surface::{
-    Ball, BinaryVolume, Connectivity, PhantomGrid, QuadMesh, Shape, Torus, read_volume, track,
-    voxelize, voxelize_fraction,
+    AnalyticShape, Ball, BinaryVolume, Connectivity, PhantomGrid, QuadMesh, Torus, read_volume,
+    track, voxelize, voxelize_fraction,
 };
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -97,7 +97,7 @@ fn phantom_volume(
     gray: bool,
 ) -> anyhow::Result<BinaryVolume> {
     let grid = PhantomGrid::for_size(size, margin)?;
-    let shape: Box<dyn Shape> = match (p, tube) {
+    let shape: Box<dyn AnalyticShape> = match (p, tube) {
         (Phantom::Ball, None) => Box::new(Ball::of_size(size)?),
         (Phantom::Ball, Some(_)) => anyhow::bail!("--tube applies to the torus only"),
         (Phantom::Torus, None) => Box::new(Torus::of_size(size)?),

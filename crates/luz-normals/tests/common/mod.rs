@@ -3,13 +3,13 @@
 
 use glam::DVec3;
 use luz_surface::{
-    Ball, BinaryVolume, Connectivity, PhantomGrid, QuadMesh, Shape, Torus, Volume, track, voxelize,
-    voxelize_fraction,
+    AnalyticShape, Ball, BinaryVolume, Connectivity, PhantomGrid, QuadMesh, Torus, Volume, track,
+    voxelize, voxelize_fraction,
 };
 use ndarray::Array3;
 
 /// A binary phantom of size `d` with a background margin, and its surface.
-pub fn phantom<S: Shape>(shape: &S, d: usize, margin: usize) -> (BinaryVolume, QuadMesh) {
+pub fn phantom<S: AnalyticShape>(shape: &S, d: usize, margin: usize) -> (BinaryVolume, QuadMesh) {
     let grid = PhantomGrid::for_size(d, margin).expect("grid");
     let volume = voxelize(shape, &grid).expect("voxelize");
     let mesh = track(&volume, Connectivity::Six).expect("track");
@@ -17,7 +17,7 @@ pub fn phantom<S: Shape>(shape: &S, d: usize, margin: usize) -> (BinaryVolume, Q
 }
 
 /// The gray-level (partial-volume, 8³ samples) phantom on the same grid.
-pub fn gray_phantom<S: Shape>(shape: &S, d: usize, margin: usize) -> Volume<f32> {
+pub fn gray_phantom<S: AnalyticShape>(shape: &S, d: usize, margin: usize) -> Volume<f32> {
     let grid = PhantomGrid::for_size(d, margin).expect("grid");
     voxelize_fraction(shape, &grid, 8).expect("voxelize_fraction")
 }

@@ -1,7 +1,7 @@
 //! Mesh writers: Wavefront OBJ with `vn` normals, PLY (ASCII or binary little-endian) with
 //! normals. Quads are written as quads (counter-clockwise seen from outside).
 
-use crate::error::{Error, Result};
+use crate::error::{Result, SurfaceError};
 use crate::mesh::QuadMesh;
 use glam::DVec3;
 use std::io::{BufWriter, Write};
@@ -23,7 +23,7 @@ fn normals_or_default<'a>(
     own: &'a mut Vec<DVec3>,
 ) -> Result<&'a [DVec3]> {
     match normals {
-        Some(n) if n.len() != mesh.vertices.len() => Err(Error::NormalCount {
+        Some(n) if n.len() != mesh.vertices.len() => Err(SurfaceError::NormalCount {
             expected: mesh.vertices.len(),
             found: n.len(),
         }),
@@ -36,7 +36,7 @@ fn normals_or_default<'a>(
 }
 
 fn create(path: &Path) -> Result<BufWriter<std::fs::File>> {
-    let f = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
+    let f = std::fs::File::create(path).map_err(|e| SurfaceError::io(path, e))?;
     Ok(BufWriter::with_capacity(1 << 20, f))
 }
 
@@ -47,7 +47,7 @@ pub fn write_obj(path: impl AsRef<Path>, mesh: &QuadMesh, normals: Option<&[DVec
     let mut own = Vec::new();
     let normals = normals_or_default(mesh, normals, &mut own)?;
     let mut w = create(path)?;
-    let io = |e| Error::io(path, e);
+    let io = |e| SurfaceError::io(path, e);
     writeln!(
         w,
         "# luz-surface: {} vertices, {} quads, {} components",
@@ -84,7 +84,7 @@ pub fn write_ply(
     let mut own = Vec::new();
     let normals = normals_or_default(mesh, normals, &mut own)?;
     let mut w = create(path)?;
-    let io = |e| Error::io(path, e);
+    let io = |e| SurfaceError::io(path, e);
     let (fmt, real, index) = match format {
         PlyFormat::Ascii => ("ascii", "float", "int"),
         PlyFormat::BinaryLittleEndian => ("binary_little_endian", "float", "int"),
@@ -145,7 +145,7 @@ pub fn write_mesh(
     {
         Some("obj") => write_obj(path, mesh, normals),
         Some("ply") => write_ply(path, mesh, normals, PlyFormat::BinaryLittleEndian),
-        _ => Err(Error::BadParameter {
+        _ => Err(SurfaceError::BadParameter {
             name: "mesh path",
             value: path.display().to_string(),
             rule: "extension must be .obj or .ply",

@@ -10,7 +10,7 @@ pub use nrrd::{NrrdEncoding, read_nrrd, write_nrrd};
 pub use raw::{read_raw, read_raw_with_sidecar, sidecar_path, write_raw, write_raw_with_sidecar};
 pub use voxel::{AnyVolume, ByteOrder, Voxel, VoxelType};
 
-use crate::error::{Error, Result};
+use crate::error::{Result, SurfaceError};
 use std::path::Path;
 
 /// Reads a volume by extension: `.nrrd`/`.nhdr` as NRRD, anything else as raw with a JSON
@@ -28,12 +28,12 @@ pub fn read_volume(path: impl AsRef<Path>) -> Result<AnyVolume> {
     }
 }
 
-/// Fails with [`Error::TooLarge`] when a volume of `dims` voxels of `bytes_per_voxel` bytes
+/// Fails with [`SurfaceError::TooLarge`] when a volume of `dims` voxels of `bytes_per_voxel` bytes
 /// would need more memory than the machine has (or than the address space allows), and
-/// with [`Error::BadDims`] when a dimension is zero.
+/// with [`SurfaceError::BadDims`] when a dimension is zero.
 pub fn check_memory(dims: [usize; 3], bytes_per_voxel: usize) -> Result<()> {
     if dims.contains(&0) {
-        return Err(Error::BadDims {
+        return Err(SurfaceError::BadDims {
             dims,
             rule: "every dimension must be at least 1".into(),
         });
@@ -42,7 +42,7 @@ pub fn check_memory(dims: [usize; 3], bytes_per_voxel: usize) -> Result<()> {
         (dims[0] as u128) * (dims[1] as u128) * (dims[2] as u128) * bytes_per_voxel as u128;
     let limit = memory_limit();
     if needed > limit as u128 {
-        return Err(Error::TooLarge {
+        return Err(SurfaceError::TooLarge {
             dims,
             bytes_per_voxel,
             needed: u64::try_from(needed).unwrap_or(u64::MAX),

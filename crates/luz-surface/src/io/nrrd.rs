@@ -7,7 +7,7 @@
 
 use super::raw::{read_exact_len, volume_bytes};
 use super::voxel::{AnyVolume, ByteOrder, Voxel, VoxelType, decode_any, encode_volume};
-use crate::error::{Error, Result};
+use crate::error::{Result, SurfaceError};
 use crate::volume::Volume;
 use flate2::read::GzDecoder;
 use glam::DVec3;
@@ -51,14 +51,14 @@ fn parse_header(
     what: &str,
     path: &Path,
 ) -> Result<Header> {
-    let bad = |reason: String| Error::BadHeader {
+    let bad = |reason: String| SurfaceError::BadHeader {
         what: what.to_string(),
         reason,
     };
     let magic = lines
         .next()
         .transpose()
-        .map_err(|e| Error::io(path, e))?
+        .map_err(|e| SurfaceError::io(path, e))?
         .unwrap_or_default();
     if !magic.starts_with("NRRD000") {
         return Err(bad(format!(
@@ -77,7 +77,7 @@ fn parse_header(
         byte_skip: 0,
     };
     for line in lines {
-        let line = line.map_err(|e| Error::io(path, e))?;
+        let line = line.map_err(|e| SurfaceError::io(path, e))?;
         let line = line.trim_end_matches('\r');
         if line.is_empty() {
             break;
@@ -195,7 +195,7 @@ fn parse_header(
 pub fn read_nrrd(path: impl AsRef<Path>) -> Result<AnyVolume> {
     let path = path.as_ref();
     let what = path.display().to_string();
-    let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let f = std::fs::File::open(path).map_err(|e| SurfaceError::io(path, e))?;
     let mut reader = BufReader::new(f);
     // Read header lines by hand so the reader stays positioned at the data.
     let mut header_lines = Vec::new();
@@ -203,7 +203,7 @@ pub fn read_nrrd(path: impl AsRef<Path>) -> Result<AnyVolume> {
         let mut raw = Vec::new();
         let n = reader
             .read_until(b'\n', &mut raw)
-            .map_err(|e| Error::io(path, e))?;
+            .map_err(|e| SurfaceError::io(path, e))?;
         if n == 0 {
             break;
         }
@@ -223,11 +223,11 @@ pub fn read_nrrd(path: impl AsRef<Path>) -> Result<AnyVolume> {
         }
     }
     let h = parse_header(&mut header_lines.into_iter(), &what, path)?;
-    let t = h.t.ok_or_else(|| Error::BadHeader {
+    let t = h.t.ok_or_else(|| SurfaceError::BadHeader {
         what: what.clone(),
         reason: "missing `type:` field".into(),
     })?;
-    let dims = h.dims.ok_or_else(|| Error::BadHeader {
+    let dims = h.dims.ok_or_else(|| SurfaceError::BadHeader {
         what: what.clone(),
         reason: "missing `sizes:` field".into(),
     })?;
@@ -238,7 +238,7 @@ pub fn read_nrrd(path: impl AsRef<Path>) -> Result<AnyVolume> {
         None => (path.to_path_buf(), Box::new(reader)),
         Some(name) => {
             let p = path.parent().unwrap_or(Path::new(".")).join(name);
-            let f = std::fs::File::open(&p).map_err(|e| Error::io(&p, e))?;
+            let f = std::fs::File::open(&p).map_err(|e| SurfaceError::io(&p, e))?;
             (p, Box::new(BufReader::new(f)))
         }
     };
@@ -246,7 +246,7 @@ pub fn read_nrrd(path: impl AsRef<Path>) -> Result<AnyVolume> {
     for _ in 0..h.line_skip {
         let mut skip = Vec::new();
         data.read_until(b'\n', &mut skip)
-            .map_err(|e| Error::io(&data_path, e))?;
+            .map_err(|e| SurfaceError::io(&data_path, e))?;
     }
     let bytes = match h.encoding {
         NrrdEncoding::Raw => {
@@ -254,9 +254,9 @@ pub fn read_nrrd(path: impl AsRef<Path>) -> Result<AnyVolume> {
                 // The data are the last `expected` bytes.
                 let mut all = Vec::new();
                 data.read_to_end(&mut all)
-                    .map_err(|e| Error::io(&data_path, e))?;
+                    .map_err(|e| SurfaceError::io(&data_path, e))?;
                 if (all.len() as u64) < expected {
-                    return Err(Error::Truncated {
+                    return Err(SurfaceError::Truncated {
                         what: data_what,
                         expected,
                         found: all.len() as u64,
@@ -268,13 +268,13 @@ pub fn read_nrrd(path: impl AsRef<Path>) -> Result<AnyVolume> {
                     &mut (&mut data).take(h.byte_skip as u64),
                     &mut std::io::sink(),
                 )
-                .map_err(|e| Error::io(&data_path, e))?;
+                .map_err(|e| SurfaceError::io(&data_path, e))?;
                 read_exact_len(data, expected, &data_what, &data_path)?
             }
         }
         NrrdEncoding::Gzip => {
             if h.byte_skip < 0 {
-                return Err(Error::BadHeader {
+                return Err(SurfaceError::BadHeader {
                     what,
                     reason: "byte skip -1 is not allowed with gzip encoding".into(),
                 });
@@ -283,7 +283,7 @@ pub fn read_nrrd(path: impl AsRef<Path>) -> Result<AnyVolume> {
                 &mut (&mut data).take(h.byte_skip as u64),
                 &mut std::io::sink(),
             )
-            .map_err(|e| Error::io(&data_path, e))?;
+            .map_err(|e| SurfaceError::io(&data_path, e))?;
             read_exact_len(GzDecoder::new(data), expected, &data_what, &data_path)?
         }
     };
@@ -324,8 +324,8 @@ pub fn write_nrrd<T: Voxel>(
         NrrdEncoding::Raw => raw,
         NrrdEncoding::Gzip => {
             let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
-            enc.write_all(&raw).map_err(|e| Error::io(path, e))?;
-            enc.finish().map_err(|e| Error::io(path, e))?
+            enc.write_all(&raw).map_err(|e| SurfaceError::io(path, e))?;
+            enc.finish().map_err(|e| SurfaceError::io(path, e))?
         }
     };
     if detached {
@@ -338,12 +338,12 @@ pub fn write_nrrd<T: Voxel>(
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
         header.push_str(&format!("data file: {name}\n"));
-        std::fs::write(&data_path, payload).map_err(|e| Error::io(&data_path, e))?;
-        std::fs::write(path, header).map_err(|e| Error::io(path, e))
+        std::fs::write(&data_path, payload).map_err(|e| SurfaceError::io(&data_path, e))?;
+        std::fs::write(path, header).map_err(|e| SurfaceError::io(path, e))
     } else {
         header.push('\n');
         let mut bytes = header.into_bytes();
         bytes.extend_from_slice(&payload);
-        std::fs::write(path, bytes).map_err(|e| Error::io(path, e))
+        std::fs::write(path, bytes).map_err(|e| SurfaceError::io(path, e))
     }
 }

@@ -3,14 +3,14 @@
 //! "byte_order":"little"}`, x varying fastest).
 
 use super::voxel::{AnyVolume, ByteOrder, Voxel, VoxelType, decode_any, encode_volume};
-use crate::error::{Error, Result};
+use crate::error::{Result, SurfaceError};
 use crate::volume::Volume;
 use glam::DVec3;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
-/// Reads exactly `expected` bytes from `r`: fewer is [`Error::Truncated`], more is
-/// [`Error::WrongSize`].
+/// Reads exactly `expected` bytes from `r`: fewer is [`SurfaceError::Truncated`], more is
+/// [`SurfaceError::WrongSize`].
 pub(crate) fn read_exact_len(
     mut r: impl Read,
     expected: u64,
@@ -21,18 +21,18 @@ pub(crate) fn read_exact_len(
     (&mut r)
         .take(expected)
         .read_to_end(&mut buf)
-        .map_err(|e| Error::io(path, e))?;
+        .map_err(|e| SurfaceError::io(path, e))?;
     if (buf.len() as u64) < expected {
-        return Err(Error::Truncated {
+        return Err(SurfaceError::Truncated {
             what: what.to_string(),
             expected,
             found: buf.len() as u64,
         });
     }
     let mut extra = [0u8; 1];
-    let more = r.read(&mut extra).map_err(|e| Error::io(path, e))?;
+    let more = r.read(&mut extra).map_err(|e| SurfaceError::io(path, e))?;
     if more > 0 {
-        return Err(Error::WrongSize {
+        return Err(SurfaceError::WrongSize {
             what: what.to_string(),
             expected,
             found: expected + 1,
@@ -60,18 +60,18 @@ pub fn read_raw(
     let path = path.as_ref();
     crate::volume::check_spacing(spacing)?;
     let expected = volume_bytes(dims, t)?;
-    let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let found = f.metadata().map_err(|e| Error::io(path, e))?.len();
+    let f = std::fs::File::open(path).map_err(|e| SurfaceError::io(path, e))?;
+    let found = f.metadata().map_err(|e| SurfaceError::io(path, e))?.len();
     let what = path.display().to_string();
     if found < expected {
-        return Err(Error::Truncated {
+        return Err(SurfaceError::Truncated {
             what,
             expected,
             found,
         });
     }
     if found > expected {
-        return Err(Error::WrongSize {
+        return Err(SurfaceError::WrongSize {
             what,
             expected,
             found,
@@ -92,12 +92,13 @@ pub fn read_raw_with_sidecar(path: impl AsRef<Path>) -> Result<AnyVolume> {
     let path = path.as_ref();
     let side = sidecar_path(path);
     let what = side.display().to_string();
-    let text = std::fs::read_to_string(&side).map_err(|e| Error::io(&side, e))?;
-    let json: serde_json::Value = serde_json::from_str(&text).map_err(|e| Error::BadHeader {
-        what: what.clone(),
-        reason: e.to_string(),
-    })?;
-    let bad = |reason: &str| Error::BadHeader {
+    let text = std::fs::read_to_string(&side).map_err(|e| SurfaceError::io(&side, e))?;
+    let json: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| SurfaceError::BadHeader {
+            what: what.clone(),
+            reason: e.to_string(),
+        })?;
+    let bad = |reason: &str| SurfaceError::BadHeader {
         what: what.clone(),
         reason: reason.to_string(),
     };
@@ -144,7 +145,7 @@ pub fn read_raw_with_sidecar(path: impl AsRef<Path>) -> Result<AnyVolume> {
 /// Writes a volume's values as headerless raw data (x fastest).
 pub fn write_raw<T: Voxel>(path: impl AsRef<Path>, v: &Volume<T>, order: ByteOrder) -> Result<()> {
     let path = path.as_ref();
-    std::fs::write(path, encode_volume(v, order)).map_err(|e| Error::io(path, e))
+    std::fs::write(path, encode_volume(v, order)).map_err(|e| SurfaceError::io(path, e))
 }
 
 /// Writes raw data plus its JSON sidecar (dims, dtype, spacing, byte_order).
@@ -163,5 +164,5 @@ pub fn write_raw_with_sidecar<T: Voxel>(
         "byte_order": match order { ByteOrder::Little => "little", ByteOrder::Big => "big" },
     });
     let side = sidecar_path(path);
-    std::fs::write(&side, format!("{json}\n")).map_err(|e| Error::io(&side, e))
+    std::fs::write(&side, format!("{json}\n")).map_err(|e| SurfaceError::io(&side, e))
 }

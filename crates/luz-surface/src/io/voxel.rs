@@ -1,7 +1,7 @@
 //! Voxel types of files: [`VoxelType`], [`ByteOrder`], the [`Voxel`] trait and
 //! [`AnyVolume`], a volume of whichever type a file held.
 
-use crate::error::{Error, Result};
+use crate::error::{Result, SurfaceError};
 use crate::volume::{BinaryVolume, Volume};
 use glam::DVec3;
 use ndarray::Array3;
@@ -47,7 +47,7 @@ impl VoxelType {
             "float32" | "f32" | "f4" | "float" => VoxelType::F32,
             "float64" | "f64" | "f8" | "double" => VoxelType::F64,
             _ => {
-                return Err(Error::UnknownType {
+                return Err(SurfaceError::UnknownType {
                     name: name.to_string(),
                 });
             }
@@ -93,7 +93,7 @@ impl ByteOrder {
         match s.trim().to_ascii_lowercase().as_str() {
             "little" | "le" | "n/a" | "" => Ok(ByteOrder::Little),
             "big" | "be" => Ok(ByteOrder::Big),
-            other => Err(Error::BadParameter {
+            other => Err(SurfaceError::BadParameter {
                 name: "byte order",
                 value: other.to_string(),
                 rule: "must be little or big",
@@ -243,7 +243,7 @@ pub(crate) fn decode_volume<T: Voxel>(
         .map(|c| T::decode(c, order))
         .collect();
     let [nx, ny, nz] = dims;
-    let data = Array3::from_shape_vec((nz, ny, nx), values).map_err(|e| Error::BadDims {
+    let data = Array3::from_shape_vec((nz, ny, nx), values).map_err(|e| SurfaceError::BadDims {
         dims,
         rule: e.to_string(),
     })?;
