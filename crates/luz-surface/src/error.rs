@@ -95,6 +95,29 @@ pub enum SurfaceError {
         /// The rule it broke.
         rule: &'static str,
     },
+    /// The default threshold cannot segment a constant volume: every voxel has one value.
+    #[error(
+        "the volume is constant (every voxel is {value}): the default threshold (midway between min and max) finds no surface; give a threshold"
+    )]
+    ConstantVolume {
+        /// The one value of the volume.
+        value: f64,
+    },
+    /// The volume holds no finite value (all NaN or infinite).
+    #[error("the volume holds no finite value (all NaN or infinite): nothing to segment")]
+    NoFiniteValue,
+    /// The threshold selects no object voxel.
+    #[error(
+        "threshold {threshold} selects no voxel (object iff value >= threshold; the values lie in [{min}, {max}]): no surface"
+    )]
+    NoObject {
+        /// The threshold used.
+        threshold: f64,
+        /// The smallest finite value.
+        min: f64,
+        /// The largest finite value.
+        max: f64,
+    },
     /// Normals passed to a writer do not match the mesh.
     #[error("{found} normals given for a mesh of {expected} vertices")]
     NormalCount {

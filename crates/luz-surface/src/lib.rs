@@ -27,6 +27,7 @@ mod error;
 pub mod io;
 mod mesh;
 mod phantom;
+mod segment;
 mod shape;
 mod track;
 mod volume;
@@ -38,7 +39,8 @@ pub use io::{
     write_raw_with_sidecar,
 };
 pub use mesh::{Component, Direction, QuadMesh, Surfel};
-pub use phantom::{PhantomGrid, voxelize, voxelize_fraction};
+pub use phantom::{Phantom, PhantomGrid, PhantomKind, PhantomShape, voxelize, voxelize_fraction};
+pub use segment::{segment, threshold_for};
 pub use shape::{AnalyticShape, Ball, Torus};
 pub use track::{Connectivity, track};
 pub use volume::{BinaryVolume, Volume};

@@ -2,7 +2,7 @@
 //! (partial-volume) phantoms by supersampling (SPEC §1).
 
 use crate::error::{Result, SurfaceError};
-use crate::shape::AnalyticShape;
+use crate::shape::{AnalyticShape, Ball, Torus};
 use crate::volume::{BinaryVolume, Volume};
 use glam::DVec3;
 use ndarray::{Array3, Axis};
@@ -157,4 +157,189 @@ fn inside_samples<S: AnalyticShape + ?Sized>(
         }
     }
     n
+}
+
+/// The analytic phantoms of luz (SPEC §1, §4): a ball or a torus of size D, voxelised on a
+/// grid of `(D + 2·margin)³` unit voxels centred on the shape.
+///
+/// This is the one phantom description that every luz command, example and benchmark uses:
+/// its binary volume follows the voxel-centre rule, its gray volume is the partial-volume
+/// fraction (8³ samples per voxel), and [`Phantom::shape`] gives the analytic normals the
+/// errors are measured against. Coordinates: the shape lives in world coordinates centred
+/// at the origin; [`Phantom::grid`] maps voxel (0, 0, 0) to `grid.origin`.
+///
+/// ```
+/// use luz_surface::{Phantom, PhantomKind};
+/// let torus = Phantom::new(PhantomKind::Torus, 31)?;
+/// let volume = torus.binary()?;
+/// assert_eq!(volume.dims(), [37, 37, 37]); // 31 + 2·3 margin
+/// # Ok::<(), luz_surface::SurfaceError>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Phantom {
+    /// Ball or torus.
+    pub kind: PhantomKind,
+    /// Size D: lattice points along the outer diameter.
+    pub size: usize,
+    /// Torus tube radius r (then R = D/2 − r); `None`: R = D/3, r = D/6.
+    pub tube: Option<f64>,
+    /// Background voxels on every side.
+    pub margin: usize,
+}
+
+/// The analytic solid of a [`Phantom`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum PhantomKind {
+    /// Ball of diameter D (radius D/2).
+    Ball,
+    /// Torus with axis z and outer diameter D.
+    Torus,
+}
+
+impl PhantomKind {
+    /// The lower-case name (`ball`, `torus`).
+    pub fn name(self) -> &'static str {
+        match self {
+            PhantomKind::Ball => "ball",
+            PhantomKind::Torus => "torus",
+        }
+    }
+}
+
+impl std::fmt::Display for PhantomKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for PhantomKind {
+    type Err = SurfaceError;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "ball" => Ok(PhantomKind::Ball),
+            "torus" => Ok(PhantomKind::Torus),
+            _ => Err(SurfaceError::BadParameter {
+                name: "phantom",
+                value: s.to_string(),
+                rule: "must be `ball` or `torus`",
+            }),
+        }
+    }
+}
+
+/// The analytic solid of a phantom, as a value (see [`Phantom::shape`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PhantomShape {
+    /// A ball.
+    Ball(Ball),
+    /// A torus.
+    Torus(Torus),
+}
+
+impl AnalyticShape for PhantomShape {
+    fn signed_distance(&self, p: DVec3) -> f64 {
+        match self {
+            PhantomShape::Ball(b) => b.signed_distance(p),
+            PhantomShape::Torus(t) => t.signed_distance(p),
+        }
+    }
+    fn contains(&self, p: DVec3) -> bool {
+        match self {
+            PhantomShape::Ball(b) => b.contains(p),
+            PhantomShape::Torus(t) => t.contains(p),
+        }
+    }
+    fn normal(&self, p: DVec3) -> DVec3 {
+        match self {
+            PhantomShape::Ball(b) => b.normal(p),
+            PhantomShape::Torus(t) => t.normal(p),
+        }
+    }
+}
+
+impl Phantom {
+    /// Background voxels around a phantom by default: room for the blobs of a fit, and the
+    /// grid that `luz art` and `luz normals` share, so coefficient files apply to both.
+    pub const DEFAULT_MARGIN: usize = 3;
+    /// Samples per axis of the partial-volume (gray) voxelisation.
+    pub const GRAY_SAMPLES: usize = 8;
+
+    /// The phantom `kind` of size `size` with the default tube and margin; the size is
+    /// checked at once.
+    pub fn new(kind: PhantomKind, size: usize) -> Result<Self> {
+        let p = Phantom {
+            kind,
+            size,
+            tube: None,
+            margin: Self::DEFAULT_MARGIN,
+        };
+        p.shape()?;
+        Ok(p)
+    }
+
+    /// The same phantom with torus tube radius `tube` (an error for a ball).
+    pub fn with_tube(self, tube: f64) -> Result<Self> {
+        if self.kind == PhantomKind::Ball {
+            return Err(SurfaceError::BadParameter {
+                name: "tube",
+                value: tube.to_string(),
+                rule: "applies to the torus only",
+            });
+        }
+        let p = Phantom {
+            tube: Some(tube),
+            ..self
+        };
+        p.shape()?;
+        Ok(p)
+    }
+
+    /// The same phantom with `margin` background voxels on every side.
+    pub fn with_margin(self, margin: usize) -> Result<Self> {
+        let p = Phantom { margin, ..self };
+        p.grid()?;
+        Ok(p)
+    }
+
+    /// The analytic solid, centred at the world origin.
+    pub fn shape(&self) -> Result<PhantomShape> {
+        Ok(match (self.kind, self.tube) {
+            (PhantomKind::Ball, None) => PhantomShape::Ball(Ball::of_size(self.size)?),
+            (PhantomKind::Ball, Some(t)) => {
+                return Err(SurfaceError::BadParameter {
+                    name: "tube",
+                    value: t.to_string(),
+                    rule: "applies to the torus only",
+                });
+            }
+            (PhantomKind::Torus, None) => PhantomShape::Torus(Torus::of_size(self.size)?),
+            (PhantomKind::Torus, Some(t)) => {
+                PhantomShape::Torus(Torus::of_size_with_tube(self.size, t)?)
+            }
+        })
+    }
+
+    /// The voxel grid (`(size + 2·margin)³` unit voxels centred on the origin).
+    pub fn grid(&self) -> Result<PhantomGrid> {
+        PhantomGrid::for_size(self.size, self.margin)
+    }
+
+    /// The binary volume by the voxel-centre rule (SPEC §1).
+    pub fn binary(&self) -> Result<BinaryVolume> {
+        voxelize(&self.shape()?, &self.grid()?)
+    }
+
+    /// The gray-level (partial-volume) volume: the fraction of each voxel inside the solid,
+    /// from [`Phantom::GRAY_SAMPLES`]³ samples, as a scanner would measure it.
+    pub fn gray(&self) -> Result<Volume<f32>> {
+        voxelize_fraction(&self.shape()?, &self.grid()?, Self::GRAY_SAMPLES)
+    }
+
+    /// A short description, e.g. `torus D=61` or `torus D=61 r=8`.
+    pub fn label(&self) -> String {
+        match self.tube {
+            Some(t) => format!("{} D={} r={t}", self.kind, self.size),
+            None => format!("{} D={}", self.kind, self.size),
+        }
+    }
 }

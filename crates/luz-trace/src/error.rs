@@ -55,6 +55,14 @@ pub enum TraceError {
         /// What went wrong.
         message: String,
     },
+    /// A shape type that a caller's [`crate::scene_file::ShapeExtension`] builds failed.
+    #[error("{field}: {message}")]
+    Extension {
+        /// Where the shape sits (e.g. `shapes[2]`).
+        field: String,
+        /// What went wrong, from the extension.
+        message: String,
+    },
     /// An image could not be decoded or encoded.
     #[error("{field}: image `{path}`: {message}")]
     Image {

@@ -60,6 +60,10 @@ use std::sync::Arc;
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SceneFile {
+    /// What the scene shows (name, one-line description, caption): for scene lists and
+    /// galleries; not used to render.
+    #[serde(default)]
+    pub about: AboutDesc,
     /// The camera.
     pub camera: CameraDesc,
     /// Render settings.
@@ -74,6 +78,70 @@ pub struct SceneFile {
     /// Lights.
     #[serde(default)]
     pub lights: Vec<LightDesc>,
+    /// Shapes of types that a [`ShapeExtension`] built (index in `[[shapes]]`, placement
+    /// fields, object-space mesh); filled by [`parse_with`], empty otherwise.
+    #[serde(skip)]
+    pub extension_shapes: Vec<ExtensionShape>,
+}
+
+/// `[about]`: what a scene shows, for `luz render --list` and the demo gallery.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AboutDesc {
+    /// The scene's name (default: the file stem).
+    pub name: Option<String>,
+    /// One line saying what the scene is.
+    pub description: Option<String>,
+    /// A caption saying what to look for in the image.
+    pub caption: Option<String>,
+}
+
+/// Where a mesh goes in the world: the placement fields shared by `mesh` shapes and the
+/// shapes of extensions (SPEC §8 scenes; applied as scale, then rotation, then translation).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Placement {
+    /// Material name.
+    pub material: String,
+    /// Uniform scale (default 1).
+    pub scale: Option<f32>,
+    /// Rotation in degrees about x, y, z (applied in that order).
+    pub rotate: Option<[f32; 3]>,
+    /// Translation.
+    pub translate: Option<[f32; 3]>,
+    /// Move the centre of the mesh's bounding box to the origin before scaling.
+    pub center: Option<bool>,
+    /// Reference axis in object space (default x), rotated with the object.
+    pub axis: Option<[f32; 3]>,
+}
+
+impl Placement {
+    /// The fields of a `[[shapes]]` entry that [`Placement`] holds.
+    pub const FIELDS: [&'static str; 6] =
+        ["material", "scale", "rotate", "translate", "center", "axis"];
+}
+
+/// A shape built by a [`ShapeExtension`], waiting to be placed and added.
+#[derive(Debug, Clone)]
+pub struct ExtensionShape {
+    /// Index in `[[shapes]]` (for error messages).
+    pub index: usize,
+    /// Material and placement.
+    pub placement: Placement,
+    /// The mesh in object space.
+    pub mesh: Mesh,
+}
+
+/// A `[[shapes]]` type that luz-trace does not know, built into a mesh by the caller: this
+/// is how a composing crate adds, for example, `type = "volume"` (a tracked voxel surface
+/// with computed normals) without the tracer knowing about voxels.
+pub trait ShapeExtension {
+    /// The `type` value this extension handles.
+    fn kind(&self) -> &str;
+    /// Builds the mesh in object space from the entry's own fields (the [`Placement`]
+    /// fields and `type` are taken out first). Relative paths resolve against `base`;
+    /// `field` (e.g. `shapes[2]`) is the entry, for messages. Unknown fields must be errors.
+    fn mesh(&self, fields: toml::Table, base: &Path, field: &str) -> Result<Mesh>;
 }
 
 fn default_up() -> [f32; 3] {
@@ -291,6 +359,8 @@ pub enum ShapeDesc {
         translate: Option<[f32; 3]>,
         /// Compute smooth vertex normals when the file has none (default true).
         smooth: Option<bool>,
+        /// Move the centre of the mesh's bounding box to the origin before scaling.
+        center: Option<bool>,
         /// Reference axis in object space (default x), rotated with the object.
         axis: Option<[f32; 3]>,
     },
@@ -323,13 +393,23 @@ pub struct PolarizationDesc {
 
 /// Loads and builds a scene file.
 pub fn load(path: &Path) -> Result<Scene> {
+    load_with(path, &[])
+}
+
+/// Loads and builds a scene file whose `[[shapes]]` may use the types of `extensions`.
+pub fn load_with(path: &Path, extensions: &[&dyn ShapeExtension]) -> Result<Scene> {
+    read(path, extensions)?.build(path.parent().unwrap_or(Path::new(".")))
+}
+
+/// Reads a scene file (without building it), building the shapes of `extensions`.
+pub fn read(path: &Path, extensions: &[&dyn ShapeExtension]) -> Result<SceneFile> {
     let text = std::fs::read_to_string(path).map_err(|source| TraceError::Io {
         field: "scene".into(),
         path: path.into(),
         source,
     })?;
     let base = path.parent().unwrap_or(Path::new("."));
-    parse(&text, base).map_err(|e| match e {
+    parse_file(&text, base, extensions).map_err(|e| match e {
         TraceError::Parse { message, .. } => TraceError::Parse {
             path: path.into(),
             message,
@@ -340,11 +420,107 @@ pub fn load(path: &Path) -> Result<Scene> {
 
 /// Parses scene text; relative paths are resolved against `base`.
 pub fn parse(text: &str, base: &Path) -> Result<Scene> {
-    let file: SceneFile = toml::from_str(text).map_err(|e| TraceError::Parse {
+    parse_with(text, base, &[])
+}
+
+/// Parses scene text whose `[[shapes]]` may use the types of `extensions`.
+pub fn parse_with(text: &str, base: &Path, extensions: &[&dyn ShapeExtension]) -> Result<Scene> {
+    parse_file(text, base, extensions)?.build(base)
+}
+
+/// Parses scene text into a [`SceneFile`], building the shapes of `extensions`.
+pub fn parse_file(
+    text: &str,
+    base: &Path,
+    extensions: &[&dyn ShapeExtension],
+) -> Result<SceneFile> {
+    let parse_error = |message: String| TraceError::Parse {
         path: "<text>".into(),
-        message: e.to_string(),
-    })?;
-    file.build(base)
+        message,
+    };
+    let mut table: toml::Table = toml::from_str(text).map_err(|e| parse_error(e.to_string()))?;
+    let is_extension = |v: &toml::Value| {
+        let kind = v.get("type").and_then(toml::Value::as_str);
+        extensions.iter().any(|e| Some(e.kind()) == kind)
+    };
+    let has_extension_shapes = matches!(table.get("shapes"),
+        Some(toml::Value::Array(a)) if a.iter().any(is_extension));
+    if !has_extension_shapes {
+        // Straight from the text, so that messages carry the line and column.
+        return toml::from_str(text).map_err(|e| parse_error(e.to_string()));
+    }
+    let mut extension_shapes = Vec::new();
+    if let Some(toml::Value::Array(shapes)) = table.get_mut("shapes") {
+        let mut kept = Vec::with_capacity(shapes.len());
+        for (index, entry) in std::mem::take(shapes).into_iter().enumerate() {
+            let kind = entry.get("type").and_then(toml::Value::as_str);
+            let Some(ext) = extensions.iter().find(|e| Some(e.kind()) == kind) else {
+                kept.push(entry);
+                continue;
+            };
+            let field = format!("shapes[{index}]");
+            let toml::Value::Table(mut fields) = entry else {
+                return Err(parse_error(format!("{field} must be a table")));
+            };
+            fields.remove("type");
+            let mut placed = toml::Table::new();
+            for key in Placement::FIELDS {
+                if let Some(v) = fields.remove(key) {
+                    placed.insert(key.to_string(), v);
+                }
+            }
+            let placement: Placement = placed
+                .try_into()
+                .map_err(|e: toml::de::Error| parse_error(format!("{field}: {e}")))?;
+            let mesh = ext.mesh(fields, base, &field)?;
+            extension_shapes.push(ExtensionShape {
+                index,
+                placement,
+                mesh,
+            });
+        }
+        *shapes = kept;
+    }
+    let mut file: SceneFile = table
+        .try_into()
+        .map_err(|e: toml::de::Error| parse_error(e.to_string()))?;
+    file.extension_shapes = extension_shapes;
+    Ok(file)
+}
+
+/// Places `mesh` as `p` says (scale, rotation, translation, centring) and returns it with
+/// its world reference axis.
+fn place(mut mesh: Mesh, p: &Placement, field: &str) -> Result<(Mesh, Vec3)> {
+    let scale = crate::error::positive(&format!("{field}.scale"), p.scale.unwrap_or(1.0))?;
+    let r = p.rotate.unwrap_or([0.0; 3]);
+    if !r.iter().all(|x| x.is_finite()) {
+        return Err(TraceError::invalid(
+            format!("{field}.rotate"),
+            format!("{r:?}"),
+            "must be finite",
+        ));
+    }
+    let q = Quat::from_euler(
+        EulerRot::ZYX,
+        r[2].to_radians(),
+        r[1].to_radians(),
+        r[0].to_radians(),
+    );
+    let t = crate::error::finite(
+        &format!("{field}.translate"),
+        v3(p.translate.unwrap_or([0.0; 3])),
+    )?;
+    if p.center.unwrap_or(false) {
+        let (lo, hi) = mesh.bounds();
+        mesh.transform(Mat4::from_translation(-0.5 * (lo + hi)));
+    }
+    mesh.transform(Mat4::from_scale_rotation_translation(
+        Vec3::splat(scale),
+        q,
+        t,
+    ));
+    let axis = q * p.axis.map(v3).unwrap_or(Vec3::X);
+    Ok((mesh, axis))
 }
 
 fn v3(a: [f32; 3]) -> Vec3 {
@@ -494,34 +670,22 @@ impl SceneFile {
                     rotate,
                     translate,
                     smooth,
+                    center,
                     axis,
                 } => {
                     let mut mesh = Mesh::load_obj(&base.join(file), &format!("{field}.file"))?;
-                    crate::error::positive(&format!("{field}.scale"), *scale)?;
-                    let r = rotate.unwrap_or([0.0; 3]);
-                    if !r.iter().all(|x| x.is_finite()) {
-                        return Err(TraceError::invalid(
-                            format!("{field}.rotate"),
-                            format!("{r:?}"),
-                            "must be finite",
-                        ));
-                    }
-                    let q = Quat::from_euler(
-                        EulerRot::ZYX,
-                        r[2].to_radians(),
-                        r[1].to_radians(),
-                        r[0].to_radians(),
-                    );
-                    let t = crate::error::finite(
-                        &format!("{field}.translate"),
-                        v3(translate.unwrap_or([0.0; 3])),
-                    )?;
-                    let m = Mat4::from_scale_rotation_translation(Vec3::splat(*scale), q, t);
                     if mesh.normals.is_none() && smooth.unwrap_or(true) {
                         mesh.compute_vertex_normals();
                     }
-                    mesh.transform(m);
-                    let axis = q * axis.map(v3).unwrap_or(Vec3::X);
+                    let placement = Placement {
+                        material: material.clone(),
+                        scale: Some(*scale),
+                        rotate: *rotate,
+                        translate: *translate,
+                        center: *center,
+                        axis: *axis,
+                    };
+                    let (mesh, axis) = place(mesh, &placement, &field)?;
                     (
                         Primitive::Mesh(mesh),
                         lookup(material, format!("{field}.material"))?,
@@ -531,6 +695,12 @@ impl SceneFile {
             };
             b.shape(shape, material, axis)
                 .map_err(|e| rename_field(e, &format!("shapes[{}]", i), &field))?;
+        }
+        for e in &self.extension_shapes {
+            let field = format!("shapes[{}]", e.index);
+            let (mesh, axis) = place(e.mesh.clone(), &e.placement, &field)?;
+            let material = lookup(&e.placement.material, format!("{field}.material"))?;
+            b.shape(Primitive::Mesh(mesh), material, Some(axis))?;
         }
         for (i, l) in self.lights.iter().enumerate() {
             let field = format!("lights[{i}]");

@@ -218,6 +218,12 @@ impl AnyVolume {
         each!(self, v => v.map(|&x| as_f64(x) >= t))
     }
 
+    /// Segmentation by the luz threshold rule ([`crate::segment`]): object iff value ≥ t,
+    /// t = `given` or midway between min and max; returns the binary volume and t.
+    pub fn segment(&self, given: Option<f64>) -> Result<(BinaryVolume, f64)> {
+        each!(self, v => crate::segment(v, given))
+    }
+
     /// The smallest and largest value.
     pub fn min_max(&self) -> (f64, f64) {
         each!(self, v => v.min_max())
