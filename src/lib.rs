@@ -9,7 +9,9 @@
 //! * [`art`] — projections and ART/SIRT reconstruction of blob coefficients;
 //! * [`fraunhofer`] — apertures, far-field diffraction patterns, colour composition;
 //! * [`polar`] — Stokes vectors, Mueller matrices and reference frames;
-//! * [`trace`] — a Whitted ray tracer with diffraction and polarized light transport.
+//! * [`trace`] — a Whitted ray tracer with diffraction and polarized light transport;
+//! * [`pipeline`] — the composed pipelines: volume or projections → ART → SMAN, any normal
+//!   method by name, tracked voxel surfaces as scene objects.
 //!
 //! Each library is usable on its own; depend on the one you need, or on `luz` for all.
 
@@ -17,6 +19,7 @@ pub use luz_art as art;
 pub use luz_blob as blob;
 pub use luz_fraunhofer as fraunhofer;
 pub use luz_normals as normals;
+pub use luz_pipeline as pipeline;
 pub use luz_polar as polar;
 pub use luz_surface as surface;
 pub use luz_trace as trace;

@@ -1,22 +1,21 @@
 //! `luz`: the command-line tool over the luz libraries.
 //!
-//! Each subcommand lives in its own module and exposes `Args` (its clap arguments) and
-//! `run(args)`. Modules that contribute figures to `luz demo` also expose
-//! `demo(&DemoContext) -> Vec<Figure>`; see [`demo`].
+//! The tool only parses, calls the libraries and prints. One module per command in
+//! [`commands`] (its clap `Args` and `run`), the benchmarks in [`bench`], the gallery of
+//! `luz demo` in [`demo`] (its parts call the commands and benches, never the reverse), the
+//! built-in scene table in [`scenes`], charts in [`chart`].
 
-mod art;
 mod bench;
-mod blob;
 mod chart;
-mod compare;
+mod commands;
 mod demo;
-mod normals;
-mod pattern;
-mod polar;
-mod render;
-mod surface;
+mod input;
+mod panel;
+mod paths;
+mod scenes;
 
 use clap::{Parser, Subcommand};
+use commands::{art, blob, normals, pattern, polar, render, surface};
 
 /// luz — better computer-generated images by changing the illumination model.
 #[derive(Parser)]
@@ -42,7 +41,7 @@ enum Command {
     /// Polarization: Fresnel matrices and Mueller chains.
     #[command(subcommand)]
     Polar(polar::Command),
-    /// Render a scene with the luz ray tracer.
+    /// Render a scene file, a built-in scene, or a volume with the luz ray tracer.
     Render(render::Args),
     /// Benchmarks that write JSON, CSV and charts.
     #[command(subcommand)]

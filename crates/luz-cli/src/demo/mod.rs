@@ -14,6 +14,16 @@
 //! the same key whose files are all still present reuses the part and says so on the
 //! terminal and on the page; `--force` redoes everything.
 
+mod art;
+mod blob;
+mod compare;
+mod normals;
+mod pattern;
+mod polar;
+mod preview;
+mod render;
+mod surface;
+
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -97,14 +107,14 @@ type Part = (
 
 /// The demo parts in the order they run.
 const PARTS: [Part; 8] = [
-    ("Surface tracking", crate::surface::demo),
-    ("Blobs", crate::blob::demo),
-    ("Normals", crate::normals::demo),
-    ("ART and SMAN", crate::art::demo),
-    ("Diffraction patterns", crate::pattern::demo),
-    ("Polarization", crate::polar::demo),
-    ("Rendering", crate::render::demo),
-    ("Normals in renders", crate::compare::demo),
+    ("Surface tracking", surface::demo),
+    ("Blobs", blob::demo),
+    ("Normals", normals::demo),
+    ("ART and SMAN", art::demo),
+    ("Diffraction patterns", pattern::demo),
+    ("Polarization", polar::demo),
+    ("Rendering", render::demo),
+    ("Normals in renders", compare::demo),
 ];
 
 /// Runs `luz demo`.
@@ -113,7 +123,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let ctx = DemoContext {
         out: args.out.clone(),
         quick: args.quick,
-        data: data_dir(),
+        data: crate::paths::data_dir(),
     };
     let started = Instant::now();
     let build = build_key();
@@ -178,19 +188,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         anyhow::bail!("{} demo part(s) failed; see the page", failures.len());
     }
     Ok(())
-}
-
-/// The repository's `data/` directory: `LUZ_DATA` if set, else `data/` next to the
-/// workspace root this binary was built from, else `./data`.
-pub fn data_dir() -> PathBuf {
-    if let Some(d) = std::env::var_os("LUZ_DATA") {
-        return PathBuf::from(d);
-    }
-    let built = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data");
-    if built.is_dir() {
-        return built;
-    }
-    PathBuf::from("data")
 }
 
 /// What a part's output depends on besides its own inputs: the running executable.

@@ -1,0 +1,21 @@
+//! `luz bench …`: the experiments that write charts, CSV and logs.
+
+pub mod normals;
+pub mod sman;
+
+/// Benchmarks.
+#[derive(clap::Subcommand)]
+pub enum Command {
+    /// The normal-estimation experiments of SPEC §4 (charts + CSV).
+    Normals(normals::Args),
+    /// SMAN rms vs D and ART convergence (charts + CSV).
+    Sman(sman::Args),
+}
+
+/// Runs a benchmark.
+pub fn run(command: Command) -> anyhow::Result<()> {
+    match command {
+        Command::Normals(a) => normals::run(a),
+        Command::Sman(a) => sman::run(a),
+    }
+}

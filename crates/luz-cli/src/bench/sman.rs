@@ -1,0 +1,279 @@
+//! `luz bench sman`: SMAN rms vs D against GMAN and Sobel+tricubic, and ART convergence
+//! (residual and SMAN rms per iteration for several λ and equation orders), with charts.
+//! The demo's "ART and SMAN" part runs the same experiments at small sizes.
+
+use crate::chart::{Chart, Series, Style};
+use anyhow::Context as _;
+use luz_art::{Coefficients, Order};
+use luz_normals::{Gman, Interpolation, NormalEstimator, Sman, Sobel};
+use luz_pipeline::fit::lattice_for;
+use luz_pipeline::{Dataset, FitSettings, FitSource, fit, sman_for};
+use luz_surface::{Phantom, PhantomKind, QuadMesh};
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::Instant;
+
+/// Arguments of `luz bench sman`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Directory for charts, CSV and JSON.
+    #[arg(long, default_value = "out/bench")]
+    pub out: std::path::PathBuf,
+    /// Coarser sweeps for a quick look.
+    #[arg(long)]
+    pub quick: bool,
+}
+
+/// One point of the rms-vs-D sweep.
+pub struct Point {
+    /// `ball` or `torus`.
+    pub shape: &'static str,
+    /// Size D.
+    pub d: usize,
+    /// Method label.
+    pub method: String,
+    /// rms of SPEC eq 3.5.
+    pub rms: f64,
+    /// Seconds of the normal computation (SMAN: smoothing + normals).
+    pub seconds: f64,
+}
+
+/// The rms and seconds of `estimator` on `mesh` of `data`.
+fn rms_of(
+    data: &Dataset,
+    mesh: &QuadMesh,
+    est: &dyn NormalEstimator,
+) -> anyhow::Result<(f64, f64)> {
+    let run = data.estimate(est, mesh, 1)?;
+    Ok((run.stats.context("phantom")?.rms, run.seconds))
+}
+
+/// SMAN of `mesh` from a fit of `data` by `settings`: (rms, seconds of smoothing and normals,
+/// seconds per iteration, equations, unknowns).
+fn sman_rms(
+    data: &Dataset,
+    mesh: &QuadMesh,
+    settings: &FitSettings,
+) -> anyhow::Result<(f64, f64, f64, usize, usize)> {
+    let o = fit(data, settings, |_, _| {})?;
+    let t = Instant::now();
+    let sman = sman_for(mesh, &o.coefficients, o.smoothing.as_ref())?;
+    let smoothing_seconds = t.elapsed().as_secs_f64();
+    let (rms, s) = rms_of(data, mesh, &sman)?;
+    let per_it = o.report.seconds / o.report.iterations.max(1) as f64;
+    Ok((rms, smoothing_seconds + s, per_it, o.equations, o.active))
+}
+
+/// rms vs D for Sobel+tricubic, GMAN and SMAN (binary voxels, gray voxels, projections).
+pub fn sweep(
+    out: &Path,
+    sizes: &[usize],
+    projection_sizes: &[usize],
+    views: usize,
+    iterations: usize,
+    log: &mut String,
+) -> anyhow::Result<Vec<Point>> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let mut points = Vec::new();
+    for kind in [PhantomKind::Ball, PhantomKind::Torus] {
+        let name = kind.name();
+        for &d in sizes {
+            let phantom = Phantom::new(kind, d)?;
+            let binary = Dataset::phantom(&phantom, false)?;
+            let gray = Dataset::phantom(&phantom, true)?;
+            let mesh = binary.track()?.mesh;
+            let mut push = |method: &str, rms: f64, seconds: f64, log: &mut String| {
+                let _ = writeln!(log, "{name} D={d} {method}: rms {rms:.4e} ({seconds:.3} s)");
+                eprintln!("{name} D={d} {method}: rms {rms:.4e} ({seconds:.3} s)");
+                points.push(Point {
+                    shape: name,
+                    d,
+                    method: method.into(),
+                    rms,
+                    seconds,
+                });
+            };
+            let (r, s) = rms_of(&binary, &mesh, &Sobel::new(Interpolation::Tricubic))?;
+            push("sobel-tricubic", r, s, log);
+            let (r, s) = rms_of(&binary, &mesh, &Gman::thesis()?)?;
+            push("gman", r, s, log);
+            for (label, data) in [("sman-binary-voxels", &binary), ("sman-gray-voxels", &gray)] {
+                let settings = FitSettings::voxels(FitSettings::DEFAULT_BAND, iterations);
+                let (rms, s, per_it, equations, active) = sman_rms(data, &mesh, &settings)?;
+                let _ = writeln!(
+                    log,
+                    "  {label}: {equations} equations, {active} unknowns, {per_it:.3} s per ART iteration"
+                );
+                push(label, rms, s, log);
+            }
+            if projection_sizes.contains(&d) {
+                let settings = FitSettings::projections(views, iterations);
+                let (rms, s, per_it, equations, active) = sman_rms(&binary, &mesh, &settings)?;
+                let _ = writeln!(
+                    log,
+                    "  sman-projections: {views} views, {equations} rays, {active} unknowns, {per_it:.3} s per ART iteration"
+                );
+                push("sman-projections", rms, s, log);
+            }
+        }
+    }
+    let mut csv = String::from("shape,d,method,rms,seconds\n");
+    for p in &points {
+        let _ = writeln!(
+            csv,
+            "{},{},{},{:.6e},{:.6}",
+            p.shape, p.d, p.method, p.rms, p.seconds
+        );
+    }
+    std::fs::write(out.join("sman_rms_vs_d.csv"), csv)?;
+    for shape in ["ball", "torus"] {
+        let mut methods: Vec<String> = points.iter().map(|p| p.method.clone()).collect();
+        methods.sort();
+        methods.dedup();
+        let series = methods
+            .iter()
+            .map(|m| {
+                let pts = points
+                    .iter()
+                    .filter(|p| p.shape == shape && &p.method == m)
+                    .map(|p| (p.d as f64, p.rms))
+                    .collect();
+                Series::new(m.clone(), pts, Style::LineMarkers)
+            })
+            .collect();
+        Chart {
+            title: format!("Normal rms vs D, {shape}: SMAN vs GMAN vs Sobel+tricubic"),
+            x_label: "D (voxels along a diameter)".into(),
+            y_label: "rms (eq 3.5)".into(),
+            x_log: false,
+            y_log: true,
+            series,
+        }
+        .write(&out.join(format!("sman_rms_vs_d_{shape}")))?;
+    }
+    Ok(points)
+}
+
+/// ART convergence on a torus: residual and SMAN rms vs iteration for several λ and orders
+/// (`quick`: projections in the spread order only, the costliest runs).
+pub fn convergence(
+    out: &Path,
+    d: usize,
+    iterations: usize,
+    quick: bool,
+    log: &mut String,
+) -> anyhow::Result<Vec<(String, f64)>> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let phantom = Phantom::new(PhantomKind::Torus, d)?;
+    let gray = Dataset::phantom(&phantom, true)?;
+    let binary = Dataset::phantom(&phantom, false)?;
+    let mesh = binary.track()?.mesh;
+    let mut residual = Vec::new();
+    let mut rms = Vec::new();
+    let mut finals = Vec::new();
+    let mut cases: Vec<(String, FitSettings)> = Vec::new();
+    for lambda in [0.05, 0.1, 0.5, 1.0] {
+        let mut s = FitSettings::voxels(FitSettings::DEFAULT_BAND, iterations);
+        s.params.lambda = lambda;
+        cases.push((format!("voxels λ={lambda}"), s));
+    }
+    for order in [Order::Sequential, Order::Random { seed: 1 }] {
+        let mut s = FitSettings::voxels(FitSettings::DEFAULT_BAND, iterations);
+        s.params.order = order;
+        cases.push((format!("voxels λ=0.1 {order}"), s));
+    }
+    let projection_orders: &[Order] = if quick {
+        &[Order::Spread]
+    } else {
+        &[Order::Sequential, Order::Random { seed: 1 }, Order::Spread]
+    };
+    for &order in projection_orders {
+        let mut s = FitSettings::projections(60, iterations);
+        s.params.order = order;
+        cases.push((format!("projections λ=0.5 {order}"), s));
+    }
+    let grid = lattice_for(gray.dims())?;
+    let blob = Sman::thesis_blob();
+    for (label, s) in cases {
+        let data = if s.source == FitSource::Projections {
+            &binary
+        } else {
+            &gray
+        };
+        let mut curve = Vec::new();
+        let k = s.smoothing()?;
+        let o = fit(data, &s, |it, c| {
+            let rms = Coefficients::from_values(grid, blob, c.to_vec())
+                .ok()
+                .and_then(|coeffs| sman_for(&mesh, &coeffs, k.as_ref()).ok())
+                .and_then(|sman| rms_of(data, &mesh, &sman).ok());
+            if let Some((r, _)) = rms {
+                curve.push((it as f64, r));
+            }
+        })?;
+        let mut res = vec![(0.0, o.report.initial_residual)];
+        res.extend(
+            o.report
+                .residuals
+                .iter()
+                .enumerate()
+                .map(|(i, r)| ((i + 1) as f64, *r)),
+        );
+        let last = curve.last().map_or(f64::NAN, |c| c.1);
+        let _ = writeln!(
+            log,
+            "convergence torus D={d} {label}: residual {:.4e} → {:.4e}, SMAN rms {last:.4e}",
+            o.report.initial_residual,
+            o.report.residuals.last().copied().unwrap_or(f64::NAN)
+        );
+        finals.push((label.clone(), last));
+        residual.push(Series::new(label.clone(), res, Style::Line));
+        rms.push(Series::new(label, curve, Style::Line));
+    }
+    Chart {
+        title: format!("ART convergence, torus D={d}: relative residual"),
+        x_label: "iteration".into(),
+        y_label: "‖y − Ac‖ / ‖y‖".into(),
+        x_log: false,
+        y_log: true,
+        series: residual,
+    }
+    .write(&out.join("art_convergence_residual"))?;
+    Chart {
+        title: format!("ART convergence, torus D={d}: SMAN normal rms"),
+        x_label: "iteration".into(),
+        y_label: "rms (eq 3.5)".into(),
+        x_log: false,
+        y_log: true,
+        series: rms,
+    }
+    .write(&out.join("art_convergence_rms"))?;
+    Ok(finals)
+}
+
+/// Runs `luz bench sman`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let mut log = String::new();
+    let (sizes, proj, views, conv): (Vec<usize>, Vec<usize>, usize, usize) = if args.quick {
+        (vec![41, 61, 81], vec![41, 61], 100, 31)
+    } else {
+        (vec![231, 281, 331, 381, 421], vec![], 200, 61)
+    };
+    convergence(&args.out, conv, 25, false, &mut log)?;
+    sweep(&args.out, &sizes, &proj, views, 25, &mut log)?;
+    if !args.quick {
+        sweep(
+            &args.out.join("projections"),
+            &[81, 121, 161],
+            &[81, 121, 161],
+            200,
+            25,
+            &mut log,
+        )?;
+    }
+    std::fs::write(args.out.join("sman_bench.txt"), &log)?;
+    print!("{log}");
+    Ok(())
+}

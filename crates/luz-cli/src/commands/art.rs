@@ -1,0 +1,183 @@
+//! `luz art`: ART/SIRT reconstruction of blob coefficients on the bcc grid (SPEC §5) from
+//! voxels or projections of a phantom or a volume file, with SMAN normal errors for
+//! phantoms. The work is luz-pipeline's [`luz_pipeline::fit()`]; this module parses and prints.
+
+use crate::input::InputArgs;
+use luz_art::Order;
+use luz_pipeline::{FitSettings, Solver, fit, sman_for};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Where the coefficients are fitted from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SourceArg {
+    /// The voxel values (binary, or gray with --gray / a volume file).
+    Voxels,
+    /// Parallel-beam projections (exact chords of a phantom, or a volume file traversed).
+    Projections,
+}
+
+/// Solvers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SolverArg {
+    /// Kaczmarz ART (SPEC §5).
+    Art,
+    /// Simultaneous iterative reconstruction.
+    Sirt,
+}
+
+/// Arguments of `luz art`.
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    pub input: InputArgs,
+    /// Data the coefficients are fitted to.
+    #[arg(long, value_enum, default_value = "voxels")]
+    pub source: SourceArg,
+    /// Number of projection directions (hemisphere, quasi-uniform).
+    #[arg(long, default_value_t = 200)]
+    pub projections: usize,
+    /// Detector width = height in unit pixels (default: the volume's largest side + 8).
+    #[arg(long)]
+    pub detector: Option<usize>,
+    /// Iterations (0 with --source voxels: the weighted-average initialisation only).
+    #[arg(long, default_value_t = 25)]
+    pub iterations: usize,
+    /// Relaxation λ in (0, 2) (default 0.1 for voxels, 0.5 for projections).
+    #[arg(long)]
+    pub lambda: Option<f64>,
+    /// Equation order: sequential, random[:SEED] or spread.
+    #[arg(long, default_value = "spread")]
+    pub order: String,
+    /// Solver.
+    #[arg(long, value_enum, default_value = "art")]
+    pub solver: SolverArg,
+    /// Voxel source: solve only a band of this half-width (voxels) around the surface; 0 =
+    /// every voxel.
+    #[arg(long, default_value_t = FitSettings::DEFAULT_BAND)]
+    pub band: usize,
+    /// Radius R of the lattice smoothing applied to the coefficients before SMAN (0 = none;
+    /// docs/art.md). Default: 0 for the weighted average alone (--iterations 0), else 4.
+    #[arg(long)]
+    pub smooth: Option<f64>,
+    /// Write the coefficients SMAN uses (smoothed if --smooth > 0; NRRD with luz keys,
+    /// docs/art.md).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print a JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The fit settings of these arguments.
+pub fn settings_of(args: &Args) -> anyhow::Result<FitSettings> {
+    let mut s = match args.source {
+        SourceArg::Voxels => FitSettings::voxels(args.band, args.iterations),
+        SourceArg::Projections => {
+            let mut s = FitSettings::projections(args.projections, args.iterations);
+            s.band = args.band;
+            s
+        }
+    };
+    s.detector = args.detector;
+    if let Some(l) = args.lambda {
+        s.params.lambda = l;
+    }
+    s.params.order = args
+        .order
+        .parse::<Order>()
+        .map_err(|e| anyhow::anyhow!("--order {}: {e}", args.order))?;
+    s.solver = match args.solver {
+        SolverArg::Art => Solver::Art,
+        SolverArg::Sirt => Solver::Sirt,
+    };
+    if let Some(r) = args.smooth {
+        s.smooth = r;
+    }
+    // A bad --smooth fails here, before the reconstruction.
+    s.smoothing()
+        .map_err(|e| anyhow::anyhow!("--smooth: {e}"))?;
+    Ok(s)
+}
+
+/// Runs `luz art`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let settings = settings_of(&args)?;
+    let data = args.input.dataset()?;
+    let total = Instant::now();
+    let out = fit(&data, &settings, |_, _| {})?;
+    let seconds = total.elapsed().as_secs_f64();
+    if let Some(path) = &args.out {
+        out.smoothed().write(path)?;
+    }
+    let mesh = data.track()?.mesh;
+    let t = Instant::now();
+    let sman = sman_for(&mesh, &out.coefficients, out.smoothing.as_ref())?;
+    let run = data.estimate(&sman, &mesh, 1)?;
+    let normal_seconds = t.elapsed().as_secs_f64();
+    let stats = run.stats;
+    let order = settings.params.order.to_string();
+    if args.json {
+        let mut j = serde_json::json!({
+            "coefficients": args.out.as_ref().map(|p| p.display().to_string()),
+            "blobs": out.coefficients.grid().len(),
+            "active": out.active,
+            "equations": out.equations,
+            "iterations": out.report.iterations,
+            "lambda": settings.params.lambda,
+            "order": order,
+            "smooth": settings.smooth,
+            "initial_residual": out.report.initial_residual,
+            "residuals": out.report.residuals,
+            "seconds_per_iteration": out.report.iteration_seconds,
+            "seconds": seconds,
+            "setup_seconds": out.setup_seconds,
+            "vertices": mesh.vertices.len(),
+            "sman_seconds": normal_seconds,
+        });
+        if let Some(s) = stats {
+            j["rms"] = s.rms.into();
+            j["ms"] = s.ms.into();
+            j["mean_deg"] = s.mean_deg.into();
+            j["p95_deg"] = s.p95_deg.into();
+            j["max_deg"] = s.max_deg.into();
+        }
+        println!("{}", serde_json::to_string_pretty(&j)?);
+        return Ok(());
+    }
+    println!(
+        "{} blobs ({} solved for), {} equations, {} iterations in {:.2} s (setup {:.2} s)",
+        out.coefficients.grid().len(),
+        out.active,
+        out.equations,
+        out.report.iterations,
+        out.report.seconds,
+        out.setup_seconds
+    );
+    match out.report.residuals.last() {
+        Some(last) => println!(
+            "residual ‖y − Ac‖/‖y‖: {:.4e} → {last:.4e}",
+            out.report.initial_residual
+        ),
+        None => println!(
+            "residual ‖y − Ac‖/‖y‖: {:.4e} (no iterations)",
+            out.report.initial_residual
+        ),
+    }
+    if let Some(s) = stats {
+        println!(
+            "SMAN (smoothing R = {}) on {} vertices in {:.3} s: rms {:.4e}, mean {:.3}°, p95 {:.3}°, max {:.3}°",
+            settings.smooth,
+            mesh.vertices.len(),
+            normal_seconds,
+            s.rms,
+            s.mean_deg,
+            s.p95_deg,
+            s.max_deg
+        );
+    }
+    if let Some(p) = &args.out {
+        println!("coefficients written to {}", p.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,9 @@
+//! One module per `luz` command: its arguments, one library call, printing.
+
+pub mod art;
+pub mod blob;
+pub mod normals;
+pub mod pattern;
+pub mod polar;
+pub mod render;
+pub mod surface;

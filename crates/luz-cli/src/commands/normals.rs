@@ -1,0 +1,103 @@
+//! `luz normals`: vertex normals of a tracked surface by any method of luz-normals, and
+//! their error against the analytic normals of phantoms (SPEC §4, eq 3.5).
+
+use crate::input::InputArgs;
+use anyhow::{Context, bail};
+use luz_pipeline::Method;
+use std::path::PathBuf;
+
+/// Arguments of `luz normals`.
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    pub input: InputArgs,
+    /// Method: face-average, sobel-trilinear, sobel-tricubic, sobel-bspline, gman[:ALPHA],
+    /// ii[:R], covariance-blob[:A], sman[:FILE].
+    #[arg(long, default_value = "gman")]
+    pub method: String,
+    /// GMAN taper α (same as --method gman:ALPHA).
+    #[arg(long)]
+    pub alpha: Option<f64>,
+    /// SMAN coefficient file written by `luz art --out` (same as --method sman:FILE).
+    #[arg(long)]
+    pub coefficients: Option<PathBuf>,
+    /// Write the mesh with its normals (.ply or .obj).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print a JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The method of `--method` with `--alpha` and `--coefficients` folded in.
+pub fn method_of(args: &Args) -> anyhow::Result<Method> {
+    let method = Method::parse(&args.method, "--method")?;
+    Ok(match (method, args.alpha, &args.coefficients) {
+        (Method::Gman(None), Some(a), None) => Method::Gman(Some(a)),
+        (Method::Gman(Some(_)), Some(_), _) => {
+            bail!("--alpha and --method gman:ALPHA both give α: use one")
+        }
+        (_, Some(_), _) => bail!("--alpha applies to --method gman only"),
+        (Method::Sman(_), None, Some(f)) => Method::SmanFile(f.clone()),
+        (Method::SmanFile(_), None, Some(_)) => {
+            bail!("--coefficients and --method sman:FILE both give the file: use one")
+        }
+        (_, None, Some(_)) => bail!("--coefficients applies to --method sman only"),
+        (m, None, None) => m,
+    })
+}
+
+/// Runs `luz normals`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let estimator = method_of(&args)?.estimator()?;
+    let data = args.input.dataset()?;
+    let surface = data.track()?;
+    let r = data.estimate(estimator.as_ref(), &surface.mesh, 1)?;
+    if let Some(out) = &args.out {
+        luz_surface::write_mesh(out, &surface.mesh, Some(&r.normals.normals))
+            .with_context(|| format!("writing {}", out.display()))?;
+    }
+    let mesh = &surface.mesh;
+    if args.json {
+        let mut j = serde_json::json!({
+            "method": r.method,
+            "vertices": mesh.vertices.len(),
+            "fallbacks": r.normals.fallbacks,
+            "seconds": r.seconds,
+            "cpu_seconds": r.cpu_seconds,
+            "track_seconds": surface.seconds,
+            "source": if data.gray.is_some() { "gray" } else { "binary" },
+        });
+        if let Some(s) = r.stats {
+            let o = j.as_object_mut().context("json object")?;
+            for (k, v) in [
+                ("ms", s.ms),
+                ("rms", s.rms),
+                ("mean_deg", s.mean_deg),
+                ("p50_deg", s.p50_deg),
+                ("p95_deg", s.p95_deg),
+                ("p99_deg", s.p99_deg),
+                ("max_deg", s.max_deg),
+            ] {
+                o.insert(k.into(), serde_json::json!(v));
+            }
+        }
+        println!("{j}");
+    } else {
+        println!(
+            "{}: {} vertices, {} fallbacks, {:.4} s (tracking {:.3} s)",
+            r.method,
+            mesh.vertices.len(),
+            r.normals.fallbacks,
+            r.seconds,
+            surface.seconds
+        );
+        if let Some(s) = r.stats {
+            println!(
+                "ms {:.6e}  rms {:.6e}  angle mean {:.4}° p50 {:.4}° p95 {:.4}° p99 {:.4}° max {:.4}°",
+                s.ms, s.rms, s.mean_deg, s.p50_deg, s.p95_deg, s.p99_deg, s.max_deg
+            );
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,263 @@
+//! The "Diffraction patterns" part of `luz demo`: patterns of every aperture, the Airy
+//! validation sweep, colour composites and speckle (the jobs of `luz pattern`).
+
+use super::{DemoContext, Figure};
+use crate::chart::{Chart, Series, Style};
+use crate::commands::pattern::{Args, job};
+use luz_fraunhofer::validation::{AIRY_SECONDARY_MAXIMA, AIRY_ZEROS, airy_bins};
+use luz_fraunhofer::{Aperture, FarField, Form, Layout, Normalisation, Speckle, write_pattern};
+
+fn command(args: &Args, out_name: &str) -> String {
+    let mut c = format!(
+        "luz pattern --aperture {} --size {} --pad {} --form {} --layout {} --supersample {}",
+        args.aperture, args.size, args.pad, args.form, args.layout, args.supersample
+    );
+    if let Some(col) = &args.color {
+        c.push_str(&format!(" --color {col} --light {}", args.light));
+    }
+    c.push_str(&format!(" --out {out_name}"));
+    c
+}
+
+/// One row of the Airy sweep: radius (px), supersampling, the three ring errors and the
+/// first secondary maximum's height error, in %.
+type SweepRow = (f64, usize, [f64; 3], f64);
+
+/// Airy validation sweep over aperture radius and supersampling.
+fn airy_sweep(quick: bool) -> anyhow::Result<Vec<SweepRow>> {
+    let radii: &[f64] = if quick {
+        &[4.0, 8.0, 16.0]
+    } else {
+        &[4.0, 8.0, 16.0, 32.0]
+    };
+    let mut rows = Vec::new();
+    for &r in radii {
+        for s in [1usize, 2, 4, 8] {
+            let n = (4.0 * r) as usize;
+            let m = (65.0 * r) as usize;
+            let a = Aperture::circle(n, r, 1e-6, s)?;
+            let p = FarField::with_padded_size(n, n, m, m)?.intensity(&a)?;
+            let e = p.radial_extrema();
+            let peak = f64::from(p.values()[0]);
+            let mut rings = [f64::NAN; 3];
+            for (i, x) in rings.iter_mut().enumerate() {
+                if let Some(m_i) = e.minima.get(i) {
+                    *x = 100.0 * (m_i.radius / airy_bins(AIRY_ZEROS[i], r, m) - 1.0);
+                }
+            }
+            let h = e.maxima.first().map_or(f64::NAN, |x| {
+                100.0 * (x.value / peak / AIRY_SECONDARY_MAXIMA[0] - 1.0)
+            });
+            rows.push((r, s, rings, h));
+        }
+    }
+    Ok(rows)
+}
+
+/// Figures this part contributes to `luz demo`.
+pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
+    const SECTION: &str = "Diffraction patterns";
+    let mut figs = Vec::new();
+    let (n, pad) = if ctx.quick { (128, 4) } else { (256, 4) };
+    let r = n as f64 / 16.0;
+    let forms = [
+        ("modulus", "|F| (modulus)"),
+        ("squared", "|F|² (intensity)"),
+        ("log-squared:1000", "ln(1 + 1000 |F|²/peak)"),
+    ];
+    let shapes = [
+        (format!("circle:{r}"), "circle", "Circular aperture"),
+        (format!("hexagon:{r}"), "hexagon", "Hexagonal aperture"),
+        (
+            "cd-pit".to_string(),
+            "cd-pit",
+            "One CD pit (0.5 × 0.833 µm)",
+        ),
+    ];
+    for (aperture, stem, title) in &shapes {
+        for (form, form_title) in forms {
+            let name = format!(
+                "pattern/{stem}-{}.png",
+                form.split(':').next().unwrap_or(form)
+            );
+            let mut args = Args::with(aperture, n, pad, ctx.file(&name)?);
+            args.form = form.into();
+            if *stem == "cd-pit" {
+                args.size = n / 2;
+                args.pad = pad * 2;
+            }
+            let (s, intensity) = job(&args)?;
+            let mut f = Figure::new(
+                SECTION,
+                &name,
+                &format!("{title}, {form_title}"),
+                "Far-field pattern, centred layout (zero frequency in the middle), normalised by the peak.",
+                &command(&args, &name),
+            )
+            .number("FFT size", s.fft_size)
+            .number("seconds", format!("{:.3}", s.seconds))
+            .number("energy ratio (Parseval)", s.energy_ratio.map_or("n/a".into(), |e| format!("{e:.7}")));
+            if let Some(ring) = s.first_zero_bins {
+                f = f.number("first dark ring (bins)", format!("{ring:.3}"));
+                if *stem == "circle" {
+                    let want = airy_bins(AIRY_ZEROS[0], r, s.fft_size);
+                    f = f
+                        .number("Airy first zero (bins)", format!("{want:.3}"))
+                        .number("relative error", format!("{:.2e}", ring / want - 1.0));
+                }
+            }
+            let _ = intensity;
+            figs.push(f);
+        }
+    }
+    // Thesis composite vs spectral composite.
+    let colour_cases = [
+        ("cd-tracks:1".to_string(), "cd-tracks", "CD track patch"),
+        (format!("hexagon:{r}"), "hexagon", "Hexagon"),
+    ];
+    for (aperture, stem, title) in &colour_cases {
+        for (color, light, ctitle) in [
+            (
+                "rgb3",
+                "d65",
+                "thesis composite (645/526/444 nm, scaled copies)",
+            ),
+            (
+                "spectral:31",
+                "d65",
+                "spectral composite (31 λ, D65, CIE 1931)",
+            ),
+            (
+                "spectral:31",
+                "equal",
+                "spectral composite (31 λ, equal energy)",
+            ),
+            ("spectral:1", "laser:632.8", "He–Ne laser 632.8 nm"),
+        ] {
+            let tag = format!(
+                "{}-{}",
+                color.split(':').next().unwrap_or(color),
+                light.replace([':', '.'], "_")
+            );
+            let name = format!("pattern/{stem}-{tag}.png");
+            let mut args = Args::with(aperture, n, pad, ctx.file(&name)?);
+            args.form = "log-squared:300".into();
+            args.color = Some(color.into());
+            args.light = light.into();
+            let (s, _) = job(&args)?;
+            figs.push(
+                Figure::new(
+                    SECTION,
+                    &name,
+                    &format!("{title}: {ctitle}"),
+                    "The thesis composite resamples one pattern for green and blue with equal peak \
+                     heights, so the centre is white and each order shows three sharp colours; the \
+                     spectral composite integrates the visible spectrum with the (λ_r/λ)² intensity \
+                     factor, so orders spread into continuous rainbows and the centre takes the light's colour.",
+                    &command(&args, &name),
+                )
+                .number("FFT size", s.fft_size)
+                .number("seconds", format!("{:.3}", s.seconds)),
+            );
+        }
+    }
+    // The corner layout the renderer samples.
+    let name = "pattern/hexagon-rgb3-corner.exr";
+    let mut args = Args::with(&format!("hexagon:{r}"), n, pad, ctx.file(name)?);
+    args.color = Some("rgb3".into());
+    args.layout = "corner".into();
+    let (s, _) = job(&args)?;
+    figs.push(
+        Figure::new(
+            SECTION,
+            name,
+            "Corner-centred RGB texture for the ray tracer (float EXR)",
+            "Zero frequency at pixel (0, 0): wrapped texture coordinates put the pattern centre at (0, 0).",
+            &command(&args, name),
+        )
+        .number("size", format!("{0}×{0}", s.fft_size)),
+    );
+    let png = "pattern/hexagon-rgb3-corner.png";
+    args.out = ctx.file(png)?;
+    job(&args)?;
+    figs.push(Figure::new(
+        SECTION,
+        png,
+        "Corner-centred RGB texture (PNG preview)",
+        "The same texture as 8-bit sRGB: the four quarter-patterns at the corners are one pattern wrapped.",
+        &command(&args, png),
+    ));
+    // Speckle.
+    let name = "pattern/speckle.png";
+    let sp = Speckle {
+        size: n,
+        pad: 2,
+        lit_radius: n as f64 / 4.0,
+        roughness: 1e-6,
+        wavelength: 632.8e-9,
+        seed: 7,
+    };
+    let p = sp.pattern()?;
+    let v: Vec<f64> = p.values().iter().map(|&x| f64::from(x)).collect();
+    let mean = v.iter().sum::<f64>() / v.len() as f64;
+    let sd = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
+    let d = p
+        .display(Form::Squared, Normalisation::ExcludingPeak { radius: 0.0 })?
+        .to_layout(Layout::Centered);
+    write_pattern(&d, &ctx.file(name)?)?;
+    figs.push(
+        Figure::new(
+            SECTION,
+            name,
+            "Laser speckle of a rough surface (σ = 1 µm, λ = 632.8 nm)",
+            "Intensity of the FFT of a Gaussian random phase screen over a lit disc; fully developed speckle has contrast 1.",
+            "luz demo (library: Speckle { size, pad: 2, lit_radius: size/4, roughness: 1e-6, wavelength: 632.8e-9, seed: 7 })",
+        )
+        .number("contrast std/mean (theory 1)", format!("{:.3}", sd / mean)),
+    );
+    // Validation chart: dark-ring error vs radius and supersampling.
+    let rows = airy_sweep(ctx.quick)?;
+    let mut chart = Chart {
+        title: "First dark ring vs Airy: |relative error|".into(),
+        x_label: "aperture radius (pixels)".into(),
+        y_label: "|error| of ring 1 position".into(),
+        x_log: true,
+        y_log: true,
+        series: Vec::new(),
+    };
+    for s in [1usize, 2, 4, 8] {
+        let pts: Vec<(f64, f64)> = rows
+            .iter()
+            .filter(|row| row.1 == s)
+            .map(|row| (row.0, (row.2[0] / 100.0).abs().max(1e-6)))
+            .collect();
+        chart.series.push(Series::new(
+            format!("supersampling {s}"),
+            pts,
+            Style::LineMarkers,
+        ));
+    }
+    let stem = ctx.file("pattern/airy-ring-error")?;
+    chart.write(&stem)?;
+    let mut f = Figure::new(
+        SECTION,
+        "pattern/airy-ring-error.png",
+        "Airy validation: error of the first dark ring vs radius and supersampling",
+        "Disc of radius R pixels in an FFT of 65R bins (ring 1 near 40 bins), located on the azimuthal \
+         average to sub-bin accuracy. The error falls with R and with edge supersampling.",
+        "luz demo",
+    );
+    for row in &rows {
+        if row.1 == 8 || row.1 == 1 {
+            f = f.number(
+                &format!("R={} s={}: rings 1/2/3 %, max-1 height %", row.0, row.1),
+                format!(
+                    "{:+.3} / {:+.3} / {:+.3}, {:+.2}",
+                    row.2[0], row.2[1], row.2[2], row.3
+                ),
+            );
+        }
+    }
+    figs.push(f);
+    Ok(figs)
+}

@@ -1,0 +1,68 @@
+//! The input options that several commands share: a phantom or a volume file, and the one
+//! threshold rule (`luz_surface::segment`).
+
+use luz_pipeline::Dataset;
+use luz_surface::{Phantom, PhantomKind};
+use std::path::PathBuf;
+
+/// The help text of `--threshold`, the same for every command.
+pub const THRESHOLD_HELP: &str = "Threshold for --volume: a voxel is object iff its value is >= t. \
+Default: midway between the smallest and largest finite value; a constant volume, or a \
+threshold that selects no voxel, is an error";
+
+fn phantom_kind(s: &str) -> Result<PhantomKind, String> {
+    s.parse()
+        .map_err(|e: luz_surface::SurfaceError| e.to_string())
+}
+
+/// `--phantom … --size … --tube … --margin … --gray` or `--volume … --threshold …`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct InputArgs {
+    /// Analytic phantom: `ball` or `torus` (errors are measured against its analytic
+    /// normals).
+    #[arg(long, value_parser = phantom_kind, conflicts_with = "volume")]
+    pub phantom: Option<PhantomKind>,
+    /// Phantom size D: lattice points along the outer diameter.
+    #[arg(long, default_value_t = 61)]
+    pub size: usize,
+    /// Torus tube radius r in voxels (then R = D/2 − r); default r = D/6, R = D/3.
+    #[arg(long, requires = "phantom")]
+    pub tube: Option<f64>,
+    /// Background voxels on every side of a phantom.
+    #[arg(long, default_value_t = Phantom::DEFAULT_MARGIN, requires = "phantom")]
+    pub margin: usize,
+    /// Use the partial-volume (gray-level) phantom, 8³ samples per voxel: estimators and
+    /// fits read its gray levels on the voxel-centre surface (`luz surface` tracks it
+    /// thresholded at 0.5).
+    #[arg(long, requires = "phantom")]
+    pub gray: bool,
+    /// Volume file: NRRD (.nrrd/.nhdr) or raw with a JSON sidecar (NAME.json).
+    #[arg(long)]
+    pub volume: Option<PathBuf>,
+    #[arg(long, help = THRESHOLD_HELP, requires = "volume")]
+    pub threshold: Option<f64>,
+}
+
+impl InputArgs {
+    /// The phantom these options describe, if any.
+    pub fn phantom(&self) -> anyhow::Result<Option<Phantom>> {
+        let Some(kind) = self.phantom else {
+            return Ok(None);
+        };
+        let mut p = Phantom::new(kind, self.size)?.with_margin(self.margin)?;
+        if let Some(t) = self.tube {
+            p = p.with_tube(t)?;
+        }
+        Ok(Some(p))
+    }
+
+    /// The dataset: the phantom (gray levels with `--gray`) or the volume file segmented
+    /// by the threshold rule.
+    pub fn dataset(&self) -> anyhow::Result<Dataset> {
+        match (self.phantom()?, &self.volume) {
+            (Some(p), None) => Ok(Dataset::phantom(&p, self.gray)?),
+            (None, Some(path)) => Ok(Dataset::read(path, self.threshold)?),
+            _ => anyhow::bail!("give --phantom ball|torus [--size D] or --volume FILE"),
+        }
+    }
+}
