@@ -14,3 +14,16 @@ pub fn data_dir() -> PathBuf {
     }
     PathBuf::from("data")
 }
+
+/// The built-in scenes: `LUZ_SCENES` if set, else `crates/luz-trace/scenes/` of the
+/// workspace this binary was built from, else `./scenes`.
+pub fn scenes_dir() -> PathBuf {
+    if let Some(d) = std::env::var_os("LUZ_SCENES") {
+        return PathBuf::from(d);
+    }
+    let built = Path::new(env!("CARGO_MANIFEST_DIR")).join("../luz-trace/scenes");
+    if built.is_dir() {
+        return built;
+    }
+    PathBuf::from("scenes")
+}
