@@ -21,11 +21,13 @@ pub struct BuiltIn {
 /// Every built-in scene, sorted by name.
 pub fn list() -> anyhow::Result<Vec<BuiltIn>> {
     let dir = crate::paths::scenes_dir();
-    let entries =
-        std::fs::read_dir(&dir).with_context(|| format!("reading the scenes folder {}", dir.display()))?;
+    let entries = std::fs::read_dir(&dir)
+        .with_context(|| format!("reading the scenes folder {}", dir.display()))?;
     let mut scenes = Vec::new();
     for e in entries {
-        let path = e.with_context(|| format!("reading {}", dir.display()))?.path();
+        let path = e
+            .with_context(|| format!("reading {}", dir.display()))?
+            .path();
         if path.extension().is_none_or(|x| x != "toml") {
             continue;
         }
