@@ -56,9 +56,20 @@ fn airy_sweep(quick: bool) -> anyhow::Result<Vec<SweepRow>> {
 
 /// Figures this part contributes to `luz demo`.
 pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
-    const SECTION: &str = "Diffraction patterns";
-    let mut figs = Vec::new();
     let (n, pad) = if ctx.quick { (128, 4) } else { (256, 4) };
+    let mut figs = Vec::new();
+    forms(ctx, n, pad, &mut figs)?;
+    colours(ctx, n, pad, &mut figs)?;
+    corner(ctx, n, pad, &mut figs)?;
+    speckle(ctx, n, &mut figs)?;
+    airy_validation(ctx, &mut figs)?;
+    Ok(figs)
+}
+
+const SECTION: &str = "Diffraction patterns";
+
+/// The three display forms of a circle, a hexagon and a CD pit.
+fn forms(ctx: &DemoContext, n: usize, pad: usize, figs: &mut Vec<Figure>) -> anyhow::Result<()> {
     let r = n as f64 / 16.0;
     let forms = [
         ("modulus", "|F| (modulus)"),
@@ -110,6 +121,12 @@ pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
             figs.push(f);
         }
     }
+    Ok(())
+}
+
+/// The thesis composite against spectral composites of a CD track patch and a hexagon.
+fn colours(ctx: &DemoContext, n: usize, pad: usize, figs: &mut Vec<Figure>) -> anyhow::Result<()> {
+    let r = n as f64 / 16.0;
     // Thesis composite vs spectral composite.
     let colour_cases = [
         ("cd-tracks:1".to_string(), "cd-tracks", "CD track patch"),
@@ -161,6 +178,12 @@ pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
             );
         }
     }
+    Ok(())
+}
+
+/// The corner-centred texture the ray tracer samples, as EXR and PNG.
+fn corner(ctx: &DemoContext, n: usize, pad: usize, figs: &mut Vec<Figure>) -> anyhow::Result<()> {
+    let r = n as f64 / 16.0;
     // The corner layout the renderer samples.
     let name = "pattern/hexagon-rgb3-corner.exr";
     let mut args = Args::with(&format!("hexagon:{r}"), n, pad, ctx.file(name)?);
@@ -187,6 +210,11 @@ pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
         "The same texture as 8-bit sRGB: the four quarter-patterns at the corners are one pattern wrapped.",
         &command(&args, png),
     ));
+    Ok(())
+}
+
+/// Laser speckle of a rough surface.
+fn speckle(ctx: &DemoContext, n: usize, figs: &mut Vec<Figure>) -> anyhow::Result<()> {
     // Speckle.
     let name = "pattern/speckle.png";
     let sp = Speckle {
@@ -215,6 +243,11 @@ pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
         )
         .number("contrast std/mean (theory 1)", format!("{:.3}", sd / mean)),
     );
+    Ok(())
+}
+
+/// The Airy validation chart: dark-ring error against radius and supersampling.
+fn airy_validation(ctx: &DemoContext, figs: &mut Vec<Figure>) -> anyhow::Result<()> {
     // Validation chart: dark-ring error vs radius and supersampling.
     let rows = airy_sweep(ctx.quick)?;
     let mut chart = Chart {
@@ -259,5 +292,5 @@ pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
         }
     }
     figs.push(f);
-    Ok(figs)
+    Ok(())
 }

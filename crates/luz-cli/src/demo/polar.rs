@@ -247,6 +247,18 @@ pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
         ),
     );
 
+    fresnel_curves(ctx, glass, &mut figures)?;
+    Ok(figures)
+}
+
+/// The Fresnel reflectance curves of glass and gold against the angle of incidence.
+fn fresnel_curves(
+    ctx: &DemoContext,
+    glass: Complex64,
+    figures: &mut Vec<Figure>,
+) -> anyhow::Result<()> {
+    let section = "Polarization";
+    let gold = Complex64::new(0.18, 3.42);
     let angles: Vec<f64> = (0..=180).map(|i| i as f64 * 0.5).collect();
     let curve = |eta: Complex64, p: bool| -> anyhow::Result<Vec<(f64, f64)>> {
         angles
@@ -288,5 +300,5 @@ pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
             format!("{:.4}", fresnel(1.0, gold)?.reflectance()),
         ),
     );
-    Ok(figures)
+    Ok(())
 }
