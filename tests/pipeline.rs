@@ -135,3 +135,14 @@ fn scene_files_take_volume_shapes() {
         assert!(e.contains("shapes[0]"), "{e}");
     }
 }
+
+/// The built-in scene with volume shapes builds through luz-pipeline's scene reader.
+#[test]
+fn the_built_in_volume_scene_builds() {
+    let path = Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/crates/luz-trace/scenes/tooth-volume.toml"
+    ));
+    let scene = luz::pipeline::load_scene(path).unwrap();
+    assert!(scene.primitive_count() >= 3);
+}

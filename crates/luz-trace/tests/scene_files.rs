@@ -2,9 +2,24 @@
 //! textures found relative to the file), says what it shows in `[about]`, and has a name
 //! of its own (the file's stem, so that a scene is found by name). Build only, no renders.
 
-use luz_trace::scene_file::read;
+use luz_trace::scene_file::{ShapeExtension, read};
+use luz_trace::{Mesh, TraceError};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+
+/// Stands in for the `type = "volume"` shapes that luz-pipeline adds (a tracked voxel
+/// surface): one quad, so that the rest of such a scene is checked here too.
+struct VolumeStandIn;
+
+impl ShapeExtension for VolumeStandIn {
+    fn kind(&self) -> &str {
+        "volume"
+    }
+    fn mesh(&self, _: toml::Table, _: &Path, _: &str) -> Result<Mesh, TraceError> {
+        let p = [glam::Vec3::ZERO, glam::Vec3::X, glam::Vec3::ONE, glam::Vec3::Y];
+        Mesh::new(p.to_vec(), None, Vec::new(), vec![[0, 1, 2, 3]])
+    }
+}
 
 fn scene_files() -> Vec<PathBuf> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
@@ -23,7 +38,7 @@ fn every_scene_file_builds_and_says_what_it_shows() {
     assert!(files.len() >= 30, "only {} scene files", files.len());
     let mut names: BTreeMap<String, PathBuf> = BTreeMap::new();
     for path in &files {
-        let file = read(path, &[]).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let file = read(path, &[&VolumeStandIn]).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let scene = file
             .build(path.parent().unwrap())
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
