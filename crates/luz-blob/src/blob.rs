@@ -8,6 +8,13 @@ use std::f64::consts::PI;
 /// Largest supported blob order m.
 pub const MAX_ORDER: u32 = 8;
 
+/// Largest taper α accepted (docs/limits.md): the blob's width is about a/√α, so beyond
+/// 10⁴ it is below 1 % of its support radius.
+pub const MAX_ALPHA: f64 = 1e4;
+
+/// Largest support radius a accepted, in grid units (docs/limits.md).
+pub const MAX_RADIUS: f64 = 1e4;
+
 /// A Kaiser–Bessel blob `b(m, α, a; r) = I_m(α w)/I_m(α) · w^m`, `w = √(1 − (r/a)²)` for
 /// `0 ≤ r ≤ a`, zero beyond (SPEC §2).
 ///
@@ -34,12 +41,31 @@ impl Blob {
     /// assert!(luz_blob::Blob::new(9, 10.0, 2.0).is_err());
     /// assert!(luz_blob::Blob::new(2, f64::NAN, 2.0).is_err());
     /// ```
+    ///
+    /// Errors: `m` above [`MAX_ORDER`]; `alpha` or `a` not finite and positive, or above
+    /// [`MAX_ALPHA`] / [`MAX_RADIUS`].
     pub fn new(m: u32, alpha: f64, a: f64) -> Result<Self, BlobError> {
         if m > MAX_ORDER {
             return Err(BlobError::Order(m));
         }
         let alpha = positive("alpha", alpha)?;
         let a = positive("a", a)?;
+        if alpha > MAX_ALPHA {
+            return Err(BlobError::TooLarge {
+                name: "alpha",
+                value: alpha,
+                max: MAX_ALPHA,
+                reason: "a larger taper leaves a blob narrower than 1 % of its radius, a numerical delta",
+            });
+        }
+        if a > MAX_RADIUS {
+            return Err(BlobError::TooLarge {
+                name: "a",
+                value: a,
+                max: MAX_RADIUS,
+                reason: "blob radii are in grid units; a sum over such a support would never end",
+            });
+        }
         let scaled_im = i_n_scaled(m, alpha);
         Ok(Blob {
             m,

@@ -15,6 +15,18 @@ pub enum BlobError {
         /// The value given.
         value: f64,
     },
+    /// A parameter is finite and positive but beyond the range luz supports.
+    #[error("{name} = {value} is out of range: it must be at most {max} ({reason})")]
+    TooLarge {
+        /// Which parameter.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// The largest value accepted.
+        max: f64,
+        /// Why the limit is there.
+        reason: &'static str,
+    },
     /// The blob radius is too small for the grid: no real α puts the first zero of the
     /// blob's Fourier transform on the nearest reciprocal lattice point.
     #[error(

@@ -53,7 +53,16 @@ pub fn alpha_for(grid: Grid, spacing: f64, a: f64, m: u32) -> Result<f64, BlobEr
             rho,
         });
     }
-    Ok(((u - x1) * (u + x1)).sqrt())
+    let alpha = ((u - x1) * (u + x1)).sqrt();
+    if alpha > crate::blob::MAX_ALPHA {
+        return Err(BlobError::TooLarge {
+            name: "a",
+            value: a,
+            max: crate::blob::MAX_ALPHA.hypot(x1) / (2.0 * PI * rho),
+            reason: "the taper α the relation gives would exceed the largest blob taper",
+        });
+    }
+    Ok(alpha)
 }
 
 /// Blob radius a for taper `alpha` and order `m` on a `grid` of `spacing` (inverse of
@@ -63,6 +72,14 @@ pub fn a_for(grid: Grid, spacing: f64, alpha: f64, m: u32) -> Result<f64, BlobEr
     let alpha = positive("alpha", alpha)?;
     if m > crate::blob::MAX_ORDER {
         return Err(BlobError::Order(m));
+    }
+    if alpha > crate::blob::MAX_ALPHA {
+        return Err(BlobError::TooLarge {
+            name: "alpha",
+            value: alpha,
+            max: crate::blob::MAX_ALPHA,
+            reason: "a larger taper leaves a blob narrower than 1 % of its radius",
+        });
     }
     let rho = nearest_reciprocal_distance(grid, spacing);
     let x1 = first_zero(m);
