@@ -10,7 +10,7 @@ use crate::material::Material;
 use crate::radiance::{Radiance, Specular};
 use crate::ray::{Ray, perpendicular, reflect, refract};
 use crate::sampler::Sampler;
-use crate::scene::{FilterHit, IntegratorKind, Interaction, RayQuery, Scene};
+use crate::scene::{FilterHit, IntegratorKind, Interaction, RayQuery, Scene, SelfShadow};
 use glam::Vec3;
 use num_complex::Complex64;
 
@@ -225,8 +225,10 @@ fn shade<R: Radiance>(
 /// and returns the intensity per channel of `value` arriving after the filters in
 /// between, or `None` if something opaque blocks it. With `occlusion` false (the local
 /// integrator without shadows) only the filters are looked for.
+#[allow(clippy::too_many_arguments)]
 fn shadow<R: Radiance>(
     scene: &Scene,
+    rule: SelfShadow,
     p: Vec3,
     wi: Vec3,
     dist: f32,
@@ -236,7 +238,7 @@ fn shadow<R: Radiance>(
 ) -> Option<Vec3> {
     if occlusion {
         ctx.rays += 1;
-        if !scene.shadow_ray(&mut ctx.query, p, wi, dist, &mut ctx.shadow_filters) {
+        if !scene.shadow_ray_from(&mut ctx.query, rule, p, wi, dist, &mut ctx.shadow_filters) {
             return None;
         }
     } else if scene.has_filters() {
@@ -290,7 +292,7 @@ fn local_direct<R: Radiance>(
         // The local model has no distance fall-off: unit "distance" for the light value.
         let occlusion = scene.settings.shadows;
         let value = || point_value::<R>(l, wi, 1.0);
-        let Some(e) = shadow(scene, p, wi, dist, occlusion, value, ctx) else {
+        let Some(e) = shadow(scene, hit.self_shadow, p, wi, dist, occlusion, value, ctx) else {
             continue;
         };
         sum += e * (phong + pattern);
@@ -331,7 +333,7 @@ fn whitted_direct<R: Radiance>(
             continue;
         }
         let value = || point_value::<R>(l, wi, d2);
-        let Some(e) = shadow(scene, p, wi, dist, true, value, ctx) else {
+        let Some(e) = shadow(scene, hit.self_shadow, p, wi, dist, true, value, ctx) else {
             continue;
         };
         sum += e * fr;
@@ -351,7 +353,16 @@ fn whitted_direct<R: Radiance>(
                 continue;
             }
             let value = || R::unpolarized(ls.weight, -ls.wi);
-            let Some(e) = shadow(scene, p, ls.wi, ls.distance, true, value, ctx) else {
+            let Some(e) = shadow(
+                scene,
+                hit.self_shadow,
+                p,
+                ls.wi,
+                ls.distance,
+                true,
+                value,
+                ctx,
+            ) else {
                 continue;
             };
             acc += e * fr;

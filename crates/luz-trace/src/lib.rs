@@ -55,5 +55,5 @@ pub use render::{RenderStats, render, render_as, render_with_progress};
 pub use sampler::Sampler;
 pub use scene::{
     Filter, FilterHit, IntegratorKind, MaterialId, PolarizationMode, Primitive, RayQuery,
-    RenderSettings, Scene, SceneBuilder,
+    RenderSettings, Scene, SceneBuilder, SelfShadow,
 };

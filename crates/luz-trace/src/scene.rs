@@ -110,6 +110,12 @@ struct Object {
 #[derive(Debug, Clone)]
 struct MeshData {
     normals: Option<Vec<Vec3>>,
+    /// Vertex positions (the corners of quads for shading).
+    positions: Vec<Vec3>,
+    /// Envelope heights per vertex (see [`envelope_heights`]); empty without normals.
+    heights: Vec<[f32; 2]>,
+    /// Distance of the near-origin shadow rule ([`SelfShadow`]); 0 without heights.
+    skip: f32,
     /// Per BVH triangle of the mesh: vertex indices (4th = quad's last) and kind
     /// (0 triangle, 1 first quad half, 2 second quad half).
     faces: Vec<([u32; 4], u8)>,
@@ -253,7 +259,8 @@ pub struct Interaction {
     pub point: Vec3,
     /// Unit geometric normal (outward: by winding for meshes/quads, radial for spheres).
     pub geometric_normal: Vec3,
-    /// Unit shading normal (interpolated vertex normals when the mesh has them).
+    /// Unit shading normal (interpolated vertex normals when the mesh has them), on the
+    /// geometric normal's side of the face.
     pub shading_normal: Vec3,
     /// Object index.
     pub object: u32,
@@ -261,10 +268,40 @@ pub struct Interaction {
     pub material: u32,
     /// The object's reference axis (orientation of polarizers and patterns).
     pub axis: Vec3,
-    /// Origin for shadow rays: for smooth-shaded meshes the hit point lifted onto the
-    /// vertices' tangent planes (Hanika 2021, "Hacking the shadow terminator"), so coarse
-    /// meshes show no faceted terminator; elsewhere the hit point.
+    /// Origin for shadow rays: for smooth-shaded meshes the hit point lifted, on the side
+    /// the ray came from (whatever the winding), onto the vertices' tangent planes (Hanika
+    /// 2021, "Hacking the shadow terminator"), so coarse meshes show no faceted
+    /// terminator, and on voxel staircases onto the envelope of the steps; elsewhere the
+    /// hit point (docs/trace.md, "Shadows on smooth-normal surfaces").
     pub shadow_point: Vec3,
+    /// How shadow rays of this point treat the surface they leave (voxel staircases; see
+    /// [`SelfShadow`]).
+    pub self_shadow: SelfShadow,
+}
+
+/// The near-origin rule for shadow rays leaving a smooth-normal staircase: hits on the
+/// same object closer than `distance` block the ray only where it *enters* the smooth
+/// surface that the vertex normals describe (interpolated normal, turned by `side`,
+/// against the ray). Steps of the staircase that the ray grazes on its way out of that
+/// surface do not cast shadows; other objects, and the same object farther away, always
+/// do. `distance` 0 (every surface without envelope heights) turns the rule off.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SelfShadow {
+    /// The object the shadow rays leave.
+    pub object: u32,
+    /// Ray parameter below which the rule applies (0: off).
+    pub distance: f32,
+    /// Sign that turns the mesh's vertex normals to the side the rays leave from.
+    pub side: f32,
+}
+
+impl SelfShadow {
+    /// The rule switched off.
+    pub const OFF: SelfShadow = SelfShadow {
+        object: u32::MAX,
+        distance: 0.0,
+        side: 1.0,
+    };
 }
 
 /// A scene ready to render.
@@ -465,7 +502,20 @@ impl SceneBuilder {
                         push_tri(q[0], q[1], q[2], *q, 1, &mut prims);
                         push_tri(q[0], q[2], q[3], *q, 2, &mut prims);
                     }
+                    let (heights, skip) = match &mesh.normals {
+                        Some(n) => {
+                            envelope_heights(&mesh.positions, n, &mesh.triangles, &mesh.quads)
+                        }
+                        None => (Vec::new(), 0.0),
+                    };
                     meshes.push(MeshData {
+                        heights,
+                        skip,
+                        positions: if mesh.normals.is_some() && !mesh.quads.is_empty() {
+                            mesh.positions.clone()
+                        } else {
+                            Vec::new()
+                        },
                         normals: mesh.normals,
                         faces,
                     });
@@ -625,6 +675,20 @@ impl Scene {
         dist: f32,
         filters: &mut Vec<FilterHit>,
     ) -> bool {
+        self.shadow_ray_from(q, SelfShadow::OFF, p, d, dist, filters)
+    }
+
+    /// As [`Scene::shadow_ray`] for a shadow ray leaving a surface with the near-origin
+    /// rule `rule` (an [`Interaction::self_shadow`]).
+    pub fn shadow_ray_from(
+        &self,
+        q: &mut RayQuery,
+        rule: SelfShadow,
+        p: Vec3,
+        d: Vec3,
+        dist: f32,
+        filters: &mut Vec<FilterHit>,
+    ) -> bool {
         filters.clear();
         let tmax = dist * (1.0 - 1e-4);
         let (o, d) = (Vec3A::from(p), Vec3A::from(d));
@@ -632,7 +696,13 @@ impl Scene {
         let quads = &self.quads;
         let free = if self.has_filters {
             self.any_hit(q, o, d, tmax, |id| {
-                self.filter_or_intersect(id, o, d, tmax, filters)
+                let t = self.filter_or_intersect(id, o, d, tmax, filters);
+                self.apply_rule(rule, id, o, d, t)
+            })
+        } else if rule.distance > 0.0 {
+            self.any_hit(q, o, d, tmax, |id| {
+                let t = prims[id].intersect(quads, o, d, tmax);
+                self.apply_rule(rule, id, o, d, t)
             })
         } else {
             self.any_hit(q, o, d, tmax, |id| prims[id].intersect(quads, o, d, tmax))
@@ -641,6 +711,49 @@ impl Scene {
             self.finish_filters(filters, 0, tmax);
         }
         free
+    }
+
+    /// `t`, or infinity when the near-origin rule lets the shadow ray through the hit of
+    /// primitive `id` at `t` (it leaves the smooth surface there).
+    #[inline(always)]
+    fn apply_rule(&self, rule: SelfShadow, id: usize, o: Vec3A, d: Vec3A, t: f32) -> f32 {
+        if t >= rule.distance {
+            return t;
+        }
+        let Prim::Tri {
+            v0,
+            e1,
+            e2,
+            object,
+            face,
+        } = self.prims[id]
+        else {
+            return t;
+        };
+        if object != rule.object {
+            return t;
+        }
+        let obj = &self.objects[object as usize];
+        let mesh = &self.meshes[obj.mesh.unwrap_or(0) as usize];
+        let Some(normals) = &mesh.normals else {
+            return t;
+        };
+        let (idx, kind) = mesh.faces[face as usize];
+        let point = Vec3::from(o + d * t);
+        let (b1, b2) = barycentrics(v0.into(), e1.into(), e2.into(), point);
+        let n: Vec3 = if kind == 0 {
+            normals[idx[0] as usize] * (1.0 - b1 - b2)
+                + normals[idx[1] as usize] * b1
+                + normals[idx[2] as usize] * b2
+        } else {
+            let w = quad_weights(b1, b2, kind == 2);
+            (0..4).map(|k| normals[idx[k] as usize] * w[k]).sum()
+        };
+        if n.dot(Vec3::from(d)) * rule.side >= 0.0 {
+            f32::INFINITY
+        } else {
+            t
+        }
     }
 
     /// Records a filter primitive's crossing (returning infinity: rays pass through it)
@@ -828,6 +941,7 @@ impl Scene {
         let object = prim.object();
         let obj = &self.objects[object as usize];
         let mut shadow_point = point;
+        let mut self_shadow = SelfShadow::OFF;
         let (ng, ns) = match *prim {
             Prim::Sphere { center, .. } => {
                 let n = (point - Vec3::from(center)).normalize();
@@ -846,36 +960,31 @@ impl Scene {
                     None => ng,
                     Some(normals) => {
                         let (idx, kind) = mesh.faces[face as usize];
-                        // Barycentrics of the hit in this triangle.
                         let (b1, b2) = barycentrics(v0.into(), e1.into(), e2.into(), point);
-                        let n = if kind == 0 {
-                            normals[idx[0] as usize] * (1.0 - b1 - b2)
-                                + normals[idx[1] as usize] * b1
-                                + normals[idx[2] as usize] * b2
+                        let lifted = if kind == 0 {
+                            let v0: Vec3 = v0.into();
+                            let pos = [v0, v0 + Vec3::from(e1), v0 + Vec3::from(e2)];
+                            let n = [0, 1, 2].map(|k| normals[idx[k] as usize]);
+                            let h = [0, 1, 2].map(|k| mesh.heights[idx[k] as usize]);
+                            let w = [1.0 - b1 - b2, b1, b2];
+                            smooth_point(point, ng, -ray.dir, &pos, &n, &h, &w)
                         } else {
+                            // Quads as quads: bilinear weights of the four corners.
+                            let pos = [0, 1, 2, 3].map(|k| self.mesh_position(obj, idx[k]));
+                            let n = [0, 1, 2, 3].map(|k| normals[idx[k] as usize]);
+                            let h = [0, 1, 2, 3].map(|k| mesh.heights[idx[k] as usize]);
                             let w = quad_weights(b1, b2, kind == 2);
-                            (0..4).map(|k| normals[idx[k] as usize] * w[k]).sum()
+                            smooth_point(point, ng, -ray.dir, &pos, &n, &h, &w)
                         };
-                        // Shadow-terminator fix on this triangle's three corners.
-                        let corner = match kind {
-                            0 => [idx[0], idx[1], idx[2]],
-                            1 => [idx[0], idx[1], idx[2]],
-                            _ => [idx[0], idx[2], idx[3]],
-                        };
-                        let v0: Vec3 = v0.into();
-                        let pos = [v0, v0 + Vec3::from(e1), v0 + Vec3::from(e2)];
-                        let b = [1.0 - b1 - b2, b1, b2];
-                        let mut lifted = Vec3::ZERO;
-                        for k in 0..3 {
-                            let nk = normals[corner[k] as usize];
-                            let d = (point - pos[k]).dot(nk);
-                            lifted += b[k] * (point - d.min(0.0) * nk);
+                        shadow_point = lifted.1;
+                        if lifted.2 {
+                            self_shadow = SelfShadow {
+                                object,
+                                distance: mesh.skip,
+                                side: lifted.3,
+                            };
                         }
-                        if lifted.is_finite() {
-                            shadow_point = lifted;
-                        }
-                        let n = n.normalize_or_zero();
-                        if n == Vec3::ZERO { ng } else { n }
+                        lifted.0
                     }
                 };
                 (ng, ns)
@@ -890,13 +999,191 @@ impl Scene {
             material: obj.material,
             axis: obj.axis,
             shadow_point,
+            self_shadow,
         }
+    }
+
+    /// Position of vertex `i` of the mesh of `obj`.
+    #[inline]
+    fn mesh_position(&self, obj: &Object, i: u32) -> Vec3 {
+        self.meshes[obj.mesh.unwrap_or(0) as usize].positions[i as usize]
     }
 
     /// The reference axis of `object` projected perpendicular to `dir` (unit).
     pub fn object_axis(&self, axis: Vec3, dir: Vec3) -> Vec3 {
         perpendicular(axis, dir)
     }
+}
+
+/// The shading normal and the shadow-ray origin of a hit at `point` on a face of unit
+/// geometric normal `ng`, seen from `wo`, with corners `pos`, unit vertex normals `n`,
+/// envelope heights `h` (see [`envelope_heights`]; `[+, −]` side) and interpolation
+/// weights `w` (barycentric or bilinear) of the hit.
+///
+/// The vertex normals are first turned as a whole to the geometric normal's side (so
+/// that meshes whose normals disagree with their winding shade as if they agreed), and the
+/// shadow-ray origin is lifted on the side of the surface that the viewer (and so every
+/// shadow ray of this shading point) is on, whatever the winding:
+///
+/// * Hanika 2021, "Hacking the shadow terminator" (Ray Tracing Gems II, ch. 4): the point
+///   projected onto the tangent plane of each corner (only when it lies below it), the
+///   projections blended with the hit's weights;
+/// * then, where the corners have envelope heights (voxel staircases), raised along the
+///   shading normal onto the blend of the corners' tangent planes moved up by those
+///   heights: the envelope of the steps around the face (docs/trace.md).
+///
+/// Returns `(shading normal, shadow-ray origin, whether the corners have envelope
+/// heights, the sign turning the vertex normals to the viewer's side)`; the shading normal
+/// lies on the geometric normal's side of the face.
+#[inline]
+fn smooth_point<const N: usize>(
+    point: Vec3,
+    ng: Vec3,
+    wo: Vec3,
+    pos: &[Vec3; N],
+    n: &[Vec3; N],
+    h: &[[f32; 2]; N],
+    w: &[f32; N],
+) -> (Vec3, Vec3, bool, f32) {
+    let mut ns = Vec3::ZERO;
+    for k in 0..N {
+        ns += n[k] * w[k];
+    }
+    let ns = ns.normalize_or_zero();
+    if ns == Vec3::ZERO || !ns.is_finite() {
+        return (ng, point, false, 1.0);
+    }
+    // Normals to the geometric side: σ; the viewer's side of the face: side.
+    let sigma = if ns.dot(ng) < 0.0 { -1.0 } else { 1.0 };
+    let side = if ng.dot(wo) < 0.0 { -sigma } else { sigma };
+    let hs = usize::from(side < 0.0);
+    let mut lifted = point;
+    let mut envelope = 0.0f32;
+    let mut has_envelope = false;
+    for k in 0..N {
+        let nk = n[k] * side;
+        let d = (point - pos[k]).dot(nk);
+        if d < 0.0 {
+            lifted -= w[k] * d * nk;
+        }
+        let hk = h[k][hs];
+        has_envelope |= hk > 0.0;
+        envelope += w[k] * (hk - d);
+    }
+    if has_envelope {
+        let ns_side = ns * side;
+        let above = (lifted - point).dot(ns_side);
+        lifted += ns_side * (envelope - above).max(0.0);
+    }
+    if !lifted.is_finite() {
+        lifted = point;
+    }
+    (ns * sigma, lifted, has_envelope, side)
+}
+
+/// Radius of the envelope neighbourhood of a vertex, in median edge lengths (docs/trace.md:
+/// 1.1, the one-ring, leaves 3.6 % of a tracked torus's pixels in staircase shadows, 2.5
+/// leaves 2.2 %, 4 leaves 2.1 % before the near-origin rule).
+pub const ENVELOPE_RADIUS: f32 = 2.5;
+
+/// Reach of the near-origin shadow rule ([`SelfShadow`]), in median edge lengths
+/// (docs/trace.md: 2 leaves 0.6 % dark pixels on the tracked D = 61 torus, 4 and 8 leave
+/// 0.3 %).
+pub const SELF_SHADOW_REACH: f32 = 4.0;
+
+/// Envelope heights of a mesh's vertices, `[along n, along −n]` per vertex, and the reach
+/// of the near-origin shadow rule for the mesh (0 when every height is 0): how far the
+/// tangent plane of vertex `i` must move along its normal (either way round) to pass over
+/// every vertex within [`ENVELOPE_RADIUS`] median edge lengths. Only voxel surfaces get
+/// heights (faces in three orthogonal directions: [`is_voxel_surface`]); other meshes get
+/// zeros, and only Hanika's lift applies to them.
+///
+/// On a voxel staircase the vertices lie up to half a step off the smooth surface that
+/// their normals describe, and the steps' corners poke out of every vertex's tangent
+/// plane; the moved planes are the envelope of the steps, from which a shadow ray does not
+/// hit the next step.
+pub(crate) fn envelope_heights(
+    positions: &[Vec3],
+    normals: &[Vec3],
+    triangles: &[[u32; 3]],
+    quads: &[[u32; 4]],
+) -> (Vec<[f32; 2]>, f32) {
+    let nv = positions.len();
+    let mut face_normals = Vec::with_capacity(triangles.len() + quads.len());
+    let mut edges = Vec::with_capacity(triangles.len() + quads.len());
+    for t in triangles {
+        let p = t.map(|i| positions[i as usize]);
+        face_normals.push((p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero());
+        edges.push((p[1] - p[0]).length());
+    }
+    for q in quads {
+        let p = q.map(|i| positions[i as usize]);
+        face_normals.push((p[2] - p[0]).cross(p[3] - p[1]).normalize_or_zero());
+        edges.push((p[1] - p[0]).length());
+    }
+    if normals.len() != nv || edges.is_empty() || !is_voxel_surface(&face_normals) {
+        return (vec![[0.0; 2]; nv], 0.0);
+    }
+    let mid = edges.len() / 2;
+    let median = *edges.select_nth_unstable_by(mid, f32::total_cmp).1;
+    let radius = ENVELOPE_RADIUS * median;
+    if !(radius > 0.0 && radius.is_finite()) {
+        return (vec![[0.0; 2]; nv], 0.0);
+    }
+    // Vertices sorted by grid cell of edge `radius`.
+    let cell = |p: Vec3| (p / radius).floor().as_ivec3();
+    let mut order: Vec<(glam::IVec3, u32)> = (0..nv as u32)
+        .map(|i| (cell(positions[i as usize]), i))
+        .collect();
+    let key = |c: glam::IVec3| (c.x, c.y, c.z);
+    order.sort_unstable_by_key(|&(c, _)| key(c));
+    let r2 = radius * radius;
+    let heights = (0..nv)
+        .map(|i| {
+            let (p, n) = (positions[i], normals[i]);
+            let c = cell(p);
+            let (mut up, mut down) = (0.0f32, 0.0f32);
+            for dz in -1..=1 {
+                for dy in -1..=1 {
+                    for dx in -1..=1 {
+                        let k = key(c + glam::IVec3::new(dx, dy, dz));
+                        let lo = order.partition_point(|&(c, _)| key(c) < k);
+                        for &(cj, j) in &order[lo..] {
+                            if key(cj) != k {
+                                break;
+                            }
+                            let v = positions[j as usize] - p;
+                            if v.length_squared() <= r2 {
+                                let h = v.dot(n);
+                                up = up.max(h);
+                                down = down.max(-h);
+                            }
+                        }
+                    }
+                }
+            }
+            [up, down]
+        })
+        .collect();
+    (heights, SELF_SHADOW_REACH * median)
+}
+
+/// True if every (non-degenerate) face normal is parallel to one of three orthogonal axes:
+/// a tracked voxel surface, at any scale and rotation.
+pub(crate) fn is_voxel_surface(face_normals: &[Vec3]) -> bool {
+    const PARALLEL: f32 = 0.9999;
+    let mut faces = face_normals.iter().filter(|n| **n != Vec3::ZERO);
+    let Some(&a) = faces.clone().next() else {
+        return false;
+    };
+    let Some(&b) = faces.clone().find(|n| n.dot(a).abs() < 0.5) else {
+        return false;
+    };
+    if a.dot(b).abs() > 1.0 - PARALLEL {
+        return false;
+    }
+    let c = a.cross(b).normalize();
+    faces.all(|n| [a, b, c].iter().any(|axis| n.dot(*axis).abs() > PARALLEL))
 }
 
 /// Barycentric coordinates `(b1, b2)` of a point in the plane of a triangle.
@@ -911,4 +1198,49 @@ fn barycentrics(v0: Vec3, e1: Vec3, e2: Vec3, p: Vec3) -> (f32, f32) {
     let b1 = (d22 * dp1 - d12 * dp2) / det;
     let b2 = (d11 * dp2 - d12 * dp1) / det;
     (b1, b2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn voxel_surfaces_are_recognised_at_any_rotation() {
+        let axes = [Vec3::X, -Vec3::X, Vec3::Y, Vec3::Z, -Vec3::Z];
+        assert!(is_voxel_surface(&axes));
+        let r = glam::Quat::from_euler(glam::EulerRot::XYZ, 0.3, -0.7, 1.1);
+        let turned: Vec<Vec3> = axes.iter().map(|a| r * *a).collect();
+        assert!(is_voxel_surface(&turned));
+        let mut bent = turned.clone();
+        bent.push((turned[0] + turned[2]).normalize());
+        assert!(!is_voxel_surface(&bent));
+        assert!(!is_voxel_surface(&[Vec3::Z, -Vec3::Z]));
+    }
+
+    proptest! {
+        #[test]
+        fn shadow_origin_lies_on_the_viewers_side_whatever_the_winding(
+            tilt in -0.6f32..0.6, s in 0.05f32..0.95, w in 0.05f32..0.95,
+            from_below in proptest::bool::ANY, reversed in proptest::bool::ANY,
+        ) {
+            // A unit quad in z = 0 whose vertex normals spread like a bump (tilt > 0) or a
+            // bowl (tilt < 0) seen from above.
+            let pos = [Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y];
+            let n = pos.map(|p| Vec3::new(tilt * (p.x - 0.5), tilt * (p.y - 0.5), 1.0).normalize());
+            let n = if reversed { n.map(|v| -v) } else { n };
+            let ng = if reversed { -Vec3::Z } else { Vec3::Z };
+            let wo = if from_below { -Vec3::Z } else { Vec3::Z };
+            let point = Vec3::new(s, w, 0.0);
+            let weights = [(1.0 - s) * (1.0 - w), s * (1.0 - w), s * w, (1.0 - s) * w];
+            let (ns, origin, _, _) = smooth_point(point, ng, wo, &pos, &n, &[[0.0; 2]; 4], &weights);
+            prop_assert!(ns.dot(ng) > 0.0);
+            // Never to the far side; seen from above the bump is convex and the point is
+            // lifted (from below it is a bowl, whose tangent planes lie below the point).
+            prop_assert!((origin - point).dot(wo) >= 0.0);
+            if tilt > 0.1 && !from_below {
+                prop_assert!((origin - point).dot(wo) > 0.0);
+            }
+        }
+    }
 }
