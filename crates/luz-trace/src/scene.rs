@@ -12,6 +12,7 @@ use glam::{UVec2, Vec3, Vec3A};
 use obvhs::BvhBuildParams;
 use obvhs::aabb::Aabb;
 use obvhs::cwbvh::builder::build_cwbvh;
+use obvhs::cwbvh::node::CwBvhNode;
 use obvhs::cwbvh::{CwBvh, Traversal};
 use obvhs::faststack::FastStack;
 use std::time::Duration;
@@ -250,6 +251,101 @@ fn octant_inv4(d: Vec3A) -> u32 {
         | (if d.z < 0.0 { 0 } else { 0x0101_0101 })
 }
 
+/// True if the CPU runs the eight-wide node test ([`node_hits_avx2`]); `LUZ_TRACE_NARROW`
+/// set in the environment forces obvhs's 4-wide test (to compare the two).
+fn wide_node_test() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+            && std::env::var_os("LUZ_TRACE_NARROW").is_none()
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// The hit mask of a CWBVH node's children for `ray` (obvhs's layout): the 4-wide SSE
+/// test of obvhs, or (`WIDE`, inside functions compiled for AVX2) all eight children at
+/// once with the same arithmetic in the same order, so both give identical masks.
+#[inline(always)]
+fn node_hits<const WIDE: bool>(node: &CwBvhNode, ray: &obvhs::ray::Ray, oct_inv4: u32) -> u32 {
+    #[cfg(target_arch = "x86_64")]
+    if WIDE {
+        // SAFETY: `WIDE` is only instantiated inside functions compiled for AVX2.
+        return unsafe { node_hits_avx2(node, ray, oct_inv4) };
+    }
+    node.intersect_ray(ray, oct_inv4)
+}
+
+/// Eight-wide CWBVH node test (Ylitie et al. 2017 layout): children's quantized bounds
+/// widened from bytes with one instruction per axis and side, slabs in 8 lanes.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn node_hits_avx2(node: &CwBvhNode, ray: &obvhs::ray::Ray, oct_inv4: u32) -> u32 {
+    use std::arch::x86_64::*;
+    /// obvhs's lower bound on box entry (its `EPSILON`).
+    const BOX_T_MIN: f32 = 1e-4;
+    let inv = node.compute_extent() * ray.inv_direction;
+    let org = (Vec3A::from(node.p) - ray.origin) * ray.inv_direction;
+    let (child_bits8, bit_index8) = node.get_child_and_index_bits(oct_inv4);
+    // SAFETY: 8-byte loads from the node's [u8; 8] arrays; AVX2 is enabled.
+    let mask = unsafe {
+        let widen = |b: &[u8; 8]| {
+            _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_loadl_epi64(b.as_ptr().cast())))
+        };
+        let slab = |lo: &[u8; 8], hi: &[u8; 8], neg: bool, inv: f32, org: f32| {
+            let (near, far) = if neg { (hi, lo) } else { (lo, hi) };
+            let (i, o) = (_mm256_set1_ps(inv), _mm256_set1_ps(org));
+            (
+                _mm256_add_ps(_mm256_mul_ps(widen(near), i), o),
+                _mm256_add_ps(_mm256_mul_ps(widen(far), i), o),
+            )
+        };
+        let d = ray.direction;
+        let (tx0, tx1) = slab(
+            &node.child_min_x,
+            &node.child_max_x,
+            d.x < 0.0,
+            inv.x,
+            org.x,
+        );
+        let (ty0, ty1) = slab(
+            &node.child_min_y,
+            &node.child_max_y,
+            d.y < 0.0,
+            inv.y,
+            org.y,
+        );
+        let (tz0, tz1) = slab(
+            &node.child_min_z,
+            &node.child_max_z,
+            d.z < 0.0,
+            inv.z,
+            org.z,
+        );
+        let tmin = _mm256_max_ps(tx0, _mm256_max_ps(ty0, tz0));
+        let tmax = _mm256_min_ps(tx1, _mm256_min_ps(ty1, tz1));
+        let tmin = _mm256_max_ps(tmin, _mm256_set1_ps(BOX_T_MIN));
+        let tmax = _mm256_min_ps(tmax, _mm256_set1_ps(ray.tmax));
+        _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(tmin, tmax)) as u32
+    };
+    let mut hit_mask = 0u32;
+    let mut m = mask;
+    while m != 0 {
+        let k = m.trailing_zeros() * 8;
+        let child_bits = ((child_bits8 >> k) as u32) & 0xff;
+        let bit_index = ((bit_index8 >> k) as u32) & 0xff;
+        hit_mask |= child_bits << bit_index;
+        m &= m - 1;
+    }
+    hit_mask
+}
+
 /// A surface point found by a ray.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Interaction {
@@ -326,6 +422,8 @@ pub struct Scene {
     prim_filter: Vec<u32>,
     /// The filter objects.
     filters: Vec<Filter>,
+    /// Whether BVH traversal uses the AVX2 node test (detected when the scene is built).
+    wide: bool,
 }
 
 /// Builds a [`Scene`] from materials, shapes and lights.
@@ -584,6 +682,7 @@ impl SceneBuilder {
             has_filters,
             prim_filter,
             filters,
+            wide: wide_node_test(),
         })
     }
 }
@@ -627,13 +726,35 @@ impl Scene {
 
     /// As [`Scene::intersect`], reusing the traversal state `q`.
     pub fn intersect_with(&self, q: &mut RayQuery, ray: &Ray) -> Option<Interaction> {
+        #[cfg(target_arch = "x86_64")]
+        if self.wide {
+            // SAFETY: `wide` is set only when the CPU has AVX2.
+            let hit = unsafe { self.closest_hit_avx2(q, ray) };
+            return hit.map(|(id, t)| self.surface(ray, id, t));
+        }
+        self.closest_hit::<false>(q, ray)
+            .map(|(id, t)| self.surface(ray, id, t))
+    }
+
+    /// [`Scene::closest_hit`] compiled for AVX2.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn closest_hit_avx2(&self, q: &mut RayQuery, ray: &Ray) -> Option<(usize, f32)> {
+        self.closest_hit::<true>(q, ray)
+    }
+
+    /// The primitive and ray parameter of the closest hit along `ray`.
+    #[inline(always)]
+    fn closest_hit<const WIDE: bool>(&self, q: &mut RayQuery, ray: &Ray) -> Option<(usize, f32)> {
         let (o, d) = (Vec3A::from(ray.origin), Vec3A::from(ray.dir));
         let prims = &self.prims;
         let quads = &self.quads;
-        let (id, t) = self.closest(q, o, d, ray.tmax, |id, tmax| {
+        self.closest::<WIDE>(q, o, d, ray.tmax, |id, tmax| {
             prims[id].intersect(quads, o, d, tmax)
-        })?;
-        Some(self.surface(ray, id, t))
+        })
     }
 
     /// The closest hit along `ray` that is not a pass-through filter, in one traversal;
@@ -650,7 +771,7 @@ impl Scene {
         }
         let (o, d) = (Vec3A::from(ray.origin), Vec3A::from(ray.dir));
         let start = filters.len();
-        let hit = self.closest(q, o, d, ray.tmax, |id, tmax| {
+        let hit = self.closest::<false>(q, o, d, ray.tmax, |id, tmax| {
             self.filter_or_intersect(id, o, d, tmax, filters)
         });
         let end_t = hit.map_or(ray.tmax, |h| h.1);
@@ -692,25 +813,63 @@ impl Scene {
         filters.clear();
         let tmax = dist * (1.0 - 1e-4);
         let (o, d) = (Vec3A::from(p), Vec3A::from(d));
-        let prims = &self.prims;
-        let quads = &self.quads;
         let free = if self.has_filters {
-            self.any_hit(q, o, d, tmax, |id| {
+            self.any_hit::<false>(q, o, d, tmax, |id| {
                 let t = self.filter_or_intersect(id, o, d, tmax, filters);
                 self.apply_rule(rule, id, o, d, t)
             })
-        } else if rule.distance > 0.0 {
-            self.any_hit(q, o, d, tmax, |id| {
-                let t = prims[id].intersect(quads, o, d, tmax);
-                self.apply_rule(rule, id, o, d, t)
-            })
         } else {
-            self.any_hit(q, o, d, tmax, |id| prims[id].intersect(quads, o, d, tmax))
+            #[cfg(target_arch = "x86_64")]
+            if self.wide {
+                // SAFETY: `wide` is set only when the CPU has AVX2.
+                return unsafe { self.occluded_avx2(q, rule, o, d, tmax) };
+            }
+            self.unblocked::<false>(q, rule, o, d, tmax)
         };
         if free {
             self.finish_filters(filters, 0, tmax);
         }
         free
+    }
+
+    /// [`Scene::unblocked`] compiled for AVX2 (true if nothing blocks the segment).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn occluded_avx2(
+        &self,
+        q: &mut RayQuery,
+        rule: SelfShadow,
+        o: Vec3A,
+        d: Vec3A,
+        tmax: f32,
+    ) -> bool {
+        self.unblocked::<true>(q, rule, o, d, tmax)
+    }
+
+    /// True if no opaque primitive (after the near-origin `rule`) lies on the segment
+    /// `o + t·d`, `t < tmax`, of a scene without filters.
+    #[inline(always)]
+    fn unblocked<const WIDE: bool>(
+        &self,
+        q: &mut RayQuery,
+        rule: SelfShadow,
+        o: Vec3A,
+        d: Vec3A,
+        tmax: f32,
+    ) -> bool {
+        let prims = &self.prims;
+        let quads = &self.quads;
+        if rule.distance > 0.0 {
+            self.any_hit::<WIDE>(q, o, d, tmax, |id| {
+                let t = prims[id].intersect(quads, o, d, tmax);
+                self.apply_rule(rule, id, o, d, t)
+            })
+        } else {
+            self.any_hit::<WIDE>(q, o, d, tmax, |id| prims[id].intersect(quads, o, d, tmax))
+        }
     }
 
     /// `t`, or infinity when the near-origin rule lets the shadow ray through the hit of
@@ -800,7 +959,7 @@ impl Scene {
         }
         let tmax = dist * (1.0 - 1e-4);
         let (o, d) = (Vec3A::from(p), Vec3A::from(d));
-        self.any_hit(q, o, d, tmax, |id| {
+        self.any_hit::<false>(q, o, d, tmax, |id| {
             if self.prim_filter[id] != u32::MAX {
                 self.filter_or_intersect(id, o, d, tmax, filters);
             }
@@ -867,7 +1026,7 @@ impl Scene {
 
     /// Closest-hit traversal; `prim(id, tmax)` returns the hit parameter or infinity.
     #[inline(always)]
-    fn closest(
+    fn closest<const WIDE: bool>(
         &self,
         q: &mut RayQuery,
         o: Vec3A,
@@ -886,7 +1045,7 @@ impl Scene {
             self.bvh,
             node,
             q.state,
-            node.intersect_ray(&ray, q.state.oct_inv4),
+            node_hits::<WIDE>(node, &ray, q.state.oct_inv4),
             {
                 let t = prim(q.state.primitive_id as usize, ray.tmax);
                 if t < ray.tmax {
@@ -900,7 +1059,7 @@ impl Scene {
 
     /// Any-hit traversal: true if `prim(id)` is infinite for every primitive met.
     #[inline(always)]
-    fn any_hit(
+    fn any_hit<const WIDE: bool>(
         &self,
         q: &mut RayQuery,
         o: Vec3A,
@@ -920,7 +1079,7 @@ impl Scene {
                 self.bvh,
                 node,
                 q.state,
-                node.intersect_ray(&ray, q.state.oct_inv4),
+                node_hits::<WIDE>(node, &ray, q.state.oct_inv4),
                 {
                     if prim(q.state.primitive_id as usize) < tmax {
                         free = false;
@@ -1216,6 +1375,59 @@ mod tests {
         bent.push((turned[0] + turned[2]).normalize());
         assert!(!is_voxel_surface(&bent));
         assert!(!is_voxel_surface(&[Vec3::Z, -Vec3::Z]));
+    }
+
+    #[test]
+    fn wide_and_narrow_node_tests_find_the_same_hits() {
+        let mut sampler = crate::Sampler::new(7, 0);
+        let mut r = || sampler.next_f32() * 2.0 - 1.0;
+        let mut positions = Vec::new();
+        let mut triangles = Vec::new();
+        for i in 0..300u32 {
+            let c = Vec3::new(r(), r(), r()) * 3.0;
+            for _ in 0..3 {
+                positions.push(c + Vec3::new(r(), r(), r()) * 0.3);
+            }
+            triangles.push([3 * i, 3 * i + 1, 3 * i + 2]);
+        }
+        let cam = Camera::look_at(Vec3::Z * 9.0, Vec3::ZERO, Vec3::Y, 40.0, 8, 8).unwrap();
+        let mut b = SceneBuilder::new(cam);
+        let m = b.material(Material::Matte { albedo: Vec3::ONE }).unwrap();
+        let mesh = Mesh::new(positions, None, triangles, Vec::new()).unwrap();
+        b.shape(Primitive::Mesh(mesh), m, None).unwrap();
+        b.shape(
+            Primitive::Sphere {
+                center: Vec3::X,
+                radius: 0.7,
+            },
+            m,
+            None,
+        )
+        .unwrap();
+        let wide = b.build().unwrap();
+        if !wide.wide {
+            return; // No AVX2 here: nothing to compare.
+        }
+        let mut narrow = wide.clone();
+        narrow.wide = false;
+        let mut q = RayQuery::default();
+        for _ in 0..4000 {
+            let o = Vec3::new(r(), r(), r()) * 6.0;
+            let Some(d) = Vec3::new(r(), r(), r()).try_normalize() else {
+                continue;
+            };
+            let ray = Ray::new(o, d);
+            let (a, b) = (
+                wide.intersect_with(&mut q, &ray),
+                narrow.intersect_with(&mut q, &ray),
+            );
+            assert_eq!(a, b);
+            let (a, b) = (
+                wide.shadow_ray(&mut q, o, d, 4.0, &mut Vec::new()),
+                narrow.shadow_ray(&mut q, o, d, 4.0, &mut Vec::new()),
+            );
+            assert_eq!(a, b);
+        }
     }
 
     proptest! {
