@@ -1,6 +1,7 @@
 //! Bunny-scene benchmarks (SPEC §8 timings): primary rays, whole renders with the local
 //! and whitted integrators, an area light at 16 samples, and the overheads of diffraction
-//! and polarization on the same scene.
+//! and polarization on the same scene; a voxel staircase (a voxelized ball with analytic
+//! normals) with shadows.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::{Mat4, Vec3};
@@ -108,6 +109,89 @@ fn bunny_scene(integrator: IntegratorKind, variant: Variant) -> luz_trace::Scene
     b.build().expect("scene")
 }
 
+/// A voxelized ball of radius `r` voxels as a quad mesh of its boundary faces (a voxel
+/// staircase, counter-clockwise seen from outside) with the analytic normals at its
+/// vertices.
+fn voxel_ball(r: i32) -> Mesh {
+    use std::collections::HashMap;
+    let inside = |x: i32, y: i32, z: i32| {
+        let c = Vec3::new(x as f32, y as f32, z as f32);
+        c.length() <= r as f32
+    };
+    let mut index: HashMap<[i32; 3], u32> = HashMap::new();
+    let mut positions = Vec::new();
+    let mut quads = Vec::new();
+    // Corners are at half-integers: stored doubled.
+    let mut vertex = |p: [i32; 3], positions: &mut Vec<Vec3>| {
+        *index.entry(p).or_insert_with(|| {
+            positions.push(Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32) * 0.5);
+            positions.len() as u32 - 1
+        })
+    };
+    for z in -r - 1..=r + 1 {
+        for y in -r - 1..=r + 1 {
+            for x in -r - 1..=r + 1 {
+                if !inside(x, y, z) {
+                    continue;
+                }
+                for axis in 0..3 {
+                    for sign in [-1i32, 1] {
+                        let mut n = [0; 3];
+                        n[axis] = sign;
+                        if inside(x + n[0], y + n[1], z + n[2]) {
+                            continue;
+                        }
+                        let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+                        let c = [2 * x, 2 * y, 2 * z];
+                        let corner = |a: i32, b: i32| {
+                            let mut p = c;
+                            p[axis] += sign;
+                            p[u] += a;
+                            p[v] += b;
+                            p
+                        };
+                        let mut q = [(-1, -1), (1, -1), (1, 1), (-1, 1)]
+                            .map(|(a, b)| vertex(corner(a, b), &mut positions));
+                        if sign < 0 {
+                            q.reverse();
+                        }
+                        quads.push(q);
+                    }
+                }
+            }
+        }
+    }
+    let normals = positions.iter().map(|p| p.normalize()).collect();
+    Mesh::new(positions, Some(normals), Vec::new(), quads).expect("voxel ball")
+}
+
+/// The voxel ball (radius 40 voxels, ~60k quads) under a side light with shadows.
+fn voxel_scene() -> luz_trace::Scene {
+    let cam = Camera::look_at(
+        Vec3::new(0.0, -150.0, 60.0),
+        Vec3::ZERO,
+        Vec3::Z,
+        35.0,
+        640,
+        420,
+    )
+    .expect("camera");
+    let mut b = SceneBuilder::new(cam).settings(RenderSettings {
+        integrator: IntegratorKind::Whitted,
+        max_depth: 1,
+        ..RenderSettings::default()
+    });
+    let m = b
+        .material(Material::Matte {
+            albedo: Vec3::splat(0.8),
+        })
+        .expect("material");
+    b.shape(Primitive::Mesh(voxel_ball(40)), m, None)
+        .expect("ball");
+    b.point_light(PointLight::new(Vec3::new(400.0, 0.0, 100.0), Vec3::splat(2e5)).expect("light"));
+    b.build().expect("scene")
+}
+
 fn benches(c: &mut Criterion) {
     let mut g = c.benchmark_group("bunny_640x420");
     g.sample_size(10);
@@ -170,6 +254,11 @@ fn benches(c: &mut Criterion) {
                     .rays,
             )
         })
+    });
+    // A voxel staircase: the envelope lift and the near-origin shadow rule at work.
+    let voxels = voxel_scene();
+    g.bench_function("whitted_voxel_ball_shadows", |bch| {
+        bch.iter(|| black_box(render(&voxels).1.rays))
     });
     g.finish();
 }
