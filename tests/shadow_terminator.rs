@@ -10,7 +10,9 @@
 //! The test checks the analytic-normal case; `cargo test --release --test
 //! shadow_terminator -- --ignored --nocapture` prints the table of docs/trace.md (D = 61
 //! and 121, analytic and GMAN normals) and, with `LUZ_TERMINATOR_PNG=file.png`, writes
-//! the side-by-side image (reference, voxel surface with analytic normals, with GMAN).
+//! the side-by-side image (reference, voxel surface with analytic normals, with GMAN);
+//! with `LUZ_TERMINATOR_SMAN_DIR=dir` holding `t61_sman.obj` and `t121_sman.obj` from
+//! `luz normals --phantom torus --size D --gray --method sman --out FILE` it adds SMAN.
 
 use glam::{DVec3, Vec3};
 use luz::normals::{Gman, NormalEstimator, Source};
@@ -228,6 +230,39 @@ fn gman_normals(s: &Setup) -> Vec<DVec3> {
         .normals
 }
 
+/// SMAN normals of the mesh's vertices from an OBJ file written by `luz normals --phantom
+/// torus --size D --gray --method sman --out FILE` (matched by position), if it exists.
+fn sman_normals(s: &Setup, path: &std::path::Path) -> Option<Vec<DVec3>> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let parse = |l: &str| -> Option<DVec3> {
+        let v: Vec<f64> = l
+            .split_whitespace()
+            .skip(1)
+            .map(|x| x.parse().ok())
+            .collect::<Option<_>>()?;
+        (v.len() == 3).then(|| DVec3::new(v[0], v[1], v[2]))
+    };
+    let key = |p: DVec3| (p * 2.0).round().as_ivec3().to_array();
+    let (mut pos, mut nrm) = (Vec::new(), Vec::new());
+    for l in text.lines() {
+        if l.starts_with("v ") {
+            pos.push(parse(l)?);
+        } else if l.starts_with("vn ") {
+            nrm.push(parse(l)?);
+        }
+    }
+    if pos.len() != nrm.len() {
+        return None;
+    }
+    let map: std::collections::HashMap<[i32; 3], DVec3> =
+        pos.iter().zip(&nrm).map(|(p, n)| (key(*p), *n)).collect();
+    s.mesh
+        .vertices
+        .iter()
+        .map(|p| map.get(&key(*p)).copied())
+        .collect()
+}
+
 #[test]
 fn tracked_torus_with_analytic_normals_has_no_staircase_shadows() {
     let s = setup(61);
@@ -279,6 +314,17 @@ fn report() {
             g * 100.0,
             g0 * 100.0
         );
+        let sman_file = std::env::var("LUZ_TERMINATOR_SMAN_DIR")
+            .map(|dir| std::path::Path::new(&dir).join(format!("t{d}_sman.obj")));
+        if let Some(sn) = sman_file.ok().and_then(|f| sman_normals(&s, &f)) {
+            let (_, f, _) = measure(&s, &sn);
+            let f0 = measure_unshadowed(&s, &sn);
+            println!(
+                "D = {d}: SMAN (gray voxels) {:.3} % ({:.3} % without shadows)",
+                f * 100.0,
+                f0 * 100.0
+            );
+        }
         if let (Some(p), 61) = (&png, d) {
             write_row(p, &[&s.reference_image, &a_img, &g_img]);
             write_row(&p.replace(".png", "_dark.png"), &[&a_map, &g_map]);
