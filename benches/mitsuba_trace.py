@@ -10,7 +10,7 @@ instead (`bunny_area`), and with `--hires` the 69,451-triangle Stanford scan (sc
 re-wound to face outwards for Mitsuba, whose diffuse BSDF is one-sided; luz renders the
 same file; `bunny_hires`). 640 x 420, 16 spp of direct light.
 
-The script creates a virtual environment (default benches/.venv-mitsuba), pip-installs
+The script creates a virtual environment (default ~/.cache/luz-mitsuba-venv), pip-installs
 `mitsuba` and `numpy` there, and runs Mitsuba from it. The LLVM variants need the system's
 LLVM 19 (Debian: `apt-get install libllvm19`); the script looks for libLLVM-19.so and sets
 DRJIT_LIBLLVM_PATH. luz renders with `cargo run --release -p luz-trace --example
@@ -156,7 +156,7 @@ def main():
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--variant", default="llvm_ad_rgb")
     ap.add_argument("--repeats", type=int, default=5)
-    ap.add_argument("--venv", default=os.path.join(ROOT, "benches", ".venv-mitsuba"))
+    ap.add_argument("--venv", default=os.path.join(os.path.expanduser("~"), ".cache", "luz-mitsuba-venv"))
     args = ap.parse_args()
 
     import numpy as np  # noqa: F401  (the comparison needs numpy here too)
