@@ -16,7 +16,12 @@ impl ShapeExtension for VolumeStandIn {
         "volume"
     }
     fn mesh(&self, _: toml::Table, _: &Path, _: &str) -> Result<Mesh, TraceError> {
-        let p = [glam::Vec3::ZERO, glam::Vec3::X, glam::Vec3::ONE, glam::Vec3::Y];
+        let p = [
+            glam::Vec3::ZERO,
+            glam::Vec3::X,
+            glam::Vec3::ONE,
+            glam::Vec3::Y,
+        ];
         Mesh::new(p.to_vec(), None, Vec::new(), vec![[0, 1, 2, 3]])
     }
 }
@@ -38,7 +43,8 @@ fn every_scene_file_builds_and_says_what_it_shows() {
     assert!(files.len() >= 30, "only {} scene files", files.len());
     let mut names: BTreeMap<String, PathBuf> = BTreeMap::new();
     for path in &files {
-        let file = read(path, &[&VolumeStandIn]).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let file =
+            read(path, &[&VolumeStandIn]).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let scene = file
             .build(path.parent().unwrap())
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
