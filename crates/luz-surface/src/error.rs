@@ -23,7 +23,7 @@ pub enum SurfaceError {
     },
     /// A volume would need more memory than the machine has (or than addresses allow).
     #[error(
-        "dimensions {dims:?} of {bytes_per_voxel}-byte voxels need {needed} bytes, more than the {limit} bytes available"
+        "dimensions {dims:?} of {bytes_per_voxel}-byte voxels need {needed} bytes, more than the {limit} bytes of {kind}"
     )]
     TooLarge {
         /// The dimensions given (x, y, z).
@@ -32,8 +32,10 @@ pub enum SurfaceError {
         bytes_per_voxel: usize,
         /// Bytes the volume would need (saturated at `u64::MAX`).
         needed: u64,
-        /// The limit (physical memory or address space).
+        /// The limit (available memory or address space left).
         limit: u64,
+        /// Where the limit comes from.
+        kind: luz_io::LimitKind,
     },
     /// The voxel spacing is not finite and positive.
     #[error("bad spacing {spacing:?}: every component must be finite and > 0")]
@@ -67,15 +69,18 @@ pub enum SurfaceError {
     },
     /// The data is longer than the dimensions allow (likely wrong dims or type).
     #[error(
-        "{what}: wrong size: expected {expected} bytes, found {found} (check dims and voxel type)"
+        "{what}: wrong size: expected {expected} bytes, found {}{found} (check dims and voxel type)",
+        if *at_least { "at least " } else { "" }
     )]
     WrongSize {
         /// Which file or stream.
         what: String,
         /// Bytes required.
         expected: u64,
-        /// Bytes present (at least).
+        /// Bytes present (counted up to a bound, see `at_least`).
         found: u64,
+        /// Whether counting stopped at its bound (a stream longer than that).
+        at_least: bool,
     },
     /// A header (NRRD or JSON sidecar) is malformed.
     #[error("{what}: bad header: {reason}")]
@@ -95,6 +100,25 @@ pub enum SurfaceError {
         /// The rule it broke.
         rule: &'static str,
     },
+    /// A header field over its limit (docs/limits.md gives each limit and its reason).
+    #[error("{what}: {field} = {value} is over the limit {limit}: {reason}")]
+    OverLimit {
+        /// Which file.
+        what: String,
+        /// The field.
+        field: &'static str,
+        /// The value found.
+        value: String,
+        /// The limit.
+        limit: String,
+        /// Why the limit exists.
+        reason: &'static str,
+    },
+    /// A file, memory or allocation failure of the shared I/O layer (names the path, or
+    /// the request, its bytes and the limit). Plain operating-system errors on a file
+    /// become [`SurfaceError::Io`].
+    #[error(transparent)]
+    Resource(luz_io::IoError),
     /// Normals passed to a writer do not match the mesh.
     #[error("{found} normals given for a mesh of {expected} vertices")]
     NormalCount {
@@ -107,6 +131,18 @@ pub enum SurfaceError {
 
 /// Result alias of this crate.
 pub type Result<T> = std::result::Result<T, SurfaceError>;
+
+impl From<luz_io::IoError> for SurfaceError {
+    fn from(e: luz_io::IoError) -> Self {
+        match e {
+            luz_io::IoError::Io { path, source, .. } => SurfaceError::Io {
+                path,
+                error: source,
+            },
+            other => SurfaceError::Resource(other),
+        }
+    }
+}
 
 impl SurfaceError {
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {

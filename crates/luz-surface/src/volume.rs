@@ -67,7 +67,8 @@ impl<T> Volume<T> {
             data
         } else {
             let dim = data.dim();
-            let v: Vec<T> = data.into_iter().collect();
+            let mut v: Vec<T> = luz_io::try_with_capacity("volume copy", data.len())?;
+            v.extend(data);
             Array3::from_shape_vec(dim, v).map_err(|e| SurfaceError::BadDims {
                 dims: [nx, ny, nz],
                 rule: e.to_string(),

@@ -4,7 +4,7 @@
 use crate::error::{Result, SurfaceError};
 use crate::mesh::QuadMesh;
 use glam::DVec3;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::Path;
 
 /// PLY flavour.
@@ -35,13 +35,14 @@ fn normals_or_default<'a>(
     }
 }
 
-fn create(path: &Path) -> Result<BufWriter<std::fs::File>> {
-    let f = std::fs::File::create(path).map_err(|e| SurfaceError::io(path, e))?;
-    Ok(BufWriter::with_capacity(1 << 20, f))
+/// An atomic output file ([`luz_io::AtomicFile`]): the mesh appears whole or not at all.
+fn create(path: &Path) -> Result<luz_io::AtomicFile> {
+    Ok(luz_io::AtomicFile::create(path)?)
 }
 
 /// Writes `mesh` as OBJ (`v`, `vn`, quads `f a//a b//b c//c d//d`). `normals` are one per
-/// vertex; `None` writes the face-average normals. Positions are world coordinates.
+/// vertex; `None` writes the face-average normals. Positions are world coordinates. The
+/// file is written atomically (complete or not at all).
 pub fn write_obj(path: impl AsRef<Path>, mesh: &QuadMesh, normals: Option<&[DVec3]>) -> Result<()> {
     let path = path.as_ref();
     let mut own = Vec::new();
@@ -69,11 +70,11 @@ pub fn write_obj(path: impl AsRef<Path>, mesh: &QuadMesh, normals: Option<&[DVec
             writeln!(w, "f {a}//{a} {b}//{b} {c}//{c} {d}//{d}").map_err(io)?;
         }
     }
-    w.flush().map_err(io)
+    Ok(w.commit()?)
 }
 
 /// Writes `mesh` as PLY with per-vertex normals (`nx ny nz`); `None` writes the
-/// face-average normals.
+/// face-average normals. The file is written atomically (complete or not at all).
 pub fn write_ply(
     path: impl AsRef<Path>,
     mesh: &QuadMesh,
@@ -83,6 +84,13 @@ pub fn write_ply(
     let path = path.as_ref();
     let mut own = Vec::new();
     let normals = normals_or_default(mesh, normals, &mut own)?;
+    if mesh.vertices.len() > i32::MAX as usize {
+        return Err(SurfaceError::BadParameter {
+            name: "mesh vertices",
+            value: mesh.vertices.len().to_string(),
+            rule: "PLY indices are int32: at most 2^31 - 1 vertices",
+        });
+    }
     let mut w = create(path)?;
     let io = |e| SurfaceError::io(path, e);
     let (fmt, real, index) = match format {
@@ -127,7 +135,7 @@ pub fn write_ply(
             }
         }
     }
-    w.flush().map_err(io)
+    Ok(w.commit()?)
 }
 
 /// Writes OBJ or PLY (binary) chosen by the extension of `path` (`.obj`, `.ply`).

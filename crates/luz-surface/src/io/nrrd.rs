@@ -5,14 +5,27 @@
 //! Geometry: `spacings` or a diagonal `space directions` give the spacing; `space origin`
 //! gives the origin (world position of the centre of the first voxel).
 
-use super::raw::{read_exact_len, volume_bytes};
-use super::voxel::{AnyVolume, ByteOrder, Voxel, VoxelType, decode_any, encode_volume};
+use super::raw::{read_exact_len, volume_bytes, write_voxels};
+use super::voxel::{AnyVolume, ByteOrder, Voxel, VoxelType, decode_any};
 use crate::error::{Result, SurfaceError};
 use crate::volume::Volume;
 use flate2::read::GzDecoder;
 use glam::DVec3;
 use std::io::{BufRead, BufReader, Read, Write};
 use std::path::Path;
+
+/// Most header lines read before the blank line that ends an NRRD header (real headers
+/// have tens; teem's own writer emits fewer than 40).
+pub const MAX_HEADER_LINES: usize = 10_000;
+/// Longest header line, in bytes (a line holds one field; the longest, `space
+/// directions`, is under 200 bytes).
+pub const MAX_HEADER_LINE_BYTES: usize = 64 << 10;
+/// Largest `line skip`: the lines skipped are text before the data (a foreign header); a
+/// million covers any such text while a file of far fewer lines ends the skip at once.
+pub const MAX_LINE_SKIP: usize = 1_000_000;
+/// Largest `byte skip` (1 TiB): bytes skipped before the data must exist in the file, so
+/// the skip also stops at its end; the bound keeps the arithmetic far from overflow.
+pub const MAX_BYTE_SKIP: i64 = 1 << 40;
 
 /// Data encoding of an NRRD file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -174,6 +187,15 @@ fn parse_header(
                         "line skip {value:?}: expected a non-negative integer"
                     ))
                 })?;
+                if h.line_skip > MAX_LINE_SKIP {
+                    return Err(SurfaceError::OverLimit {
+                        what: what.to_string(),
+                        field: "line skip",
+                        value: value.to_string(),
+                        limit: MAX_LINE_SKIP.to_string(),
+                        reason: "skipped lines are text before the data; more is not a real file",
+                    });
+                }
             }
             "byte skip" | "byteskip" => {
                 h.byte_skip = value
@@ -183,6 +205,15 @@ fn parse_header(
                     return Err(bad(format!(
                         "byte skip {value}: must be -1 or non-negative"
                     )));
+                }
+                if h.byte_skip > MAX_BYTE_SKIP {
+                    return Err(SurfaceError::OverLimit {
+                        what: what.to_string(),
+                        field: "byte skip",
+                        value: value.to_string(),
+                        limit: MAX_BYTE_SKIP.to_string(),
+                        reason: "skipped bytes must exist in the file",
+                    });
                 }
             }
             _ => {}
@@ -195,13 +226,14 @@ fn parse_header(
 pub fn read_nrrd(path: impl AsRef<Path>) -> Result<AnyVolume> {
     let path = path.as_ref();
     let what = path.display().to_string();
-    let f = std::fs::File::open(path).map_err(|e| SurfaceError::io(path, e))?;
+    let f = luz_io::open(path)?;
     let mut reader = BufReader::new(f);
     // Read header lines by hand so the reader stays positioned at the data.
     let mut header_lines = Vec::new();
     loop {
         let mut raw = Vec::new();
-        let n = reader
+        let n = (&mut reader)
+            .take(MAX_HEADER_LINE_BYTES as u64 + 1)
             .read_until(b'\n', &mut raw)
             .map_err(|e| SurfaceError::io(path, e))?;
         if n == 0 {
@@ -213,13 +245,31 @@ pub fn read_nrrd(path: impl AsRef<Path>) -> Result<AnyVolume> {
             ));
             break;
         }
+        if n > MAX_HEADER_LINE_BYTES {
+            return Err(SurfaceError::OverLimit {
+                what,
+                field: "header line length",
+                value: format!("more than {MAX_HEADER_LINE_BYTES} bytes"),
+                limit: format!("{MAX_HEADER_LINE_BYTES} bytes"),
+                reason: "a header line holds one field",
+            });
+        }
         let line = String::from_utf8_lossy(&raw)
             .trim_end_matches(['\n', '\r'])
             .to_string();
         let end = line.is_empty();
         header_lines.push(Ok(line));
-        if end || header_lines.len() > 10_000 {
+        if end {
             break;
+        }
+        if header_lines.len() > MAX_HEADER_LINES {
+            return Err(SurfaceError::OverLimit {
+                what,
+                field: "header lines",
+                value: format!("more than {MAX_HEADER_LINES}"),
+                limit: MAX_HEADER_LINES.to_string(),
+                reason: "an NRRD header has tens of lines before the blank line",
+            });
         }
     }
     let h = parse_header(&mut header_lines.into_iter(), &what, path)?;
@@ -238,37 +288,48 @@ pub fn read_nrrd(path: impl AsRef<Path>) -> Result<AnyVolume> {
         None => (path.to_path_buf(), Box::new(reader)),
         Some(name) => {
             let p = path.parent().unwrap_or(Path::new(".")).join(name);
-            let f = std::fs::File::open(&p).map_err(|e| SurfaceError::io(&p, e))?;
+            let f = luz_io::open(&p)?;
             (p, Box::new(BufReader::new(f)))
         }
     };
     let data_what = data_path.display().to_string();
-    for _ in 0..h.line_skip {
-        let mut skip = Vec::new();
-        data.read_until(b'\n', &mut skip)
-            .map_err(|e| SurfaceError::io(&data_path, e))?;
+    for done in 0..h.line_skip {
+        // Skip one line without keeping it (a line may be long binary text).
+        let mut end = false;
+        let mut any = false;
+        while !end {
+            let buf = data
+                .fill_buf()
+                .map_err(|e| SurfaceError::io(&data_path, e))?;
+            if buf.is_empty() {
+                break;
+            }
+            any = true;
+            let (used, found) = match buf.iter().position(|&b| b == b'\n') {
+                Some(i) => (i + 1, true),
+                None => (buf.len(), false),
+            };
+            data.consume(used);
+            end = found;
+        }
+        let last_line_unterminated = any && done + 1 == h.line_skip;
+        if !(end || last_line_unterminated) {
+            return Err(SurfaceError::BadHeader {
+                what: data_what,
+                reason: format!(
+                    "line skip {}: the data has only {} line(s)",
+                    h.line_skip,
+                    done + usize::from(any)
+                ),
+            });
+        }
     }
     let bytes = match h.encoding {
         NrrdEncoding::Raw => {
             if h.byte_skip == -1 {
-                // The data are the last `expected` bytes.
-                let mut all = Vec::new();
-                data.read_to_end(&mut all)
-                    .map_err(|e| SurfaceError::io(&data_path, e))?;
-                if (all.len() as u64) < expected {
-                    return Err(SurfaceError::Truncated {
-                        what: data_what,
-                        expected,
-                        found: all.len() as u64,
-                    });
-                }
-                all.split_off(all.len() - expected as usize)
+                last_bytes(data, expected, &data_what, &data_path)?
             } else {
-                std::io::copy(
-                    &mut (&mut data).take(h.byte_skip as u64),
-                    &mut std::io::sink(),
-                )
-                .map_err(|e| SurfaceError::io(&data_path, e))?;
+                skip_bytes(&mut data, h.byte_skip as u64, &data_what, &data_path)?;
                 read_exact_len(data, expected, &data_what, &data_path)?
             }
         }
@@ -279,15 +340,55 @@ pub fn read_nrrd(path: impl AsRef<Path>) -> Result<AnyVolume> {
                     reason: "byte skip -1 is not allowed with gzip encoding".into(),
                 });
             }
-            std::io::copy(
-                &mut (&mut data).take(h.byte_skip as u64),
-                &mut std::io::sink(),
-            )
-            .map_err(|e| SurfaceError::io(&data_path, e))?;
+            skip_bytes(&mut data, h.byte_skip as u64, &data_what, &data_path)?;
             read_exact_len(GzDecoder::new(data), expected, &data_what, &data_path)?
         }
     };
     decode_any(&bytes, t, dims, h.order, h.spacing, h.origin)
+}
+
+/// Skips `n` bytes; a file that ends first is [`SurfaceError::Truncated`].
+fn skip_bytes(data: &mut dyn BufRead, n: u64, what: &str, path: &Path) -> Result<()> {
+    let skipped = std::io::copy(&mut data.take(n), &mut std::io::sink())
+        .map_err(|e| SurfaceError::io(path, e))?;
+    if skipped < n {
+        return Err(SurfaceError::Truncated {
+            what: format!("{what}: byte skip {n}"),
+            expected: n,
+            found: skipped,
+        });
+    }
+    Ok(())
+}
+
+/// The last `expected` bytes of the stream (`byte skip: -1`), holding at most about twice
+/// that in memory whatever the stream's length.
+fn last_bytes(mut data: impl Read, expected: u64, what: &str, path: &Path) -> Result<Vec<u8>> {
+    let keep = usize::try_from(expected).unwrap_or(usize::MAX);
+    let cap = keep.saturating_mul(2).saturating_add(1 << 16);
+    let mut all = luz_io::try_with_capacity(&format!("{what}: voxel data"), cap)?;
+    let mut block = vec![0u8; 1 << 16];
+    loop {
+        let n = data
+            .read(&mut block)
+            .map_err(|e| SurfaceError::io(path, e))?;
+        if n == 0 {
+            break;
+        }
+        if all.len() + n > cap {
+            let drop = all.len() - keep.min(all.len());
+            all.drain(..drop);
+        }
+        all.extend_from_slice(&block[..n]);
+    }
+    if (all.len() as u64) < expected {
+        return Err(SurfaceError::Truncated {
+            what: what.to_string(),
+            expected,
+            found: all.len() as u64,
+        });
+    }
+    Ok(all.split_off(all.len() - keep))
 }
 
 /// Writes an NRRD volume. With `detached`, the header goes to `path` (conventionally
@@ -319,13 +420,14 @@ pub fn write_nrrd<T: Voxel>(
             NrrdEncoding::Gzip => "gzip",
         }
     );
-    let raw = encode_volume(v, ByteOrder::Little);
-    let payload = match encoding {
-        NrrdEncoding::Raw => raw,
-        NrrdEncoding::Gzip => {
-            let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
-            enc.write_all(&raw).map_err(|e| SurfaceError::io(path, e))?;
-            enc.finish().map_err(|e| SurfaceError::io(path, e))?
+    let write_payload = |w: &mut luz_io::AtomicFile| -> std::io::Result<()> {
+        match encoding {
+            NrrdEncoding::Raw => write_voxels(w, v, ByteOrder::Little),
+            NrrdEncoding::Gzip => {
+                let mut enc = flate2::write::GzEncoder::new(w, flate2::Compression::fast());
+                write_voxels(&mut enc, v, ByteOrder::Little)?;
+                enc.finish().map(|_| ())
+            }
         }
     };
     if detached {
@@ -338,12 +440,14 @@ pub fn write_nrrd<T: Voxel>(
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
         header.push_str(&format!("data file: {name}\n"));
-        std::fs::write(&data_path, payload).map_err(|e| SurfaceError::io(&data_path, e))?;
-        std::fs::write(path, header).map_err(|e| SurfaceError::io(path, e))
+        // The data first: a header is never left pointing at missing data.
+        luz_io::write_with(&data_path, write_payload)?;
+        Ok(luz_io::write_bytes(path, header.as_bytes())?)
     } else {
         header.push('\n');
-        let mut bytes = header.into_bytes();
-        bytes.extend_from_slice(&payload);
-        std::fs::write(path, bytes).map_err(|e| SurfaceError::io(path, e))
+        Ok(luz_io::write_with(path, |w| {
+            w.write_all(header.as_bytes())?;
+            write_payload(w)
+        })?)
     }
 }

@@ -2,22 +2,37 @@
 //! (`name.raw` + `name.json`: `{"dims":[x,y,z],"dtype":"uint8","spacing":[..],
 //! "byte_order":"little"}`, x varying fastest).
 
-use super::voxel::{AnyVolume, ByteOrder, Voxel, VoxelType, decode_any, encode_volume};
+use super::voxel::{AnyVolume, ByteOrder, Voxel, VoxelType, decode_any};
 use crate::error::{Result, SurfaceError};
 use crate::volume::Volume;
 use glam::DVec3;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
-/// Reads exactly `expected` bytes from `r`: fewer is [`SurfaceError::Truncated`], more is
-/// [`SurfaceError::WrongSize`].
+/// Bytes after the data that a reader counts to report a wrong size, at most: past this
+/// the error says "at least" (a stream such as `/dev/zero` or a gzip bomb never ends).
+pub const MAX_TRAILING_COUNT: u64 = 64 << 20;
+
+/// Largest JSON sidecar read, in bytes: a sidecar holds four short fields.
+pub const MAX_SIDECAR_BYTES: u64 = 1 << 20;
+
+/// Reads exactly `expected` bytes from `r` into a fallibly allocated buffer: fewer is
+/// [`SurfaceError::Truncated`], more is [`SurfaceError::WrongSize`] with the bytes really
+/// found (counted up to [`MAX_TRAILING_COUNT`] past the data).
 pub(crate) fn read_exact_len(
     mut r: impl Read,
     expected: u64,
     what: &str,
     path: &Path,
 ) -> Result<Vec<u8>> {
-    let mut buf = Vec::with_capacity(expected.min(1 << 30) as usize);
+    let len = usize::try_from(expected).map_err(|_| {
+        SurfaceError::Resource(luz_io::IoError::SizeOverflow {
+            what: what.to_string(),
+            count: expected as u128,
+            element_bytes: 1,
+        })
+    })?;
+    let mut buf = luz_io::try_with_capacity(&format!("{what}: voxel data"), len)?;
     (&mut r)
         .take(expected)
         .read_to_end(&mut buf)
@@ -29,21 +44,24 @@ pub(crate) fn read_exact_len(
             found: buf.len() as u64,
         });
     }
-    let mut extra = [0u8; 1];
-    let more = r.read(&mut extra).map_err(|e| SurfaceError::io(path, e))?;
-    if more > 0 {
+    let extra = std::io::copy(&mut r.take(MAX_TRAILING_COUNT + 1), &mut std::io::sink())
+        .map_err(|e| SurfaceError::io(path, e))?;
+    if extra > 0 {
+        let at_least = extra > MAX_TRAILING_COUNT;
         return Err(SurfaceError::WrongSize {
             what: what.to_string(),
             expected,
-            found: expected + 1,
+            found: expected + extra.min(MAX_TRAILING_COUNT),
+            at_least,
         });
     }
     Ok(buf)
 }
 
-/// Bytes needed by `dims` voxels of type `t`, after the memory check.
+/// Bytes needed by `dims` voxels of type `t`, after the memory check for a reader (the
+/// file's bytes and the decoded voxels at once).
 pub(crate) fn volume_bytes(dims: [usize; 3], t: VoxelType) -> Result<u64> {
-    super::check_memory(dims, t.size())?;
+    super::check_memory_times(dims, t.size(), 2)?;
     Ok(dims.iter().map(|&d| d as u64).product::<u64>() * t.size() as u64)
 }
 
@@ -60,7 +78,7 @@ pub fn read_raw(
     let path = path.as_ref();
     crate::volume::check_spacing(spacing)?;
     let expected = volume_bytes(dims, t)?;
-    let f = std::fs::File::open(path).map_err(|e| SurfaceError::io(path, e))?;
+    let f = luz_io::open(path)?;
     let found = f.metadata().map_err(|e| SurfaceError::io(path, e))?.len();
     let what = path.display().to_string();
     if found < expected {
@@ -75,6 +93,7 @@ pub fn read_raw(
             what,
             expected,
             found,
+            at_least: false,
         });
     }
     let bytes = read_exact_len(std::io::BufReader::new(f), expected, &what, path)?;
@@ -90,9 +109,23 @@ pub fn sidecar_path(raw: impl AsRef<Path>) -> PathBuf {
 /// `spacing` defaults to 1, `byte_order` to little.
 pub fn read_raw_with_sidecar(path: impl AsRef<Path>) -> Result<AnyVolume> {
     let path = path.as_ref();
+    luz_io::check_input_file(path)?;
     let side = sidecar_path(path);
     let what = side.display().to_string();
-    let text = std::fs::read_to_string(&side).map_err(|e| SurfaceError::io(&side, e))?;
+    let mut text = String::new();
+    luz_io::open(&side)?
+        .take(MAX_SIDECAR_BYTES + 1)
+        .read_to_string(&mut text)
+        .map_err(|e| SurfaceError::io(&side, e))?;
+    if text.len() as u64 > MAX_SIDECAR_BYTES {
+        return Err(SurfaceError::OverLimit {
+            what: what.clone(),
+            field: "sidecar size",
+            value: format!("more than {MAX_SIDECAR_BYTES} bytes"),
+            limit: format!("{MAX_SIDECAR_BYTES} bytes"),
+            reason: "a sidecar holds dims, dtype, spacing and byte_order only",
+        });
+    }
     let json: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| SurfaceError::BadHeader {
             what: what.clone(),
@@ -142,13 +175,14 @@ pub fn read_raw_with_sidecar(path: impl AsRef<Path>) -> Result<AnyVolume> {
     read_raw(path, dims, t, order, spacing)
 }
 
-/// Writes a volume's values as headerless raw data (x fastest).
+/// Writes a volume's values as headerless raw data (x fastest), atomically.
 pub fn write_raw<T: Voxel>(path: impl AsRef<Path>, v: &Volume<T>, order: ByteOrder) -> Result<()> {
     let path = path.as_ref();
-    std::fs::write(path, encode_volume(v, order)).map_err(|e| SurfaceError::io(path, e))
+    Ok(luz_io::write_with(path, |w| write_voxels(w, v, order))?)
 }
 
-/// Writes raw data plus its JSON sidecar (dims, dtype, spacing, byte_order).
+/// Writes raw data plus its JSON sidecar (dims, dtype, spacing, byte_order), each
+/// atomically; the data first, so a sidecar never describes missing data.
 pub fn write_raw_with_sidecar<T: Voxel>(
     path: impl AsRef<Path>,
     v: &Volume<T>,
@@ -164,5 +198,22 @@ pub fn write_raw_with_sidecar<T: Voxel>(
         "byte_order": match order { ByteOrder::Little => "little", ByteOrder::Big => "big" },
     });
     let side = sidecar_path(path);
-    std::fs::write(&side, format!("{json}\n")).map_err(|e| SurfaceError::io(&side, e))
+    Ok(luz_io::write_bytes(&side, format!("{json}\n").as_bytes())?)
+}
+
+/// Streams a volume's values (x fastest) to `w` in blocks, without a copy of the volume.
+pub(crate) fn write_voxels<T: Voxel>(
+    w: &mut impl std::io::Write,
+    v: &Volume<T>,
+    order: ByteOrder,
+) -> std::io::Result<()> {
+    let mut block = Vec::with_capacity(1 << 16);
+    for chunk in v.as_slice().chunks((1 << 16) / T::TYPE.size()) {
+        block.clear();
+        for &x in chunk {
+            x.encode(order, &mut block);
+        }
+        w.write_all(&block)?;
+    }
+    Ok(())
 }

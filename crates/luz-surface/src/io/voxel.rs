@@ -238,10 +238,8 @@ pub(crate) fn decode_volume<T: Voxel>(
     origin: DVec3,
 ) -> Result<Volume<T>> {
     let size = T::TYPE.size();
-    let values: Vec<T> = bytes
-        .chunks_exact(size)
-        .map(|c| T::decode(c, order))
-        .collect();
+    let mut values: Vec<T> = luz_io::try_with_capacity("decoded voxels", bytes.len() / size)?;
+    values.extend(bytes.chunks_exact(size).map(|c| T::decode(c, order)));
     let [nx, ny, nz] = dims;
     let data = Array3::from_shape_vec((nz, ny, nx), values).map_err(|e| SurfaceError::BadDims {
         dims,
@@ -266,13 +264,4 @@ pub(crate) fn decode_any(
         VoxelType::F32 => AnyVolume::F32(decode_volume(bytes, dims, order, spacing, origin)?),
         VoxelType::F64 => AnyVolume::F64(decode_volume(bytes, dims, order, spacing, origin)?),
     })
-}
-
-/// Encodes a volume's values, x fastest.
-pub(crate) fn encode_volume<T: Voxel>(v: &Volume<T>, order: ByteOrder) -> Vec<u8> {
-    let mut out = Vec::with_capacity(v.len() * T::TYPE.size());
-    for &x in v.as_slice() {
-        x.encode(order, &mut out);
-    }
-    out
 }
