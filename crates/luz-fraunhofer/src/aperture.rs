@@ -22,6 +22,15 @@ pub mod cd {
     pub const TRACK_PITCH: f64 = 1.6e-6;
 }
 
+/// Most sides of a [`ApertureShape::Polygon`]: a regular n-gon of circumradius r pixels
+/// departs from its circle by r(1 − cos π/n) ≈ 4.9 r / n² pixels, below 10⁻⁶ pixel for n =
+/// 10⁶ and any aperture up to [`MAX_APERTURE_SIDE`] pixels.
+pub const MAX_POLYGON_SIDES: usize = 1_000_000;
+
+/// Largest width or height of an aperture image file, in pixels (2¹⁵): with the minimum
+/// padding of 1 its far field is 2³⁰ bins, the transform's bound.
+pub const MAX_APERTURE_SIDE: u32 = 1 << 15;
+
 /// A shape in pixel coordinates that can be painted into an [`Aperture`].
 #[derive(Debug, Clone, PartialEq)]
 pub enum ApertureShape {
@@ -87,16 +96,20 @@ impl ApertureShape {
                 n,
                 rotation,
             } => {
+                // The smallest half-plane distance belongs to the edge whose outward
+                // normal is nearest in angle to the point's direction: edge k has its
+                // normal at rotation + π(2k + 1)/n, so k follows from the angle in O(1)
+                // whatever n is (the neighbours guard against rounding).
                 let apothem = r * (std::f64::consts::PI / n as f64).cos();
                 let (dx, dy) = (x - cx, y - cy);
-                (0..n)
-                    .map(|k| {
-                        // Edge k joins vertices k and k+1; its outward normal points at
-                        // the angle halfway between them.
-                        let a = rotation + std::f64::consts::PI * (2 * k + 1) as f64 / n as f64;
-                        apothem - (dx * a.cos() + dy * a.sin())
-                    })
-                    .fold(f64::INFINITY, f64::min)
+                let turn = std::f64::consts::TAU;
+                let theta = (dy.atan2(dx) - rotation).rem_euclid(turn);
+                let k = (theta * n as f64 / turn - 0.5).round() as i64;
+                let edge = |k: i64| {
+                    let a = rotation + std::f64::consts::PI * (2 * k + 1) as f64 / n as f64;
+                    apothem - (dx * a.cos() + dy * a.sin())
+                };
+                edge(k - 1).min(edge(k)).min(edge(k + 1))
             }
             ApertureShape::Rect { cx, cy, hw, hh } => {
                 (hw - (x - cx).abs()).min(hh - (y - cy).abs())
@@ -165,6 +178,13 @@ impl ApertureShape {
                         "polygon sides",
                         n,
                         "a polygon needs at least 3 sides",
+                    ));
+                }
+                if n > MAX_POLYGON_SIDES {
+                    return Err(invalid(
+                        "polygon sides",
+                        n,
+                        "at most 1000000 sides (past that a polygon of any aperture size is a circle to 10^-6 pixel)",
                     ));
                 }
                 positive("radius", r)
@@ -238,11 +258,16 @@ impl Aperture {
     pub fn opaque(width: usize, height: usize, pitch: f64) -> Result<Self> {
         check_size(width, height)?;
         check_pitch(pitch)?;
+        let data = luz_io::try_vec(
+            &format!("aperture of {width} × {height} pixels"),
+            width * height,
+            0.0f32,
+        )?;
         Ok(Aperture {
             width,
             height,
             pitch,
-            data: vec![0.0; width * height],
+            data,
         })
     }
 
@@ -279,18 +304,53 @@ impl Aperture {
     }
 
     /// Reads a grayscale (or colour, converted to luma) PNG or TGA file; white = 1.
+    /// The image is bounded before it is decoded: at most [`MAX_APERTURE_SIDE`] pixels a
+    /// side, and its decoded size must fit the available memory
+    /// ([`luz_io::check_memory`]). A directory is reported as such.
     pub fn from_image_file(path: &Path, pitch: f64) -> Result<Self> {
-        let img = image::open(path).map_err(|source| FraunhoferError::Image {
+        check_pitch(pitch)?;
+        luz_io::check_input_file(path)?;
+        let image_err = |source| FraunhoferError::Image {
             path: path.display().to_string(),
             source,
-        })?;
+        };
+        let reader = || -> Result<image::ImageReader<std::io::BufReader<std::fs::File>>> {
+            image::ImageReader::open(path)
+                .map_err(|e| luz_io::IoError::io("open", path, e))?
+                .with_guessed_format()
+                .map_err(|e| FraunhoferError::from(luz_io::IoError::io("read", path, e)))
+        };
+        let (w, h) = reader()?.into_dimensions().map_err(image_err)?;
+        if w > MAX_APERTURE_SIDE || h > MAX_APERTURE_SIDE {
+            return Err(invalid(
+                "aperture image size",
+                format!("{w}×{h} in {}", path.display()),
+                "at most 32768 pixels a side",
+            ));
+        }
+        check_size(w as usize, h as usize)?;
+        // The decoded image (up to 16 bytes a pixel, RGBA float), its luma copy and the
+        // aperture's values.
+        let pixels = u64::from(w) * u64::from(h);
+        let needed = pixels * (16 + 4 + 4);
+        luz_io::check_memory(
+            &format!("aperture image {} of {w} × {h} pixels", path.display()),
+            needed,
+        )?;
+        let mut r = reader()?;
+        let mut limits = image::Limits::default();
+        limits.max_image_width = Some(MAX_APERTURE_SIDE);
+        limits.max_image_height = Some(MAX_APERTURE_SIDE);
+        limits.max_alloc = Some(needed);
+        r.limits(limits);
+        let img = r.decode().map_err(image_err)?;
         let luma = img.to_luma32f();
+        drop(img);
         let (w, h) = (luma.width() as usize, luma.height() as usize);
-        let data = luma
-            .into_raw()
-            .into_iter()
-            .map(|v| v.clamp(0.0, 1.0))
-            .collect();
+        let mut data = luma.into_raw();
+        for v in &mut data {
+            *v = v.clamp(0.0, 1.0);
+        }
         Aperture::from_values(w, h, pitch, data)
     }
 

@@ -57,6 +57,10 @@ pub enum FraunhoferError {
         #[source]
         source: exr::error::Error,
     },
+    /// A file, memory or allocation failure of the shared I/O layer (names the path, or
+    /// the request, its bytes and the limit).
+    #[error(transparent)]
+    Resource(#[from] luz_io::IoError),
     /// The output file name has an extension no writer handles.
     #[error("output file {0:?} has an unsupported extension: use .png, .tga or .exr")]
     UnsupportedExtension(String),

@@ -98,6 +98,13 @@ impl FarField {
                 "at most 2^30 frequency bins",
             ));
         }
+        let needed = FarField::memory_estimate(height, padded_width, padded_height);
+        luz_io::check_memory(
+            &format!(
+                "far field of a {width} × {height} aperture padded to {padded_width} × {padded_height}"
+            ),
+            needed,
+        )?;
         let mut planner = FftPlanner::<f32>::new();
         Ok(FarField {
             width,
@@ -107,6 +114,36 @@ impl FarField {
             row_fft: planner.plan_fft_forward(padded_width),
             col_fft: planner.plan_fft_forward(padded_height),
         })
+    }
+
+    /// Peak bytes of [`FarField::intensity`] for these sizes: the row spectra
+    /// (8·h·(M_w/2 + 1)), the column spectra (8·(M_w/2 + 1)·M_h) and the intensity
+    /// (4·M_w·M_h), all alive at once. Checked against the available memory when a
+    /// transform is planned and again before it runs; a caller that keeps more images of
+    /// the pattern's size (colour composites: 12 bytes a bin) adds them to its own check.
+    /// `height` is the aperture's (only its rows are transformed).
+    pub fn memory_estimate(height: usize, padded_width: usize, padded_height: usize) -> u64 {
+        let half = (padded_width / 2 + 1) as u128;
+        let bytes = 8 * height as u128 * half
+            + 8 * half * padded_height as u128
+            + 4 * padded_width as u128 * padded_height as u128;
+        u64::try_from(bytes).unwrap_or(u64::MAX)
+    }
+
+    /// Peak bytes of [`FarField::intensity`] for this plan ([`FarField::memory_estimate`]).
+    pub fn memory_bytes(&self) -> u64 {
+        FarField::memory_estimate(self.height, self.padded_width, self.padded_height)
+    }
+
+    fn buffer<T: Clone>(&self, what: &str, len: usize, value: T) -> Result<Vec<T>> {
+        Ok(luz_io::try_vec(
+            &format!(
+                "far field {what} ({} × {} padded)",
+                self.padded_width, self.padded_height
+            ),
+            len,
+            value,
+        )?)
     }
 
     /// The padded (FFT) size, width × height.
@@ -123,10 +160,17 @@ impl FarField {
     /// (0, 0)), `padded_width × padded_height`, normalised so Σ I = Σ T².
     pub fn intensity(&self, aperture: &Aperture) -> Result<Pattern> {
         self.check(aperture.width(), aperture.height())?;
+        luz_io::check_memory(
+            &format!(
+                "far field padded to {} × {}",
+                self.padded_width, self.padded_height
+            ),
+            self.memory_bytes(),
+        )?;
         let (nw, nh, pw) = (self.width, self.height, self.padded_width);
         let half = pw / 2 + 1;
         let values = aperture.values();
-        let mut rows = vec![Complex32::new(0.0, 0.0); nh * half];
+        let mut rows = self.buffer("row spectra", nh * half, Complex32::new(0.0, 0.0))?;
         let scratch_len = self.row_fft.get_inplace_scratch_len();
         rows.par_chunks_mut(2 * half).enumerate().for_each_init(
             || {
@@ -163,8 +207,8 @@ impl FarField {
                 }
             },
         );
-        let cols = self.column_pass(&rows, half);
-        Ok(self.assemble(&cols, half, true))
+        let cols = self.column_pass(&rows, half)?;
+        self.assemble(&cols, half, true)
     }
 
     /// Far-field intensity of a complex field (amplitude and phase, e.g. a phase screen),
@@ -180,7 +224,7 @@ impl FarField {
             });
         }
         let (nw, pw) = (self.width, self.padded_width);
-        let mut rows = vec![Complex32::new(0.0, 0.0); self.height * pw];
+        let mut rows = self.buffer("row spectra", self.height * pw, Complex32::new(0.0, 0.0))?;
         let scratch_len = self.row_fft.get_inplace_scratch_len();
         rows.par_chunks_mut(pw).enumerate().for_each_init(
             || vec![Complex32::new(0.0, 0.0); scratch_len],
@@ -189,8 +233,8 @@ impl FarField {
                 self.row_fft.process_with_scratch(row, scratch);
             },
         );
-        let cols = self.column_pass(&rows, pw);
-        Ok(self.assemble(&cols, pw, false))
+        let cols = self.column_pass(&rows, pw)?;
+        self.assemble(&cols, pw, false)
     }
 
     fn check(&self, w: usize, h: usize) -> Result<()> {
@@ -207,9 +251,9 @@ impl FarField {
 
     /// Transposes the `height × ncols` row spectra into zero-padded columns and runs the
     /// column FFTs; the result is column-major, `ncols × padded_height`.
-    fn column_pass(&self, rows: &[Complex32], ncols: usize) -> Vec<Complex32> {
+    fn column_pass(&self, rows: &[Complex32], ncols: usize) -> Result<Vec<Complex32>> {
         let (nh, ph) = (self.height, self.padded_height);
-        let mut cols = vec![Complex32::new(0.0, 0.0); ncols * ph];
+        let mut cols = self.buffer("column spectra", ncols * ph, Complex32::new(0.0, 0.0))?;
         let scratch_len = self.col_fft.get_inplace_scratch_len();
         cols.par_chunks_mut(COLUMN_BATCH * ph)
             .enumerate()
@@ -227,15 +271,15 @@ impl FarField {
                     self.col_fft.process_with_scratch(chunk, scratch);
                 },
             );
-        cols
+        Ok(cols)
     }
 
     /// Builds the row-major corner-centred intensity from the column spectra; with
     /// `hermitian`, only columns 0..=M/2 are present and the rest follow from I(−k) = I(k).
-    fn assemble(&self, cols: &[Complex32], ncols: usize, hermitian: bool) -> Pattern {
+    fn assemble(&self, cols: &[Complex32], ncols: usize, hermitian: bool) -> Result<Pattern> {
         let (pw, ph) = (self.padded_width, self.padded_height);
         let scale = 1.0 / (pw as f64 * ph as f64) as f32;
-        let mut out = vec![0.0f32; pw * ph];
+        let mut out = self.buffer("intensity", pw * ph, 0.0f32)?;
         out.par_chunks_mut(ROW_BAND * pw)
             .enumerate()
             .for_each(|(band, chunk)| {
@@ -257,7 +301,7 @@ impl FarField {
                     }
                 }
             });
-        Pattern::from_parts(pw, ph, Layout::Corner, out)
+        Ok(Pattern::from_parts(pw, ph, Layout::Corner, out))
     }
 }
 

@@ -32,7 +32,7 @@ pub mod rng;
 pub mod speckle;
 pub mod validation;
 
-pub use aperture::{Aperture, ApertureShape};
+pub use aperture::{Aperture, ApertureShape, MAX_APERTURE_SIDE, MAX_POLYGON_SIDES};
 pub use axes::{PhysicalAxes, fraunhofer_distance, fresnel_number, is_far_field};
 pub use colour::{
     Light, ScaledSampler, SpectralComposite, THESIS_WAVELENGTHS_NM, thesis_composite,

@@ -7,7 +7,7 @@
 //! (u, v) ∈ [0, 1)², wrapped, addresses frequency (u·width, v·height): the pattern centre
 //! sits at (0, 0) and its negative frequencies at u, v near 1.
 
-use crate::error::{FraunhoferError, Result};
+use crate::error::{FraunhoferError, Result, invalid};
 use crate::pattern::{Form, Layout, Normalisation, Pattern, apply_display, convert_layout};
 use rayon::prelude::*;
 use std::path::Path;
@@ -55,9 +55,9 @@ impl SrgbTable {
     }
 }
 
-fn to_bytes(values: &[f32]) -> Vec<u8> {
+fn to_bytes(values: &[f32]) -> Result<Vec<u8>> {
     let table = SrgbTable::new();
-    let mut out = vec![0u8; values.len()];
+    let mut out = luz_io::try_vec("8-bit image for output", values.len(), 0u8)?;
     out.par_chunks_mut(1 << 14)
         .zip(values.par_chunks(1 << 14))
         .for_each(|(o, v)| {
@@ -65,7 +65,7 @@ fn to_bytes(values: &[f32]) -> Vec<u8> {
                 *b = table.encode(x);
             }
         });
-    out
+    Ok(out)
 }
 
 enum Kind {
@@ -89,6 +89,8 @@ fn kind_of(path: &Path) -> Result<Kind> {
     }
 }
 
+/// Writes 8-bit PNG or TGA atomically ([`luz_io::AtomicFile`]): the file appears whole
+/// or not at all, and a previous file survives a failed write.
 fn save_8bit(path: &Path, bytes: &[u8], w: usize, h: usize, rgb: bool, kind: &Kind) -> Result<()> {
     use image::ImageEncoder;
     use image::codecs::png::{CompressionType, FilterType, PngEncoder};
@@ -101,43 +103,54 @@ fn save_8bit(path: &Path, bytes: &[u8], w: usize, h: usize, rgb: bool, kind: &Ki
         path: path.display().to_string(),
         source,
     };
+    let (w32, h32) = (side_u32(w)?, side_u32(h)?);
+    let mut file = luz_io::AtomicFile::create(path)?;
     match kind {
-        Kind::Tga => image::save_buffer_with_format(
-            path,
-            bytes,
-            w as u32,
-            h as u32,
-            color,
-            image::ImageFormat::Tga,
-        )
-        .map_err(image_err),
+        Kind::Tga => image::codecs::tga::TgaEncoder::new(&mut file)
+            .write_image(bytes, w32, h32, color)
+            .map_err(image_err)?,
         _ => {
             // Patterns are mostly dark and smooth: the fast deflate with the Sub/Up/Paeth
             // adaptive filter compresses them well at a fraction of the default's cost.
-            let file = std::fs::File::create(path)
-                .map_err(|e| image_err(image::ImageError::IoError(e)))?;
-            let writer = std::io::BufWriter::new(file);
-            PngEncoder::new_with_quality(writer, CompressionType::Fast, FilterType::Adaptive)
-                .write_image(bytes, w as u32, h as u32, color)
-                .map_err(image_err)
+            PngEncoder::new_with_quality(&mut file, CompressionType::Fast, FilterType::Adaptive)
+                .write_image(bytes, w32, h32, color)
+                .map_err(image_err)?
         }
     }
+    Ok(file.commit()?)
 }
 
+fn side_u32(n: usize) -> Result<u32> {
+    u32::try_from(n).map_err(|_| {
+        invalid(
+            "image side",
+            n,
+            "image files hold at most 2^32 - 1 pixels a side",
+        )
+    })
+}
+
+/// Writes linear float RGB as OpenEXR, atomically.
 fn save_exr(
     path: &Path,
     w: usize,
     h: usize,
     px: impl Sync + Fn(usize, usize) -> [f32; 3],
 ) -> Result<()> {
-    exr::prelude::write_rgb_file(path, w, h, |x, y| {
+    use exr::prelude::{Image, SpecificChannels, Vec2, WritableImage};
+    let mut file = luz_io::AtomicFile::create(path)?;
+    let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
         let p = px(x, y);
         (p[0], p[1], p[2])
-    })
-    .map_err(|source| FraunhoferError::Exr {
-        path: path.display().to_string(),
-        source,
-    })
+    });
+    Image::from_channels((w, h), channels)
+        .write()
+        .to_buffered(&mut file)
+        .map_err(|source| FraunhoferError::Exr {
+            path: path.display().to_string(),
+            source,
+        })?;
+    Ok(file.commit()?)
 }
 
 impl RgbImage {
@@ -238,7 +251,8 @@ impl RgbImage {
     }
 
     /// Writes the image: `.png`/`.tga` as 8-bit sRGB (values clamped to [0, 1]),
-    /// `.exr` as linear 32-bit float RGB.
+    /// `.exr` as linear 32-bit float RGB. The file is written atomically (complete or not
+    /// at all; a previous file at `path` survives a failed write).
     pub fn write(&self, path: &Path) -> Result<()> {
         let kind = kind_of(path)?;
         match kind {
@@ -246,7 +260,7 @@ impl RgbImage {
                 self.data[y * self.width + x]
             }),
             _ => {
-                let bytes = to_bytes(self.data.as_flattened());
+                let bytes = to_bytes(self.data.as_flattened())?;
                 save_8bit(path, &bytes, self.width, self.height, true, &kind)
             }
         }
@@ -254,7 +268,8 @@ impl RgbImage {
 }
 
 /// Writes a single-channel pattern: `.png`/`.tga` as 8-bit sRGB grey (clamped to [0, 1]),
-/// `.exr` as linear float RGB with equal channels.
+/// `.exr` as linear float RGB with equal channels. Written atomically like
+/// [`RgbImage::write`].
 pub fn write_pattern(pattern: &Pattern, path: &Path) -> Result<()> {
     let kind = kind_of(path)?;
     let (w, h) = (pattern.width(), pattern.height());
@@ -265,7 +280,7 @@ pub fn write_pattern(pattern: &Pattern, path: &Path) -> Result<()> {
             [s, s, s]
         }),
         _ => {
-            let bytes = to_bytes(v);
+            let bytes = to_bytes(v)?;
             save_8bit(path, &bytes, w, h, false, &kind)
         }
     }
