@@ -64,6 +64,15 @@ pub fn linear_to_srgb(c: f32) -> f32 {
 }
 
 impl Image {
+    /// Peak bytes of a film of `width × height` pixels from rendering to file output: the
+    /// linear RGB (12 bytes a pixel), the Stokes layers of a polarized render (48), and
+    /// the largest output buffer (EXR channel copies, 4 bytes per channel: 12, or 60 with
+    /// the Stokes layers). Check it with [`luz_io::check_memory`] before rendering.
+    pub fn memory_estimate(width: u32, height: u32, polarized: bool) -> u64 {
+        let per_pixel: u64 = if polarized { 12 + 48 + 60 } else { 12 + 12 };
+        u64::from(width) * u64::from(height) * per_pixel
+    }
+
     /// The radiance at pixel `(x, y)`.
     pub fn pixel(&self, x: u32, y: u32) -> Vec3 {
         self.rgb[(y * self.width + x) as usize]
@@ -85,25 +94,57 @@ impl Image {
         out
     }
 
-    /// Writes an sRGB PNG after `tone`.
+    /// Writes an sRGB PNG after `tone`, atomically ([`luz_io::AtomicFile`]: the file
+    /// appears whole or not at all, and a previous file survives a failed write).
     pub fn write_png(&self, path: &Path, tone: ToneMap) -> Result<()> {
-        let buf = image::RgbImage::from_raw(self.width, self.height, self.to_srgb8(tone))
-            .ok_or_else(|| TraceError::Image {
-                field: "output".into(),
-                path: path.into(),
-                message: "pixel buffer does not match the size".into(),
-            })?;
-        buf.save(path).map_err(|e| TraceError::Image {
+        use image::ImageEncoder;
+        let err = |message: String| TraceError::Image {
             field: "output".into(),
             path: path.into(),
-            message: e.to_string(),
-        })
+            message,
+        };
+        let n = self.rgb.len();
+        if n != self.width as usize * self.height as usize {
+            return Err(err("pixel buffer does not match the size".into()));
+        }
+        let mut bytes = luz_io::try_with_capacity(
+            &format!("PNG of {} × {} pixels", self.width, self.height),
+            n * 3,
+        )
+        .map_err(|e| err(e.to_string()))?;
+        for p in &self.rgb {
+            for c in p.to_array() {
+                bytes.push((linear_to_srgb(tone.apply(c)) * 255.0 + 0.5) as u8);
+            }
+        }
+        let mut file = luz_io::AtomicFile::create(path).map_err(|e| err(e.to_string()))?;
+        image::codecs::png::PngEncoder::new(&mut file)
+            .write_image(
+                &bytes,
+                self.width,
+                self.height,
+                image::ExtendedColorType::Rgb8,
+            )
+            .map_err(|e| err(e.to_string()))?;
+        file.commit().map_err(|e| err(e.to_string()))
     }
 
     /// Writes a linear EXR with R, G, B channels; a polarized render also gets the layers
-    /// `s0`…`s3`, each with R, G, B channels (channel names `s1.R` etc.).
+    /// `s0`…`s3`, each with R, G, B channels (channel names `s1.R` etc.). Written
+    /// atomically like [`Image::write_png`], after a memory check of the channel copies.
     pub fn write_exr(&self, path: &Path) -> Result<()> {
         use exr::prelude::*;
+        let err = |message: String| TraceError::Image {
+            field: "output".into(),
+            path: path.into(),
+            message,
+        };
+        let channels_n: u64 = if self.stokes.is_some() { 15 } else { 3 };
+        luz_io::check_memory(
+            &format!("EXR of {} × {} pixels", self.width, self.height),
+            self.rgb.len() as u64 * 4 * channels_n,
+        )
+        .map_err(|e| err(e.to_string()))?;
         let size = (self.width as usize, self.height as usize);
         let flat = |f: &dyn Fn(usize) -> f32| -> FlatSamples {
             FlatSamples::F32((0..self.rgb.len()).map(f).collect())
@@ -123,14 +164,16 @@ impl Image {
             }
         }
         let image = Image::from_channels(size, AnyChannels::sort(channels.into()));
-        image.write().to_file(path).map_err(|e| TraceError::Image {
-            field: "output".into(),
-            path: path.into(),
-            message: e.to_string(),
-        })
+        let mut file = luz_io::AtomicFile::create(path).map_err(|e| err(e.to_string()))?;
+        image
+            .write()
+            .to_buffered(&mut file)
+            .map_err(|e| err(e.to_string()))?;
+        file.commit().map_err(|e| err(e.to_string()))
     }
 
-    /// Writes PNG or EXR by the file extension (`.exr` → EXR, anything else → PNG).
+    /// Writes PNG or EXR by the file extension (`.exr` → EXR, anything else → PNG),
+    /// atomically.
     pub fn write(&self, path: &Path, tone: ToneMap) -> Result<()> {
         if path
             .extension()

@@ -88,13 +88,29 @@ impl Mesh {
     /// Loads every object of an OBJ file into one mesh (triangulated, single index);
     /// vertex normals are kept when the file has them. `field` names the file in errors.
     pub fn load_obj(path: &Path, field: &str) -> Result<Self> {
-        if !path.is_file() {
-            return Err(TraceError::Io {
-                field: field.into(),
-                path: path.into(),
-                source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
-            });
+        let io = |source| TraceError::Io {
+            field: field.into(),
+            path: path.into(),
+            source,
+        };
+        let meta = std::fs::metadata(path).map_err(io)?;
+        if meta.is_dir() {
+            return Err(io(std::io::Error::new(
+                std::io::ErrorKind::IsADirectory,
+                "is a directory, expected an OBJ file",
+            )));
         }
+        // The parsed mesh takes about as many bytes as the text (f32 per number, u32 per
+        // index, plus the normals it may compute): refuse a file the memory cannot hold.
+        luz_io::check_memory(
+            &format!("{field}: mesh {}", path.display()),
+            meta.len().saturating_mul(3),
+        )
+        .map_err(|e| TraceError::Mesh {
+            field: field.into(),
+            path: path.into(),
+            message: e.to_string(),
+        })?;
         let opts = tobj::LoadOptions {
             single_index: true,
             triangulate: true,
