@@ -48,7 +48,7 @@ pub mod voxel_system;
 pub mod voxels;
 
 pub use beam::{Line, ParallelBeam, hemisphere_directions, orthonormal_basis};
-pub use coefficients::Coefficients;
+pub use coefficients::{Coefficients, FitRecord, GridMismatch};
 pub use error::ArtError;
 pub use footprint::Footprint;
 pub use grid::BccGrid;
