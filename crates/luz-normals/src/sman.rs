@@ -10,6 +10,13 @@
 //! (i, j, k)). Only blobs within a of a vertex contribute, so an expansion restricted to
 //! the blobs near the surface gives the same normals.
 //!
+//! **Support.** Coefficients are only meaningful on the lattice they were fitted on. An
+//! [`Sman`] given that lattice's box ([`Sman::with_support`], e.g. luz-art's
+//! `Coefficients::extent`) refuses vertices outside it with an error instead of returning
+//! normals of a zero or truncated expansion; given the voxel dimensions the coefficients
+//! were fitted to ([`Sman::with_fitted_dims`]), [`Sman::grid_mismatch`] reports a surface
+//! from a volume of other dimensions, which the caller shows as a warning.
+//!
 //! Default parameters (the thesis's): m = 2, a = 2.40, α = 13.3633 on the bcc lattice of
 //! spacing Δβ = 1/√2 (they satisfy SPEC eq 3.7).
 
@@ -17,6 +24,7 @@ use crate::error::NormalsError;
 use crate::estimator::{NormalEstimator, VertexNormals, check_mesh};
 use crate::expansion::expansion_normals;
 use crate::source::Source;
+use glam::DVec3;
 use luz_blob::{Blob, BlobExpansion, Lattice};
 use luz_surface::QuadMesh;
 
@@ -44,6 +52,8 @@ pub const SMAN_ORDER: u32 = 2;
 #[derive(Debug, Clone)]
 pub struct Sman {
     expansion: BlobExpansion,
+    support: Option<(DVec3, DVec3)>,
+    fitted_dims: Option<[usize; 3]>,
 }
 
 impl Sman {
@@ -57,7 +67,76 @@ impl Sman {
                 rule: "SMAN needs an expansion with at least one non-zero coefficient",
             });
         }
-        Ok(Sman { expansion })
+        Ok(Sman {
+            expansion,
+            support: None,
+            fitted_dims: None,
+        })
+    }
+
+    /// Restricts SMAN to the box `lo ..= hi` (voxel coordinates of the mesh's volume) of
+    /// the lattice the coefficients live on: [`NormalEstimator::estimate`] then fails,
+    /// naming the first vertex outside it. Fails if a corner is not finite or `lo > hi`.
+    pub fn with_support(mut self, lo: DVec3, hi: DVec3) -> Result<Self, NormalsError> {
+        if !(lo.is_finite() && hi.is_finite() && lo.cmple(hi).all()) {
+            return Err(NormalsError::BadParameter {
+                name: "SMAN support",
+                value: format!("{lo} … {hi}"),
+                rule: "the lattice box needs finite corners with min <= max on every axis",
+            });
+        }
+        self.support = Some((lo, hi));
+        Ok(self)
+    }
+
+    /// Records the voxel dimensions of the volume the coefficients were fitted to, for
+    /// [`Sman::grid_mismatch`].
+    pub fn with_fitted_dims(mut self, dims: [usize; 3]) -> Self {
+        self.fitted_dims = Some(dims);
+        self
+    }
+
+    /// The lattice box SMAN is restricted to, if any.
+    pub fn support(&self) -> Option<(DVec3, DVec3)> {
+        self.support
+    }
+
+    /// A warning when the coefficients were fitted to a volume whose dimensions differ
+    /// from `volume_dims` (the surface's volume); `None` when they agree or nothing is
+    /// recorded.
+    pub fn grid_mismatch(&self, volume_dims: [usize; 3]) -> Option<String> {
+        let f = self.fitted_dims?;
+        (f != volume_dims).then(|| {
+            format!(
+                "the SMAN coefficients were fitted to a {}×{}×{} volume but the surface comes from a {}×{}×{} volume: its normals will be wrong",
+                f[0], f[1], f[2], volume_dims[0], volume_dims[1], volume_dims[2]
+            )
+        })
+    }
+
+    /// Fails, naming the first vertex, when a vertex lies outside the support.
+    fn check_support(&self, mesh: &QuadMesh) -> Result<(), NormalsError> {
+        let Some((lo, hi)) = self.support else {
+            return Ok(());
+        };
+        let tol = 1e-9 * (1.0 + lo.abs().max(hi.abs()).max_element());
+        let outside = (0..mesh.vertices.len()).find(|&i| {
+            let p = mesh.vertex_voxel(i);
+            !(p.cmpge(lo - tol).all() && p.cmple(hi + tol).all())
+        });
+        match outside {
+            None => Ok(()),
+            Some(i) => Err(NormalsError::BadParameter {
+                name: "vertex",
+                value: format!(
+                    "{i} at voxel {}, outside the coefficient lattice {} … {}",
+                    mesh.vertex_voxel(i),
+                    lo,
+                    hi
+                ),
+                rule: "SMAN evaluates coefficients only inside the lattice they were fitted on: fit coefficients to this surface's volume",
+            }),
+        }
     }
 
     /// The thesis's blob: m = 2, α = 13.3633, a = 2.40.
@@ -97,6 +176,7 @@ impl NormalEstimator for Sman {
         mesh: &QuadMesh,
     ) -> Result<VertexNormals, NormalsError> {
         check_mesh(mesh, source.dims())?;
+        self.check_support(mesh)?;
         expansion_normals(&self.expansion, mesh)
     }
 }
