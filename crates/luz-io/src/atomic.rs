@@ -43,12 +43,14 @@ pub fn ignore_file_size_signal() {
 
 /// A file being written atomically: write to it (it is [`Write`] and [`Seek`]), then
 /// [`AtomicFile::commit`]. Dropping it uncommitted (an error, a panic) removes the
-/// temporary and leaves the target as it was.
+/// temporary and leaves the target as it was. A target that exists and is not a regular
+/// file (`/dev/null`, a FIFO) is written directly: it cannot be replaced by a rename.
 #[derive(Debug)]
 pub struct AtomicFile {
     target: PathBuf,
     temp: PathBuf,
     writer: Option<BufWriter<File>>,
+    direct: bool,
 }
 
 impl AtomicFile {
@@ -69,6 +71,23 @@ impl AtomicFile {
         if existing.as_ref().is_some_and(|m| m.is_dir()) {
             return Err(IoError::IsDirectory {
                 path: given.to_path_buf(),
+            });
+        }
+        if let Some(meta) = &existing
+            && !meta.is_file()
+        {
+            // A device, FIFO or socket (`/dev/null`, `/dev/stdout`, a pipe): it cannot be
+            // replaced by a rename (and must not be), so it is written directly.
+            let file = std::fs::OpenOptions::new()
+                .write(true)
+                .truncate(true)
+                .open(given)
+                .map_err(|e| IoError::io("open", given, e))?;
+            return Ok(AtomicFile {
+                target: given.to_path_buf(),
+                temp: PathBuf::new(),
+                writer: Some(BufWriter::with_capacity(BUFFER, file)),
+                direct: true,
             });
         }
         let is_link = std::fs::symlink_metadata(given).is_ok_and(|m| m.file_type().is_symlink());
@@ -115,6 +134,7 @@ impl AtomicFile {
             target,
             temp,
             writer: Some(BufWriter::with_capacity(BUFFER, file)),
+            direct: false,
         })
     }
 
@@ -151,6 +171,9 @@ impl AtomicFile {
         let file = writer
             .into_inner()
             .map_err(|e| IoError::io("write", &target, e.into_error()))?;
+        if self.direct {
+            return Ok(());
+        }
         file.sync_all()
             .map_err(|e| IoError::io("write", &target, e))?;
         drop(file);

@@ -209,3 +209,15 @@ fn outputs_equal_to_inputs_are_refused_after_resolution() {
     assert_eq!(std::fs::read(&input).unwrap(), b"new");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[cfg(unix)]
+#[test]
+fn devices_are_written_directly_and_never_replaced() {
+    luz_io::write_bytes("/dev/null", b"discarded").unwrap();
+    let meta = std::fs::metadata("/dev/null").unwrap();
+    use std::os::unix::fs::FileTypeExt;
+    assert!(
+        meta.file_type().is_char_device(),
+        "/dev/null is still a device"
+    );
+}
