@@ -186,9 +186,31 @@ impl Image {
     }
 }
 
+/// Largest side of an EXR pattern texture, in texels (the scene reader's analytic
+/// patterns stop at 8192; a file gets twice that).
+pub const MAX_EXR_SIDE: usize = 16384;
+
 /// Reads the R, G, B channels of the first layer of an EXR file as a pattern texture.
+/// The header is read first: a layer over [`MAX_EXR_SIDE`] texels a side, or one whose
+/// texels do not fit the available memory, is refused before any pixel is decoded.
 pub fn read_exr_rgb(path: &Path) -> std::result::Result<PatternTexture, String> {
     use exr::prelude::*;
+    luz_io::check_input_file(path).map_err(|e| e.to_string())?;
+    let meta = exr::meta::MetaData::read_from_file(path, false).map_err(|e| e.to_string())?;
+    for h in &meta.headers {
+        let (w, hh) = (h.layer_size.width(), h.layer_size.height());
+        if w > MAX_EXR_SIDE || hh > MAX_EXR_SIDE {
+            return Err(format!(
+                "layer of {w} × {hh} texels is over the limit of {MAX_EXR_SIDE} texels a side"
+            ));
+        }
+        // The decoded texels (Vec3) and the channel buffers of the decoder.
+        luz_io::check_memory(
+            &format!("EXR texture of {w} × {hh} texels"),
+            (w * hh) as u64 * (12 + 16),
+        )
+        .map_err(|e| e.to_string())?;
+    }
     let image = read_first_rgba_layer_from_file(
         path,
         |res: Vec2<usize>, _| (res, vec![Vec3::ZERO; res.width() * res.height()]),

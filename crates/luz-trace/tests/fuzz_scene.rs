@@ -185,6 +185,66 @@ fn error_of(text: &str) -> String {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+
+    /// EXR pattern textures (read by scene files) with mutated bytes.
+    #[test]
+    fn mutated_exr_textures_never_panic(
+        edits in proptest::collection::vec((0.0..1.0f64, any::<u8>()), 1..6),
+        cut in 0.0..1.5f64,
+        n in any::<u32>(),
+    ) {
+        let mut bytes = exr_bytes();
+        for (at, b) in edits {
+            let i = ((at * bytes.len() as f64) as usize).min(bytes.len() - 1);
+            bytes[i] = b;
+        }
+        if cut < 1.0 {
+            bytes.truncate((cut * bytes.len() as f64) as usize);
+        }
+        let p = dir().join(format!("t{n}.exr"));
+        std::fs::write(&p, &bytes).unwrap();
+        let t = Instant::now();
+        let r = luz_trace::film::read_exr_rgb(&p);
+        prop_assert!(t.elapsed() < TIME_BOUND, "{:?}", r.err());
+    }
+}
+
+/// A small EXR texture, written once.
+fn exr_bytes() -> Vec<u8> {
+    static BYTES: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
+    BYTES
+        .get_or_init(|| {
+            let img = luz_trace::Image {
+                width: 6,
+                height: 4,
+                rgb: (0..24)
+                    .map(|i| glam::Vec3::splat(i as f32 / 24.0))
+                    .collect(),
+                stokes: None,
+            };
+            let p = dir().join("base.exr");
+            img.write_exr(&p).unwrap();
+            std::fs::read(&p).unwrap()
+        })
+        .clone()
+}
+
+#[test]
+fn an_exr_texture_over_the_side_limit_is_refused() {
+    let img = luz_trace::Image {
+        width: 20000,
+        height: 1,
+        rgb: vec![glam::Vec3::ONE; 20000],
+        stokes: None,
+    };
+    let p = dir().join("wide.exr");
+    img.write_exr(&p).unwrap();
+    let e = luz_trace::film::read_exr_rgb(&p).err().unwrap_or_default();
+    assert!(e.contains("over the limit of 16384"), "{e}");
+}
+
 #[test]
 fn a_mesh_file_that_is_a_directory_says_so() {
     let text = SCENE.replace("file = \"tri.obj\"", "file = \".\"");
