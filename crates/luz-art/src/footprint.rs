@@ -4,6 +4,11 @@
 use crate::error::ArtError;
 use luz_blob::Blob;
 
+/// Intervals of the f32 table of the projector kernels ([`PixelFootprint`]): 4096 pairs of
+/// 8 bytes (32 KB, first-level cache); its error, measured at construction
+/// ([`Footprint::pixel_error`]), is about 5e-7 of p(0), the f32 rounding of the weights.
+pub const PAIR_INTERVALS: usize = 4096;
+
 /// Largest number of table intervals.
 pub const MAX_INTERVALS: usize = 1 << 22;
 
@@ -16,7 +21,11 @@ pub struct Footprint {
     a2: f64,
     inv_h: f64,
     values: Vec<f64>,
+    /// (p at the interval's start, slope per interval) in f32, one pair per interval and
+    /// a final (0, 0) pair for s² ≥ a²: the projector kernels' table.
+    pairs: Vec<[f32; 2]>,
     max_error: f64,
+    pixel_error: f64,
     peak: f64,
 }
 
@@ -35,12 +44,30 @@ impl Footprint {
         let mut values: Vec<f64> = (0..=intervals)
             .map(|i| blob.xray((i as f64 * h).min(a2).sqrt()))
             .collect();
+        // p(a) = 0 exactly: the blob has compact support.
+        values[intervals] = 0.0;
         values.push(0.0);
+        let pair_h = a2 / PAIR_INTERVALS as f64;
+        let node = |i: usize| {
+            if i >= PAIR_INTERVALS {
+                0.0
+            } else {
+                blob.xray((i as f64 * pair_h).sqrt())
+            }
+        };
+        let pairs = (0..=PAIR_INTERVALS)
+            .map(|i| {
+                let (v0, v1) = (node(i), node(i + 1));
+                [v0 as f32, (v1 - v0) as f32]
+            })
+            .collect();
         let mut table = Footprint {
             a2,
             inv_h: 1.0 / h,
             values,
+            pairs,
             max_error: 0.0,
+            pixel_error: 0.0,
             peak: blob.xray(0.0),
         };
         let mut err = 0.0f64;
@@ -51,6 +78,15 @@ impl Footprint {
             }
         }
         table.max_error = err;
+        let fp = table.in_pixels(1.0);
+        let mut err = 0.0f64;
+        for i in 0..PAIR_INTERVALS {
+            for f in [0.25, 0.5, 0.75] {
+                let s2 = (i as f64 + f) * pair_h;
+                err = err.max((f64::from(fp.weight(s2 as f32)) - blob.xray(s2.sqrt())).abs());
+            }
+        }
+        table.pixel_error = err;
         Ok(table)
     }
 
@@ -67,6 +103,23 @@ impl Footprint {
         v0 + f * (self.values[i + 1] - v0)
     }
 
+    /// The table for detector coordinates: weights as a function of the squared distance
+    /// in pixels of edge `pixel`, in f32 (see [`PixelFootprint`]).
+    pub fn in_pixels(&self, pixel: f64) -> PixelFootprint<'_> {
+        PixelFootprint {
+            pairs: &self.pairs,
+            scale: (pixel * pixel * PAIR_INTERVALS as f64 / self.a2) as f32,
+            limit: PAIR_INTERVALS as f32,
+            radius: self.a2.sqrt() / pixel,
+        }
+    }
+
+    /// The largest absolute error of the f32 kernel table ([`Footprint::in_pixels`])
+    /// against [`Blob::xray`], measured at construction at three points of every interval.
+    pub fn pixel_error(&self) -> f64 {
+        self.pixel_error
+    }
+
     /// The largest absolute interpolation error measured at construction.
     pub fn max_error(&self) -> f64 {
         self.max_error
@@ -75,5 +128,45 @@ impl Footprint {
     /// p(0), the line integral through the centre.
     pub fn peak(&self) -> f64 {
         self.peak
+    }
+}
+
+/// 1.5·2²³: adding it to |x| < 2²² leaves round(x) in the low mantissa bits.
+const MAGIC: f32 = 12_582_912.0;
+
+/// The footprint table seen from a detector: p as a function of d² = du² + dv², the
+/// squared distance in pixels between a blob's projected centre and a pixel centre, in
+/// f32. One lookup is a multiply, a clamp, a truncation, one load of a (value, slope) pair
+/// and a multiply-add; d² at or beyond the radius, and NaN, give exactly 0, so the
+/// kernels may evaluate every candidate without a branch.
+#[derive(Debug, Clone, Copy)]
+pub struct PixelFootprint<'a> {
+    pairs: &'a [[f32; 2]],
+    scale: f32,
+    limit: f32,
+    radius: f64,
+}
+
+impl PixelFootprint<'_> {
+    /// p at squared pixel distance `d2` (0 at or beyond the radius).
+    #[inline(always)]
+    pub fn weight(&self, d2: f32) -> f32 {
+        // One `minss`: a NaN comparison is false, so NaN maps to the zero pair.
+        let t = d2 * self.scale;
+        let t = if t < self.limit { t } else { self.limit };
+        // Interval index without a saturating float-to-int conversion: adding 1.5·2²³
+        // rounds t − ½ to the nearest integer n ∈ [0, limit] in the low mantissa bits
+        // (ties to even give n = t − 1 and f = 1, the same point of the same line).
+        let m = (t - 0.5) + MAGIC;
+        let i = (m.to_bits() - MAGIC.to_bits()) as usize;
+        let f = t - (m - MAGIC);
+        let [v0, slope] = self.pairs[i];
+        // A plain multiply-add: `mul_add` would call a software fma on targets without it.
+        v0 + f * slope
+    }
+
+    /// The blob radius a in pixels.
+    pub fn radius(&self) -> f64 {
+        self.radius
     }
 }

@@ -12,8 +12,10 @@
 //! * Systems: [`ProjectionSystem`] (blob X-ray transform through a [`Footprint`] table) and
 //!   [`VoxelSystem`] (blob values at voxel centres, optional [`Band`]), both
 //!   [`LinearSystem`]s.
-//! * Solvers: [`art`] (Kaczmarz, SPEC §5, with an [`Order`]) and [`sirt`], reporting the
-//!   residual per iteration.
+//! * Solvers: [`art`] (row-action Kaczmarz, SPEC §5 eq 3.8, with an [`Order`]), [`sart`]
+//!   (block-iterative SART / OS-SART by view blocks, projections only) and [`sirt`],
+//!   reporting the residual per iteration. Projection systems run them through f32
+//!   ray–blob kernels view by view (docs/art.md "Kernels").
 //! * [`Smoothing`]: a lattice convolution of the coefficients, so that SMAN sees a smoothed
 //!   reconstruction instead of the ringing of a sharp fit.
 //!
@@ -38,6 +40,7 @@ pub mod coefficients;
 pub mod error;
 pub mod footprint;
 pub mod grid;
+mod kernel;
 pub mod projection_system;
 pub mod roots;
 pub mod smoothing;
@@ -50,12 +53,16 @@ pub mod voxels;
 pub use beam::{Line, ParallelBeam, hemisphere_directions, orthonormal_basis};
 pub use coefficients::Coefficients;
 pub use error::ArtError;
-pub use footprint::Footprint;
+pub use footprint::{Footprint, PixelFootprint};
 pub use grid::BccGrid;
 pub use projection_system::{ProjectionSystem, Projections};
 pub use smoothing::Smoothing;
 pub use solid::Solid;
-pub use solver::{Params, Report, art, art_observed, residual, sirt, sirt_observed};
-pub use system::{Entries, LinearSystem, Order, Schedule, view_order};
+pub use solver::{
+    Params, Report, art, art_observed, residual, sart, sart_observed, sirt, sirt_observed,
+};
+pub use system::{
+    Entries, LinearSystem, Order, Schedule, row_action_sweep, row_residual_parts, view_order,
+};
 pub use voxel_system::{Band, VoxelSystem};
 pub use voxels::VoxelData;

@@ -5,8 +5,9 @@ use crate::beam::{Line, ParallelBeam};
 use crate::error::ArtError;
 use crate::footprint::Footprint;
 use crate::grid::BccGrid;
+use crate::kernel::{Detector, RowScratch, ViewBins, ViewProjection, splat, splat_into};
 use crate::solid::Solid;
-use crate::system::{Entries, LinearSystem, Order, Schedule, view_order};
+use crate::system::{Entries, LinearSystem, Order, Schedule, row_action_sweep, view_order};
 use crate::voxels::VoxelData;
 use glam::DVec3;
 use luz_blob::Blob;
@@ -75,12 +76,21 @@ impl Projections {
     }
 }
 
+/// Fixed number of blob-layer chunks a view's forward splat is cut into (independent of
+/// the thread count, so block-iterative results are too).
+const SPLAT_CHUNKS: usize = 8;
+
 /// The projection system over blobs on a [`BccGrid`].
 ///
-/// Rows are built on the fly: the ray is clipped to the grid's box grown by a, and for
-/// every lattice layer and row the range of blobs within a of the ray comes from a
-/// quadratic, so only blobs that touch the ray are visited. Weights come from a
-/// [`Footprint`] table of p(s²).
+/// [`LinearSystem::row`] builds one row on its own: the ray is clipped to the grid's box
+/// grown by a, and for every lattice layer and row the range of blobs within a of the ray
+/// comes from a quadratic, so only blobs that touch the ray are visited. Weights come from
+/// a [`Footprint`] table of p(s²). The solvers do not use it: ART sweeps, SIRT/SART
+/// iterations, residuals and [`ProjectionSystem::project`] go view by view through the
+/// f32 kernels of docs/art.md ("Kernels": blobs projected onto the detector once per view,
+/// splatted and gathered voxel-driven, or sorted into detector cells for ray-driven rows),
+/// which compute the same matrix to f32 rounding. Memory: the projections, 16 bytes per
+/// blob and one or two detector images per thread; the matrix is never stored.
 ///
 /// ART schedule: views in the chosen [`Order`]; inside a view the detector rows are cut
 /// into strips more than 2a high, even strips one phase and odd strips the next (parallel
@@ -93,6 +103,7 @@ pub struct ProjectionSystem {
     footprint: Footprint,
     lo: DVec3,
     hi: DVec3,
+    views: Vec<ViewProjection>,
 }
 
 impl ProjectionSystem {
@@ -116,6 +127,9 @@ impl ProjectionSystem {
             f64::from(k.z) + n2 as f64 - 1.0,
         ) * h
             + blob.a();
+        let views = (0..data.beam.views())
+            .map(|v| ViewProjection::new(&data.beam, v, h))
+            .collect();
         Ok(ProjectionSystem {
             data,
             grid,
@@ -123,7 +137,144 @@ impl ProjectionSystem {
             footprint,
             lo,
             hi,
+            views,
         })
+    }
+
+    /// The grid of unknowns.
+    pub fn grid(&self) -> &BccGrid {
+        &self.grid
+    }
+
+    fn detector(&self) -> Detector {
+        Detector {
+            width: self.data.beam.width(),
+            height: self.data.beam.height(),
+        }
+    }
+
+    /// Adds `A c` for the rays of `view` to `image` (W·H values, ray order of the view),
+    /// splatting every blob with c_j ≠ 0 (voxel-driven, sequential, f32).
+    fn splat_view(&self, view: usize, c: &[f64], image: &mut [f32]) {
+        let fp = self.footprint.in_pixels(self.data.beam.pixel());
+        let det = self.detector();
+        let proj = &self.views[view];
+        proj.for_each_blob(&self.grid, 0..self.grid.dims()[2], |j, u, v| {
+            let cj = c[j];
+            if cj != 0.0 {
+                splat_into(&fp, det, u, v, cj as f32, image);
+            }
+        });
+    }
+
+    /// `A c` and the row sums `R_i = Σ_j a_ij` for the rays of `view`, parallel over
+    /// [`SPLAT_CHUNKS`] fixed chunks of blob layers (one pair of images each, added up in
+    /// chunk order, so the result does not depend on the thread count).
+    fn splat_view_parallel(&self, view: usize, c: &[f64]) -> (Vec<f32>, Vec<f32>) {
+        let fp = self.footprint.in_pixels(self.data.beam.pixel());
+        let det = self.detector();
+        let n = self.data.beam.rays_per_view();
+        let proj = &self.views[view];
+        let layers = self.grid.dims()[2];
+        let chunks = SPLAT_CHUNKS.min(layers);
+        let parts: Vec<(Vec<f32>, Vec<f32>)> = (0..chunks)
+            .into_par_iter()
+            .map(|t| {
+                let (mut ac, mut rs) = (vec![0.0f32; n], vec![0.0f32; n]);
+                let range = (t * layers / chunks)..((t + 1) * layers / chunks);
+                proj.for_each_blob(&self.grid, range, |j, u, v| {
+                    let cj = c[j] as f32;
+                    splat(&fp, det, u, v, |p, w| {
+                        ac[p] += w * cj;
+                        rs[p] += w;
+                    });
+                });
+                (ac, rs)
+            })
+            .collect();
+        let mut parts = parts.into_iter();
+        let (mut ac, mut rs) = parts.next().unwrap_or_else(|| (vec![0.0; n], vec![0.0; n]));
+        for (a, r) in parts {
+            for (x, y) in ac.iter_mut().zip(a) {
+                *x += y;
+            }
+            for (x, y) in rs.iter_mut().zip(r) {
+                *x += y;
+            }
+        }
+        (ac, rs)
+    }
+
+    /// One block-iterative iteration (SART for blocks of one view, OS-SART for more, SIRT
+    /// for one block of every view; Andersen & Kak 1984): for each block B, in order,
+    /// `c_j ← c_j + λ · Σ_{i∈B} a_ij (y_i − (Ac)_i)/R_i / Σ_{i∈B} a_ij`, with the row sums
+    /// `R_i = Σ_j a_ij`. Each view of a block is splatted (voxel-driven forward projection,
+    /// parallel over blob layers), turned into its ratio image (y − Ac)/R and gathered back
+    /// by every blob (the matched back-projection, parallel over blobs without write
+    /// conflicts); memory stays at two per-blob sums and one view. Views not listed are not
+    /// used; indices must be below the view count.
+    pub fn block_sweep(&self, blocks: &[Vec<usize>], lambda: f64, c: &mut [f64]) {
+        let fp = self.footprint.in_pixels(self.data.beam.pixel());
+        let det = self.detector();
+        let per = self.data.beam.rays_per_view();
+        let layer_len = self.grid.layer_len();
+        let mut num = vec![0.0f64; c.len()];
+        let mut den = vec![0.0f64; c.len()];
+        for block in blocks {
+            num.fill(0.0);
+            den.fill(0.0);
+            for &view in block {
+                let (ac, rs) = self.splat_view_parallel(view, c);
+                let y = &self.data.values[view * per..(view + 1) * per];
+                let ratio: Vec<f32> = y
+                    .iter()
+                    .zip(ac.iter().zip(&rs))
+                    .map(|(&y, (&a, &r))| {
+                        if r > 0.0 {
+                            ((y - f64::from(a)) / f64::from(r)) as f32
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect();
+                let proj = &self.views[view];
+                num.par_chunks_mut(layer_len)
+                    .zip(den.par_chunks_mut(layer_len))
+                    .enumerate()
+                    .for_each(|(l, (nl, dl))| {
+                        let j0 = l * layer_len;
+                        proj.for_each_blob(&self.grid, l..l + 1, |j, u, v| {
+                            let (mut s, mut t) = (0.0f32, 0.0f32);
+                            splat(&fp, det, u, v, |p, w| {
+                                s += w * ratio[p];
+                                t += w;
+                            });
+                            nl[j - j0] += f64::from(s);
+                            dl[j - j0] += f64::from(t);
+                        });
+                    });
+            }
+            c.par_iter_mut()
+                .zip(num.par_iter().zip(&den))
+                .with_min_len(4096)
+                .for_each(|(cj, (&n, &d))| {
+                    if d > 0.0 {
+                        *cj += lambda * n / d;
+                    }
+                });
+        }
+    }
+
+    /// The view blocks of one block-iterative iteration: the views in `order`
+    /// ([`view_order`]) cut into consecutive blocks of `views_per_block` (the last may be
+    /// shorter). `views_per_block` of 0 is read as 1.
+    pub fn view_blocks(&self, order: Order, views_per_block: usize) -> Vec<Vec<usize>> {
+        let b = &self.data.beam;
+        let dirs: Vec<DVec3> = (0..b.views()).map(|v| b.direction(v)).collect();
+        view_order(&dirs, order)
+            .chunks(views_per_block.max(1))
+            .map(<[usize]>::to_vec)
+            .collect()
     }
 
     /// The footprint table.
@@ -136,15 +287,52 @@ impl ProjectionSystem {
         &self.data
     }
 
-    /// Forward projection `A c` of coefficients (dense-index order) for every ray.
+    /// Forward projection `A c` of coefficients (dense-index order) for every ray
+    /// (voxel-driven splatting, parallel over views).
     pub fn project(&self, c: &[f64]) -> Vec<f64> {
-        (0..self.data.values.len())
+        let per = self.data.beam.rays_per_view();
+        let mut out = vec![0.0; self.data.values.len()];
+        out.par_chunks_mut(per).enumerate().for_each_init(
+            || vec![0.0f32; per],
+            |image, (view, out)| {
+                image.fill(0.0);
+                self.splat_view(view, c, image);
+                for (o, &a) in out.iter_mut().zip(image.iter()) {
+                    *o = f64::from(a);
+                }
+            },
+        );
+        out
+    }
+
+    /// The number of non-zero entries of A: the ray–blob pairs with a weight > 0, the work
+    /// of one ART sweep or one forward projection (counted by splatting every blob in
+    /// every view, parallel over views).
+    pub fn pair_count(&self) -> u64 {
+        let fp = self.footprint.in_pixels(self.data.beam.pixel());
+        let det = self.detector();
+        (0..self.data.beam.views())
             .into_par_iter()
-            .map_init(Vec::new, |buf, i| {
-                self.row(i, buf);
-                buf.iter().map(|&(j, a)| a * c[j as usize]).sum()
+            .map(|view| {
+                let proj = &self.views[view];
+                let mut n = 0u64;
+                proj.for_each_blob(&self.grid, 0..self.grid.dims()[2], |_, u, v| {
+                    splat(&fp, det, u, v, |_, w| n += u64::from(w > 0.0));
+                });
+                n
             })
-            .collect()
+            .sum()
+    }
+
+    /// The view of every ray of `phase` if they all belong to one view.
+    fn single_view(&self, phase: &[Vec<u32>]) -> Option<usize> {
+        let per = self.data.beam.rays_per_view();
+        let first = *phase.iter().flatten().next()? as usize / per;
+        phase
+            .iter()
+            .flatten()
+            .all(|&i| i as usize / per == first)
+            .then_some(first)
     }
 
     fn ray(&self, i: usize) -> Line {
@@ -288,6 +476,79 @@ impl LinearSystem for ProjectionSystem {
                 }
             }
         }
+    }
+
+    /// Row-action ART view by view: the blobs are sorted into detector cells for the
+    /// view of the next phase ([`crate::kernel`]), the phase's strips run in parallel on
+    /// the f32 working copy, and the coefficients are written back when the view changes.
+    /// A phase mixing views goes through [`row_action_sweep`].
+    fn art_sweep(&self, schedule: &Schedule, lambda: f64, c: &mut [f64]) {
+        let b = &self.data.beam;
+        let (w, per) = (b.width(), b.rays_per_view());
+        let fp = self.footprint.in_pixels(b.pixel());
+        let y = &self.data.values;
+        let mut bins = ViewBins::new(&self.grid, self.detector(), fp.radius());
+        let mut current = None;
+        for phase in schedule {
+            match self.single_view(phase) {
+                Some(view) => {
+                    if current != Some(view) {
+                        if current.is_some() {
+                            bins.write_back(c);
+                        }
+                        bins.build(&self.grid, &self.views[view], c);
+                        current = Some(view);
+                    }
+                    let bins = &bins;
+                    phase
+                        .par_iter()
+                        .for_each_init(RowScratch::default, |s, block| {
+                            for &i in block {
+                                let i = i as usize;
+                                let p = i % per;
+                                bins.kaczmarz(&fp, p % w, p / w, y[i], lambda, s);
+                            }
+                        });
+                }
+                None => {
+                    if current.take().is_some() {
+                        bins.write_back(c);
+                    }
+                    row_action_sweep(self, &vec![phase.clone()], lambda, c);
+                }
+            }
+        }
+        if current.is_some() {
+            bins.write_back(c);
+        }
+    }
+
+    fn simultaneous_sweep(&self, lambda: f64, c: &mut [f64]) -> bool {
+        let all: Vec<usize> = (0..self.data.beam.views()).collect();
+        self.block_sweep(&[all], lambda, c);
+        true
+    }
+
+    /// Splatted view by view, parallel over views (one f32 image per task).
+    fn residual_parts(&self, c: &[f64]) -> (f64, f64) {
+        let per = self.data.beam.rays_per_view();
+        (0..self.data.beam.views())
+            .into_par_iter()
+            .map_init(
+                || vec![0.0f32; per],
+                |image, view| {
+                    image.fill(0.0);
+                    self.splat_view(view, c, image);
+                    let y = &self.data.values[view * per..(view + 1) * per];
+                    y.iter()
+                        .zip(image.iter())
+                        .fold((0.0, 0.0), |(n, d), (&y, &a)| {
+                            let r = y - f64::from(a);
+                            (n + r * r, d + y * y)
+                        })
+                },
+            )
+            .reduce(|| (0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1))
     }
 
     fn schedule(&self, order: Order) -> Schedule {

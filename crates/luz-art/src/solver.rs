@@ -1,9 +1,9 @@
 //! ART (Kaczmarz) and SIRT solvers for `y = A c` (SPEC §5).
 
 use crate::error::ArtError;
+use crate::projection_system::ProjectionSystem;
 use crate::system::{Entries, LinearSystem, Order};
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 /// Largest number of iterations.
@@ -95,22 +95,10 @@ fn check_start<S: LinearSystem + ?Sized>(system: &S, c: &[f64]) -> Result<(), Ar
     Ok(())
 }
 
-/// Relative residual ‖y − Ac‖/‖y‖ (the absolute ‖y − Ac‖ when y = 0).
+/// Relative residual ‖y − Ac‖/‖y‖ (the absolute ‖y − Ac‖ when y = 0), through the
+/// system's [`LinearSystem::residual_parts`].
 pub fn residual<S: LinearSystem + ?Sized>(system: &S, c: &[f64]) -> f64 {
-    residual_with(system, |j| c[j])
-}
-
-fn residual_with<S: LinearSystem + ?Sized>(system: &S, get: impl Fn(usize) -> f64 + Sync) -> f64 {
-    let y = system.measurements();
-    let (num, den) = (0..y.len())
-        .into_par_iter()
-        .map_init(Entries::new, |buf, i| {
-            system.row(i, buf);
-            let ac: f64 = buf.iter().map(|&(j, a)| a * get(j as usize)).sum();
-            let r = y[i] - ac;
-            (r * r, y[i] * y[i])
-        })
-        .reduce(|| (0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+    let (num, den) = system.residual_parts(c);
     if den > 0.0 {
         (num / den).sqrt()
     } else {
@@ -118,14 +106,48 @@ fn residual_with<S: LinearSystem + ?Sized>(system: &S, get: impl Fn(usize) -> f6
     }
 }
 
-/// ART (Kaczmarz) exactly as SPEC §5: for each equation i in the schedule's order,
+/// The iteration loop every solver shares: the initial residual, then per iteration
+/// `step(c)` (timed), the residual, `observe` and the tolerance test.
+pub(crate) fn iterate<S: LinearSystem + ?Sized>(
+    system: &S,
+    params: &Params,
+    c: &mut [f64],
+    mut step: impl FnMut(&mut [f64]),
+    mut observe: impl FnMut(usize, &[f64]),
+) -> Report {
+    let start = Instant::now();
+    let initial_residual = residual(system, c);
+    let mut residuals = Vec::new();
+    let mut iteration_seconds = Vec::new();
+    for it in 1..=params.iterations {
+        let t = Instant::now();
+        step(c);
+        iteration_seconds.push(t.elapsed().as_secs_f64());
+        let r = residual(system, c);
+        residuals.push(r);
+        observe(it, c);
+        if params.tolerance.is_some_and(|tol| r <= tol) {
+            break;
+        }
+    }
+    Report {
+        iterations: residuals.len(),
+        initial_residual,
+        residuals,
+        iteration_seconds,
+        seconds: start.elapsed().as_secs_f64(),
+    }
+}
+
+/// ART (Kaczmarz) exactly as SPEC §5 eq 3.8: for each equation i in the schedule's order,
 /// `c_j ← c_j + λ (y_i − Σ_k a_ik c_k) / (Σ_k a_ik²) · a_ij` for every unknown j of the
 /// row. Inactive unknowns (band restriction) enter the sum Σ_k a_ik c_k but are neither
 /// updated nor counted in Σ a_ik². Equations with no active unknown are skipped.
 ///
 /// `c` holds the starting values and receives the result. Blocks of one schedule phase
 /// run in parallel; they share no unknown, so the result is deterministic and equals a
-/// sequential sweep.
+/// sequential sweep. Each iteration is the system's [`LinearSystem::art_sweep`]: row by
+/// row for voxel systems, the f32 detector-cell kernel for projection systems (docs/art.md).
 pub fn art<S: LinearSystem + ?Sized>(
     system: &S,
     params: &Params,
@@ -139,68 +161,64 @@ pub fn art_observed<S: LinearSystem + ?Sized>(
     system: &S,
     params: &Params,
     c: &mut [f64],
-    mut observe: impl FnMut(usize, &[f64]),
+    observe: impl FnMut(usize, &[f64]),
 ) -> Result<Report, ArtError> {
     params.check()?;
     check_start(system, c)?;
-    let start = Instant::now();
-    let y = system.measurements();
     let schedule = system.schedule(params.order);
-    let shared: Vec<AtomicU64> = c.iter().map(|v| AtomicU64::new(v.to_bits())).collect();
-    let get = |j: usize| f64::from_bits(shared[j].load(Ordering::Relaxed));
-    let initial_residual = residual_with(system, get);
-    let mut residuals = Vec::new();
-    let mut iteration_seconds = Vec::new();
     let lambda = params.lambda;
-    let mut snapshot = vec![0.0; c.len()];
-    for it in 1..=params.iterations {
-        let t = Instant::now();
-        for phase in &schedule {
-            phase.par_iter().for_each_init(Entries::new, |buf, block| {
-                for &i in block {
-                    let i = i as usize;
-                    system.row(i, buf);
-                    let mut dot = 0.0;
-                    let mut norm = 0.0;
-                    for &(j, a) in buf.iter() {
-                        dot += a * get(j as usize);
-                        if system.is_active(j as usize) {
-                            norm += a * a;
-                        }
-                    }
-                    if norm <= 0.0 {
-                        continue;
-                    }
-                    let delta = lambda * (y[i] - dot) / norm;
-                    for &(j, a) in buf.iter() {
-                        let j = j as usize;
-                        if system.is_active(j) {
-                            let v = get(j) + delta * a;
-                            shared[j].store(v.to_bits(), Ordering::Relaxed);
-                        }
-                    }
-                }
-            });
-        }
-        iteration_seconds.push(t.elapsed().as_secs_f64());
-        let r = residual_with(system, get);
-        residuals.push(r);
-        for (s, a) in snapshot.iter_mut().zip(&shared) {
-            *s = f64::from_bits(a.load(Ordering::Relaxed));
-        }
-        observe(it, &snapshot);
-        if params.tolerance.is_some_and(|tol| r <= tol) {
-            break;
-        }
+    Ok(iterate(
+        system,
+        params,
+        c,
+        |c| system.art_sweep(&schedule, lambda, c),
+        observe,
+    ))
+}
+
+/// Block-iterative reconstruction of projection data: SART (`views_per_block` = 1),
+/// OS-SART (more views per block) or SIRT (every view in one block), with the views in
+/// `params.order` ([`ProjectionSystem::view_blocks`]). Each block updates
+/// `c_j ← c_j + λ · Σ_{i∈B} a_ij (y_i − (Ac)_i)/R_i / Σ_{i∈B} a_ij` (Andersen & Kak 1984;
+/// [`ProjectionSystem::block_sweep`]): voxel-driven, parallel over blobs, so both cores
+/// stay busy however small the detector. Converges for 0 < λ < 2; λ near 1 is the usual
+/// choice (docs/art.md compares it with row-action ART). `views_per_block` must be at
+/// least 1.
+pub fn sart(
+    system: &ProjectionSystem,
+    params: &Params,
+    views_per_block: usize,
+    c: &mut [f64],
+) -> Result<Report, ArtError> {
+    sart_observed(system, params, views_per_block, c, |_, _| {})
+}
+
+/// [`sart`], calling `observe(iteration, coefficients)` after every iteration (1-based).
+pub fn sart_observed(
+    system: &ProjectionSystem,
+    params: &Params,
+    views_per_block: usize,
+    c: &mut [f64],
+    observe: impl FnMut(usize, &[f64]),
+) -> Result<Report, ArtError> {
+    params.check()?;
+    check_start(system, c)?;
+    if views_per_block == 0 {
+        return Err(ArtError::BadParameter {
+            name: "views per block",
+            value: "0".into(),
+            rule: "a block holds at least one view",
+        });
     }
-    c.copy_from_slice(&snapshot);
-    Ok(Report {
-        iterations: residuals.len(),
-        initial_residual,
-        residuals,
-        iteration_seconds,
-        seconds: start.elapsed().as_secs_f64(),
-    })
+    let blocks = system.view_blocks(params.order, views_per_block);
+    let lambda = params.lambda;
+    Ok(iterate(
+        system,
+        params,
+        c,
+        |c| system.block_sweep(&blocks, lambda, c),
+        observe,
+    ))
 }
 
 /// SIRT (simultaneous iterative reconstruction): every iteration updates all active
@@ -221,11 +239,29 @@ pub fn sirt_observed<S: LinearSystem + ?Sized>(
     system: &S,
     params: &Params,
     c: &mut [f64],
-    mut observe: impl FnMut(usize, &[f64]),
+    observe: impl FnMut(usize, &[f64]),
 ) -> Result<Report, ArtError> {
     params.check()?;
     check_start(system, c)?;
-    let start = Instant::now();
+    let lambda = params.lambda;
+    // Row and column sums for the generic path, made on first use.
+    let mut sums: Option<(Vec<f64>, Vec<f64>)> = None;
+    Ok(iterate(
+        system,
+        params,
+        c,
+        |c| {
+            if !system.simultaneous_sweep(lambda, c) {
+                let (row_sums, col_sums) = sums.get_or_insert_with(|| sirt_sums(system));
+                sirt_sweep_by_rows(system, row_sums, col_sums, lambda, c);
+            }
+        },
+        observe,
+    ))
+}
+
+/// Row sums `R_i = Σ_j a_ij` and column sums `C_j = Σ_i a_ij` (0 for inactive unknowns).
+fn sirt_sums<S: LinearSystem + ?Sized>(system: &S) -> (Vec<f64>, Vec<f64>) {
     let y = system.measurements();
     let row_sums: Vec<f64> = (0..y.len())
         .into_par_iter()
@@ -234,7 +270,7 @@ pub fn sirt_observed<S: LinearSystem + ?Sized>(
             buf.iter().map(|e| e.1).sum()
         })
         .collect();
-    let col_sums: Vec<f64> = (0..c.len())
+    let col_sums: Vec<f64> = (0..system.unknowns())
         .into_par_iter()
         .map_init(Entries::new, |buf, j| {
             if !system.is_active(j) {
@@ -244,45 +280,37 @@ pub fn sirt_observed<S: LinearSystem + ?Sized>(
             buf.iter().map(|e| e.1).sum()
         })
         .collect();
-    let initial_residual = residual(system, c);
-    let mut residuals = Vec::new();
-    let mut iteration_seconds = Vec::new();
-    for it in 1..=params.iterations {
-        let t = Instant::now();
-        let scaled: Vec<f64> = (0..y.len())
-            .into_par_iter()
-            .map_init(Entries::new, |buf, i| {
-                if row_sums[i] <= 0.0 {
-                    return 0.0;
-                }
-                system.row(i, buf);
-                let ac: f64 = buf.iter().map(|&(j, a)| a * c[j as usize]).sum();
-                (y[i] - ac) / row_sums[i]
-            })
-            .collect();
-        c.par_iter_mut()
-            .enumerate()
-            .for_each_init(Entries::new, |buf, (j, cj)| {
-                if col_sums[j] <= 0.0 {
-                    return;
-                }
-                system.column(j, buf);
-                let back: f64 = buf.iter().map(|&(i, a)| a * scaled[i as usize]).sum();
-                *cj += params.lambda * back / col_sums[j];
-            });
-        iteration_seconds.push(t.elapsed().as_secs_f64());
-        let r = residual(system, c);
-        residuals.push(r);
-        observe(it, c);
-        if params.tolerance.is_some_and(|tol| r <= tol) {
-            break;
-        }
-    }
-    Ok(Report {
-        iterations: residuals.len(),
-        initial_residual,
-        residuals,
-        iteration_seconds,
-        seconds: start.elapsed().as_secs_f64(),
-    })
+    (row_sums, col_sums)
+}
+
+/// One SIRT update through rows and columns.
+fn sirt_sweep_by_rows<S: LinearSystem + ?Sized>(
+    system: &S,
+    row_sums: &[f64],
+    col_sums: &[f64],
+    lambda: f64,
+    c: &mut [f64],
+) {
+    let y = system.measurements();
+    let scaled: Vec<f64> = (0..y.len())
+        .into_par_iter()
+        .map_init(Entries::new, |buf, i| {
+            if row_sums[i] <= 0.0 {
+                return 0.0;
+            }
+            system.row(i, buf);
+            let ac: f64 = buf.iter().map(|&(j, a)| a * c[j as usize]).sum();
+            (y[i] - ac) / row_sums[i]
+        })
+        .collect();
+    c.par_iter_mut()
+        .enumerate()
+        .for_each_init(Entries::new, |buf, (j, cj)| {
+            if col_sums[j] <= 0.0 {
+                return;
+            }
+            system.column(j, buf);
+            let back: f64 = buf.iter().map(|&(i, a)| a * scaled[i as usize]).sum();
+            *cj += lambda * back / col_sums[j];
+        });
 }

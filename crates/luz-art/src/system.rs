@@ -2,6 +2,8 @@
 //! schedules in which ART visits its equations.
 
 use glam::DVec3;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// One row or column of A: (index, a_ij) pairs.
 pub type Entries = Vec<(u32, f64)>;
@@ -78,6 +80,87 @@ pub trait LinearSystem: Sync {
 
     /// The schedule of one ART iteration for `order`.
     fn schedule(&self, order: Order) -> Schedule;
+
+    /// One ART iteration over `schedule` with relaxation `lambda` (SPEC §5 eq 3.8, see
+    /// [`crate::art`]), updating `c`. The default is [`row_action_sweep`], row by row
+    /// through [`LinearSystem::row`]; a system with a faster kernel for the same rows may
+    /// override it (the result may differ by rounding only).
+    fn art_sweep(&self, schedule: &Schedule, lambda: f64, c: &mut [f64]) {
+        row_action_sweep(self, schedule, lambda, c);
+    }
+
+    /// One SIRT iteration `c_j ← c_j + λ / C_j · Σ_i a_ij (y_i − (Ac)_i)/R_i` (see
+    /// [`crate::sirt`]) with a kernel of the system's own; returns false, changing
+    /// nothing, when the system has none (the default), and the solver goes through rows
+    /// and columns.
+    fn simultaneous_sweep(&self, _lambda: f64, _c: &mut [f64]) -> bool {
+        false
+    }
+
+    /// (‖y − Ac‖², ‖y‖²). The default goes through [`LinearSystem::row`]; a system may
+    /// override it with a faster forward projection of the same matrix.
+    fn residual_parts(&self, c: &[f64]) -> (f64, f64) {
+        row_residual_parts(self, c)
+    }
+}
+
+/// ART through [`LinearSystem::row`]: for each equation i of the schedule,
+/// `c_j ← c_j + λ (y_i − Σ_k a_ik c_k) / (Σ_k a_ik²) · a_ij` for every active unknown j
+/// of the row (inactive unknowns enter the sum Σ a_ik c_k only). Blocks of one phase run in
+/// parallel; they share no unknown, so the result equals one sequential sweep.
+pub fn row_action_sweep<S: LinearSystem + ?Sized>(
+    system: &S,
+    schedule: &Schedule,
+    lambda: f64,
+    c: &mut [f64],
+) {
+    let y = system.measurements();
+    let shared: Vec<AtomicU64> = c.iter().map(|v| AtomicU64::new(v.to_bits())).collect();
+    let get = |j: usize| f64::from_bits(shared[j].load(Ordering::Relaxed));
+    for phase in schedule {
+        phase.par_iter().for_each_init(Entries::new, |buf, block| {
+            for &i in block {
+                let i = i as usize;
+                system.row(i, buf);
+                let mut dot = 0.0;
+                let mut norm = 0.0;
+                for &(j, a) in buf.iter() {
+                    dot += a * get(j as usize);
+                    if system.is_active(j as usize) {
+                        norm += a * a;
+                    }
+                }
+                if norm <= 0.0 {
+                    continue;
+                }
+                let delta = lambda * (y[i] - dot) / norm;
+                for &(j, a) in buf.iter() {
+                    let j = j as usize;
+                    if system.is_active(j) {
+                        let v = get(j) + delta * a;
+                        shared[j].store(v.to_bits(), Ordering::Relaxed);
+                    }
+                }
+            }
+        });
+    }
+    for (cj, a) in c.iter_mut().zip(&shared) {
+        *cj = f64::from_bits(a.load(Ordering::Relaxed));
+    }
+}
+
+/// (‖y − Ac‖², ‖y‖²) through [`LinearSystem::row`], parallel over equations.
+pub fn row_residual_parts<S: LinearSystem + ?Sized>(system: &S, c: &[f64]) -> (f64, f64) {
+    let y = system.measurements();
+    (0..y.len())
+        .into_par_iter()
+        .map_init(Entries::new, |buf, i| {
+            system.row(i, buf);
+            let ac: f64 = buf.iter().map(|&(j, a)| a * c[j as usize]).sum();
+            let r = y[i] - ac;
+            (r * r, y[i] * y[i])
+        })
+        .reduce(|| (0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1))
 }
 
 /// A small deterministic generator (SplitMix64) for random orders.
