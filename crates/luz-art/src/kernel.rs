@@ -23,7 +23,7 @@ use crate::grid::BccGrid;
 use glam::DVec3;
 use rayon::prelude::*;
 use std::ops::Range;
-use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 
 /// Where the blobs of a grid land on the detector of one view: (u, v) in pixels is affine
 /// in the lattice index k (world point Δβ·k).
@@ -176,8 +176,8 @@ pub(crate) struct RowScratch {
 /// and a working copy of their coefficients in the same order (see the module doc).
 ///
 /// Cell (x, y) holds the blobs with `round(u) = x − pad`, `round(v) = y − pad`; blobs
-/// whose cell lies beyond the padded detector touch no ray and are left out. Memory: 16
-/// bytes per blob plus one u32 per cell.
+/// whose cell lies beyond the padded detector touch no ray and are left out. Memory: 20
+/// bytes per blob plus one u32 per cell and layer chunk.
 #[derive(Debug)]
 pub(crate) struct ViewBins {
     /// Cells beyond the detector on every side: floor(radius + 0.5).
@@ -186,8 +186,8 @@ pub(crate) struct ViewBins {
     ch: usize,
     /// First bin position of every cell, and the total at the end.
     start: Vec<u32>,
-    u: Vec<AtomicU32>,
-    v: Vec<AtomicU32>,
+    /// (u, v) of every binned blob, as the bits of two f32 (u low).
+    uv: Vec<AtomicU64>,
     value: Vec<AtomicU32>,
     /// Bin position of every blob, or `u32::MAX`.
     pos: Vec<u32>,
@@ -225,8 +225,7 @@ impl ViewBins {
             cw,
             ch,
             start: vec![0; cw * ch + 1],
-            u: (0..n).map(|_| AtomicU32::new(0)).collect(),
-            v: (0..n).map(|_| AtomicU32::new(0)).collect(),
+            uv: (0..n).map(|_| AtomicU64::new(0)).collect(),
             value: (0..n).map(|_| AtomicU32::new(0)).collect(),
             pos: vec![u32::MAX; n],
             cursors: chunks.iter().map(|_| vec![0; cw * ch]).collect(),
@@ -298,8 +297,8 @@ impl ViewBins {
                             let at = cursor[cell];
                             cursor[cell] += 1;
                             let q = at as usize;
-                            this.u[q].store(u.to_bits(), Ordering::Relaxed);
-                            this.v[q].store(v.to_bits(), Ordering::Relaxed);
+                            let bits = u64::from(u.to_bits()) | (u64::from(v.to_bits()) << 32);
+                            this.uv[q].store(bits, Ordering::Relaxed);
                             this.value[q].store((c[j] as f32).to_bits(), Ordering::Relaxed);
                             at
                         }
@@ -363,12 +362,12 @@ impl ViewBins {
         let mut dot = 0.0f32;
         let mut norm = 0.0f32;
         for run in self.runs(i, k) {
-            let us = &self.u[run.clone()];
-            let vs = &self.v[run.clone()];
+            let uvs = &self.uv[run.clone()];
             let cs = &self.value[run.clone()];
-            for (q, ((u, v), c)) in run.zip(us.iter().zip(vs).zip(cs)) {
-                let du = fi - f32::from_bits(u.load(Ordering::Relaxed));
-                let dv = fk - f32::from_bits(v.load(Ordering::Relaxed));
+            for (q, (uv, c)) in run.zip(uvs.iter().zip(cs)) {
+                let bits = uv.load(Ordering::Relaxed);
+                let du = fi - f32::from_bits(bits as u32);
+                let dv = fk - f32::from_bits((bits >> 32) as u32);
                 let w = fp.weight(du * du + dv * dv);
                 dot += w * f32::from_bits(c.load(Ordering::Relaxed));
                 norm += w * w;
