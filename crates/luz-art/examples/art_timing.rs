@@ -57,9 +57,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let side = n + 8;
     let beam = ParallelBeam::new(hemisphere_directions(views)?, side, side, 1.0, centre)?;
-    let t = Instant::now();
-    let data = Projections::of_solid(beam, solid.as_ref());
-    println!("projections: {:.3} s", t.elapsed().as_secs_f64());
+    let rays = beam.ray_count() as u64;
+    let mut data = None;
+    timed("exact projections (per ray)", rays, || {
+        data = Some(Projections::of_solid(beam, solid.as_ref()))
+    });
+    let data = data.ok_or("no projections")?;
     let blob = Blob::new(2, 13.3633, 2.40)?;
     // the grid of `luz art`: the volume and one blob radius around it
     let grid = BccGrid::covering(

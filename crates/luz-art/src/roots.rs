@@ -61,23 +61,50 @@ pub fn roots_in(coefficients: &[f64], lo: f64, hi: f64) -> Vec<f64> {
     out
 }
 
-/// Bisection on a monotone bracket with `f(a) = fa` of the opposite sign to f(b).
+/// The root in a monotone bracket [a, b] with `f(a) = fa` of the opposite sign to f(b):
+/// Newton steps from the midpoint, each kept only if it lands strictly inside the current
+/// bracket (else the bracket's midpoint is taken), and the bracket shrunk on every
+/// evaluation. On a monotone piece this converges quadratically near the root and never
+/// worse than bisection; it stops when a step no longer moves the iterate.
 fn bisect(c: &[f64], mut a: f64, mut b: f64, fa: f64) -> f64 {
     let sa = fa.signum();
+    let mut x = 0.5 * (a + b);
     for _ in 0..200 {
-        let m = 0.5 * (a + b);
-        if m <= a || m >= b {
+        let (f, df) = eval_with_derivative(c, x);
+        if f == 0.0 {
+            return x;
+        }
+        if f.signum() == sa {
+            a = x;
+        } else {
+            b = x;
+        }
+        let newton = x - f / df;
+        let next = if newton > a && newton < b {
+            newton
+        } else {
+            0.5 * (a + b)
+        };
+        if next == x || !(next > a && next < b) {
             break;
         }
-        let fm = eval(c, m);
-        if fm == 0.0 {
-            return m;
-        }
-        if fm.signum() == sa {
-            a = m;
-        } else {
-            b = m;
+        let step = (next - x).abs();
+        x = next;
+        if step <= 4.0 * f64::EPSILON * x.abs().max(f64::MIN_POSITIVE) {
+            break;
         }
     }
-    0.5 * (a + b)
+    x
+}
+
+/// (p(x), p′(x)) by Horner's scheme.
+#[inline]
+fn eval_with_derivative(coefficients: &[f64], x: f64) -> (f64, f64) {
+    let mut p = 0.0;
+    let mut dp = 0.0;
+    for &c in coefficients.iter().rev() {
+        dp = dp * x + p;
+        p = p * x + c;
+    }
+    (p, dp)
 }
