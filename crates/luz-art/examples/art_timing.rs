@@ -100,6 +100,30 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     });
     std::hint::black_box(sink);
     let schedule = system.schedule(Order::Spread);
+    // How well the ART strip schedule can keep two threads busy: each block costs its
+    // rays' row sums (proportional to their pairs), blocks of a phase are handed to the
+    // first free of two threads, phases run one after the other.
+    let cost = system.project(&vec![1.0; system.unknowns()]);
+    let (mut total, mut span) = (0.0, 0.0);
+    for phase in &schedule {
+        let mut loads: Vec<f64> = phase
+            .iter()
+            .map(|b| b.iter().map(|&i| cost[i as usize]).sum())
+            .collect();
+        loads.sort_by(|a, b| b.total_cmp(a));
+        let mut threads = [0.0f64; 2];
+        for l in loads {
+            total += l;
+            let t = if threads[0] <= threads[1] { 0 } else { 1 };
+            threads[t] += l;
+        }
+        span += threads[0].max(threads[1]);
+    }
+    println!(
+        "ART strip schedule on 2 threads: {:.0} % busy at best ({} phases)",
+        100.0 * total / (2.0 * span),
+        schedule.len()
+    );
     let mut c = vec![0.0; system.unknowns()];
     timed("ART sweep (row action)", pairs, || {
         system.art_sweep(&schedule, 0.5, &mut c)

@@ -479,7 +479,7 @@ impl LinearSystem for ProjectionSystem {
     }
 
     /// Row-action ART view by view: the blobs are sorted into detector cells for the
-    /// view of the next phase ([`crate::kernel`]), the phase's strips run in parallel on
+    /// view of the next phase (docs/art.md "Kernels"), the phase's strips run in parallel on
     /// the f32 working copy, and the coefficients are written back when the view changes.
     /// A phase mixing views goes through [`row_action_sweep`].
     fn art_sweep(&self, schedule: &Schedule, lambda: f64, c: &mut [f64]) {
