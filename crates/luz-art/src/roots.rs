@@ -1,6 +1,7 @@
 //! Real roots of low-degree polynomials on an interval, by derivative isolation and
-//! bisection: robust at double roots and for tangent (grazing) configurations, where closed
-//! formulas for cubics and quartics lose accuracy.
+//! bracketed Newton steps (bisection where a step would leave the bracket): robust at
+//! double roots and for tangent (grazing) configurations, where closed formulas for cubics
+//! and quartics lose accuracy.
 
 /// p(x) for coefficients in increasing degree.
 #[inline]
@@ -51,7 +52,7 @@ pub fn roots_in(coefficients: &[f64], lo: f64, hi: f64) -> Vec<f64> {
             if fb == 0.0 {
                 continue; // pushed as the next piece's left end
             }
-            out.push(bisect(&c, a, b, fa));
+            out.push(refine(&c, a, b, fa));
         }
     }
     let fh = eval(&c, hi);
@@ -66,7 +67,7 @@ pub fn roots_in(coefficients: &[f64], lo: f64, hi: f64) -> Vec<f64> {
 /// bracket (else the bracket's midpoint is taken), and the bracket shrunk on every
 /// evaluation. On a monotone piece this converges quadratically near the root and never
 /// worse than bisection; it stops when a step no longer moves the iterate.
-fn bisect(c: &[f64], mut a: f64, mut b: f64, fa: f64) -> f64 {
+fn refine(c: &[f64], mut a: f64, mut b: f64, fa: f64) -> f64 {
     let sa = fa.signum();
     let mut x = 0.5 * (a + b);
     for _ in 0..200 {

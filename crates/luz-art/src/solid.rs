@@ -90,7 +90,7 @@ impl Solid for Torus {
     /// `f = (|q|² + R² − r²)² − 4R²(q_x² + q_y²) ≤ 0`, a quartic in t. The line is moved to
     /// its point nearest the centre and scaled by R + r so t stays in [−1, 1]; the quartic's
     /// real roots in the bounding sphere are isolated through its derivatives and refined
-    /// by bisection ([`roots_in`]), which stays accurate for grazing rays and double roots.
+    /// by bracketed Newton steps ([`roots_in`]), which stays accurate for grazing rays and double roots.
     /// The chord is the total length of the pieces where f < 0.
     fn chord(&self, ray: &Line) -> f64 {
         let scale = self.major + self.minor;
