@@ -9,7 +9,8 @@
 //! cargo run --release -p luz-art --example scale_torus -- [D] [views] [iterations] [solver]
 //! ```
 //! Defaults: D = 201, 500 views, 1 iteration, solver `art` (λ = 0.5); `sart` or `sart:N`
-//! (N views per block, λ = 1). It prints each stage's wall and CPU time, the ray–blob
+//! (N views per block, λ = 0.25, the best SMAN rms in docs/art.md's sweep); a fifth
+//! argument sets λ. It prints each stage's wall and CPU time, the ray–blob
 //! pairs and the peak memory.
 
 use glam::DVec3;
@@ -69,6 +70,7 @@ pub fn run(
     views: usize,
     iterations: usize,
     solver: &str,
+    lambda: Option<f64>,
 ) -> Result<(f64, f64, f64), Box<dyn std::error::Error>> {
     let torus = Torus::of_size(d)?;
     let grid = PhantomGrid::for_size(d, 3)?;
@@ -104,7 +106,7 @@ pub fn run(
         Some(rest) => {
             let per_block = rest.strip_prefix(':').map_or(Ok(1), str::parse)?;
             let params = Params {
-                lambda: 1.0,
+                lambda: lambda.unwrap_or(0.25),
                 iterations,
                 tolerance: None,
                 order: Order::Spread,
@@ -113,7 +115,7 @@ pub fn run(
         }
         None => {
             let params = Params {
-                lambda: 0.5,
+                lambda: lambda.unwrap_or(0.5),
                 iterations,
                 tolerance: None,
                 order: Order::Spread,
@@ -161,6 +163,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let (d, views, iterations) = (num(0, 201)?, num(1, 500)?, num(2, 1)?);
     let solver = args.get(3).map_or("art", String::as_str);
-    run(d, views, iterations, solver)?;
+    let lambda = args.get(4).map(|s| s.parse::<f64>()).transpose()?;
+    run(d, views, iterations, solver, lambda)?;
     Ok(())
 }
