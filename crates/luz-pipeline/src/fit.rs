@@ -30,6 +30,12 @@ pub enum Solver {
     Art,
     /// Simultaneous iterative reconstruction.
     Sirt,
+    /// Block-iterative SART over blocks of `views_per_block` views (1: SART, more:
+    /// OS-SART); projections only (docs/art.md).
+    Sart {
+        /// Views per block (≥ 1).
+        views_per_block: usize,
+    },
 }
 
 /// Everything a fit can be told: the data, the solver and its parameters, the band of
@@ -202,6 +208,13 @@ pub fn fit(
                 threshold: data.threshold,
                 width: settings.band,
             });
+            if let Solver::Sart { .. } = settings.solver {
+                return Err(PipelineError::invalid(
+                    "solver",
+                    "sart",
+                    "SART works on projections; fit voxels with art or sirt",
+                ));
+            }
             let system = VoxelSystem::new(voxels, grid, Sman::thesis_blob(), band)?;
             let mut c = system.weighted_average(true);
             let (active, equations) = (system.active_count(), system.equation_voxels().len());
@@ -239,7 +252,12 @@ pub fn fit_projections(
     let equations = projections.values().len();
     let system = ProjectionSystem::new(projections, grid, Sman::thesis_blob())?;
     let mut c = vec![0.0; grid.len()];
-    let report = solve(&system, settings, &mut c, observe)?;
+    let report = match settings.solver {
+        Solver::Sart { views_per_block } => {
+            luz_art::sart_observed(&system, &settings.params, views_per_block, &mut c, observe)?
+        }
+        _ => solve(&system, settings, &mut c, observe)?,
+    };
     finish(grid, c, report, grid.len(), equations, t, smoothing)
 }
 
@@ -262,6 +280,13 @@ fn solve(
     Ok(match settings.solver {
         Solver::Art => luz_art::art_observed(system, &settings.params, c, &mut observe)?,
         Solver::Sirt => luz_art::sirt_observed(system, &settings.params, c, &mut observe)?,
+        Solver::Sart { .. } => {
+            return Err(PipelineError::invalid(
+                "solver",
+                "sart",
+                "SART needs a projection system",
+            ));
+        }
     })
 }
 

@@ -24,6 +24,8 @@ pub enum SolverArg {
     Art,
     /// Simultaneous iterative reconstruction.
     Sirt,
+    /// SART / OS-SART by blocks of --views-per-block views (projections only).
+    Sart,
 }
 
 /// Arguments of `luz art`.
@@ -43,7 +45,7 @@ pub struct Args {
     /// Iterations (0 with --source voxels: the weighted-average initialisation only).
     #[arg(long, default_value_t = 25)]
     pub iterations: usize,
-    /// Relaxation λ in (0, 2) (default 0.1 for voxels, 0.5 for projections).
+    /// Relaxation λ in (0, 2) (default 0.1 for voxels, 0.5 for projections, 0.25 for SART).
     #[arg(long)]
     pub lambda: Option<f64>,
     /// Equation order: sequential, random[:SEED] or spread.
@@ -52,6 +54,9 @@ pub struct Args {
     /// Solver.
     #[arg(long, value_enum, default_value = "art")]
     pub solver: SolverArg,
+    /// Views per block of --solver sart (1: SART; more: OS-SART).
+    #[arg(long, default_value_t = 1)]
+    pub views_per_block: usize,
     /// Voxel source: solve only a band of this half-width (voxels) around the surface; 0 =
     /// every voxel.
     #[arg(long, default_value_t = FitSettings::DEFAULT_BAND)]
@@ -90,6 +95,23 @@ pub fn settings_of(args: &Args) -> anyhow::Result<FitSettings> {
     s.solver = match args.solver {
         SolverArg::Art => Solver::Art,
         SolverArg::Sirt => Solver::Sirt,
+        SolverArg::Sart => {
+            anyhow::ensure!(
+                args.source == SourceArg::Projections,
+                "--solver sart works on projections: add --source projections"
+            );
+            anyhow::ensure!(
+                args.views_per_block >= 1,
+                "--views-per-block {}: must be at least 1",
+                args.views_per_block
+            );
+            if args.lambda.is_none() {
+                s.params.lambda = 0.25;
+            }
+            Solver::Sart {
+                views_per_block: args.views_per_block,
+            }
+        }
     };
     if let Some(r) = args.smooth {
         s.smooth = r;
