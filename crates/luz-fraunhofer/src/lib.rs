@@ -7,6 +7,9 @@
 //! [`Form`] and [`Normalisation`] → a colour composite ([`thesis_composite`],
 //! [`ScaledSampler`], [`SpectralComposite`]) as an [`RgbImage`] → PNG/TGA/EXR.
 //! [`PhysicalAxes`] turn bins into direction sines for a wavelength and pixel pitch.
+//! [`NearField`] propagates an aperture to a finite distance (Fresnel diffraction: the
+//! angular spectrum or the Fresnel impulse response, sampling checked), with the far
+//! field as its limit; [`near_field`] is the one-call form.
 //!
 //! ```
 //! use luz_fraunhofer::{Aperture, FarField};
@@ -26,6 +29,7 @@ pub mod cie;
 pub mod colour;
 pub mod error;
 pub mod farfield;
+pub mod nearfield;
 pub mod pattern;
 pub mod rgb;
 pub mod rng;
@@ -39,6 +43,9 @@ pub use colour::{
 };
 pub use error::FraunhoferError;
 pub use farfield::{FarField, intensity};
+pub use nearfield::{
+    NearField, NearFieldPattern, PropagationMethod, SamplingWarning, near_field, on_axis_intensity,
+};
 pub use pattern::{Extrema, Extremum, Form, Layout, Normalisation, Pattern, RadialBin};
 pub use rgb::{RgbImage, write_pattern};
 pub use speckle::Speckle;
