@@ -6,7 +6,7 @@
 //! value's direction is the direction the light travels.
 
 use crate::light::rotate_about;
-use crate::material::Material;
+use crate::material::{Material, PatternPoint};
 use crate::radiance::{Radiance, Specular};
 use crate::ray::{Ray, perpendicular, reflect, refract};
 use crate::sampler::Sampler;
@@ -260,6 +260,17 @@ fn point_value<R: Radiance>(l: &crate::light::PointLight, wi: Vec3, d2: f32) -> 
     }
 }
 
+/// Where a diffraction pattern is looked up: the hit and its distances to the light and
+/// to the viewer (the ray's length, the ray direction being unit).
+#[inline]
+fn pattern_point(hit: &Interaction, light_distance: f32) -> PatternPoint {
+    PatternPoint {
+        point: hit.point,
+        light_distance,
+        view_distance: hit.t,
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn local_direct<R: Radiance>(
     scene: &Scene,
@@ -281,7 +292,9 @@ fn local_direct<R: Radiance>(
         }
         let phong = m.phong(n, wi, wo);
         let pattern = match m {
-            Material::Diffraction(d) => d.pattern_term(n, wi, wo, hit.axis) * n.dot(wi).max(0.0),
+            Material::Diffraction(d) => {
+                d.term(n, wi, wo, hit.axis, &pattern_point(hit, dist)) * n.dot(wi).max(0.0)
+            }
             _ => Vec3::ZERO,
         };
         if phong == Vec3::ZERO && pattern == Vec3::ZERO {
@@ -310,10 +323,10 @@ fn whitted_direct<R: Radiance>(
     ctx: &mut Context,
 ) -> Vec3 {
     let mut sum = Vec3::ZERO;
-    let f = |wi: Vec3| -> Vec3 {
+    let f = |wi: Vec3, dist: f32| -> Vec3 {
         let cos = n.dot(wi).max(0.0);
         let pattern = match m {
-            Material::Diffraction(d) => d.pattern_term(n, wi, wo, hit.axis),
+            Material::Diffraction(d) => d.term(n, wi, wo, hit.axis, &pattern_point(hit, dist)),
             _ => Vec3::ZERO,
         };
         (m.brdf(n, wi, wo) + pattern) * cos
@@ -326,7 +339,7 @@ fn whitted_direct<R: Radiance>(
         if n.dot(wi) <= 0.0 {
             continue;
         }
-        let fr = f(wi);
+        let fr = f(wi, dist);
         if fr == Vec3::ZERO {
             continue;
         }
@@ -346,7 +359,7 @@ fn whitted_direct<R: Radiance>(
             if n.dot(ls.wi) <= 0.0 {
                 continue;
             }
-            let fr = f(ls.wi);
+            let fr = f(ls.wi, ls.distance);
             if fr == Vec3::ZERO {
                 continue;
             }

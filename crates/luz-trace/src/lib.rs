@@ -45,7 +45,7 @@ pub use camera::Camera;
 pub use error::TraceError;
 pub use film::{Image, ToneMap};
 pub use light::{AreaLight, Emitter, LinearPolarization, PointLight};
-pub use material::{Diffraction, Material};
+pub use material::{Diffraction, Material, PatternPoint, PhysicalMapping, SpectralSamples};
 pub use mesh::Mesh;
 pub use pattern::PatternTexture;
 pub use polarized::PolarizedRgb;

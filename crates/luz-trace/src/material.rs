@@ -100,6 +100,174 @@ pub struct Diffraction {
     pub outer: f32,
     /// Per-channel stretch of the texture coordinates (all 1 for a composite pattern).
     pub channel_scales: Vec3,
+    /// Stam's physical mapping instead of the thesis's hand-set `scale` (then `scale`,
+    /// `channel_scales`, `inner` and `outer` are unused).
+    pub physical: Option<Box<PhysicalMapping>>,
+}
+
+/// The physical mapping of a pattern (J. Stam, "Diffraction shaders", SIGGRAPH 1999):
+/// the texture is the far-field intensity of an aperture sampled with pixel pitch `p` on
+/// a `W × H` FFT grid, so texel (kx, ky) holds the spatial frequency
+/// f = (kx/(W p), ky/(H p)). A surface of that microstructure lit from `ω_i` and seen from
+/// `ω_o` (both unit, away from the surface) shows, at wavelength λ, the frequency
+/// f = (ω_i + ω_o)_t / λ, the tangential part in the frame (t, b = n × t). The specular
+/// direction is f = 0; a grating of period d has its orders m at (ω_i + ω_o)·t = m λ/d
+/// (the grating equation sin θ_m = sin θ_i + m λ/d), and a disc of diameter D its first
+/// dark ring at |(ω_i + ω_o)_t| = 1.2197 λ/D (SPEC §6). Each channel looks the texture up
+/// at its own wavelength, so one grey pattern gives the colours.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PhysicalMapping {
+    /// Pixel pitch of the aperture the pattern was computed from (m).
+    pub pitch: f32,
+    /// Wavelength of the red, green and blue channels (m).
+    pub wavelengths: Vec3,
+    /// Centre of circular tracks (a CD): the frame's t axis is radial from this point.
+    /// `None`: t is the object's reference axis projected onto the tangent plane.
+    pub tracks_center: Option<Vec3>,
+    /// Radius `a` of the coherently lit patch (m) for the pattern's size with distance;
+    /// `None`: the far field at every distance.
+    pub fresnel_radius: Option<f32>,
+    /// Spectral rendering of the pattern: `Some` looks the (grey) pattern up at every
+    /// wavelength sample and sums them into RGB (a continuous rainbow); `None` looks each
+    /// channel up at its own entry of `wavelengths`.
+    pub spectral: Option<SpectralSamples>,
+}
+
+/// Most wavelength samples a [`SpectralSamples`] holds.
+pub const MAX_SPECTRAL_SAMPLES: usize = 32;
+
+/// Wavelength samples across the visible range with their linear-sRGB weights: the CIE
+/// 1931 colour-matching functions (the multi-lobe Gaussian fit of Wyman, Sloan & Shirley,
+/// JCGT 2013) times the XYZ → linear sRGB matrix, normalised so a flat spectrum gives
+/// white (1, 1, 1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpectralSamples {
+    n: usize,
+    wavelengths: [f32; MAX_SPECTRAL_SAMPLES],
+    weights: [Vec3; MAX_SPECTRAL_SAMPLES],
+}
+
+impl SpectralSamples {
+    /// `n` (2 to 32) samples at the centres of equal bins over 400–700 nm.
+    pub fn visible(n: usize) -> Result<Self> {
+        if !(2..=MAX_SPECTRAL_SAMPLES).contains(&n) {
+            return Err(TraceError::invalid(
+                "spectral_samples",
+                n,
+                "must be between 2 and 32",
+            ));
+        }
+        let g = |l: f32, mu: f32, s1: f32, s2: f32| {
+            let t = (l - mu) / if l < mu { s1 } else { s2 };
+            (-0.5 * t * t).exp()
+        };
+        let mut wavelengths = [0.0; MAX_SPECTRAL_SAMPLES];
+        let mut weights = [Vec3::ZERO; MAX_SPECTRAL_SAMPLES];
+        let mut total = Vec3::ZERO;
+        for j in 0..n {
+            let l = 400.0 + (j as f32 + 0.5) * 300.0 / n as f32;
+            let x = 1.056 * g(l, 599.8, 37.9, 31.0) + 0.362 * g(l, 442.0, 16.0, 26.7)
+                - 0.065 * g(l, 501.1, 20.4, 26.2);
+            let y = 0.821 * g(l, 568.8, 46.9, 40.5) + 0.286 * g(l, 530.9, 16.3, 31.1);
+            let z = 1.217 * g(l, 437.0, 11.8, 36.0) + 0.681 * g(l, 459.0, 26.0, 13.8);
+            let rgb = Vec3::new(
+                3.2406 * x - 1.5372 * y - 0.4986 * z,
+                -0.9689 * x + 1.8758 * y + 0.0415 * z,
+                0.0557 * x - 0.2040 * y + 1.0570 * z,
+            );
+            wavelengths[j] = l * 1e-9;
+            weights[j] = rgb;
+            total += rgb;
+        }
+        for w in &mut weights[..n] {
+            *w /= total;
+        }
+        Ok(SpectralSamples {
+            n,
+            wavelengths,
+            weights,
+        })
+    }
+
+    /// The samples as (wavelength in m, linear-sRGB weight).
+    pub fn samples(&self) -> impl Iterator<Item = (f32, Vec3)> + '_ {
+        self.wavelengths[..self.n]
+            .iter()
+            .copied()
+            .zip(self.weights[..self.n].iter().copied())
+    }
+}
+
+impl PhysicalMapping {
+    /// A mapping for an aperture pitch (m) at the thesis's wavelengths 645, 526, 444 nm.
+    pub fn new(pitch: f32) -> Result<Self> {
+        let m = PhysicalMapping {
+            pitch,
+            wavelengths: Vec3::new(645e-9, 526e-9, 444e-9),
+            tracks_center: None,
+            fresnel_radius: None,
+            spectral: None,
+        };
+        m.validate("material")?;
+        Ok(m)
+    }
+
+    /// Checks the parameters; `field` names the material in errors.
+    pub fn validate(&self, field: &str) -> Result<()> {
+        positive(&format!("{field}.pitch"), self.pitch)?;
+        if !(self.wavelengths.is_finite() && self.wavelengths.min_element() > 0.0) {
+            return Err(TraceError::invalid(
+                format!("{field}.wavelengths"),
+                format!("{:?}", self.wavelengths),
+                "every wavelength must be finite and > 0",
+            ));
+        }
+        if let Some(c) = self.tracks_center
+            && !c.is_finite()
+        {
+            return Err(TraceError::invalid(
+                format!("{field}.tracks_center"),
+                format!("{c:?}"),
+                "must be finite",
+            ));
+        }
+        if let Some(a) = self.fresnel_radius {
+            positive(&format!("{field}.fresnel_radius"), a)?;
+        }
+        Ok(())
+    }
+
+    /// The angular stretch and intensity factor of the pattern at wavelength `l` for a
+    /// light at distance `z_i` and a viewer at `z_o`: with the lens-like combined
+    /// distance 1/z = 1/z_i + 1/z_o and the Fresnel number N = a²/(λ z), the pattern of a
+    /// Gaussian-apodized patch of radius a widens by √(1 + π²N²) (the Gaussian beam's
+    /// w(z)/z, exact for that aperture, the leading behaviour for others) and its peak
+    /// falls by 1 + π²N² (the same energy over a larger solid angle). N → 0 is the far
+    /// field: (1, 1).
+    pub fn fresnel_stretch(&self, l: f32, z_i: f32, z_o: f32) -> (f32, f32) {
+        let Some(a) = self.fresnel_radius else {
+            return (1.0, 1.0);
+        };
+        if !(z_i > 0.0 && z_o > 0.0) {
+            return (1.0, 1.0);
+        }
+        let z = z_i * z_o / (z_i + z_o);
+        let n = a * a / (l * z);
+        let g = 1.0 + PI * PI * n * n;
+        (g.sqrt(), g)
+    }
+}
+
+/// Where a pattern is looked up: the shading point and its distances to light and viewer
+/// (used by the physical mapping only).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PatternPoint {
+    /// The shading point.
+    pub point: Vec3,
+    /// Distance to the light.
+    pub light_distance: f32,
+    /// Distance to the viewer (or the last specular bounce).
+    pub view_distance: f32,
 }
 
 impl Diffraction {
@@ -114,7 +282,20 @@ impl Diffraction {
             inner: 0.5,
             outer: 1.0,
             channel_scales: Vec3::ONE,
+            physical: None,
         };
+        d.validate("material")?;
+        Ok(d)
+    }
+
+    /// A diffraction material over `base` with Stam's physical mapping (strength 1).
+    pub fn physical(
+        base: Material,
+        pattern: Arc<PatternTexture>,
+        mapping: PhysicalMapping,
+    ) -> Result<Self> {
+        let mut d = Diffraction::new(base, pattern, 1.0)?;
+        d.physical = Some(Box::new(mapping));
         d.validate("material")?;
         Ok(d)
     }
@@ -137,6 +318,9 @@ impl Diffraction {
                 format!("{:?}", self.channel_scales),
                 "every component must be finite and > 0",
             ));
+        }
+        if let Some(m) = &self.physical {
+            m.validate(field)?;
         }
         match *self.base {
             Material::Matte { .. } | Material::Plastic { .. } => Ok(()),
@@ -169,6 +353,68 @@ impl Diffraction {
         } else {
             (self.outer - rho) / (self.outer - self.inner)
         }
+    }
+
+    /// The pattern term (1/sr) for light `wi`, view `wo` at `at`: the thesis's mapping
+    /// ([`Diffraction::pattern_term`]) or, with [`Diffraction::physical`], Stam's.
+    #[inline]
+    pub fn term(&self, n: Vec3, wi: Vec3, wo: Vec3, axis: Vec3, at: &PatternPoint) -> Vec3 {
+        match &self.physical {
+            None => self.pattern_term(n, wi, wo, axis),
+            Some(m) => self.physical_term(m, n, wi, wo, axis, at),
+        }
+    }
+
+    /// Stam's mapping (see [`PhysicalMapping`]): channel c reads the texture at
+    /// p (ω_i + ω_o)_t / λ_c texture widths (0 past the texture's edge, where the
+    /// pattern's sampling ends), times `strength`.
+    pub fn physical_term(
+        &self,
+        m: &PhysicalMapping,
+        n: Vec3,
+        wi: Vec3,
+        wo: Vec3,
+        axis: Vec3,
+        at: &PatternPoint,
+    ) -> Vec3 {
+        if wo.dot(n) <= 0.0 || wi.dot(n) <= 0.0 {
+            return Vec3::ZERO;
+        }
+        let reference = match m.tracks_center {
+            Some(c) => {
+                let r = at.point - c;
+                if r.cross(n).length_squared() > 1e-12 {
+                    r
+                } else {
+                    axis
+                }
+            }
+            None => axis,
+        };
+        let t = perpendicular(reference, n);
+        let b = n.cross(t);
+        let h = wi + wo;
+        let (ht, hb) = (h.dot(t) * m.pitch, h.dot(b) * m.pitch);
+        let read = |l: f32, c: usize| -> f32 {
+            let (stretch, dim) = m.fresnel_stretch(l, at.light_distance, at.view_distance);
+            let k = 1.0 / (l * stretch);
+            let (u, v) = (ht * k, hb * k);
+            if u.abs() >= 0.5 || v.abs() >= 0.5 {
+                return 0.0;
+            }
+            self.pattern.lookup_channel(u, v, c) / dim
+        };
+        if let Some(spectrum) = &m.spectral {
+            let rgb = spectrum
+                .samples()
+                .fold(Vec3::ZERO, |acc, (l, w)| acc + w * read(l, 1));
+            return rgb.max(Vec3::ZERO) * self.strength;
+        }
+        let mut out = [0.0f32; 3];
+        for (c, o) in out.iter_mut().enumerate() {
+            *o = read(m.wavelengths[c], c);
+        }
+        Vec3::from_array(out) * self.strength
     }
 
     /// The pattern term `strength · T · w` (1/sr) for light `wi`, view `wo`.
@@ -384,6 +630,64 @@ mod tests {
             let off = (r + 0.2 * perpendicular(Vec3::Z, r)).normalize();
             assert!(d.pattern_term(n, wi, off, Vec3::X).x < 0.5);
         }
+    }
+
+    #[test]
+    fn physical_mapping_puts_the_first_order_at_lambda_over_d() {
+        // A pattern with one bright texel column at k = 64 of 1024: order 1 of a grating
+        // of period 16 p. Under normal incidence the view with sin θ = λ/d reads it.
+        let period = 1.6e-6;
+        let tex = PatternTexture::from_fn(1024, 8, |x, _| {
+            Vec3::splat((-(x - 64.0) * (x - 64.0) / 2.0).exp())
+        })
+        .unwrap();
+        let mapping = PhysicalMapping::new(period / 16.0).unwrap();
+        let d = Diffraction::physical(
+            Material::Matte { albedo: Vec3::ZERO },
+            Arc::new(tex),
+            mapping,
+        )
+        .unwrap();
+        let at = PatternPoint {
+            point: Vec3::ZERO,
+            light_distance: 1.0,
+            view_distance: 1.0,
+        };
+        for (c, l) in [645e-9f32, 526e-9, 444e-9].into_iter().enumerate() {
+            let s = l / period;
+            let wo = Vec3::new(s, (1.0 - s * s).sqrt(), 0.0);
+            let v = d.term(Vec3::Y, Vec3::Y, wo, Vec3::X, &at);
+            assert!((v[c] - 1.0).abs() < 1e-3, "channel {c}: {v:?}");
+        }
+    }
+
+    #[test]
+    fn spectral_weights_sum_to_white_and_peak_in_their_colours() {
+        let s = SpectralSamples::visible(30).unwrap();
+        let total = s.samples().fold(Vec3::ZERO, |a, (_, w)| a + w);
+        assert!((total - Vec3::ONE).abs().max_element() < 1e-5);
+        let at = |nm: f32| {
+            s.samples()
+                .min_by(|a, b| (a.0 - nm * 1e-9).abs().total_cmp(&(b.0 - nm * 1e-9).abs()))
+                .unwrap()
+                .1
+        };
+        let (r, g, b) = (at(620.0), at(530.0), at(450.0));
+        assert!(r.x > r.y && r.x > r.z && g.y > g.x && g.y > g.z && b.z > b.x && b.z > b.y);
+        assert!(SpectralSamples::visible(1).is_err());
+    }
+
+    #[test]
+    fn fresnel_stretch_is_one_in_the_far_field_and_grows_with_the_fresnel_number() {
+        let mut m = PhysicalMapping::new(1e-6).unwrap();
+        assert_eq!(m.fresnel_stretch(500e-9, 1.0, 1.0), (1.0, 1.0));
+        m.fresnel_radius = Some(1e-4);
+        // N = a²/(λ z), 1/z = 1/z_i + 1/z_o: z = 0.05 m gives N = 0.4.
+        let (s, dim) = m.fresnel_stretch(500e-9, 0.1, 0.1);
+        let g = 1.0 + (PI * 0.4f32).powi(2);
+        assert!((s - g.sqrt()).abs() < 1e-4 && (dim - g).abs() < 1e-4);
+        let (far, _) = m.fresnel_stretch(500e-9, 1e4, 1e4);
+        assert!((far - 1.0).abs() < 1e-6);
     }
 
     #[test]

@@ -28,6 +28,16 @@
 //! pattern = { airy = 0.05 }   # or a PNG/EXR path, or { gaussian = 0.02 }
 //! scale = 1.0
 //!
+//! [materials.cd]             # Stam's physical mapping: features at the optics' angles
+//! type = "diffraction"
+//! base = "white"
+//! pattern = { grating = 1.6 }   # period in µm; or { disc = 20.0 } (diameter in µm),
+//!                               # or any pattern with pitch_um = aperture pixel pitch
+//! wavelengths_nm = [645.0, 526.0, 444.0]
+//! tracks_center = [0.0, 0.0, 0.0]   # circular tracks (a CD)
+//! fresnel_radius_um = 50.0          # size with distance (Fresnel number)
+//! spectral_samples = 16             # a continuous rainbow instead of one λ per channel
+//!
 //! [[shapes]]
 //! type = "sphere"
 //! center = [0.0, 0.0, 0.0]
@@ -44,7 +54,7 @@
 use crate::camera::Camera;
 use crate::error::{Result, TraceError};
 use crate::light::{LinearPolarization, PointLight};
-use crate::material::{Diffraction, Material};
+use crate::material::{Diffraction, Material, PhysicalMapping, SpectralSamples};
 use crate::mesh::Mesh;
 use crate::pattern::PatternTexture;
 use crate::scene::{
@@ -53,6 +63,7 @@ use crate::scene::{
 use glam::{EulerRot, Mat4, Quat, Vec3};
 use serde::Deserialize;
 use std::collections::BTreeMap;
+use std::f32::consts::PI;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -159,7 +170,44 @@ pub enum PatternDesc {
         /// Texture size in texels (default 256).
         size: Option<usize>,
     },
+    /// The far field of a line grating of period `grating` µm (CD tracks: 1.6), its lines
+    /// across the frame's t axis; physical mapping implied (see [`grating_pattern`]).
+    Grating {
+        /// Period in µm.
+        grating: f32,
+        /// Texture size in texels (default 1024).
+        size: Option<usize>,
+        /// Open fraction of a period (default 0.3), which weights the orders.
+        duty: Option<f32>,
+        /// Width (standard deviation) of each order in texels (default 1.5).
+        width: Option<f32>,
+    },
+    /// The Airy pattern of a disc of diameter `disc` µm; physical mapping implied.
+    Disc {
+        /// Aperture diameter in µm.
+        disc: f32,
+        /// Texture size in texels (default 1024).
+        size: Option<usize>,
+    },
 }
+
+impl PatternDesc {
+    /// The aperture pitch (m) a built-in physical pattern implies, if any.
+    fn implied_pitch(&self) -> Option<f32> {
+        match *self {
+            PatternDesc::Grating { grating, .. } => Some(grating * 1e-6 / GRATING_PIXELS),
+            PatternDesc::Disc { disc, .. } => Some(DISC_RING * disc * 1e-6 / AIRY_RING_SINE),
+            _ => None,
+        }
+    }
+}
+
+/// Aperture pixels per period of the built-in grating pattern.
+const GRATING_PIXELS: f32 = 16.0;
+/// Where the built-in disc pattern puts its first dark ring, in texture widths.
+const DISC_RING: f32 = 0.08;
+/// sin θ of the Airy pattern's first dark ring times D/λ: 3.8317/π (SPEC §6).
+const AIRY_RING_SINE: f32 = 1.219_67;
 
 /// `[materials.NAME]`.
 #[derive(Debug, Clone, Deserialize)]
@@ -229,6 +277,19 @@ pub enum MaterialDesc {
         /// Per-channel coordinate scales.
         #[serde(default = "ones")]
         channel_scales: [f32; 3],
+        /// Stam's physical mapping: the aperture pixel pitch of the pattern in µm
+        /// (implied by `grating` and `disc` patterns).
+        pitch_um: Option<f32>,
+        /// Wavelengths of the red, green and blue channels in nm (default 645, 526, 444).
+        wavelengths_nm: Option<[f32; 3]>,
+        /// Centre of circular tracks (physical mapping): the grating turns around it.
+        tracks_center: Option<[f32; 3]>,
+        /// Radius of the coherently lit patch in µm: the pattern's size then changes with
+        /// the light's and viewer's distances through the Fresnel number.
+        fresnel_radius_um: Option<f32>,
+        /// Wavelength samples over 400–700 nm summed into RGB (2 to 32) instead of one
+        /// wavelength per channel: a continuous rainbow.
+        spectral_samples: Option<usize>,
     },
     /// Emitter (area light).
     Emissive {
@@ -392,6 +453,11 @@ impl SceneFile {
                 inner,
                 outer,
                 channel_scales,
+                pitch_um,
+                wavelengths_nm,
+                tracks_center,
+                fresnel_radius_um,
+                spectral_samples,
             } = m
             else {
                 continue;
@@ -424,6 +490,32 @@ impl SceneFile {
                 d.outer = *o;
             }
             d.channel_scales = v3(*channel_scales);
+            let pitch = pitch_um.map(|p| p * 1e-6).or(pattern.implied_pitch());
+            if let Some(pitch) = pitch {
+                d.physical = Some(Box::new(PhysicalMapping {
+                    pitch,
+                    wavelengths: wavelengths_nm
+                        .map(|w| v3(w) * 1e-9)
+                        .unwrap_or(Vec3::new(645e-9, 526e-9, 444e-9)),
+                    tracks_center: tracks_center.map(v3),
+                    fresnel_radius: fresnel_radius_um.map(|a| a * 1e-6),
+                    spectral: spectral_samples
+                        .map(SpectralSamples::visible)
+                        .transpose()
+                        .map_err(|e| prefix(e, &field))?,
+                }));
+            } else if wavelengths_nm.is_some()
+                || spectral_samples.is_some()
+                || tracks_center.is_some()
+                || fresnel_radius_um.is_some()
+            {
+                return Err(TraceError::invalid(
+                    format!("{field}.pitch_um"),
+                    "missing",
+                    "wavelengths_nm, tracks_center and fresnel_radius_um need the physical \
+                     mapping: give pitch_um or a grating/disc pattern",
+                ));
+            }
             let mat = Material::Diffraction(d);
             mat.validate(&field)?;
             ids.insert(name, b.material(mat)?);
@@ -708,6 +800,24 @@ pub fn load_pattern(p: &PatternDesc, base: &Path, field: &str) -> Result<Pattern
             crate::error::positive(&format!("{field}.airy"), *airy)?;
             airy_pattern(size.unwrap_or(256), *airy, field)
         }
+        PatternDesc::Grating {
+            grating,
+            size,
+            duty,
+            width,
+        } => {
+            crate::error::positive(&format!("{field}.grating"), *grating)?;
+            grating_pattern(
+                size.unwrap_or(1024),
+                duty.unwrap_or(0.3),
+                width.unwrap_or(1.5),
+                field,
+            )
+        }
+        PatternDesc::Disc { disc, size } => {
+            crate::error::positive(&format!("{field}.disc"), *disc)?;
+            airy_pattern(size.unwrap_or(1024), DISC_RING, field)
+        }
         PatternDesc::Gaussian { gaussian, size } => {
             crate::error::positive(&format!("{field}.gaussian"), *gaussian)?;
             let n = check_size(size.unwrap_or(256), field)?;
@@ -729,6 +839,47 @@ fn check_size(n: usize, field: &str) -> Result<usize> {
             "must be between 2 and 8192",
         ))
     }
+}
+
+/// The far-field intensity of a line grating sampled with 16 aperture pixels per period
+/// (so with pitch p = d/16 its order m sits at m·size/16 texels, sin θ = m λ/d), its lines
+/// along the texture's v axis: orders m = ±1, ±2, … up to the texture's edge with the
+/// weights of a rectangular profile of open fraction `duty`,
+/// (sinc(π m duty)/sinc(π duty))² (1 for the first order), each a Gaussian of `width`
+/// texels in both directions (a finite coherent patch). The zero order, the specular
+/// reflection, is left to the base material. White, corner-centred, `size × size`.
+pub fn grating_pattern(size: usize, duty: f32, width: f32, field: &str) -> Result<PatternTexture> {
+    let n = check_size(size, field)?;
+    if !(duty > 0.0 && duty < 1.0) {
+        return Err(TraceError::invalid(
+            format!("{field}.duty"),
+            duty,
+            "must lie in (0, 1)",
+        ));
+    }
+    crate::error::positive(&format!("{field}.width"), width)?;
+    let spacing = n as f32 / GRATING_PIXELS;
+    let sinc = |x: f32| if x.abs() < 1e-6 { 1.0 } else { x.sin() / x };
+    let first = sinc(PI * duty);
+    let orders = ((n as f32 / 2.0) / spacing).floor() as i32;
+    let weights: Vec<(f32, f32)> = (1..=orders)
+        .map(|m| {
+            let w = sinc(PI * m as f32 * duty) / first;
+            (m as f32 * spacing, w * w)
+        })
+        .collect();
+    let s2 = 2.0 * width * width;
+    PatternTexture::from_fn(n, n, |x, y| {
+        let across = (-(y * y) / s2).exp();
+        if across < 1e-6 {
+            return Vec3::ZERO;
+        }
+        let along: f32 = weights
+            .iter()
+            .map(|&(k, w)| w * ((-(x - k) * (x - k) / s2).exp() + (-(x + k) * (x + k) / s2).exp()))
+            .sum();
+        Vec3::splat(along * across)
+    })
 }
 
 /// An Airy pattern `(2J₁(x)/x)²`, white, with the first dark ring (x = 3.8317, SPEC §6)
