@@ -6,7 +6,7 @@
 //! value's direction is the direction the light travels.
 
 use crate::light::rotate_about;
-use crate::material::{Material, PatternPoint};
+use crate::material::{Material, PatternPoint, wire_grid_split};
 use crate::radiance::{Radiance, Specular};
 use crate::ray::{Ray, perpendicular, reflect, refract};
 use crate::sampler::Sampler;
@@ -39,7 +39,10 @@ fn apply_filters<R: Radiance>(filters: &[FilterHit], prop: Vec3, value: R) -> R 
         } else {
             Vec3::ZERO
         };
-        v = v.polarizer(axis, f.filter.mask, f.filter.transmittance);
+        v = match &f.filter.element {
+            None => v.polarizer(axis, f.filter.mask, f.filter.transmittance),
+            Some(m) => v.element(axis, m),
+        };
     }
     v
 }
@@ -127,9 +130,60 @@ fn shade<R: Radiance>(
             let axis = rotate_about(perpendicular(hit.axis, wo), wo, angle_deg.to_radians());
             l.polarizer(axis, *mask, *transmittance)
         }
+        Material::Retarder { angle_deg, .. } | Material::Diattenuator { angle_deg, .. } => {
+            if depth >= max_depth + 8 {
+                return R::zero();
+            }
+            let behind = Ray::new(offset(hit.point, -ng), ray.dir);
+            let l: R = li(scene, &behind, depth + 1, sampler, ctx);
+            let axis = rotate_about(perpendicular(hit.axis, wo), wo, angle_deg.to_radians());
+            match m.element_matrix() {
+                Some(e) => l.element(axis, &e),
+                None => l,
+            }
+        }
+        Material::WireGrid { angle_deg } => {
+            if depth >= max_depth {
+                return R::zero();
+            }
+            // Wires in the surface at the angle from the reference axis about the normal.
+            let wires = rotate_about(perpendicular(hit.axis, ng), ng, angle_deg.to_radians());
+            let behind = Ray::new(offset(hit.point, -ng), ray.dir);
+            let lt: R = li(scene, &behind, depth + 1, sampler, ctx);
+            let (_, transmitted) = wire_grid_split(lt, wires, wo);
+            let wr = reflect(wo, ns);
+            let lr: R = li(
+                scene,
+                &Ray::new(offset(hit.point, ng), wr),
+                depth + 1,
+                sampler,
+                ctx,
+            );
+            let (along, _) = wire_grid_split(lr, wires, -wr);
+            let reflected = along.specular(&Specular {
+                normal: ns,
+                dir_in: -wr,
+                dir_out: wo,
+                eta: None,
+                transmit: false,
+                tint: Vec3::ONE,
+            });
+            reflected.plus(transmitted)
+        }
         Material::Emissive { radiance } => {
             if hit.geometric_normal.dot(wo) > 0.0 {
                 R::unpolarized(*radiance, wo)
+            } else {
+                R::zero()
+            }
+        }
+        Material::PolarizedEmissive {
+            radiance,
+            angle_deg,
+        } => {
+            if hit.geometric_normal.dot(wo) > 0.0 {
+                let field = rotate_about(perpendicular(hit.axis, wo), wo, angle_deg.to_radians());
+                R::linear(*radiance, wo, field)
             } else {
                 R::zero()
             }
@@ -363,7 +417,10 @@ fn whitted_direct<R: Radiance>(
             if fr == Vec3::ZERO {
                 continue;
             }
-            let value = || R::unpolarized(ls.weight, -ls.wi);
+            let value = || match &a.polarization {
+                Some(pol) if R::POLARIZED => R::linear(ls.weight, -ls.wi, pol.field_axis(-ls.wi)),
+                _ => R::unpolarized(ls.weight, -ls.wi),
+            };
             let Some(e) = shadow(scene, p, ls.wi, ls.distance, true, value, ctx) else {
                 continue;
             };

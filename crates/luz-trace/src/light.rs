@@ -1,5 +1,5 @@
 //! Lights (SPEC §8): point lights (optionally linearly polarized) and area lights
-//! (emissive quads and spheres, sampled by Monte Carlo).
+//! (emissive quads and spheres, sampled by Monte Carlo, optionally linearly polarized).
 
 use crate::error::{Result, TraceError, colour, direction, finite};
 use crate::ray::perpendicular;
@@ -107,6 +107,9 @@ pub struct AreaLight {
     pub radiance: Vec3,
     /// Index of the scene object that is this emitter.
     pub object: u32,
+    /// Linear polarization of the emitted light (the object's reference axis and the
+    /// material's angle); `None`: unpolarized.
+    pub polarization: Option<LinearPolarization>,
 }
 
 /// One light sample as seen from a shading point.
@@ -210,6 +213,7 @@ mod tests {
             },
             radiance: Vec3::ONE,
             object: 0,
+            polarization: None,
         };
         let mut s = Sampler::new(3, 0);
         let n = 200_000;
@@ -234,6 +238,7 @@ mod tests {
             },
             radiance: Vec3::ONE,
             object: 0,
+            polarization: None,
         };
         let mut s = Sampler::new(5, 1);
         let n = 200_000;

@@ -3,6 +3,7 @@
 
 use crate::error::{Result, TraceError, colour, non_negative, positive};
 use crate::pattern::PatternTexture;
+use crate::radiance::Radiance;
 use crate::ray::{orthonormal_basis, perpendicular, reflect};
 use glam::Vec3;
 use std::f32::consts::{FRAC_1_PI, PI};
@@ -62,6 +63,38 @@ pub enum Material {
         /// Transmittance of the polarized channels along the axis (1 = ideal).
         transmittance: f32,
     },
+    /// A thin, transparent linear retarder (wave plate): fast axis at `angle_deg` from the
+    /// object's reference axis (measured as for [`Material::Polarizer`]), the slow axis
+    /// delayed by `retardance_deg` (90: quarter-wave, 180: half-wave). luz-polar's
+    /// `Mueller::linear_retarder` (Goldstein eq. 6.43, as Mitsuba 3). Rays go straight
+    /// through it.
+    Retarder {
+        /// Fast axis angle in degrees from the object's reference axis.
+        angle_deg: f32,
+        /// Retardance in degrees.
+        retardance_deg: f32,
+    },
+    /// A thin, transparent linear diattenuator: intensity transmittances `t_x` along the
+    /// axis at `angle_deg` from the object's reference axis and `t_y` across it
+    /// (luz-polar's `Mueller::diattenuator`; `t_y = 0` is a polarizer, `t_x = t_y` a
+    /// neutral filter). Rays go straight through it.
+    Diattenuator {
+        /// Angle of the x axis in degrees from the object's reference axis.
+        angle_deg: f32,
+        /// Intensity transmittance along x, in [0, 1].
+        t_x: f32,
+        /// Intensity transmittance along y, in [0, 1].
+        t_y: f32,
+    },
+    /// An ideal reflective wire-grid polarizer: the field component along the wires is
+    /// reflected (as by a mirror), the one across them transmitted, so R + T = 1 for every
+    /// polarization. The wires run at `angle_deg` from the object's reference axis in the
+    /// surface. Like mirrors and glass it casts a shadow (the Whitted model has no
+    /// caustics).
+    WireGrid {
+        /// Wire direction in degrees from the object's reference axis, in the surface.
+        angle_deg: f32,
+    },
     /// The diffraction material of SPEC §8: a base reflector plus a pattern placed
     /// around the specular direction of each light.
     Diffraction(Diffraction),
@@ -70,6 +103,23 @@ pub enum Material {
         /// Emitted radiance per channel (front side only).
         radiance: Vec3,
     },
+    /// A linearly polarized emitter (a lamp behind a polarizing sheet): its field lies at
+    /// `angle_deg` from the object's reference axis projected across each emitted ray,
+    /// measured as for [`crate::light::LinearPolarization`].
+    PolarizedEmissive {
+        /// Emitted radiance per channel (front side only).
+        radiance: Vec3,
+        /// Polarization angle in degrees from the object's reference axis.
+        angle_deg: f32,
+    },
+}
+
+/// A thin element's Mueller matrix in its own frame (x = the element's axis), row-major,
+/// f32: `m[i][j]` = mᵢⱼ.
+pub type ElementMatrix = [[f32; 4]; 4];
+
+fn element_matrix(m: &luz_polar::Mueller) -> ElementMatrix {
+    m.rows().map(|r| r.map(|v| v as f32))
 }
 
 /// The diffraction material of SPEC §8.
@@ -453,6 +503,10 @@ impl Material {
             Material::Polarizer { .. } => "polarizer",
             Material::Diffraction(_) => "diffraction",
             Material::Emissive { .. } => "emissive",
+            Material::Retarder { .. } => "retarder",
+            Material::Diattenuator { .. } => "diattenuator",
+            Material::WireGrid { .. } => "wire-grid",
+            Material::PolarizedEmissive { .. } => "emissive",
         }
     }
 
@@ -511,8 +565,51 @@ impl Material {
             Material::Emissive { radiance } => {
                 colour(&f("radiance"), *radiance)?;
             }
+            Material::PolarizedEmissive {
+                radiance,
+                angle_deg,
+            } => {
+                colour(&f("radiance"), *radiance)?;
+                angle(&f("polarization.angle"), *angle_deg)?;
+            }
+            Material::Retarder {
+                angle_deg,
+                retardance_deg,
+            } => {
+                angle(&f("angle"), *angle_deg)?;
+                angle(&f("retardance"), *retardance_deg)?;
+            }
+            Material::Diattenuator {
+                angle_deg,
+                t_x,
+                t_y,
+            } => {
+                angle(&f("angle"), *angle_deg)?;
+                for (name, t) in [("t_x", *t_x), ("t_y", *t_y)] {
+                    if !(0.0..=1.0).contains(&t) {
+                        return Err(TraceError::invalid(f(name), t, "must lie in [0, 1]"));
+                    }
+                }
+            }
+            Material::WireGrid { angle_deg } => angle(&f("angle"), *angle_deg)?,
         }
         Ok(())
+    }
+
+    /// The Mueller matrix of a thin retarder or diattenuator in its own frame (luz-polar's
+    /// elements at angle 0); `None` for other materials.
+    pub fn element_matrix(&self) -> Option<ElementMatrix> {
+        match *self {
+            Material::Retarder { retardance_deg, .. } => Some(element_matrix(
+                &luz_polar::Mueller::linear_retarder(0.0, f64::from(retardance_deg).to_radians()),
+            )),
+            Material::Diattenuator { t_x, t_y, .. } => {
+                luz_polar::Mueller::diattenuator(f64::from(t_x), f64::from(t_y))
+                    .ok()
+                    .map(|m| element_matrix(&m))
+            }
+            _ => None,
+        }
     }
 
     /// How a specular reflector reflects: a conductor by Fresnel with its complex index per
@@ -529,14 +626,24 @@ impl Material {
         }
     }
 
-    /// True if light passes straight through (polarizing filters).
+    /// True if light passes straight through (polarizers, retarders, diattenuators).
     pub fn is_filter(&self) -> bool {
-        matches!(self, Material::Polarizer { .. })
+        matches!(
+            self,
+            Material::Polarizer { .. } | Material::Retarder { .. } | Material::Diattenuator { .. }
+        )
     }
 
     /// True if the material polarizes light (needs the polarized path to be right).
     pub fn is_polarizing(&self) -> bool {
-        matches!(self, Material::Polarizer { .. })
+        matches!(
+            self,
+            Material::Polarizer { .. }
+                | Material::Retarder { .. }
+                | Material::Diattenuator { .. }
+                | Material::WireGrid { .. }
+                | Material::PolarizedEmissive { .. }
+        )
     }
 
     /// The diffuse + glossy BRDF value for light `wi`, view `wo` (both pointing away from
@@ -589,6 +696,27 @@ impl Material {
             exponent: 20.0,
         }
     }
+}
+
+fn angle(field: &str, v: f32) -> Result<()> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(TraceError::invalid(field, v, "must be finite"))
+    }
+}
+
+/// The two beams of an ideal wire-grid polarizer of wires along `wires` (a unit vector in
+/// the surface) for light propagating along unit `dir`: the part polarized along the
+/// wires' projection across the beam (reflected) and the part across it (transmitted).
+/// Their intensities add up to the incoming one for every polarization (R + T = 1).
+pub fn wire_grid_split<R: Radiance>(light: R, wires: Vec3, dir: Vec3) -> (R, R) {
+    let along = perpendicular(wires, dir);
+    let across = dir.cross(along);
+    (
+        light.polarizer(along, [true; 3], 1.0),
+        light.polarizer(across, [true; 3], 1.0),
+    )
 }
 
 /// An arbitrary unit vector perpendicular to `n` (for shapes without a natural tangent).

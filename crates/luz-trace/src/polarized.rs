@@ -238,6 +238,35 @@ impl Radiance for PolarizedRgb {
         }
     }
 
+    fn element(self, axis: Vec3, m: &[[f32; 4]; 4]) -> Self {
+        if self.is_black() {
+            return self;
+        }
+        // An element whose first column is (m₀₀, 0, 0, 0) leaves unpolarized light
+        // unpolarized (retarders): no frame, a scale.
+        let polarizes = m[1][0] != 0.0 || m[2][0] != 0.0 || m[3][0] != 0.0;
+        if !self.polarized && !polarizes {
+            return PolarizedRgb {
+                s: self.s.map(|v| v * m[0][0]),
+                ..self
+            };
+        }
+        let s = if self.polarized {
+            self.in_frame(axis).s
+        } else {
+            self.s
+        };
+        let row = |r: &[f32; 4]| Vec4::from_array(*r);
+        let (r0, r1, r2, r3) = (row(&m[0]), row(&m[1]), row(&m[2]), row(&m[3]));
+        let apply = |v: Vec4| Vec4::new(r0.dot(v), r1.dot(v), r2.dot(v), r3.dot(v));
+        PolarizedRgb {
+            dir: self.dir,
+            x: axis,
+            s: s.map(apply),
+            polarized: true,
+        }
+    }
+
     fn specular(self, g: &Specular) -> Self {
         if self.is_black() {
             return PolarizedRgb::zero();

@@ -47,6 +47,9 @@ pub trait Radiance: Copy + Send + Sync + std::fmt::Debug + 'static {
     /// propagation) for the channels of `mask`, with transmittance `t`; other channels
     /// pass unchanged.
     fn polarizer(self, axis: Vec3, mask: [bool; 3], t: f32) -> Self;
+    /// Through a thin element of Mueller matrix `m` (row-major) given in the frame whose
+    /// x axis is `axis` (unit, ⟂ propagation): retarders, diattenuators.
+    fn element(self, axis: Vec3, m: &[[f32; 4]; 4]) -> Self;
     /// Specular reflection or transmission with Fresnel (luz-polar), leaving along
     /// `geometry.dir_out`.
     fn specular(self, geometry: &Specular) -> Self;
@@ -106,6 +109,12 @@ impl Radiance for Rgb {
             if mask[2] { 0.5 * t } else { 1.0 },
         );
         Rgb(self.0 * k)
+    }
+
+    /// Treats the light as unpolarized: the element passes m₀₀ of it.
+    #[inline]
+    fn element(self, _axis: Vec3, m: &[[f32; 4]; 4]) -> Self {
+        Rgb(self.0 * m[0][0])
     }
 
     /// Unpolarized Fresnel factor (Rₛ+Rₚ)/2 or (Tₛ+Tₚ)/2 per channel.

@@ -3,7 +3,7 @@
 
 use crate::camera::Camera;
 use crate::error::{Result, TraceError, direction, finite, positive};
-use crate::light::{AreaLight, Emitter, PointLight};
+use crate::light::{AreaLight, Emitter, LinearPolarization, PointLight};
 use crate::material::Material;
 use crate::mesh::{Mesh, quad_weights};
 use crate::primitive::{QuadGeometry, T_MIN, intersect_sphere, intersect_triangle};
@@ -213,6 +213,9 @@ pub struct Filter {
     pub mask: [bool; 3],
     /// Transmittance of the polarized channels along the axis.
     pub transmittance: f32,
+    /// A retarder's or diattenuator's Mueller matrix in its own frame (x = the turned
+    /// axis); `None` for an ideal polarizer (`mask`, `transmittance`).
+    pub element: Option<[[f32; 4]; 4]>,
 }
 
 impl Filter {
@@ -383,9 +386,13 @@ impl SceneBuilder {
         let mut area_lights = Vec::new();
         for (i, (shape, material, axis)) in self.shapes.into_iter().enumerate() {
             let object = i as u32;
-            let emissive = match &self.materials[material as usize] {
-                Material::Emissive { radiance } => Some(*radiance),
-                _ => None,
+            let (emissive, polarization) = match &self.materials[material as usize] {
+                Material::Emissive { radiance } => (Some(*radiance), None),
+                Material::PolarizedEmissive {
+                    radiance,
+                    angle_deg,
+                } => (Some(*radiance), Some(*angle_deg)),
+                _ => (None, None),
             };
             match shape {
                 Primitive::Sphere { center, radius } => {
@@ -404,6 +411,10 @@ impl SceneBuilder {
                             emitter: Emitter::Sphere { center, radius },
                             radiance,
                             object,
+                            polarization: polarization.map(|angle_deg| LinearPolarization {
+                                axis: axis.unwrap_or(Vec3::X),
+                                angle_deg,
+                            }),
                         });
                     }
                 }
@@ -427,6 +438,10 @@ impl SceneBuilder {
                             emitter: Emitter::Quad { corner, u, v },
                             radiance,
                             object,
+                            polarization: polarization.map(|angle_deg| LinearPolarization {
+                                axis: axis.unwrap_or(u.normalize()),
+                                angle_deg,
+                            }),
                         });
                     }
                 }
@@ -499,22 +514,28 @@ impl SceneBuilder {
         let mut filters = Vec::new();
         let mut filter_of_object = vec![u32::MAX; objects.len()];
         for (i, o) in objects.iter().enumerate() {
-            if let Material::Polarizer {
-                angle_deg,
-                mask,
-                transmittance,
-            } = self.materials[o.material as usize]
-            {
-                let (sin, cos) = angle_deg.to_radians().sin_cos();
-                filter_of_object[i] = filters.len() as u32;
-                filters.push(Filter {
-                    axis: o.axis,
-                    cos,
-                    sin,
+            let m = &self.materials[o.material as usize];
+            let (angle_deg, mask, transmittance) = match *m {
+                Material::Polarizer {
+                    angle_deg,
                     mask,
                     transmittance,
-                });
-            }
+                } => (angle_deg, mask, transmittance),
+                Material::Retarder { angle_deg, .. } | Material::Diattenuator { angle_deg, .. } => {
+                    (angle_deg, [true; 3], 1.0)
+                }
+                _ => continue,
+            };
+            let (sin, cos) = angle_deg.to_radians().sin_cos();
+            filter_of_object[i] = filters.len() as u32;
+            filters.push(Filter {
+                axis: o.axis,
+                cos,
+                sin,
+                mask,
+                transmittance,
+                element: m.element_matrix(),
+            });
         }
         let prim_filter = prims
             .iter()

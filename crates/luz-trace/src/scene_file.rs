@@ -38,6 +38,16 @@
 //! fresnel_radius_um = 50.0          # size with distance (Fresnel number)
 //! spectral_samples = 16             # a continuous rainbow instead of one λ per channel
 //!
+//! [materials.plate]         # polarizing elements (angles from the object's reference axis)
+//! type = "retarder"          # or "polarizer", "diattenuator" (t_x, t_y), "wire-grid"
+//! angle = 30.0
+//! retardance = 90.0          # quarter-wave (180: half-wave)
+//!
+//! [materials.lamp]
+//! type = "emissive"
+//! radiance = [4.0, 4.0, 4.0]
+//! polarization = { angle = 0.0 }   # a polarized area light
+//!
 //! [[shapes]]
 //! type = "sphere"
 //! center = [0.0, 0.0, 0.0]
@@ -295,7 +305,44 @@ pub enum MaterialDesc {
     Emissive {
         /// Radiance.
         radiance: [f32; 3],
+        /// Linear polarization `{ angle = … }`, degrees from the object's reference axis.
+        polarization: Option<EmitterPolarizationDesc>,
     },
+    /// Thin linear retarder (wave plate).
+    Retarder {
+        /// Fast axis angle from the object's reference axis, degrees.
+        angle: f32,
+        /// Retardance in degrees (default 90: quarter-wave; 180: half-wave).
+        #[serde(default = "quarter_wave")]
+        retardance: f32,
+    },
+    /// Thin linear diattenuator.
+    Diattenuator {
+        /// Angle of its x axis from the object's reference axis, degrees.
+        angle: f32,
+        /// Intensity transmittance along x.
+        t_x: f32,
+        /// Intensity transmittance along y.
+        t_y: f32,
+    },
+    /// Reflective wire-grid polarizer.
+    #[serde(rename = "wire-grid")]
+    WireGrid {
+        /// Wire direction from the object's reference axis in the surface, degrees.
+        angle: f32,
+    },
+}
+
+fn quarter_wave() -> f32 {
+    90.0
+}
+
+/// `polarization = { angle = … }` of an emitter.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EmitterPolarizationDesc {
+    /// Angle in degrees from the object's reference axis.
+    pub angle: f32,
 }
 
 /// `[[shapes]]`.
@@ -779,9 +826,29 @@ fn simple_material(m: &MaterialDesc, field: &str) -> Result<Material> {
                 transmittance: *transmittance,
             }
         }
-        MaterialDesc::Emissive { radiance } => Material::Emissive {
+        MaterialDesc::Emissive {
+            radiance,
+            polarization: None,
+        } => Material::Emissive {
             radiance: v3(*radiance),
         },
+        MaterialDesc::Emissive {
+            radiance,
+            polarization: Some(p),
+        } => Material::PolarizedEmissive {
+            radiance: v3(*radiance),
+            angle_deg: p.angle,
+        },
+        MaterialDesc::Retarder { angle, retardance } => Material::Retarder {
+            angle_deg: *angle,
+            retardance_deg: *retardance,
+        },
+        MaterialDesc::Diattenuator { angle, t_x, t_y } => Material::Diattenuator {
+            angle_deg: *angle,
+            t_x: *t_x,
+            t_y: *t_y,
+        },
+        MaterialDesc::WireGrid { angle } => Material::WireGrid { angle_deg: *angle },
         MaterialDesc::Diffraction { .. } => {
             return Err(TraceError::invalid(
                 field,
