@@ -7,6 +7,17 @@ polarizer at 0 deg. Mitsuba renders with the `stokes` integrator in a polarized 
 luz with `luz render ... --out x.exr` (layers s0..s3). Region means (left half: after the
 plate; right half: after the polarizer) must agree to 1 % of s0 in s0..s3.
 
+Three things found when setting this up (Mitsuba 3.9.1):
+* Both report Stokes vectors in the same sensor frame, and Mitsuba's `retarder` theta
+  turns the same way as luz's angle, but its `polarizer` theta turns the other way: a
+  luz polarizer at +60 deg is Mitsuba's `theta = -60`.
+* The two model a thin element seen by an oblique ray differently (luz projects the
+  element's axis across the ray, Mitsuba applies the matrix in the surface's own frame),
+  so they agree only near normal incidence: the camera's field of view is 4 deg (at 30 deg
+  the quarter-wave plate at 0 deg already costs Mitsuba 4 % of s1).
+* Mitsuba's spectral-to-RGB conversion turns a flat radiance of 1 into s0 = 1.026; its
+  images are divided by a lamp-only render of the same scene.
+
     pip install mitsuba numpy
     cargo build --release -p luz-cli
     python benches/mitsuba/compare_stokes.py [path/to/luz]
@@ -37,15 +48,21 @@ def plate(z, bsdf, x0=-4.0, x1=4.0):
     }
 
 
-def mitsuba_stokes(spp):
+def mitsuba_stokes(spp, elements=True):
     mi.set_variant("scalar_spectral_polarized")
+    parts = {
+        "lamp_polarizer": plate(-1.5, {"type": "polarizer", "theta": 0.0}),
+        "qwp": plate(-1.0, {"type": "retarder", "theta": 30.0, "delta": 90.0}),
+        # luz's polarizer at +60 deg (see above).
+        "analyzer": plate(0.0, {"type": "polarizer", "theta": -60.0}, 0.0, 4.0),
+    }
     scene = mi.load_dict(
         {
             "type": "scene",
             "integrator": {"type": "stokes", "nested": {"type": "path", "max_depth": 8}},
             "sensor": {
                 "type": "perspective",
-                "fov": 30.0,
+                "fov": 4.0,
                 "fov_axis": "y",
                 "to_world": mi.ScalarTransform4f().look_at(
                     origin=[0, 0, 5], target=[0, 0, 0], up=[0, 1, 0]
@@ -65,9 +82,7 @@ def mitsuba_stokes(spp):
                 @ mi.ScalarTransform4f().scale([4.0, 4.0, 1.0]),
                 "emitter": {"type": "area", "radiance": {"type": "uniform", "value": 2.0}},
             },
-            "lamp_polarizer": plate(-1.5, {"type": "polarizer", "theta": 0.0}),
-            "qwp": plate(-1.0, {"type": "retarder", "theta": 30.0, "delta": 90.0}),
-            "analyzer": plate(0.0, {"type": "polarizer", "theta": 60.0}, 0.0, 4.0),
+            **(parts if elements else {}),
         }
     )
     img = mi.render(scene)
@@ -104,13 +119,18 @@ def region_means(images):
 def main():
     luz = sys.argv[1] if len(sys.argv) > 1 else os.path.join(ROOT, "target", "release", "luz")
     ours = region_means(luz_stokes(luz))
+    def stokes_of(data, names):
+        out = []
+        for k in range(4):
+            idx = [i for i, n in enumerate(names) if n.upper().startswith(f"S{k}")]
+            out.append(np.mean(data[:, :, idx], axis=2))
+        return out
+
+    lamp = stokes_of(*mitsuba_stokes(spp=4, elements=False))
+    white = float(np.mean(lamp[0])) / 2.0  # the lamp's radiance is 2
     data, names = mitsuba_stokes(spp=16)
-    print("mitsuba channels:", names)
-    stokes = []
-    for k in range(4):
-        idx = [i for i, n in enumerate(names) if n.upper().startswith(f"S{k}")]
-        stokes.append(np.mean(data[:, :, idx], axis=2))
-    theirs = region_means(stokes)
+    print("mitsuba channels:", names, f"white point factor {white:.4f}")
+    theirs = region_means([s / white for s in stokes_of(data, names)])
     worst = 0.0
     for label, a, b in [("left (after the plate)", ours[0], theirs[0]),
                         ("right (after the polarizer)", ours[1], theirs[1])]:
