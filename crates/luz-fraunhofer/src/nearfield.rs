@@ -37,6 +37,7 @@ use num_complex::{Complex32, Complex64};
 use rayon::prelude::*;
 use rustfft::{Fft, FftPlanner};
 use std::f64::consts::PI;
+use std::ops::Range;
 use std::sync::Arc;
 
 /// Which propagator to use.
@@ -371,20 +372,25 @@ impl NearField {
         )
     }
 
-    /// Forward (`inverse == false`) or inverse unnormalised 2D DFT in place; the buffer is
-    /// row-major `padded_width × padded_height`.
-    fn fft2(&self, buf: &mut [Complex32], inverse: bool) {
+    /// The unnormalised forward 2D DFT of the row-major `padded_width × padded_height`
+    /// buffer whose rows outside `rows` are zero (their row FFTs are skipped), returned
+    /// transposed: `t[kx · padded_height + ky]` (the column pass works on it in place).
+    fn forward_transposed(&self, buf: &mut [Complex32], rows: Range<usize>) -> Vec<Complex32> {
         let (pw, ph) = (self.padded_width, self.padded_height);
-        let (row, col) = if inverse {
-            (&self.row_inv, &self.col_inv)
-        } else {
-            (&self.row_fwd, &self.col_fwd)
-        };
-        fft_rows(buf, pw, row);
+        fft_rows(&mut buf[rows.start * pw..rows.end * pw], pw, &self.row_fwd);
         let mut t = vec![Complex32::new(0.0, 0.0); pw * ph];
         transpose(buf, pw, ph, &mut t);
-        fft_rows(&mut t, ph, col);
-        transpose(&t, ph, pw, buf);
+        fft_rows(&mut t, ph, &self.col_fwd);
+        t
+    }
+
+    /// The unnormalised inverse of [`NearField::forward_transposed`]: inverse column FFTs
+    /// on the transposed spectrum `t`, then inverse row FFTs into the row-major `buf`.
+    fn inverse_from_transposed(&self, t: &mut [Complex32], buf: &mut [Complex32]) {
+        let (pw, ph) = (self.padded_width, self.padded_height);
+        fft_rows(t, ph, &self.col_inv);
+        transpose(t, ph, pw, buf);
+        fft_rows(buf, pw, &self.row_inv);
     }
 
     /// The aperture placed in the padded window.
@@ -414,27 +420,32 @@ impl NearField {
         let dx = ox as f64 + self.width as f64 / 2.0 - 0.5;
         let dy = oy as f64 + self.height as f64 / 2.0 - 0.5;
         let mut buf = self.padded_field(aperture);
-        self.fft2(&mut buf, false);
+        let mut spectrum = self.forward_transposed(&mut buf, oy..oy + self.height);
         let inv_l2 = 1.0 / (l * l);
         let norm = 1.0 / (pw as f64 * ph as f64);
-        buf.par_chunks_mut(pw).enumerate().for_each(|(ky, row)| {
-            let qy = frequency_of_index(ky, ph) as f64;
-            let fy = qy / (ph as f64 * p);
-            for (kx, v) in row.iter_mut().enumerate() {
+        // The spectrum is transposed: one chunk per kx, ky along it.
+        spectrum
+            .par_chunks_mut(ph)
+            .enumerate()
+            .for_each(|(kx, col)| {
                 let qx = frequency_of_index(kx, pw) as f64;
                 let fx = qx / (pw as f64 * p);
-                let arg = inv_l2 - fx * fx - fy * fy;
-                if arg <= 0.0 {
-                    *v = Complex32::new(0.0, 0.0);
-                    continue;
+                for (ky, v) in col.iter_mut().enumerate() {
+                    let qy = frequency_of_index(ky, ph) as f64;
+                    let fy = qy / (ph as f64 * p);
+                    let arg = inv_l2 - fx * fx - fy * fy;
+                    if arg <= 0.0 {
+                        *v = Complex32::new(0.0, 0.0);
+                        continue;
+                    }
+                    let phase =
+                        2.0 * PI * (z * arg.sqrt() + qx * dx / pw as f64 + qy * dy / ph as f64);
+                    let h = Complex64::from_polar(norm, phase);
+                    let r = Complex64::new(v.re as f64, v.im as f64) * h;
+                    *v = Complex32::new(r.re as f32, r.im as f32);
                 }
-                let phase = 2.0 * PI * (z * arg.sqrt() + qx * dx / pw as f64 + qy * dy / ph as f64);
-                let h = Complex64::from_polar(norm, phase);
-                let r = Complex64::new(v.re as f64, v.im as f64) * h;
-                *v = Complex32::new(r.re as f32, r.im as f32);
-            }
-        });
-        self.fft2(&mut buf, true);
+            });
+        self.inverse_from_transposed(&mut spectrum, &mut buf);
         // The carrier e^{ikz} is a common phase: the intensity is |U|².
         let data = buf.par_iter().map(|v| v.norm_sqr()).collect();
         Pattern::from_parts(pw, ph, Layout::Corner, data)
@@ -468,10 +479,15 @@ impl NearField {
                     row[ax + ox] = Complex32::new(c.re as f32, c.im as f32);
                 }
             });
-        self.fft2(&mut buf, false);
-        // |U|² = |Σ …|² p⁴ / (λz)².
+        let t = self.forward_transposed(&mut buf, oy..oy + self.height);
+        // |U|² = |Σ …|² p⁴ / (λz)², read back into row-major order.
         let scale = (p * p / (l * z)).powi(2) as f32;
-        let data = buf.par_iter().map(|v| v.norm_sqr() * scale).collect();
+        let mut data = vec![0.0f32; pw * ph];
+        data.par_chunks_mut(pw).enumerate().for_each(|(ky, row)| {
+            for (kx, d) in row.iter_mut().enumerate() {
+                *d = t[kx * ph + ky].norm_sqr() * scale;
+            }
+        });
         Pattern::from_parts(pw, ph, Layout::Corner, data)
     }
 }
