@@ -6,7 +6,7 @@
 //! value's direction is the direction the light travels.
 
 use crate::light::rotate_about;
-use crate::material::Material;
+use crate::material::{Material, PatternPoint, wire_grid_split};
 use crate::radiance::{Radiance, Specular};
 use crate::ray::{Ray, perpendicular, reflect, refract};
 use crate::sampler::Sampler;
@@ -39,7 +39,10 @@ fn apply_filters<R: Radiance>(filters: &[FilterHit], prop: Vec3, value: R) -> R 
         } else {
             Vec3::ZERO
         };
-        v = v.polarizer(axis, f.filter.mask, f.filter.transmittance);
+        v = match &f.filter.element {
+            None => v.polarizer(axis, f.filter.mask, f.filter.transmittance),
+            Some(m) => v.element(axis, m),
+        };
     }
     v
 }
@@ -127,9 +130,60 @@ fn shade<R: Radiance>(
             let axis = rotate_about(perpendicular(hit.axis, wo), wo, angle_deg.to_radians());
             l.polarizer(axis, *mask, *transmittance)
         }
+        Material::Retarder { angle_deg, .. } | Material::Diattenuator { angle_deg, .. } => {
+            if depth >= max_depth + 8 {
+                return R::zero();
+            }
+            let behind = Ray::new(offset(hit.point, -ng), ray.dir);
+            let l: R = li(scene, &behind, depth + 1, sampler, ctx);
+            let axis = rotate_about(perpendicular(hit.axis, wo), wo, angle_deg.to_radians());
+            match m.element_matrix() {
+                Some(e) => l.element(axis, &e),
+                None => l,
+            }
+        }
+        Material::WireGrid { angle_deg } => {
+            if depth >= max_depth {
+                return R::zero();
+            }
+            // Wires in the surface at the angle from the reference axis about the normal.
+            let wires = rotate_about(perpendicular(hit.axis, ng), ng, angle_deg.to_radians());
+            let behind = Ray::new(offset(hit.point, -ng), ray.dir);
+            let lt: R = li(scene, &behind, depth + 1, sampler, ctx);
+            let (_, transmitted) = wire_grid_split(lt, wires, wo);
+            let wr = reflect(wo, ns);
+            let lr: R = li(
+                scene,
+                &Ray::new(offset(hit.point, ng), wr),
+                depth + 1,
+                sampler,
+                ctx,
+            );
+            let (along, _) = wire_grid_split(lr, wires, -wr);
+            let reflected = along.specular(&Specular {
+                normal: ns,
+                dir_in: -wr,
+                dir_out: wo,
+                eta: None,
+                transmit: false,
+                tint: Vec3::ONE,
+            });
+            reflected.plus(transmitted)
+        }
         Material::Emissive { radiance } => {
             if hit.geometric_normal.dot(wo) > 0.0 {
                 R::unpolarized(*radiance, wo)
+            } else {
+                R::zero()
+            }
+        }
+        Material::PolarizedEmissive {
+            radiance,
+            angle_deg,
+        } => {
+            if hit.geometric_normal.dot(wo) > 0.0 {
+                let field = rotate_about(perpendicular(hit.axis, wo), wo, angle_deg.to_radians());
+                R::linear(*radiance, wo, field)
             } else {
                 R::zero()
             }
@@ -262,6 +316,17 @@ fn point_value<R: Radiance>(l: &crate::light::PointLight, wi: Vec3, d2: f32) -> 
     }
 }
 
+/// Where a diffraction pattern is looked up: the hit and its distances to the light and
+/// to the viewer (the ray's length, the ray direction being unit).
+#[inline]
+fn pattern_point(hit: &Interaction, light_distance: f32) -> PatternPoint {
+    PatternPoint {
+        point: hit.point,
+        light_distance,
+        view_distance: hit.t,
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn local_direct<R: Radiance>(
     scene: &Scene,
@@ -283,7 +348,9 @@ fn local_direct<R: Radiance>(
         }
         let phong = m.phong(n, wi, wo);
         let pattern = match m {
-            Material::Diffraction(d) => d.pattern_term(n, wi, wo, hit.axis) * n.dot(wi).max(0.0),
+            Material::Diffraction(d) => {
+                d.term(n, wi, wo, hit.axis, &pattern_point(hit, dist)) * n.dot(wi).max(0.0)
+            }
             _ => Vec3::ZERO,
         };
         if phong == Vec3::ZERO && pattern == Vec3::ZERO {
@@ -312,10 +379,10 @@ fn whitted_direct<R: Radiance>(
     ctx: &mut Context,
 ) -> Vec3 {
     let mut sum = Vec3::ZERO;
-    let f = |wi: Vec3| -> Vec3 {
+    let f = |wi: Vec3, dist: f32| -> Vec3 {
         let cos = n.dot(wi).max(0.0);
         let pattern = match m {
-            Material::Diffraction(d) => d.pattern_term(n, wi, wo, hit.axis),
+            Material::Diffraction(d) => d.term(n, wi, wo, hit.axis, &pattern_point(hit, dist)),
             _ => Vec3::ZERO,
         };
         (m.brdf(n, wi, wo) + pattern) * cos
@@ -328,7 +395,7 @@ fn whitted_direct<R: Radiance>(
         if n.dot(wi) <= 0.0 {
             continue;
         }
-        let fr = f(wi);
+        let fr = f(wi, dist);
         if fr == Vec3::ZERO {
             continue;
         }
@@ -348,11 +415,14 @@ fn whitted_direct<R: Radiance>(
             if n.dot(ls.wi) <= 0.0 {
                 continue;
             }
-            let fr = f(ls.wi);
+            let fr = f(ls.wi, ls.distance);
             if fr == Vec3::ZERO {
                 continue;
             }
-            let value = || R::unpolarized(ls.weight, -ls.wi);
+            let value = || match &a.polarization {
+                Some(pol) if R::POLARIZED => R::linear(ls.weight, -ls.wi, pol.field_axis(-ls.wi)),
+                _ => R::unpolarized(ls.weight, -ls.wi),
+            };
             let Some(e) = shadow(
                 scene,
                 hit.self_shadow,
