@@ -243,6 +243,29 @@ fn small_jobs_print_their_json() {
         "--json",
     ]));
     assert!(j["seconds"].as_f64().is_some());
+    // The near field behind a circle of radius 50 µm at N = 3 (an odd Fresnel number):
+    // the on-axis intensity is near its maximum 4 (SPEC §6, issue of near-field patterns).
+    let j = json(&luz(&[
+        "pattern",
+        "--aperture",
+        "circle:50",
+        "--size",
+        "256",
+        "--pitch-um",
+        "1",
+        "--wavelength-nm",
+        "500",
+        "--distance-mm",
+        "1.6667",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]));
+    assert!(
+        (j["fresnel_number"].as_f64().unwrap() - 3.0).abs() < 0.01,
+        "{j}"
+    );
+    assert!(j["on_axis"].as_f64().unwrap() > 3.8, "{j}");
     let _ = std::fs::remove_dir_all(dir);
 }
 
@@ -368,6 +391,31 @@ fn bad_invocations_fail_with_a_message_that_names_the_culprit() {
             "--out",
         ),
         (&["render"], 1, "scene"),
+        (
+            &["pattern", "--wavelength-nm", "0", "--out", out],
+            1,
+            "--wavelength-nm",
+        ),
+        (
+            &["pattern", "--wavelength-nm=-645", "--out", out],
+            1,
+            "--wavelength-nm",
+        ),
+        (
+            &["pattern", "--distance-mm", "nan", "--out", out],
+            1,
+            "--distance-mm",
+        ),
+        (
+            &["art", "--phantom", "ball", "--solver", "sart"],
+            1,
+            "--source projections",
+        ),
+        (
+            &["blob", "params", "--grid", "cubic", "--a", "1e300"],
+            1,
+            "a =",
+        ),
     ];
     for (args, code, needle) in cases {
         let o = luz(args);

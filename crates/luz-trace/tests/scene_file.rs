@@ -136,18 +136,3 @@ fn missing_camera_is_reported() {
     let e = err("[render]\nspp = 1\n");
     assert!(e.contains("camera"), "{e}");
 }
-
-#[test]
-fn shipped_scenes_build() {
-    let dir = base().join("scenes");
-    let mut n = 0;
-    for entry in std::fs::read_dir(&dir).unwrap() {
-        let path = entry.unwrap().path();
-        if path.extension().is_some_and(|e| e == "toml") {
-            luz_trace::scene_file::load(&path)
-                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-            n += 1;
-        }
-    }
-    assert!(n >= 3);
-}

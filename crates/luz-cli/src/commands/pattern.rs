@@ -54,6 +54,11 @@ pub struct Args {
     /// Reference wavelength of the pattern in nm (the red channel of rgb3).
     #[arg(long, default_value_t = 645.0)]
     pub wavelength_nm: f64,
+    /// Distance from the aperture to the observation plane in mm: the near-field (Fresnel)
+    /// pattern there, propagated by the angular spectrum or the Fresnel impulse response
+    /// (docs/fraunhofer.md). Omitted: the far field.
+    #[arg(long)]
+    pub distance_mm: Option<f64>,
     /// Output file: .png, .tga or .exr.
     #[arg(long, default_value = "pattern.png")]
     pub out: PathBuf,
@@ -76,6 +81,7 @@ impl Args {
             supersample: 8,
             pitch_um: None,
             wavelength_nm: 645.0,
+            distance_mm: None,
             out,
             json: false,
         }
@@ -230,6 +236,18 @@ pub struct Summary {
     pub aperture_size: [usize; 2],
     /// The output file.
     pub out: String,
+    /// Near field: intensity on the aperture's axis relative to the incident plane wave.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub on_axis: Option<f64>,
+    /// Near field: Fresnel number a²/(λz) of the aperture's open area.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fresnel_number: Option<f64>,
+    /// Near field: the propagator used.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub method: Option<String>,
+    /// Near field: sampling conditions that do not hold.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
 }
 
 /// Runs one pattern job; returns its summary (the intensity too, for the demo's numbers).
@@ -237,13 +255,47 @@ pub fn job(args: &Args) -> anyhow::Result<(Summary, Pattern)> {
     let started = Instant::now();
     let form = parse_form(&args.form)?;
     let layout = parse_layout(&args.layout)?;
+    anyhow::ensure!(
+        args.wavelength_nm.is_finite() && args.wavelength_nm > 0.0,
+        "--wavelength-nm {}: must be a finite wavelength > 0",
+        args.wavelength_nm
+    );
     let aperture = build_aperture(args)?;
-    let far = FarField::new(aperture.width(), aperture.height(), args.pad)?;
-    let intensity = far.intensity(&aperture)?;
-    let ring = intensity.first_dark_ring();
+    let (intensity, fft_size, near) = match args.distance_mm {
+        None => {
+            let far = FarField::new(aperture.width(), aperture.height(), args.pad)?;
+            (far.intensity(&aperture)?, far.padded_size().0, None)
+        }
+        Some(z) => {
+            anyhow::ensure!(
+                z.is_finite() && z > 0.0,
+                "--distance-mm {z}: must be a finite distance > 0"
+            );
+            let r = luz_fraunhofer::near_field(
+                &aperture,
+                args.pad,
+                args.wavelength_nm * 1e-9,
+                z * 1e-3,
+            )?;
+            let size = r.intensity.width();
+            let warnings = r.warnings.iter().map(|w| w.to_string()).collect();
+            let near = (
+                r.on_axis,
+                r.fresnel_number,
+                r.method.name().to_string(),
+                warnings,
+            );
+            (r.intensity, size, Some(near))
+        }
+    };
+    let ring = if near.is_none() {
+        intensity.first_dark_ring()
+    } else {
+        None
+    };
     let normalisation = parse_normalisation(&args.normalise, ring.map(|r| r * 1.2))?;
     let energy = aperture.energy();
-    let energy_ratio = (energy > 0.0).then(|| intensity.total() / energy);
+    let energy_ratio = (energy > 0.0 && near.is_none()).then(|| intensity.total() / energy);
     match args.color.as_deref() {
         None => {
             let d = intensity.display(form, normalisation)?.to_layout(layout);
@@ -274,11 +326,15 @@ pub fn job(args: &Args) -> anyhow::Result<(Summary, Pattern)> {
     }
     let summary = Summary {
         seconds: started.elapsed().as_secs_f64(),
-        fft_size: far.padded_size().0,
+        fft_size,
         first_zero_bins: ring,
         energy_ratio,
         aperture_size: [aperture.width(), aperture.height()],
         out: args.out.display().to_string(),
+        on_axis: near.as_ref().map(|n| n.0),
+        fresnel_number: near.as_ref().map(|n| n.1),
+        method: near.as_ref().map(|n| n.2.clone()),
+        warnings: near.map(|n| n.3).unwrap_or_default(),
     };
     Ok((summary, intensity))
 }
