@@ -270,163 +270,234 @@ fn small_jobs_print_their_json() {
 }
 
 /// Bad invocations: exit code 1 (the tool refused) or 2 (the arguments do not parse), a
-/// message that names the offending option, field or value, and no output file.
+/// message that names the offending option, field or value, no panic and no output file.
 #[test]
 fn bad_invocations_fail_with_a_message_that_names_the_culprit() {
     let dir = scratch("bad");
     let out = dir.join("x.png");
     let out = out.to_str().unwrap();
     let tooth = tooth();
+    #[rustfmt::skip]
     let cases: &[(&[&str], i32, &str)] = &[
         (&["normals", "--phantom", "cube"], 2, "cube"),
-        (
-            &["normals", "--phantom", "ball", "--method", "gmann"],
-            1,
-            "--method",
-        ),
-        (
-            &["normals", "--phantom", "ball", "--method", "gman:x"],
-            1,
-            "--method",
-        ),
-        (
-            &["normals", "--phantom", "ball", "--method", "face-average:3"],
-            1,
-            "takes no parameter",
-        ),
-        (
-            &[
-                "normals",
-                "--phantom",
-                "ball",
-                "--method",
-                "gman:5",
-                "--alpha",
-                "7",
-            ],
-            1,
-            "--alpha",
-        ),
-        (
-            &[
-                "normals",
-                "--phantom",
-                "ball",
-                "--method",
-                "ii",
-                "--alpha",
-                "7",
-            ],
-            1,
-            "--alpha",
-        ),
-        (
-            &["normals", "--phantom", "ball", "--coefficients", "c.nrrd"],
-            1,
-            "--coefficients",
-        ),
+        (&["normals", "--phantom", "ball", "--method", "gmann"], 1, "--method"),
+        (&["normals", "--phantom", "ball", "--method", "gman:x"], 1, "--method"),
+        (&["normals", "--phantom", "ball", "--method", "face-average:3"], 1, "takes no parameter"),
+        (&["normals", "--phantom", "ball", "--method", "gman:5", "--alpha", "7"], 1, "--alpha"),
+        (&["normals", "--phantom", "ball", "--method", "ii", "--alpha", "7"], 1, "--alpha"),
+        (&["normals", "--phantom", "ball", "--coefficients", "c.nrrd"], 1, "--coefficients"),
         (&["normals", "--phantom", "ball", "--tube", "3"], 1, "tube"),
         (&["normals", "--phantom", "torus", "--size", "2"], 1, "size"),
-        (
-            &["normals", "--volume", "/nonexistent.nrrd"],
-            1,
-            "/nonexistent.nrrd",
-        ),
-        (
-            &["normals", "--volume", &tooth, "--threshold", "1000"],
-            1,
-            "threshold",
-        ),
-        (
-            &["surface", "--volume", &tooth, "--threshold", "nan"],
-            1,
-            "threshold",
-        ),
+        (&["normals", "--volume", "/nonexistent.nrrd"], 1, "/nonexistent.nrrd"),
+        (&["normals", "--volume", &tooth, "--threshold", "1000"], 1, "threshold"),
+        (&["normals", "--phantom", "ball", "--alpha", "nan"], 2, "--alpha"),
+        (&["normals", "--phantom", "ball", "--method", "ii:-2"], 1, "radius"),
+        (&["normals", "--phantom", "ball", "--method", "sman:/nonexistent.nrrd"], 1, "/nonexistent.nrrd"),
+        (&["normals", "--phantom", "ball", "--method", "sman:"], 1, "coefficient file"),
         (&["surface"], 1, "--phantom"),
-        (
-            &["art", "--phantom", "ball", "--order", "upside-down"],
-            1,
-            "--order",
-        ),
-        (&["art", "--phantom", "ball", "--smooth=-1"], 1, "--smooth"),
-        (
-            &["render", "--volume", &tooth, "--out", "x.txt"],
-            1,
-            "--out",
-        ),
-        (
-            &[
-                "render",
-                "--phantom",
-                "ball",
-                "--normals",
-                "gman,gman",
-                "--out",
-                "x.exr",
-            ],
-            1,
-            "--out",
-        ),
-        (
-            &[
-                "render",
-                "--phantom",
-                "ball",
-                "--normals",
-                "nope",
-                "--out",
-                out,
-            ],
-            1,
-            "--normals",
-        ),
-        (
-            &["render", "--example", "no-such-scene", "--out", out],
-            1,
-            "no-such-scene",
-        ),
-        (
-            &["render", "--example", "bunny", "--out", "x.bmp"],
-            1,
-            "--out",
-        ),
+        (&["surface", "--volume", &tooth, "--threshold", "nan"], 2, "--threshold"),
+        (&["surface", "--volume", &tooth, "--threshold", "inf"], 2, "--threshold"),
+        (&["surface", "--phantom", "ball", "--connectivity", "7"], 1, "connectivity"),
+        (&["surface", "--phantom", "ball", "--size", "0"], 1, "size"),
+        (&["surface", "--phantom", "ball", "--size", "99999999"], 1, "size"),
+        (&["surface", "--phantom", "torus", "--tube", "nan"], 2, "--tube"),
+        (&["surface", "--phantom", "torus", "--tube", "100"], 1, "tube"),
+        (&["surface", "--volume", "/nonexistent.raw"], 1, "/nonexistent.raw"),
+        (&["surface", "--volume", "/"], 1, "/"),
+        (&["surface", "--phantom", "ball", "--out", "x.stl"], 1, "x.stl"),
+        (&["art", "--phantom", "ball", "--order", "upside-down"], 1, "--order"),
+        (&["art", "--phantom", "ball", "--smooth=-1"], 2, "--smooth"),
+        (&["art", "--phantom", "ball", "--smooth", "nan"], 2, "--smooth"),
+        (&["art", "--phantom", "ball", "--solver", "sart"], 1, "--source projections"),
+        (&["art", "--phantom", "ball", "--lambda", "nan"], 2, "--lambda"),
+        (&["art", "--phantom", "ball", "--lambda", "5"], 1, "lambda"),
+        (&["art", "--phantom", "ball", "--projections", "0", "--source", "projections"], 1, "direction"),
+        (&["art", "--phantom", "ball", "--source", "projections", "--iterations", "0"], 1, "iteration"),
+        (&["art", "--phantom", "ball", "--source", "projections", "--solver", "sart", "--views-per-block", "0"], 1, "--views-per-block"),
+        (&["art", "--phantom", "ball", "--solver", "simplex"], 2, "simplex"),
+        (&["render", "--volume", &tooth, "--out", "x.txt"], 1, "--out"),
+        (&["render", "--phantom", "ball", "--normals", "gman,gman", "--out", "x.exr"], 1, "--out"),
+        (&["render", "--phantom", "ball", "--normals", "nope", "--out", out], 1, "--normals"),
+        (&["render", "--example", "no-such-scene", "--out", out], 1, "no-such-scene"),
+        (&["render", "--example", "bunny", "--out", "x.bmp"], 1, "--out"),
         (&["render"], 1, "scene"),
-        (
-            &["pattern", "--wavelength-nm", "0", "--out", out],
-            1,
-            "--wavelength-nm",
-        ),
-        (
-            &["pattern", "--wavelength-nm=-645", "--out", out],
-            1,
-            "--wavelength-nm",
-        ),
-        (
-            &["pattern", "--distance-mm", "nan", "--out", out],
-            1,
-            "--distance-mm",
-        ),
-        (
-            &["art", "--phantom", "ball", "--solver", "sart"],
-            1,
-            "--source projections",
-        ),
-        (
-            &["blob", "params", "--grid", "cubic", "--a", "1e300"],
-            1,
-            "a =",
-        ),
+        (&["render", "--example", "bunny", "--exposure", "nan", "--out", out], 2, "--exposure"),
+        (&["render", "--example", "bunny", "--exposure=-1", "--out", out], 2, "--exposure"),
+        (&["render", "--example", "bunny", "--exposure", "inf", "--out", out], 2, "--exposure"),
+        (&["render", "--example", "bunny", "--spp", "0", "--out", out], 1, "--spp"),
+        (&["render", "--phantom", "ball", "--resolution", "5", "--out", out], 1, "--resolution"),
+        (&["render", "/nonexistent/scene.toml", "--out", out], 1, "/nonexistent/scene.toml"),
+        (&["pattern", "--wavelength-nm", "0", "--out", out], 1, "--wavelength-nm"),
+        (&["pattern", "--wavelength-nm=-645", "--out", out], 1, "--wavelength-nm"),
+        (&["pattern", "--wavelength-nm", "nan", "--out", out], 1, "--wavelength-nm"),
+        (&["pattern", "--distance-mm", "nan", "--out", out], 1, "--distance-mm"),
+        (&["pattern", "--distance-mm", "0", "--out", out], 1, "--distance-mm"),
+        (&["pattern", "--light", "laser:nan", "--color", "spectral", "--out", out], 1, "--light"),
+        (&["pattern", "--light", "laser:0", "--color", "spectral", "--out", out], 1, "--light"),
+        (&["pattern", "--aperture", "polygon:100000000", "--out", out], 1, "polygon"),
+        (&["pattern", "--aperture", "circle:nan", "--out", out], 1, "--aperture"),
+        (&["pattern", "--aperture", "circle:-3", "--out", out], 1, "--aperture"),
+        (&["pattern", "--aperture", "no-such-shape", "--out", out], 1, "no-such-shape"),
+        (&["pattern", "--form", "cubed", "--out", out], 1, "--form"),
+        (&["pattern", "--layout", "sideways", "--out", out], 1, "--layout"),
+        (&["pattern", "--pitch-um", "0", "--out", out], 1, "--pitch-um"),
+        (&["pattern", "--size", "0", "--out", out], 1, "size"),
+        (&["blob", "params", "--grid", "cubic", "--a", "1e300"], 1, "a ="),
+        (&["blob", "params", "--grid", "cubic", "--a", "nan"], 2, "--a"),
+        (&["blob", "params", "--grid", "cubic", "--a", "inf"], 2, "--a"),
+        (&["blob", "params", "--grid", "cubic", "--a=-1"], 2, "--a"),
+        (&["blob", "params", "--grid", "cubic", "--alpha", "1e300"], 1, "alpha"),
+        (&["blob", "params", "--grid", "cubic", "--spacing", "0", "--a", "2"], 2, "--spacing"),
+        (&["blob", "params", "--grid", "hexagonal", "--a", "2"], 2, "hexagonal"),
+        (&["blob", "eval", "--alpha", "10", "--a", "2", "--r", "nan"], 2, "--r"),
+        (&["blob", "eval", "--alpha", "10", "--a", "2", "--r", "inf"], 2, "--r"),
+        (&["blob", "eval", "--alpha", "10", "--a", "2", "--r=-1"], 2, "--r"),
+        (&["blob", "eval", "--alpha", "1e300", "--a", "2", "--r", "0"], 1, "alpha"),
+        (&["blob", "eval", "--alpha", "nan", "--a", "2", "--r", "0"], 2, "--alpha"),
+        (&["blob", "eval", "--alpha", "10", "--a", "2", "--m", "12", "--r", "0"], 1, "m = 12"),
+        (&["polar", "apply", "--stokes", "nan,0,0,0"], 1, "--stokes"),
+        (&["polar", "apply", "--stokes", "1,inf,0,0"], 1, "--stokes"),
+        (&["polar", "apply", "--stokes", "1,2,0,0"], 1, "--allow-unphysical"),
+        (&["polar", "apply", "--stokes=-1,0,0,0"], 1, "--allow-unphysical"),
+        (&["polar", "apply", "--stokes", "1,0,0"], 1, "--stokes"),
+        (&["polar", "apply", "attenuator:-2"], 1, "attenuator"),
+        (&["polar", "apply", "depolarizer:2"], 1, "depolarizer"),
+        (&["polar", "apply", "depolarizer:-1"], 1, "depolarizer"),
+        (&["polar", "apply", "linear-polarizer:nan"], 1, "linear-polarizer"),
+        (&["polar", "apply", "linear-polarizer:inf"], 1, "linear-polarizer"),
+        (&["polar", "apply", "quarter-wave"], 1, "quarter-wave"),
+        (&["polar", "apply", "mirror:3"], 1, "mirror"),
+        (&["polar", "apply", "diattenuator:1:7"], 1, "diattenuator"),
+        (&["polar", "fresnel", "--eta", "1e300", "--angle", "45"], 1, "--eta"),
+        (&["polar", "fresnel", "--eta", "nan", "--angle", "45"], 1, "--eta"),
+        (&["polar", "fresnel", "--eta", "1.5-2i", "--angle", "45"], 1, "--eta"),
+        (&["polar", "fresnel", "--eta", "1.5", "--angle", "nan"], 2, "--angle"),
+        (&["bench", "normals", "--out", "/proc/version"], 1, "/proc/version"),
+        (&["demo", "--out", "/proc/version"], 1, "/proc/version"),
+        (&["no-such-command"], 2, "no-such-command"),
     ];
+    assert!(cases.len() >= 80, "{} cases", cases.len());
+    let mut failures = Vec::new();
     for (args, code, needle) in cases {
         let o = luz(args);
         let stderr = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(*code), "{args:?}: {stderr}");
-        assert!(
-            stderr.contains(needle),
-            "{args:?}: `{needle}` not in: {stderr}"
-        );
-        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+        if o.status.code() != Some(*code) || !stderr.contains(needle) || stderr.contains("panicked")
+        {
+            failures.push(format!(
+                "{args:?}: exit {:?}, wanted {code} and `{needle}`: {stderr}",
+                o.status.code()
+            ));
+        }
     }
+    assert!(
+        failures.is_empty(),
+        "{} of {} cases:\n{}",
+        failures.len(),
+        cases.len(),
+        failures.join("\n")
+    );
     assert!(!Path::new(out).exists(), "no partial output");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// An output that is one of the inputs is refused before any work, whatever the path's
+/// spelling, and the input is left as it was.
+#[test]
+fn an_output_that_is_an_input_is_refused() {
+    let dir = scratch("same");
+    let ap = dir.join("ap.png");
+    json(&luz(&[
+        "pattern",
+        "--aperture",
+        "circle:8",
+        "--size",
+        "32",
+        "--out",
+        ap.to_str().unwrap(),
+        "--json",
+    ]));
+    let before = std::fs::read(&ap).unwrap();
+    let spelled = dir.join(".").join("ap.png");
+    let o = luz(&[
+        "pattern",
+        "--aperture",
+        ap.to_str().unwrap(),
+        "--out",
+        spelled.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("ap.png"));
+    assert_eq!(
+        std::fs::read(&ap).unwrap(),
+        before,
+        "the input is untouched"
+    );
+    let nrrd = dir.join("v.nrrd");
+    json(&luz(&[
+        "art",
+        "--phantom",
+        "ball",
+        "--size",
+        "9",
+        "--iterations",
+        "0",
+        "--out",
+        nrrd.to_str().unwrap(),
+        "--json",
+    ]));
+    let o = luz(&[
+        "art",
+        "--volume",
+        nrrd.to_str().unwrap(),
+        "--out",
+        nrrd.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// A write that fails through the file-size limit keeps the previous file and leaves no
+/// temporary file behind.
+#[test]
+fn a_write_past_the_file_size_limit_keeps_the_previous_file() {
+    let dir = scratch("fsize");
+    let ply = dir.join("ball.ply");
+    let exe = env!("CARGO_BIN_EXE_luz");
+    let run = |limit: &str| {
+        Command::new("sh")
+            .arg("-c")
+            .arg(format!(
+                "ulimit -f {limit}; exec \"$0\" surface --phantom ball --size 41 --out \"$1\"",
+            ))
+            .arg(exe)
+            .arg(&ply)
+            .output()
+            .unwrap()
+    };
+    assert!(run("unlimited").status.success());
+    let good = std::fs::read(&ply).unwrap();
+    let o = run("8");
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("ball.ply"));
+    assert_eq!(
+        std::fs::read(&ply).unwrap(),
+        good,
+        "the previous file is intact"
+    );
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left.len(), 1, "no temporary left: {left:?}");
     let _ = std::fs::remove_dir_all(dir);
 }

@@ -90,24 +90,31 @@ impl Chart {
     /// Writes `stem.svg` and `stem.png` (the stem is a path without extension).
     pub fn write(&self, stem: &Path) -> anyhow::Result<()> {
         if let Some(parent) = stem.parent() {
-            std::fs::create_dir_all(parent)?;
+            crate::paths::create_dir_all(parent)?;
         }
         let svg = stem.with_extension("svg");
         let png = stem.with_extension("png");
         // Text layout needs the font for the SVG backend too, so register it first.
         register_font();
+        let mut text = String::new();
         {
-            let root = SVGBackend::new(&svg, (900, 600)).into_drawing_area();
+            let root = SVGBackend::with_string(&mut text, (900, 600)).into_drawing_area();
             self.draw(&root)?;
             root.present()
-                .map_err(|e| anyhow::anyhow!("writing {}: {e}", svg.display()))?;
+                .map_err(|e| anyhow::anyhow!("drawing {}: {e}", svg.display()))?;
         }
+        crate::paths::write(&svg, text)?;
+        let (w, h) = (900u32, 600u32);
+        let mut buf = vec![0u8; (w * h * 3) as usize];
         {
-            let root = BitMapBackend::new(&png, (900, 600)).into_drawing_area();
+            let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
             self.draw(&root)?;
             root.present()
-                .map_err(|e| anyhow::anyhow!("writing {}: {e}", png.display()))?;
+                .map_err(|e| anyhow::anyhow!("drawing {}: {e}", png.display()))?;
         }
+        let image = image::RgbImage::from_raw(w, h, buf)
+            .ok_or_else(|| anyhow::anyhow!("chart buffer size"))?;
+        crate::paths::write_png(&png, &image)?;
         Ok(())
     }
 

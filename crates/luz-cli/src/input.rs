@@ -26,7 +26,7 @@ pub struct InputArgs {
     #[arg(long, default_value_t = 61)]
     pub size: usize,
     /// Torus tube radius r in voxels (then R = D/2 − r); default r = D/6, R = D/3.
-    #[arg(long, requires = "phantom")]
+    #[arg(long, requires = "phantom", value_parser = positive)]
     pub tube: Option<f64>,
     /// Background voxels on every side of a phantom.
     #[arg(long, default_value_t = Phantom::DEFAULT_MARGIN, requires = "phantom")]
@@ -39,7 +39,7 @@ pub struct InputArgs {
     /// Volume file: NRRD (.nrrd/.nhdr) or raw with a JSON sidecar (NAME.json).
     #[arg(long)]
     pub volume: Option<PathBuf>,
-    #[arg(long, help = THRESHOLD_HELP, requires = "volume")]
+    #[arg(long, help = THRESHOLD_HELP, requires = "volume", value_parser = finite)]
     pub threshold: Option<f64>,
 }
 
@@ -56,6 +56,20 @@ impl InputArgs {
         Ok(Some(p))
     }
 
+    /// The files these options read: the volume and, for raw volumes, its JSON sidecar.
+    pub fn files(&self) -> Vec<PathBuf> {
+        match &self.volume {
+            Some(v) => vec![v.clone(), luz_surface::io::sidecar_path(v)],
+            None => Vec::new(),
+        }
+    }
+
+    /// Refuses an output `out` that is one of the input files (after resolving links and
+    /// relative paths), before any work starts.
+    pub fn check_output(&self, out: &std::path::Path) -> anyhow::Result<()> {
+        Ok(luz_io::check_not_input(out, self.files())?)
+    }
+
     /// The dataset: the phantom (gray levels with `--gray`) or the volume file segmented
     /// by the threshold rule.
     pub fn dataset(&self) -> anyhow::Result<Dataset> {
@@ -64,5 +78,44 @@ impl InputArgs {
             (None, Some(path)) => Ok(Dataset::read(path, self.threshold)?),
             _ => anyhow::bail!("give --phantom ball|torus [--size D] or --volume FILE"),
         }
+    }
+}
+
+/// A clap value parser: a finite number (NaN and ±inf are refused, naming the option).
+pub fn finite(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(v) => Err(format!("{v} is not a finite number")),
+        Err(e) => Err(format!("{s:?} is not a number ({e})")),
+    }
+}
+
+/// A clap value parser: a finite number > 0.
+pub fn positive(s: &str) -> Result<f64, String> {
+    let v = finite(s)?;
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("{v} must be > 0"))
+    }
+}
+
+/// A clap value parser: a finite number ≥ 0.
+pub fn non_negative(s: &str) -> Result<f64, String> {
+    let v = finite(s)?;
+    if v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("{v} must be >= 0"))
+    }
+}
+
+/// A clap value parser: a finite f32 > 0 (that f32 can hold).
+pub fn positive_f32(s: &str) -> Result<f32, String> {
+    let v = positive(s)?;
+    if v <= f64::from(f32::MAX) {
+        Ok(v as f32)
+    } else {
+        Err(format!("{v} is too large"))
     }
 }

@@ -51,6 +51,9 @@ enum Command {
 }
 
 fn main() {
+    // A write past the file-size limit then fails with an error (its temporary file
+    // removed, the previous file kept) instead of killing the process.
+    luz_io::ignore_file_size_signal();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Surface(a) => surface::run(a),

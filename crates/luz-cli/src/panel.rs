@@ -53,9 +53,6 @@ pub fn write_row(
         root.present()
             .map_err(|e| anyhow::anyhow!("drawing labels: {e}"))?;
     }
-    image::RgbImage::from_raw(width, height, buf)
-        .context("row buffer size")?
-        .save(path)
-        .with_context(|| format!("writing {}", path.display()))?;
-    Ok(())
+    let image = image::RgbImage::from_raw(width, height, buf).context("row buffer size")?;
+    crate::paths::write_png(path, &image)
 }

@@ -27,3 +27,27 @@ pub fn scenes_dir() -> PathBuf {
     }
     PathBuf::from("scenes")
 }
+
+/// Writes `contents` to `path` atomically (a temporary file beside it, then a rename), so a
+/// failed write never leaves a truncated file or destroys the previous one; errors name
+/// the path.
+pub fn write(path: impl AsRef<Path>, contents: impl AsRef<[u8]>) -> anyhow::Result<()> {
+    Ok(luz_io::write_bytes(path, contents.as_ref())?)
+}
+
+/// Creates a directory and its parents; a path that exists as a file is an error naming it.
+pub fn create_dir_all(path: impl AsRef<Path>) -> anyhow::Result<()> {
+    Ok(luz_io::create_dir_all(path)?)
+}
+
+/// Writes an sRGB image as PNG, atomically (see [`write`]).
+pub fn write_png(path: &Path, image: &image::RgbImage) -> anyhow::Result<()> {
+    let mut bytes = Vec::new();
+    image
+        .write_to(
+            &mut std::io::Cursor::new(&mut bytes),
+            image::ImageFormat::Png,
+        )
+        .map_err(|e| anyhow::anyhow!("encoding {}: {e}", path.display()))?;
+    write(path, bytes)
+}

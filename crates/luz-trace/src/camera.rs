@@ -1,5 +1,9 @@
 //! The pinhole camera (SPEC §8): look-at placement, vertical field of view, any resolution.
 
+/// The largest image a camera renders, in pixels (8192²): a polarized film of that size
+/// already takes 8 GB (docs/limits.md).
+pub const MAX_PIXELS: u64 = 1 << 26;
+
 use crate::error::{Result, TraceError, direction, finite, positive};
 use crate::ray::Ray;
 use glam::Vec3;
@@ -61,6 +65,13 @@ impl Camera {
                 "camera.width/height",
                 format!("{width}x{height}"),
                 "must be between 1 and 32768",
+            ));
+        }
+        if u64::from(width) * u64::from(height) > MAX_PIXELS {
+            return Err(TraceError::invalid(
+                "camera.width/height",
+                format!("{width}x{height}"),
+                "at most 8192² = 67 108 864 pixels (a larger film needs over 8 GB for Stokes images; docs/limits.md)",
             ));
         }
         Ok(Camera {

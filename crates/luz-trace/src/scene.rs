@@ -484,11 +484,15 @@ impl SceneBuilder {
             Primitive::Sphere { center, radius } => {
                 finite(&format!("{field}.center"), *center)?;
                 positive(&format!("{field}.radius"), *radius)?;
+                within_extent(&format!("{field}.center"), center.abs().max_element())?;
+                within_extent(&format!("{field}.radius"), *radius)?;
             }
             Primitive::Quad { corner, u, v } => {
                 finite(&format!("{field}.corner"), *corner)?;
                 finite(&format!("{field}.u"), *u)?;
                 finite(&format!("{field}.v"), *v)?;
+                let reach = corner.abs() + u.abs() + v.abs();
+                within_extent(&format!("{field}.corner/u/v"), reach.max_element())?;
                 if u.cross(*v).length_squared() < 1e-20 {
                     return Err(TraceError::invalid(
                         format!("{field}.u/v"),
@@ -1378,6 +1382,23 @@ fn barycentrics(v0: Vec3, e1: Vec3, e2: Vec3, p: Vec3) -> (f32, f32) {
     let b1 = (d22 * dp1 - d12 * dp2) / det;
     let b2 = (d11 * dp2 - d12 * dp1) / det;
     (b1, b2)
+}
+
+/// The largest coordinate or size a primitive may have (10¹²): the BVH and the ray
+/// intersections run in f32, and past this the arithmetic of a box overflows
+/// (docs/limits.md).
+pub const MAX_EXTENT: f32 = 1e12;
+
+fn within_extent(field: &str, v: f32) -> Result<()> {
+    if v <= MAX_EXTENT {
+        Ok(())
+    } else {
+        Err(TraceError::invalid(
+            field,
+            v,
+            "must be at most 1e12 scene units (the tracer works in f32)",
+        ))
+    }
 }
 
 #[cfg(test)]

@@ -96,8 +96,7 @@ fn numbers(text: &str) -> Vec<(usize, usize)> {
     out
 }
 
-/// Values a scene must survive. Finite magnitudes above 1e18 are left out while
-/// `a_huge_finite_sphere_radius_is_an_error` is a known failure.
+/// Values a scene must survive, huge finite magnitudes included.
 fn evil_number() -> impl Strategy<Value = String> {
     prop_oneof![
         Just("0".to_string()),
@@ -108,6 +107,8 @@ fn evil_number() -> impl Strategy<Value = String> {
         Just("inf".to_string()),
         Just("4294967295".to_string()),
         Just("1000000000".to_string()),
+        Just("1e19".to_string()),
+        Just("3e38".to_string()),
         Just("0.0".to_string()),
         Just("\"x\"".to_string()),
         Just("[]".to_string()),
@@ -333,11 +334,9 @@ fn a_render_cut_by_the_file_size_limit_keeps_the_old_file() {
 }
 
 /// Found by `scenes_with_mutated_values_never_panic`: a finite sphere radius near the f32
-/// limit (1e19 … 3.4e38) makes the BVH builder index out of bounds. Primitive validation
-/// (outside the readers) must bound it; until then the value fuzz leaves out finite
-/// magnitudes above 1e18.
+/// limit (1e19 … 3.4e38) made the BVH builder index out of bounds; primitives are now
+/// bounded by `scene::MAX_EXTENT`.
 #[test]
-#[ignore = "known panic: a sphere radius of 1e19 in the BVH build"]
 fn a_huge_finite_sphere_radius_is_an_error() {
     let text = SCENE.replace("radius = 1.0", "radius = 1e19");
     assert!(parse(&text, &dir()).is_err());

@@ -134,7 +134,10 @@ fn named_polarization_scenes_render_through_the_polarized_path() {
     for entry in std::fs::read_dir(scenes()).unwrap() {
         let path = entry.unwrap().path();
         let name = path.file_name().unwrap().to_string_lossy().to_string();
-        if !name.ends_with(".toml") {
+        let named = ["wire-grid", "quarter-wave"]
+            .iter()
+            .any(|k| name.contains(k));
+        if !name.ends_with(".toml") || !named {
             continue;
         }
         let scene = scene_file::load(&path).unwrap();

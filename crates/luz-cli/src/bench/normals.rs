@@ -162,7 +162,7 @@ fn write_csv(path: &Path, points: &[Point]) -> anyhow::Result<()> {
             p.fallbacks
         );
     }
-    std::fs::write(path, s).with_context(|| format!("writing {}", path.display()))
+    crate::paths::write(path, s).with_context(|| format!("writing {}", path.display()))
 }
 
 /// Sizes of the D sweeps: 231…421 step 5 (quick: step 38).
@@ -273,7 +273,7 @@ impl Bench {
                 }
             }
         }
-        std::fs::write(self.out.join("real_volumes.csv"), csv)?;
+        crate::paths::write(self.out.join("real_volumes.csv"), csv)?;
         Ok(())
     }
 
@@ -459,7 +459,7 @@ impl Bench {
 
 /// Runs `luz bench normals`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    std::fs::create_dir_all(&args.out)?;
+    crate::paths::create_dir_all(&args.out)?;
     let mut b = Bench {
         out: args.out.clone(),
         quick: args.quick,
@@ -474,7 +474,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     b.real_volumes()?;
     write_csv(&args.out.join("normals.csv"), &b.points)?;
     let log = b.log.clone();
-    std::fs::write(args.out.join("normals.txt"), log)?;
+    crate::paths::write(args.out.join("normals.txt"), log)?;
     eprintln!(
         "luz bench normals: {} points in {:.1} s, written to {}",
         b.points.len(),

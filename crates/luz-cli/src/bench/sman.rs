@@ -73,7 +73,7 @@ pub fn sweep(
     iterations: usize,
     log: &mut String,
 ) -> anyhow::Result<Vec<Point>> {
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    crate::paths::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let mut points = Vec::new();
     for kind in [PhantomKind::Ball, PhantomKind::Torus] {
         let name = kind.name();
@@ -125,7 +125,7 @@ pub fn sweep(
             p.shape, p.d, p.method, p.rms, p.seconds
         );
     }
-    std::fs::write(out.join("sman_rms_vs_d.csv"), csv)?;
+    crate::paths::write(out.join("sman_rms_vs_d.csv"), csv)?;
     for shape in ["ball", "torus"] {
         let mut methods: Vec<String> = points.iter().map(|p| p.method.clone()).collect();
         methods.sort();
@@ -163,7 +163,7 @@ pub fn convergence(
     quick: bool,
     log: &mut String,
 ) -> anyhow::Result<Vec<(String, f64)>> {
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    crate::paths::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let phantom = Phantom::new(PhantomKind::Torus, d)?;
     let gray = Dataset::phantom(&phantom, true)?;
     let binary = Dataset::phantom(&phantom, false)?;
@@ -253,7 +253,7 @@ pub fn convergence(
 
 /// Runs `luz bench sman`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    std::fs::create_dir_all(&args.out)
+    crate::paths::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let mut log = String::new();
     let (sizes, proj, views, conv): (Vec<usize>, Vec<usize>, usize, usize) = if args.quick {
@@ -273,7 +273,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             &mut log,
         )?;
     }
-    std::fs::write(args.out.join("sman_bench.txt"), &log)?;
+    crate::paths::write(args.out.join("sman_bench.txt"), &log)?;
     print!("{log}");
     Ok(())
 }

@@ -46,7 +46,7 @@ pub struct Args {
     #[arg(long, default_value_t = 25)]
     pub iterations: usize,
     /// Relaxation λ in (0, 2) (default 0.1 for voxels, 0.5 for projections, 0.25 for SART).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::input::positive)]
     pub lambda: Option<f64>,
     /// Equation order: sequential, random[:SEED] or spread.
     #[arg(long, default_value = "spread")]
@@ -63,7 +63,7 @@ pub struct Args {
     pub band: usize,
     /// Radius R of the lattice smoothing applied to the coefficients before SMAN (0 = none;
     /// docs/art.md). Default: 0 for the weighted average alone (--iterations 0), else 4.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::input::non_negative)]
     pub smooth: Option<f64>,
     /// Write the coefficients SMAN uses (smoothed if --smooth > 0; NRRD with luz keys,
     /// docs/art.md).
@@ -86,6 +86,10 @@ pub fn settings_of(args: &Args) -> anyhow::Result<FitSettings> {
     };
     s.detector = args.detector;
     if let Some(l) = args.lambda {
+        anyhow::ensure!(
+            l < 2.0,
+            "--lambda {l}: the relaxation must lie in (0, 2), where ART and SIRT converge"
+        );
         s.params.lambda = l;
     }
     s.params.order = args
@@ -125,6 +129,9 @@ pub fn settings_of(args: &Args) -> anyhow::Result<FitSettings> {
 /// Runs `luz art`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let settings = settings_of(&args)?;
+    if let Some(out) = &args.out {
+        args.input.check_output(out)?;
+    }
     let data = args.input.dataset()?;
     let total = Instant::now();
     let out = fit(&data, &settings, |_, _| {})?;

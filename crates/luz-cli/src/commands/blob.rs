@@ -23,13 +23,13 @@ pub struct ParamsArgs {
     #[arg(long, default_value = "cubic")]
     pub grid: Grid,
     /// Lattice spacing (Δγ for cubic, Δβ for bcc).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, value_parser = crate::input::positive)]
     pub spacing: f64,
     /// Blob radius a (α is computed).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::input::positive)]
     pub a: Option<f64>,
     /// Blob taper α (a is computed).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::input::positive)]
     pub alpha: Option<f64>,
     /// Blob order m (0..=8).
     #[arg(long, default_value_t = 2)]
@@ -46,19 +46,19 @@ pub struct EvalArgs {
     #[arg(long, default_value_t = 2)]
     pub m: u32,
     /// Blob taper α.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::input::positive)]
     pub alpha: f64,
     /// Blob radius a.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::input::positive)]
     pub a: f64,
     /// Radii at which to evaluate b and ∂b/∂r (comma-separated).
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true, value_parser = crate::input::non_negative)]
     pub r: Vec<f64>,
     /// Spatial frequencies at which to evaluate b̂ (comma-separated).
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true, value_parser = crate::input::non_negative)]
     pub freq: Vec<f64>,
     /// Line distances at which to evaluate the X-ray transform (comma-separated).
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true, value_parser = crate::input::non_negative)]
     pub s: Vec<f64>,
     /// Print JSON instead of text.
     #[arg(long)]

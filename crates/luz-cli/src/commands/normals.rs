@@ -16,7 +16,7 @@ pub struct Args {
     #[arg(long, default_value = "gman")]
     pub method: String,
     /// GMAN taper α (same as --method gman:ALPHA).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::input::positive)]
     pub alpha: Option<f64>,
     /// SMAN coefficient file written by `luz art --out` (same as --method sman:FILE).
     #[arg(long)]
@@ -49,7 +49,14 @@ pub fn method_of(args: &Args) -> anyhow::Result<Method> {
 
 /// Runs `luz normals`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let estimator = method_of(&args)?.estimator()?;
+    let method = method_of(&args)?;
+    if let Some(out) = &args.out {
+        args.input.check_output(out)?;
+        if let Method::SmanFile(c) = &method {
+            luz_io::check_not_input(out, [c])?;
+        }
+    }
+    let estimator = method.estimator()?;
     let data = args.input.dataset()?;
     let surface = data.track()?;
     let r = data.estimate(estimator.as_ref(), &surface.mesh, 1)?;

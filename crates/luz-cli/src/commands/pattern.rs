@@ -253,14 +253,29 @@ pub struct Summary {
 /// Runs one pattern job; returns its summary (the intensity too, for the demo's numbers).
 pub fn job(args: &Args) -> anyhow::Result<(Summary, Pattern)> {
     let started = Instant::now();
-    let form = parse_form(&args.form)?;
-    let layout = parse_layout(&args.layout)?;
+    let form = parse_form(&args.form).with_context(|| format!("--form {}", args.form))?;
+    let layout = parse_layout(&args.layout).with_context(|| format!("--layout {}", args.layout))?;
+    if let Some(c) = &args.color
+        && c.starts_with("spectral")
+    {
+        parse_light(&args.light).with_context(|| format!("--light {}", args.light))?;
+    }
+    if let Some(p) = args.pitch_um {
+        anyhow::ensure!(
+            p.is_finite() && p > 0.0,
+            "--pitch-um {p}: must be a finite pixel pitch > 0"
+        );
+    }
+    let aperture_file = Path::new(&args.aperture);
+    if aperture_file.is_file() {
+        luz_io::check_not_input(&args.out, [aperture_file])?;
+    }
     anyhow::ensure!(
         args.wavelength_nm.is_finite() && args.wavelength_nm > 0.0,
         "--wavelength-nm {}: must be a finite wavelength > 0",
         args.wavelength_nm
     );
-    let aperture = build_aperture(args)?;
+    let aperture = build_aperture(args).with_context(|| format!("--aperture {}", args.aperture))?;
     let (intensity, fft_size, near) = match args.distance_mm {
         None => {
             let far = FarField::new(aperture.width(), aperture.height(), args.pad)?;
@@ -293,7 +308,8 @@ pub fn job(args: &Args) -> anyhow::Result<(Summary, Pattern)> {
     } else {
         None
     };
-    let normalisation = parse_normalisation(&args.normalise, ring.map(|r| r * 1.2))?;
+    let normalisation = parse_normalisation(&args.normalise, ring.map(|r| r * 1.2))
+        .with_context(|| format!("--normalise {}", args.normalise))?;
     let energy = aperture.energy();
     let energy_ratio = (energy > 0.0 && near.is_none()).then(|| intensity.total() / energy);
     match args.color.as_deref() {

@@ -25,10 +25,10 @@ pub struct FresnelArgs {
     #[arg(long, allow_hyphen_values = true)]
     pub eta: String,
     /// Cosine of the angle of incidence (negative: light arrives from inside).
-    #[arg(long, allow_hyphen_values = true, conflicts_with = "angle")]
+    #[arg(long, allow_hyphen_values = true, conflicts_with = "angle", value_parser = crate::input::finite)]
     pub cos_theta: Option<f64>,
     /// Angle of incidence in degrees (0 = normal incidence; above 90 = from inside).
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_hyphen_values = true, value_parser = crate::input::finite)]
     pub angle: Option<f64>,
     /// Print JSON instead of text.
     #[arg(long)]
@@ -45,6 +45,9 @@ pub struct ApplyArgs {
     /// linear-polarizer:A, quarter-wave:A, half-wave:A, retarder:A:PHASE_DEG,
     /// rotator:A (frame rotation), diattenuator:TX:TY, attenuator:S, depolarizer:S.
     pub elements: Vec<String>,
+    /// Accept a non-physical input Stokes vector (s0 < 0 or a degree of polarization > 1).
+    #[arg(long)]
+    pub allow_unphysical: bool,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
@@ -70,7 +73,7 @@ fn parse_eta(text: &str) -> anyhow::Result<Complex64> {
     let eta = match body {
         None => Complex64::new(
             t.parse()
-                .with_context(|| format!("eta {text:?}: not a number"))?,
+                .with_context(|| format!("--eta {text:?}: not a number"))?,
             0.0,
         ),
         Some(b) => {
@@ -80,24 +83,30 @@ fn parse_eta(text: &str) -> anyhow::Result<Complex64> {
                 .find(|&i| {
                     (bytes[i] == b'+' || bytes[i] == b'-') && !matches!(bytes[i - 1], b'e' | b'E')
                 })
-                .with_context(|| format!("eta {text:?}: expected N+Ki"))?;
+                .with_context(|| format!("--eta {text:?}: expected N+Ki"))?;
             let re: f64 = b[..split]
                 .parse()
-                .with_context(|| format!("eta {text:?}: bad real part"))?;
+                .with_context(|| format!("--eta {text:?}: bad real part"))?;
             let im_text = &b[split..];
             let im: f64 = if im_text == "+" || im_text == "-" {
                 format!("{im_text}1").parse()?
             } else {
                 im_text
                     .parse()
-                    .with_context(|| format!("eta {text:?}: bad imaginary part"))?
+                    .with_context(|| format!("--eta {text:?}: bad imaginary part"))?
             };
             Complex64::new(re, im)
         }
     };
+    if !(eta.re.is_finite() && eta.im.is_finite() && eta.re > 0.0 && eta.norm() <= 1e3) {
+        bail!(
+            "--eta {text:?}: the index must have a finite real part > 0 and |n| <= 1000 \
+             (real materials stay below 100; larger values overflow the Fresnel formulas)"
+        );
+    }
     if eta.im < 0.0 {
         bail!(
-            "eta {text:?}: K = {} < 0; K is absorption and must be >= 0",
+            "--eta {text:?}: K = {} < 0; K is absorption and must be >= 0",
             eta.im
         );
     }
@@ -171,12 +180,22 @@ fn run_fresnel(a: FresnelArgs) -> anyhow::Result<()> {
 
 fn parse_numbers(text: &str, what: &str) -> anyhow::Result<Vec<f64>> {
     text.split([',', ':'])
-        .map(|p| {
-            p.trim()
-                .parse::<f64>()
-                .with_context(|| format!("{what} {text:?}: {p:?} is not a number"))
+        .map(|p| match p.trim().parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            Ok(v) => bail!("{what} {text:?}: {v} is not a finite number"),
+            Err(_) => bail!("{what} {text:?}: {p:?} is not a number"),
         })
         .collect()
+}
+
+/// A gain of a physical element: in [0, 1] (an element cannot add light).
+fn gain(text: &str, name: &str, v: f64) -> anyhow::Result<f64> {
+    if !(0.0..=1.0).contains(&v) {
+        bail!(
+            "element {text:?}: the {name} {v} must lie in [0, 1] (a passive element cannot add light or make it negative)"
+        );
+    }
+    Ok(v)
 }
 
 /// One element of `luz polar apply`.
@@ -185,7 +204,7 @@ fn parse_element(text: &str) -> anyhow::Result<Mueller> {
     let args = if rest.is_empty() {
         Vec::new()
     } else {
-        parse_numbers(rest, "element")?
+        parse_numbers(rest, "element").with_context(|| format!("element {text:?}"))?
     };
     let need = |n: usize| -> anyhow::Result<()> {
         if args.len() != n {
@@ -219,15 +238,18 @@ fn parse_element(text: &str) -> anyhow::Result<Mueller> {
         }
         "diattenuator" => {
             need(2)?;
-            Mueller::diattenuator(args[0], args[1])?
+            Mueller::diattenuator(
+                gain(text, "x transmittance", args[0])?,
+                gain(text, "y transmittance", args[1])?,
+            )?
         }
         "attenuator" => {
             need(1)?;
-            Mueller::attenuator(args[0])
+            Mueller::attenuator(gain(text, "transmittance", args[0])?)
         }
         "depolarizer" => {
             need(1)?;
-            Mueller::depolarizer(args[0])
+            Mueller::depolarizer(gain(text, "transmittance", args[0])?)
         }
         _ => bail!(
             "unknown element {name:?}; expected linear-polarizer, quarter-wave, half-wave, \
@@ -242,6 +264,13 @@ fn run_apply(a: ApplyArgs) -> anyhow::Result<()> {
         bail!("--stokes {:?}: expected four numbers s0,s1,s2,s3", a.stokes);
     }
     let s_in = Stokes::new(v[0], v[1], v[2], v[3]);
+    if !a.allow_unphysical && !s_in.is_physical(luz_polar::PHYSICAL_TOLERANCE) {
+        bail!(
+            "--stokes {:?}: not a physical Stokes vector (needs s0 >= 0 and s0 >= √(s1² + s2² + s3²)); \
+             pass --allow-unphysical to apply the chain anyway",
+            a.stokes
+        );
+    }
     let mut chain = Mueller::IDENTITY;
     for e in &a.elements {
         chain = parse_element(e)? * chain;

@@ -45,7 +45,7 @@ pub struct Args {
     #[arg(long)]
     pub seed: Option<u64>,
     /// Exposure multiplier for the PNG.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, value_parser = crate::input::positive_f32)]
     pub exposure: f32,
     /// Print a JSON summary {"seconds","rays","mrays_per_s","polarized", …} on stdout.
     #[arg(long)]
@@ -80,6 +80,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         return render_volume(&args);
     }
     check_output(&args.out, true)?;
+    if let Some(scene) = &args.scene {
+        luz_io::check_not_input(&args.out, [scene])?;
+    }
     let mut scene = match (&args.scene, &args.example) {
         (Some(path), None) => luz_pipeline::load_scene(path)?,
         (None, Some(name)) => crate::scenes::load(name)?,
@@ -93,6 +96,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(seed) = args.seed {
         scene.settings.seed = seed;
     }
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    luz_io::check_memory(
+        &format!("the {w} × {h} film of the render"),
+        luz_trace::Image::memory_estimate(w, h, scene.needs_polarization()),
+    )?;
     let bar = if args.json {
         ProgressBar::hidden()
     } else {
@@ -150,6 +158,7 @@ fn render_volume(args: &Args) -> anyhow::Result<()> {
         .map(|m| Method::parse(m.trim(), "--normals"))
         .collect::<Result<Vec<_>, _>>()?;
     check_output(&args.out, methods.len() == 1)?;
+    args.input.check_output(&args.out)?;
     anyhow::ensure!(
         (16..=4096).contains(&args.resolution),
         "--resolution {}: must be between 16 and 4096 pixels",

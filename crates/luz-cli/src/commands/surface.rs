@@ -73,6 +73,9 @@ pub fn timed_track(volume: &BinaryVolume, conn: Connectivity) -> anyhow::Result<
 /// Runs `luz surface`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let conn = Connectivity::from_number(args.connectivity)?;
+    if let Some(out) = &args.out {
+        args.input.check_output(out)?;
+    }
     let volume = binary_volume(&args.input)?;
     let (mesh, seconds) = timed_track(&volume, conn)?;
     if let Some(out) = &args.out {

@@ -23,7 +23,7 @@ pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
     };
     let finals = convergence(&dir, conv, iters, ctx.quick, &mut log)?;
     let points = sweep(&dir, &sizes, &proj, 60, iters, &mut log)?;
-    std::fs::write(dir.join("sman_demo.txt"), &log)?;
+    crate::paths::write(dir.join("sman_demo.txt"), &log)?;
     let mut figures = vec![
         Figure::new(
             "ART and SMAN",

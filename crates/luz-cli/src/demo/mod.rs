@@ -57,7 +57,7 @@ impl DemoContext {
     pub fn file(&self, name: &str) -> anyhow::Result<PathBuf> {
         let path = self.out.join(name);
         if let Some(parent) = path.parent() {
-            std::fs::create_dir_all(parent)?;
+            crate::paths::create_dir_all(parent)?;
         }
         Ok(path)
     }
@@ -119,7 +119,7 @@ const PARTS: [Part; 8] = [
 
 /// Runs `luz demo`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    std::fs::create_dir_all(&args.out)?;
+    crate::paths::create_dir_all(&args.out)?;
     let ctx = DemoContext {
         out: args.out.clone(),
         quick: args.quick,
@@ -168,7 +168,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
     let index = args.out.join("index.html");
-    std::fs::write(
+    crate::paths::write(
         &index,
         index_html(
             &figures,
@@ -254,9 +254,9 @@ impl PartCache {
 
     fn store(&self, path: &Path) -> anyhow::Result<()> {
         if let Some(parent) = path.parent() {
-            std::fs::create_dir_all(parent)?;
+            crate::paths::create_dir_all(parent)?;
         }
-        std::fs::write(path, serde_json::to_vec_pretty(self)?)?;
+        crate::paths::write(path, serde_json::to_vec_pretty(self)?)?;
         Ok(())
     }
 }

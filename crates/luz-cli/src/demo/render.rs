@@ -23,8 +23,7 @@ fn stokes_channel(image: &Image, c: usize) -> Vec<Stokes> {
 
 fn write_rgb(path: &Path, w: u32, h: u32, rgb: &[[f32; 3]]) -> anyhow::Result<()> {
     let img = image::RgbImage::from_raw(w, h, to_rgb8(rgb)).context("image size")?;
-    img.save(path)?;
-    Ok(())
+    crate::paths::write_png(path, &img)
 }
 
 /// Figures this part contributes to `luz demo`.

@@ -84,7 +84,7 @@ pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
         let mesh_file = format!("surface/{}.ply", case.name);
         luz_surface::write_mesh(ctx.file(&mesh_file)?, &mesh, None)?;
         let png = format!("surface/{}.png", case.name);
-        preview::render(&mesh, 640, 30.0, 25.0).save(ctx.file(&png)?)?;
+        crate::paths::write_png(&ctx.file(&png)?, &preview::render(&mesh, 640, 30.0, 25.0))?;
         let _ = writeln!(
             md,
             "| {} | {} | {} | {} | {} | {} | {} | {:.4} |",
@@ -110,8 +110,8 @@ pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
             .number("tracking seconds", format!("{:.4}", s.seconds)),
         );
     }
-    std::fs::write(ctx.file("surface/report.md")?, md)?;
-    std::fs::write(
+    crate::paths::write(ctx.file("surface/report.md")?, md)?;
+    crate::paths::write(
         ctx.file("surface/report.json")?,
         serde_json::to_string_pretty(&json)?,
     )?;
