@@ -14,6 +14,15 @@ pub enum PolarError {
         /// The rule it broke.
         rule: &'static str,
     },
+    /// A text specification (an element like `linear-polarizer:30`, an index like
+    /// `0.18+3.42i`) that does not parse or breaks a rule.
+    #[error("{spec:?}: {rule}")]
+    BadSpec {
+        /// The text given.
+        spec: String,
+        /// What is wrong with it.
+        rule: String,
+    },
     /// A relative refractive index that cannot describe an interface.
     #[error("relative index eta = {re}{im:+}i is invalid: {rule}")]
     InvalidEta {

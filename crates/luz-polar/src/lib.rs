@@ -39,6 +39,7 @@ pub mod lu_chipman;
 pub mod mueller;
 pub mod polarized;
 pub mod realizability;
+pub mod spec;
 pub mod stokes;
 pub mod surface;
 pub mod visualize;

@@ -1,10 +1,8 @@
 //! `luz polar`: Fresnel matrices of an interface and Mueller chains applied to a Stokes
 //! vector (conventions: docs/polarization.md).
 
-use std::f64::consts::FRAC_PI_4;
-
-use anyhow::{Context, bail};
-use luz_polar::{Complex64, Mueller, Stokes, fresnel};
+use anyhow::bail;
+use luz_polar::{Mueller, Stokes, fresnel};
 
 /// Subcommands of `luz polar`.
 #[derive(clap::Subcommand)]
@@ -61,67 +59,16 @@ pub fn run(command: Command) -> anyhow::Result<()> {
     }
 }
 
-/// Degrees to radians, exact for multiples of 45° (so 90° polarizers cross exactly).
-fn radians(deg: f64) -> f64 {
-    deg / 45.0 * FRAC_PI_4
-}
-
-/// Parses "N", "N+Ki", "N-Ki" (also with j); refuses negative K.
-fn parse_eta(text: &str) -> anyhow::Result<Complex64> {
-    let t: String = text.chars().filter(|c| !c.is_whitespace()).collect();
-    let body = t.strip_suffix(['i', 'j']);
-    let eta = match body {
-        None => Complex64::new(
-            t.parse()
-                .with_context(|| format!("--eta {text:?}: not a number"))?,
-            0.0,
-        ),
-        Some(b) => {
-            let bytes = b.as_bytes();
-            let split = (1..bytes.len())
-                .rev()
-                .find(|&i| {
-                    (bytes[i] == b'+' || bytes[i] == b'-') && !matches!(bytes[i - 1], b'e' | b'E')
-                })
-                .with_context(|| format!("--eta {text:?}: expected N+Ki"))?;
-            let re: f64 = b[..split]
-                .parse()
-                .with_context(|| format!("--eta {text:?}: bad real part"))?;
-            let im_text = &b[split..];
-            let im: f64 = if im_text == "+" || im_text == "-" {
-                format!("{im_text}1").parse()?
-            } else {
-                im_text
-                    .parse()
-                    .with_context(|| format!("--eta {text:?}: bad imaginary part"))?
-            };
-            Complex64::new(re, im)
-        }
-    };
-    if !(eta.re.is_finite() && eta.im.is_finite() && eta.re > 0.0 && eta.norm() <= 1e3) {
-        bail!(
-            "--eta {text:?}: the index must have a finite real part > 0 and |n| <= 1000 \
-             (real materials stay below 100; larger values overflow the Fresnel formulas)"
-        );
-    }
-    if eta.im < 0.0 {
-        bail!(
-            "--eta {text:?}: K = {} < 0; K is absorption and must be >= 0",
-            eta.im
-        );
-    }
-    Ok(eta)
-}
-
 fn rows_json(m: &Mueller) -> serde_json::Value {
     serde_json::json!(m.rows().iter().map(|r| r.to_vec()).collect::<Vec<_>>())
 }
 
 fn run_fresnel(a: FresnelArgs) -> anyhow::Result<()> {
-    let eta = parse_eta(&a.eta)?;
+    let eta =
+        luz_polar::spec::refractive_index(&a.eta).map_err(|e| anyhow::anyhow!("--eta {e}"))?;
     let cos = match (a.cos_theta, a.angle) {
         (Some(c), None) => c,
-        (None, Some(deg)) => radians(deg).cos(),
+        (None, Some(deg)) => luz_polar::spec::radians(deg).cos(),
         _ => bail!("give exactly one of --cos-theta C or --angle DEG"),
     };
     let f = fresnel(cos, eta)?;
@@ -178,88 +125,8 @@ fn run_fresnel(a: FresnelArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn parse_numbers(text: &str, what: &str) -> anyhow::Result<Vec<f64>> {
-    text.split([',', ':'])
-        .map(|p| match p.trim().parse::<f64>() {
-            Ok(v) if v.is_finite() => Ok(v),
-            Ok(v) => bail!("{what} {text:?}: {v} is not a finite number"),
-            Err(_) => bail!("{what} {text:?}: {p:?} is not a number"),
-        })
-        .collect()
-}
-
-/// A gain of a physical element: in [0, 1] (an element cannot add light).
-fn gain(text: &str, name: &str, v: f64) -> anyhow::Result<f64> {
-    if !(0.0..=1.0).contains(&v) {
-        bail!(
-            "element {text:?}: the {name} {v} must lie in [0, 1] (a passive element cannot add light or make it negative)"
-        );
-    }
-    Ok(v)
-}
-
-/// One element of `luz polar apply`.
-fn parse_element(text: &str) -> anyhow::Result<Mueller> {
-    let (name, rest) = text.split_once(':').unwrap_or((text, ""));
-    let args = if rest.is_empty() {
-        Vec::new()
-    } else {
-        parse_numbers(rest, "element").with_context(|| format!("element {text:?}"))?
-    };
-    let need = |n: usize| -> anyhow::Result<()> {
-        if args.len() != n {
-            bail!(
-                "element {text:?}: {name} takes {n} value(s), got {}",
-                args.len()
-            );
-        }
-        Ok(())
-    };
-    Ok(match name {
-        "linear-polarizer" | "polarizer" => {
-            need(1)?;
-            Mueller::linear_polarizer(radians(args[0]))
-        }
-        "quarter-wave" => {
-            need(1)?;
-            Mueller::quarter_wave(radians(args[0]))
-        }
-        "half-wave" => {
-            need(1)?;
-            Mueller::half_wave(radians(args[0]))
-        }
-        "retarder" => {
-            need(2)?;
-            Mueller::linear_retarder(radians(args[0]), radians(args[1]))
-        }
-        "rotator" => {
-            need(1)?;
-            Mueller::rotator(radians(args[0]))
-        }
-        "diattenuator" => {
-            need(2)?;
-            Mueller::diattenuator(
-                gain(text, "x transmittance", args[0])?,
-                gain(text, "y transmittance", args[1])?,
-            )?
-        }
-        "attenuator" => {
-            need(1)?;
-            Mueller::attenuator(gain(text, "transmittance", args[0])?)
-        }
-        "depolarizer" => {
-            need(1)?;
-            Mueller::depolarizer(gain(text, "transmittance", args[0])?)
-        }
-        _ => bail!(
-            "unknown element {name:?}; expected linear-polarizer, quarter-wave, half-wave, \
-             retarder, rotator, diattenuator, attenuator or depolarizer"
-        ),
-    })
-}
-
 fn run_apply(a: ApplyArgs) -> anyhow::Result<()> {
-    let v = parse_numbers(&a.stokes, "--stokes")?;
+    let v = luz_polar::spec::numbers(&a.stokes).map_err(|e| anyhow::anyhow!("--stokes {e}"))?;
     if v.len() != 4 {
         bail!("--stokes {:?}: expected four numbers s0,s1,s2,s3", a.stokes);
     }
@@ -273,7 +140,7 @@ fn run_apply(a: ApplyArgs) -> anyhow::Result<()> {
     }
     let mut chain = Mueller::IDENTITY;
     for e in &a.elements {
-        chain = parse_element(e)? * chain;
+        chain = luz_polar::spec::element(e)? * chain;
     }
     let s = chain * s_in;
     if a.json {
@@ -300,34 +167,4 @@ fn run_apply(a: ApplyArgs) -> anyhow::Result<()> {
         s.ellipticity().to_degrees()
     );
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn eta_parsing() {
-        assert_eq!(parse_eta("1.5").ok(), Some(Complex64::new(1.5, 0.0)));
-        assert_eq!(
-            parse_eta("0.18+3.42i").ok(),
-            Some(Complex64::new(0.18, 3.42))
-        );
-        assert_eq!(parse_eta("1e-1+2E+0j").ok(), Some(Complex64::new(0.1, 2.0)));
-        assert!(parse_eta("0.18-3.42i").is_err());
-        assert!(parse_eta("abc").is_err());
-    }
-
-    #[test]
-    fn elements_parse_and_apply() {
-        let chain = ["linear-polarizer:0", "linear-polarizer:90"]
-            .iter()
-            .map(|e| parse_element(e))
-            .collect::<anyhow::Result<Vec<_>>>()
-            .expect("valid elements");
-        let s = chain[1] * (chain[0] * Stokes::unpolarized(1.0));
-        assert_eq!(s, Stokes::ZERO);
-        assert!(parse_element("quarter-wave").is_err());
-        assert!(parse_element("mirror:3").is_err());
-    }
 }
