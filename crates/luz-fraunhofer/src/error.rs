@@ -3,7 +3,16 @@
 /// Errors of aperture builders, transforms, colour composition and file output.
 #[derive(Debug, thiserror::Error)]
 pub enum FraunhoferError {
-    /// A parameter is outside its valid range.
+    /// A text specification (an aperture like `polygon:7:12`) that does not parse or
+    /// breaks a rule.
+    #[error("{spec:?}: {rule}")]
+    BadSpec {
+        /// The text given.
+        spec: String,
+        /// What is wrong with it.
+        rule: String,
+    },
+    /// A parameter is outside its allowed range (or not finite).
     #[error("{name} = {value} is invalid: {rule}")]
     InvalidParameter {
         /// Parameter name.

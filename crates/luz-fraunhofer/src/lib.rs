@@ -33,6 +33,7 @@ pub mod nearfield;
 pub mod pattern;
 pub mod rgb;
 pub mod rng;
+pub mod spec;
 pub mod speckle;
 pub mod validation;
 

@@ -102,78 +102,14 @@ fn count(s: &str, what: &str) -> anyhow::Result<usize> {
         .with_context(|| format!("{what} {s:?} must be a positive integer"))
 }
 
-/// Builds the aperture named by `--aperture`.
+/// Builds the aperture named by `--aperture` (luz_fraunhofer::spec).
 fn build_aperture(args: &Args) -> anyhow::Result<Aperture> {
-    let n = args.size;
-    let s = args.supersample;
-    let parts: Vec<&str> = args.aperture.split(':').collect();
-    let arg = |i: usize| parts.get(i).copied();
-    let default_r = n as f64 / 8.0;
-    let pitch = |default_m: f64| args.pitch_um.map_or(default_m, |p| p * 1e-6);
-    let a = match parts[0] {
-        "circle" => {
-            let r = arg(1).map_or(Ok(default_r), |v| num(v, "radius"))?;
-            Aperture::circle(n, r, pitch(1e-6), s)?
-        }
-        "hexagon" => {
-            let r = arg(1).map_or(Ok(default_r), |v| num(v, "radius"))?;
-            Aperture::hexagon(n, r, pitch(1e-6), s)?
-        }
-        "polygon" => {
-            let sides = count(
-                arg(1).context("polygon needs a side count: polygon:N[:R]")?,
-                "sides",
-            )?;
-            let r = arg(2).map_or(Ok(default_r), |v| num(v, "radius"))?;
-            Aperture::polygon(n, sides, r, pitch(1e-6), s)?
-        }
-        "cd-pit" => {
-            let p = pitch(luz_fraunhofer::aperture::cd::SHORTEST_PIT / (n as f64 / 8.0));
-            Aperture::cd_pit(n, p, s)?
-        }
-        "cd-tracks" => {
-            let seed = arg(1).map_or(Ok(1), |v| {
-                v.parse::<u64>()
-                    .with_context(|| format!("seed {v:?} must be an integer"))
-            })?;
-            let p = pitch(luz_fraunhofer::aperture::cd::TRACK_PITCH * 16.0 / n as f64);
-            Aperture::cd_tracks(n, p, seed, s)?
-        }
-        "slit" => {
-            let w = arg(1).map_or(Ok(n as f64 / 32.0), |v| num(v, "slit width"))?;
-            Aperture::slit(n, w, pitch(1e-6), s)?
-        }
-        "grating" => {
-            let k = count(
-                arg(1).context("grating needs a slit count: grating:N[:W[:SPACING]]")?,
-                "slits",
-            )?;
-            let w = arg(2).map_or(Ok(n as f64 / 64.0), |v| num(v, "slit width"))?;
-            let sp = arg(3).map_or(Ok(4.0 * w), |v| num(v, "slit spacing"))?;
-            Aperture::grating(n, k, w, sp, pitch(1e-6), s)?
-        }
-        "grating2d" => {
-            let k = count(
-                arg(1).context("grating2d needs a hole count: grating2d:N[:HOLE[:SPACING]]")?,
-                "holes",
-            )?;
-            let h = arg(2).map_or(Ok(n as f64 / 64.0), |v| num(v, "hole size"))?;
-            let sp = arg(3).map_or(Ok(3.0 * h), |v| num(v, "hole spacing"))?;
-            Aperture::grating_2d(n, k, k, h, sp, pitch(1e-6), s)?
-        }
-        _ => {
-            let path = Path::new(&args.aperture);
-            if !path.is_file() {
-                bail!(
-                    "aperture {:?} is neither a built-in shape (circle, hexagon, polygon:N, cd-pit, \
-                     cd-tracks, slit, grating:N, grating2d:N) nor a readable file",
-                    args.aperture
-                );
-            }
-            Aperture::from_image_file(path, pitch(1e-6))?
-        }
-    };
-    Ok(a)
+    Ok(luz_fraunhofer::spec::aperture(
+        &args.aperture,
+        args.size,
+        args.pitch_um.map(|p| p * 1e-6),
+        args.supersample,
+    )?)
 }
 
 fn parse_form(s: &str) -> anyhow::Result<Form> {

@@ -1,0 +1,145 @@
+//! Apertures written as text, as `luz pattern --aperture` takes them: `circle:R`,
+//! `hexagon:R`, `polygon:N[:R]`, `cd-pit`, `cd-tracks[:SEED]`, `slit[:W]`,
+//! `grating:N[:W[:SPACING]]`, `grating2d:N[:HOLE[:SPACING]]`, or an image file (sizes in
+//! pixels). Every number must be finite and positive.
+
+use crate::aperture::Aperture;
+use crate::error::{FraunhoferError, Result};
+use std::path::Path;
+
+/// The shapes [`aperture`] knows, for help and error messages.
+pub const SHAPES: &str = "circle[:R], hexagon[:R], polygon:N[:R], cd-pit, cd-tracks[:SEED], \
+slit[:W], grating:N[:W[:SPACING]], grating2d:N[:HOLE[:SPACING]], or an image file";
+
+fn bad(spec: &str, rule: String) -> FraunhoferError {
+    FraunhoferError::BadSpec {
+        spec: spec.to_string(),
+        rule,
+    }
+}
+
+fn num(spec: &str, s: &str, what: &str) -> Result<f64> {
+    s.parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite() && *v > 0.0)
+        .ok_or_else(|| {
+            bad(
+                spec,
+                format!("the {what} {s:?} must be a finite number > 0"),
+            )
+        })
+}
+
+fn count(spec: &str, s: &str, what: &str) -> Result<usize> {
+    s.parse::<usize>()
+        .ok()
+        .filter(|v| *v > 0)
+        .ok_or_else(|| bad(spec, format!("the {what} {s:?} must be a positive integer")))
+}
+
+/// The aperture `spec` on a `size × size` grid: `pitch` overrides the shape's pixel pitch
+/// (metres), `supersample` anti-aliases its edges (samples per pixel side).
+pub fn aperture(
+    spec: &str,
+    size: usize,
+    pitch: Option<f64>,
+    supersample: usize,
+) -> Result<Aperture> {
+    let (n, s) = (size, supersample);
+    let parts: Vec<&str> = spec.split(':').collect();
+    let arg = |i: usize| parts.get(i).copied();
+    let default_r = n as f64 / 8.0;
+    let pitch = |default_m: f64| pitch.unwrap_or(default_m);
+    let radius = |i: usize| arg(i).map_or(Ok(default_r), |v| num(spec, v, "radius"));
+    let required = |i: usize, what: &str, form: &str| {
+        arg(i).ok_or_else(|| bad(spec, format!("{} needs a {what}: {form}", parts[0])))
+    };
+    Ok(match parts[0] {
+        "circle" => Aperture::circle(n, radius(1)?, pitch(1e-6), s)?,
+        "hexagon" => Aperture::hexagon(n, radius(1)?, pitch(1e-6), s)?,
+        "polygon" => {
+            let sides = count(
+                spec,
+                required(1, "side count", "polygon:N[:R]")?,
+                "side count",
+            )?;
+            Aperture::polygon(n, sides, radius(2)?, pitch(1e-6), s)?
+        }
+        "cd-pit" => {
+            let p = pitch(crate::aperture::cd::SHORTEST_PIT / (n as f64 / 8.0));
+            Aperture::cd_pit(n, p, s)?
+        }
+        "cd-tracks" => {
+            let seed = arg(1).map_or(Ok(1), |v| {
+                v.parse::<u64>()
+                    .map_err(|_| bad(spec, format!("the seed {v:?} must be an integer")))
+            })?;
+            let p = pitch(crate::aperture::cd::TRACK_PITCH * 16.0 / n as f64);
+            Aperture::cd_tracks(n, p, seed, s)?
+        }
+        "slit" => {
+            let w = arg(1).map_or(Ok(n as f64 / 32.0), |v| num(spec, v, "slit width"))?;
+            Aperture::slit(n, w, pitch(1e-6), s)?
+        }
+        "grating" => {
+            let k = count(
+                spec,
+                required(1, "slit count", "grating:N[:W[:SPACING]]")?,
+                "slit count",
+            )?;
+            let w = arg(2).map_or(Ok(n as f64 / 64.0), |v| num(spec, v, "slit width"))?;
+            let sp = arg(3).map_or(Ok(4.0 * w), |v| num(spec, v, "slit spacing"))?;
+            Aperture::grating(n, k, w, sp, pitch(1e-6), s)?
+        }
+        "grating2d" => {
+            let k = count(
+                spec,
+                required(1, "hole count", "grating2d:N[:HOLE[:SPACING]]")?,
+                "hole count",
+            )?;
+            let h = arg(2).map_or(Ok(n as f64 / 64.0), |v| num(spec, v, "hole size"))?;
+            let sp = arg(3).map_or(Ok(3.0 * h), |v| num(spec, v, "hole spacing"))?;
+            Aperture::grating_2d(n, k, k, h, sp, pitch(1e-6), s)?
+        }
+        _ => {
+            let path = Path::new(spec);
+            if !path.is_file() {
+                return Err(bad(
+                    spec,
+                    format!("neither a built-in shape ({SHAPES}) nor a readable file"),
+                ));
+            }
+            Aperture::from_image_file(path, pitch(1e-6))?
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shapes_parse_and_bad_numbers_name_the_rule() {
+        for ok in [
+            "circle",
+            "circle:4",
+            "hexagon:5",
+            "polygon:7",
+            "cd-pit",
+            "slit:2",
+            "grating:3",
+        ] {
+            assert!(aperture(ok, 32, None, 2).is_ok(), "{ok}");
+        }
+        for (bad, rule) in [
+            ("circle:nan", "finite"),
+            ("circle:-3", "finite"),
+            ("polygon", "side count"),
+            ("polygon:0", "positive integer"),
+            ("no-such-shape", "built-in shape"),
+        ] {
+            let e = aperture(bad, 32, None, 2).unwrap_err().to_string();
+            assert!(e.contains(rule), "{bad}: {e}");
+        }
+    }
+}
