@@ -17,7 +17,7 @@ pub enum PlyFormat {
     BinaryLittleEndian,
 }
 
-fn normals_or_default<'a>(
+pub(super) fn normals_or_default<'a>(
     mesh: &QuadMesh,
     normals: Option<&'a [DVec3]>,
     own: &'a mut Vec<DVec3>,
@@ -138,7 +138,8 @@ pub fn write_ply(
     Ok(w.commit()?)
 }
 
-/// Writes OBJ or PLY (binary) chosen by the extension of `path` (`.obj`, `.ply`).
+/// Writes OBJ, PLY (binary) or binary glTF chosen by the extension of `path` (`.obj`,
+/// `.ply`, `.glb`).
 pub fn write_mesh(
     path: impl AsRef<Path>,
     mesh: &QuadMesh,
@@ -153,10 +154,11 @@ pub fn write_mesh(
     {
         Some("obj") => write_obj(path, mesh, normals),
         Some("ply") => write_ply(path, mesh, normals, PlyFormat::BinaryLittleEndian),
+        Some("glb") => super::write_glb(path, mesh, normals),
         _ => Err(SurfaceError::BadParameter {
             name: "mesh path",
             value: path.display().to_string(),
-            rule: "extension must be .obj or .ply",
+            rule: "extension must be .obj, .ply or .glb",
         }),
     }
 }

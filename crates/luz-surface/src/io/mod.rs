@@ -1,10 +1,13 @@
-//! Reading and writing volumes (raw with JSON sidecar, NRRD) and meshes (OBJ, PLY).
+//! Reading and writing volumes (raw with JSON sidecar, NRRD) and meshes (OBJ, PLY,
+//! binary glTF).
 
+mod gltf;
 mod mesh;
 mod nrrd;
 mod raw;
 mod voxel;
 
+pub use gltf::write_glb;
 pub use mesh::{PlyFormat, write_mesh, write_obj, write_ply};
 pub use nrrd::{
     MAX_BYTE_SKIP, MAX_HEADER_LINE_BYTES, MAX_HEADER_LINES, MAX_LINE_SKIP, NrrdEncoding, read_nrrd,
