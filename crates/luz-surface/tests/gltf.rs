@@ -115,21 +115,36 @@ fn check_matches(got: &Loaded, mesh: &QuadMesh, normals: &[DVec3]) {
 }
 
 /// Every triangle is counter-clockwise seen from outside: its geometric normal points along
-/// the outward normal of its quad and along the written normals of its corners.
+/// the outward normal of its quad.
 fn check_winding(got: &Loaded, mesh: &QuadMesh) {
-    for (t, tri) in got.triangles.iter().enumerate() {
-        let p = tri.map(|i| Vec3::from_array(got.positions[i as usize]).as_dvec3());
-        let geometric = (p[1] - p[0]).cross(p[2] - p[0]);
-        let outward = mesh.face_normal(t / 2);
-        assert!(geometric.dot(outward) > 0.0, "triangle {t} faces inward");
+    for (t, n) in triangle_normals(got).iter().enumerate() {
+        assert!(
+            n.dot(mesh.face_normal(t / 2)) > 0.0,
+            "triangle {t} faces inward"
+        );
+    }
+}
+
+/// Geometric (unnormalised) normal of each triangle, from the positions read back.
+fn triangle_normals(got: &Loaded) -> Vec<DVec3> {
+    got.triangles
+        .iter()
+        .map(|tri| {
+            let p = tri.map(|i| Vec3::from_array(got.positions[i as usize]).as_dvec3());
+            (p[1] - p[0]).cross(p[2] - p[0])
+        })
+        .collect()
+}
+
+/// On a surface without concave corners or pinches, each triangle also faces the way the
+/// written normals of its corners point.
+fn check_winding_against_normals(got: &Loaded) {
+    for (t, (n, tri)) in triangle_normals(got).iter().zip(&got.triangles).enumerate() {
         let written: DVec3 = tri
             .iter()
             .map(|&i| Vec3::from_array(got.normals[i as usize]).as_dvec3())
             .sum();
-        assert!(
-            geometric.dot(written) > 0.0,
-            "triangle {t} against its normals"
-        );
+        assert!(n.dot(written) > 0.0, "triangle {t} against its normals");
     }
 }
 
@@ -143,6 +158,7 @@ fn one_voxel_is_six_quads_eight_vertices_twelve_triangles() {
     assert_eq!(got.positions.len(), 8);
     assert_eq!(got.triangles.len(), 12);
     check_matches(&got, &mesh, &mesh.face_average_normals());
+    check_winding_against_normals(&got);
     // The face-average normal at a cube corner is the diagonal (±1, ±1, ±1)/√3, pointing
     // away from the voxel centre (1, 1, 1).
     for (p, n) in got.positions.iter().zip(&got.normals) {
@@ -178,6 +194,7 @@ fn torus_with_given_normals_round_trips_within_f32() {
     write_glb(&p, &mesh, Some(&normals)).unwrap();
     let got = load(&p);
     check_matches(&got, &mesh, &normals);
+    check_winding_against_normals(&got);
     assert_eq!(mesh.euler(), 0);
     // Positions are world coordinates, and their min/max are the data's exact bounds.
     let doc = &got.gltf.document;
@@ -309,4 +326,41 @@ fn empty_mesh_is_refused() {
     let e = write_glb(&p, &mesh, None).unwrap_err();
     assert!(e.to_string().contains("at least one face"), "{e}");
     assert!(!p.exists());
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+
+    /// Any voxel set in a 4³ volume, either connectivity: the file reads back as the mesh,
+    /// every triangle faces outward and the triangles close up (each directed edge as often
+    /// as its reverse).
+    #[test]
+    fn random_voxel_sets_read_back_closed_and_outward(
+        bits in proptest::collection::vec(proptest::bool::weighted(0.4), 64),
+        eighteen in proptest::bool::ANY,
+    ) {
+        let mut v = BinaryVolume::zeros([4, 4, 4]).unwrap();
+        for (i, &b) in bits.iter().enumerate() {
+            v.data_mut()[[i / 16, (i / 4) % 4, i % 4]] = b;
+        }
+        proptest::prop_assume!(bits.iter().any(|&b| b));
+        let conn = if eighteen { Connectivity::Eighteen } else { Connectivity::Six };
+        let mesh = track(&v, conn).unwrap();
+        let p = tmp(&format!("random-{}.glb", eighteen as u8));
+        write_glb(&p, &mesh, None).unwrap();
+        let got = load(&p);
+        check_matches(&got, &mesh, &mesh.face_average_normals());
+        let mut edges: Vec<(u32, u32)> = got
+            .triangles
+            .iter()
+            .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
+            .collect();
+        edges.sort_unstable();
+        let count = |e: (u32, u32)| {
+            edges.partition_point(|&x| x <= e) - edges.partition_point(|&x| x < e)
+        };
+        for &(a, b) in &edges {
+            proptest::prop_assert_eq!(count((a, b)), count((b, a)));
+        }
+    }
 }
