@@ -98,6 +98,33 @@ fn normals_report_errors_for_phantoms() {
 }
 
 #[test]
+fn meshes_are_written_as_obj_ply_and_glb() {
+    let dir = scratch("mesh");
+    for (ext, magic) in [
+        ("glb", &b"glTF"[..]),
+        ("ply", &b"ply"[..]),
+        ("obj", &b"#"[..]),
+    ] {
+        let out = dir.join(format!("t.{ext}"));
+        json(&luz(&[
+            "normals",
+            "--phantom",
+            "torus",
+            "--size",
+            "15",
+            "--method",
+            "gman",
+            "--out",
+            out.to_str().unwrap(),
+            "--json",
+        ]));
+        let bytes = std::fs::read(&out).unwrap();
+        assert!(bytes.starts_with(magic), "{ext}");
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
 fn art_fits_and_sman_reads_the_coefficient_file() {
     let dir = scratch("art");
     let c = dir.join("c.nrrd");

@@ -35,8 +35,8 @@ mod volume;
 pub use error::SurfaceError;
 pub use io::{
     AnyVolume, ByteOrder, NrrdEncoding, PlyFormat, Voxel, VoxelType, read_nrrd, read_raw,
-    read_raw_with_sidecar, read_volume, write_mesh, write_nrrd, write_obj, write_ply, write_raw,
-    write_raw_with_sidecar,
+    read_raw_with_sidecar, read_volume, write_glb, write_mesh, write_nrrd, write_obj, write_ply,
+    write_raw, write_raw_with_sidecar,
 };
 pub use mesh::{Component, Direction, QuadMesh, Surfel};
 pub use phantom::{Phantom, PhantomGrid, PhantomKind, PhantomShape, voxelize, voxelize_fraction};

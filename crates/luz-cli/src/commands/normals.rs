@@ -21,7 +21,7 @@ pub struct Args {
     /// SMAN coefficient file written by `luz art --out` (same as --method sman:FILE).
     #[arg(long)]
     pub coefficients: Option<PathBuf>,
-    /// Write the mesh with its normals (.ply or .obj).
+    /// Write the mesh with its normals (.ply, .obj or .glb).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Print a JSON object instead of text.

@@ -15,7 +15,7 @@ pub struct Args {
     /// Object connectivity: 6 (faces) or 18 (faces and edges).
     #[arg(long, default_value_t = 6)]
     pub connectivity: u32,
-    /// Write the mesh (with face-average normals): .obj or .ply (binary).
+    /// Write the mesh (with face-average normals): .obj, .ply (binary) or .glb (glTF 2.0).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Print one JSON object with the counts and the tracking time.
