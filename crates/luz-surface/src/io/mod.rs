@@ -1,11 +1,16 @@
 //! Reading and writing volumes (raw with JSON sidecar, NRRD) and meshes (OBJ, PLY).
 
 mod mesh;
+mod metaimage;
+mod nifti;
 mod nrrd;
 mod raw;
 mod voxel;
+mod vti;
 
 pub use mesh::{PlyFormat, write_mesh, write_obj, write_ply};
+pub use metaimage::{MAX_MHA_HEADER_BYTES, MAX_MHA_HEADER_SIZE, read_metaimage};
+pub use nifti::{MAX_NIFTI_VOX_OFFSET, NiftiOrientation, read_nifti, read_nifti_orientation};
 pub use nrrd::{
     MAX_BYTE_SKIP, MAX_HEADER_LINE_BYTES, MAX_HEADER_LINES, MAX_LINE_SKIP, NrrdEncoding, read_nrrd,
     write_nrrd,
@@ -15,11 +20,13 @@ pub use raw::{
     write_raw, write_raw_with_sidecar,
 };
 pub use voxel::{AnyVolume, ByteOrder, Voxel, VoxelType};
+pub use vti::{MAX_VTI_BYTES, read_vti};
 
 use crate::error::{Result, SurfaceError};
 use std::path::Path;
 
-/// Reads a volume by extension: `.nrrd`/`.nhdr` as NRRD, anything else as raw with a JSON
+/// Reads a volume by extension: `.nrrd`/`.nhdr` as NRRD, `.mha`/`.mhd` as MetaImage,
+/// `.vti` as VTK ImageData, `.nii`/`.nii.gz` as NIfTI, anything else as raw with a JSON
 /// sidecar.
 pub fn read_volume(path: impl AsRef<Path>) -> Result<AnyVolume> {
     let path = path.as_ref();
@@ -30,6 +37,17 @@ pub fn read_volume(path: impl AsRef<Path>) -> Result<AnyVolume> {
         .as_deref()
     {
         Some("nrrd") | Some("nhdr") => read_nrrd(path),
+        Some("mha") | Some("mhd") => read_metaimage(path),
+        Some("vti") => read_vti(path),
+        Some("nii") => read_nifti(path),
+        Some("gz")
+            if path
+                .to_string_lossy()
+                .to_ascii_lowercase()
+                .ends_with(".nii.gz") =>
+        {
+            read_nifti(path)
+        }
         _ => read_raw_with_sidecar(path),
     }
 }
