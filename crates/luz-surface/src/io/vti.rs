@@ -399,13 +399,22 @@ fn from_base64(t: &[u8], d: &Doc, expected: u64, what: &str) -> Result<Vec<u8>> 
         let size = uint(&first, d.header64, d.order);
         check_size(size, expected, what)?;
         let chunk = &t[..n as usize];
-        if chunk.contains(&b'=') || hb % 3 == 0 {
-            let data = b64(slice(t, n, b64_chars(size), what)?, what)?;
-            Ok(data)
+        let (mut data, skip) = if chunk.contains(&b'=') || hb % 3 == 0 {
+            (b64(slice(t, n, b64_chars(size), what)?, what)?, 0)
         } else {
             let all = b64(slice(t, 0, b64_chars(hb as u64 + size), what)?, what)?;
-            Ok(all[hb..].to_vec())
+            (all, hb)
+        };
+        if (data.len() as u64) < skip as u64 + size {
+            return Err(SurfaceError::Truncated {
+                what: format!("{what}: base64 data"),
+                expected: size,
+                found: data.len().saturating_sub(skip) as u64,
+            });
         }
+        data.truncate(skip + size as usize);
+        data.drain(..skip);
+        Ok(data)
     }
 }
 
