@@ -119,3 +119,55 @@ fn nifti_orientation_is_reported() {
     assert_eq!(o2.version, 2);
     assert_eq!(o2.affine, o.affine);
 }
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("luz-surface-formats-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+#[test]
+fn nifti_qform_gives_the_same_geometry_and_oblique_is_refused() {
+    let orig = std::fs::read(data("i16.nii")).unwrap();
+    let mut b = orig.clone();
+    b[252..254].copy_from_slice(&1i16.to_le_bytes()); // qform_code scanner
+    b[254..256].copy_from_slice(&0i16.to_le_bytes()); // sform_code unknown
+    let p = tmp("qform.nii");
+    std::fs::write(&p, &b).unwrap();
+    let o = read_nifti_orientation(&p).unwrap();
+    assert_eq!(o.source, "qform");
+    let (want, origin) = original("i16");
+    let got = read_volume(&p).unwrap();
+    assert_eq!(got.origin(), origin);
+    assert_eq!(got.spacing(), want.spacing());
+    assert!(bits(&got) == bits(&want));
+    let mut b = orig;
+    b[284..288].copy_from_slice(&0.3f32.to_le_bytes()); // srow_x[1]: a sheared grid
+    let p = tmp("oblique.nii");
+    std::fs::write(&p, &b).unwrap();
+    let e = read_volume(&p).unwrap_err().to_string();
+    assert!(e.contains("oblique.nii") && e.contains("affine"), "{e}");
+}
+
+#[test]
+fn metaimage_big_endian_and_rotation() {
+    let (want, _) = original("i16");
+    let raw = std::fs::read(data("ref_i16.raw")).unwrap();
+    let be: Vec<u8> = raw.chunks(2).flat_map(|c| [c[1], c[0]]).collect();
+    let p = tmp("be.mha");
+    let mut f =
+        b"ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = True\n\
+        TransformMatrix = 1 0 0 0 -1 0 0 0 1\nOffset = -3 2.5 10\nElementSpacing = 0.5 0.75 1.25\n\
+        DimSize = 20 16 12\nElementType = MET_SHORT\nElementDataFile = LOCAL\n"
+            .to_vec();
+    f.extend_from_slice(&be);
+    std::fs::write(&p, &f).unwrap();
+    let got = read_volume(&p).unwrap();
+    assert!(bits(&got) == bits(&want));
+    let text = String::from_utf8_lossy(&f[..300]).replace("1 0 0 0 -1 0", "0.8 0.6 0 -0.6 0.8 0");
+    let mut g = text.into_bytes();
+    g.extend_from_slice(&f[300..]);
+    std::fs::write(&p, &g).unwrap();
+    let e = read_volume(&p).unwrap_err().to_string();
+    assert!(e.contains("be.mha") && e.contains("TransformMatrix"), "{e}");
+}
