@@ -1,10 +1,14 @@
-//! Reading and writing volumes (raw with JSON sidecar, NRRD) and meshes (OBJ, PLY).
+//! Reading and writing volumes (raw with JSON sidecar, NRRD; DICOM read) and meshes (OBJ, PLY).
 
+mod dicom;
 mod mesh;
 mod nrrd;
 mod raw;
 mod voxel;
 
+pub use dicom::{
+    MAX_DICOM_FILES, MAX_DICOM_ROWS, SLICE_GAP_TOLERANCE, read_dicom_file, read_dicom_series,
+};
 pub use mesh::{PlyFormat, write_mesh, write_obj, write_ply};
 pub use nrrd::{
     MAX_BYTE_SKIP, MAX_HEADER_LINE_BYTES, MAX_HEADER_LINES, MAX_LINE_SKIP, NrrdEncoding, read_nrrd,
@@ -19,10 +23,14 @@ pub use voxel::{AnyVolume, ByteOrder, Voxel, VoxelType};
 use crate::error::{Result, SurfaceError};
 use std::path::Path;
 
-/// Reads a volume by extension: `.nrrd`/`.nhdr` as NRRD, anything else as raw with a JSON
-/// sidecar.
+/// Reads a volume by extension: `.nrrd`/`.nhdr` as NRRD, `.dcm`/`.dicom` as one DICOM file
+/// (single or multi-frame), a directory as a DICOM series, anything else as raw with a
+/// JSON sidecar.
 pub fn read_volume(path: impl AsRef<Path>) -> Result<AnyVolume> {
     let path = path.as_ref();
+    if path.is_dir() {
+        return read_dicom_series(path);
+    }
     match path
         .extension()
         .and_then(|e| e.to_str())
@@ -30,6 +38,7 @@ pub fn read_volume(path: impl AsRef<Path>) -> Result<AnyVolume> {
         .as_deref()
     {
         Some("nrrd") | Some("nhdr") => read_nrrd(path),
+        Some("dcm") | Some("dicom") => read_dicom_file(path),
         _ => read_raw_with_sidecar(path),
     }
 }
