@@ -1,6 +1,7 @@
-//! Reading and writing volumes (raw with JSON sidecar, NRRD) and meshes (OBJ, PLY,
-//! binary glTF).
+//! Reading and writing volumes (raw with JSON sidecar, NRRD; MetaImage, VTK ImageData,
+//! NIfTI and DICOM read) and meshes (OBJ, PLY, binary glTF).
 
+mod dicom;
 mod gltf;
 mod mesh;
 mod metaimage;
@@ -10,6 +11,9 @@ mod raw;
 mod voxel;
 mod vti;
 
+pub use dicom::{
+    MAX_DICOM_FILES, MAX_DICOM_ROWS, SLICE_GAP_TOLERANCE, read_dicom_file, read_dicom_series,
+};
 pub use gltf::write_glb;
 pub use mesh::{PlyFormat, write_mesh, write_obj, write_ply};
 pub use metaimage::{MAX_MHA_HEADER_BYTES, MAX_MHA_HEADER_SIZE, read_metaimage};
@@ -29,10 +33,14 @@ use crate::error::{Result, SurfaceError};
 use std::path::Path;
 
 /// Reads a volume by extension: `.nrrd`/`.nhdr` as NRRD, `.mha`/`.mhd` as MetaImage,
-/// `.vti` as VTK ImageData, `.nii`/`.nii.gz` as NIfTI, anything else as raw with a JSON
-/// sidecar.
+/// `.vti` as VTK ImageData, `.nii`/`.nii.gz` as NIfTI, `.dcm`/`.dicom` as one DICOM file
+/// (single or multi-frame), a directory as a DICOM series, anything else as raw with a
+/// JSON sidecar.
 pub fn read_volume(path: impl AsRef<Path>) -> Result<AnyVolume> {
     let path = path.as_ref();
+    if path.is_dir() {
+        return read_dicom_series(path);
+    }
     match path
         .extension()
         .and_then(|e| e.to_str())
@@ -51,6 +59,7 @@ pub fn read_volume(path: impl AsRef<Path>) -> Result<AnyVolume> {
         {
             read_nifti(path)
         }
+        Some("dcm") | Some("dicom") => read_dicom_file(path),
         _ => read_raw_with_sidecar(path),
     }
 }
