@@ -117,6 +117,11 @@ struct MeshData {
     heights: Vec<[f32; 2]>,
     /// Distance of the near-origin shadow rule ([`SelfShadow`]); 0 without heights.
     skip: f32,
+    /// +1 when the vertex normals agree with the winding over the mesh as a whole, −1 when
+    /// they point against it (an inward-wound file with outward normals, or the reverse).
+    /// One sign per mesh: a few normals that lean past their face at a thin feature keep
+    /// their direction instead of being flipped into the object.
+    orientation: f32,
     /// Per BVH triangle of the mesh: vertex indices (4th = quad's last) and kind
     /// (0 triangle, 1 first quad half, 2 second quad half).
     faces: Vec<([u32; 4], u8)>,
@@ -501,7 +506,14 @@ impl SceneBuilder {
                     ));
                 }
             }
-            Primitive::Mesh(mesh) => mesh.validate(&field)?,
+            Primitive::Mesh(mesh) => {
+                mesh.validate(&field)?;
+                let reach = mesh
+                    .positions
+                    .iter()
+                    .fold(0.0f32, |m, p| m.max(p.abs().max_element()));
+                within_extent(&format!("{field}.positions"), reach)?;
+            }
         }
         let axis = match axis {
             Some(a) => Some(direction(&format!("{field}.axis"), a)?),
@@ -625,9 +637,20 @@ impl SceneBuilder {
                         }
                         None => (Vec::new(), 0.0),
                     };
+                    let orientation = mesh.normals.as_ref().map_or(1.0, |n| {
+                        normal_orientation(&mesh.positions, n, &mesh.triangles, &mesh.quads)
+                    });
+                    // Heights are per side of the file's normals; the shading turns the normals by
+                    // `orientation`, so the sides swap with it.
+                    let heights = if orientation < 0.0 {
+                        heights.into_iter().map(|[a, b]| [b, a]).collect()
+                    } else {
+                        heights
+                    };
                     meshes.push(MeshData {
                         heights,
                         skip,
+                        orientation,
                         positions: if mesh.normals.is_some() && !mesh.quads.is_empty() {
                             mesh.positions.clone()
                         } else {
@@ -1148,14 +1171,15 @@ impl Scene {
                         let lifted = if kind == 0 {
                             let v0: Vec3 = v0.into();
                             let pos = [v0, v0 + Vec3::from(e1), v0 + Vec3::from(e2)];
-                            let n = [0, 1, 2].map(|k| normals[idx[k] as usize]);
+                            let n = [0, 1, 2].map(|k| normals[idx[k] as usize] * mesh.orientation);
                             let h = [0, 1, 2].map(|k| mesh.heights[idx[k] as usize]);
                             let w = [1.0 - b1 - b2, b1, b2];
                             smooth_point(point, ng, -ray.dir, &pos, &n, &h, &w)
                         } else {
                             // Quads as quads: bilinear weights of the four corners.
                             let pos = [0, 1, 2, 3].map(|k| self.mesh_position(obj, idx[k]));
-                            let n = [0, 1, 2, 3].map(|k| normals[idx[k] as usize]);
+                            let n =
+                                [0, 1, 2, 3].map(|k| normals[idx[k] as usize] * mesh.orientation);
                             let h = [0, 1, 2, 3].map(|k| mesh.heights[idx[k] as usize]);
                             let w = quad_weights(b1, b2, kind == 2);
                             smooth_point(point, ng, -ray.dir, &pos, &n, &h, &w)
@@ -1237,8 +1261,9 @@ fn smooth_point<const N: usize>(
     if ns == Vec3::ZERO || !ns.is_finite() {
         return (ng, point, false, 1.0);
     }
-    // Normals to the geometric side: σ; the viewer's side of the face: side.
-    let sigma = if ns.dot(ng) < 0.0 { -1.0 } else { 1.0 };
+    // The caller turned the normals to the winding's side with one sign for the whole mesh
+    // (MeshData::orientation), so σ = 1 here; the viewer's side of the face: side.
+    let sigma = 1.0;
     let side = if ng.dot(wo) < 0.0 { -sigma } else { sigma };
     let hs = usize::from(side < 0.0);
     let mut lifted = point;
@@ -1263,6 +1288,30 @@ fn smooth_point<const N: usize>(
         lifted = point;
     }
     (ns * sigma, lifted, has_envelope, side)
+}
+
+/// +1 when the vertex normals of a mesh agree with its winding on the whole (the sum over
+/// faces of the face normal · the mean of its vertex normals is ≥ 0), else −1.
+fn normal_orientation(
+    positions: &[Vec3],
+    normals: &[Vec3],
+    triangles: &[[u32; 3]],
+    quads: &[[u32; 4]],
+) -> f32 {
+    let mut agreement = 0.0f64;
+    let mut face = |idx: &[u32]| {
+        let p = |k: usize| positions[idx[k] as usize];
+        let ng = (p(1) - p(0)).cross(p(2) - p(0));
+        let mean: Vec3 = idx.iter().map(|&i| normals[i as usize]).sum();
+        agreement += f64::from(ng.normalize_or_zero().dot(mean));
+    };
+    for t in triangles {
+        face(t);
+    }
+    for q in quads {
+        face(q);
+    }
+    if agreement < 0.0 { -1.0 } else { 1.0 }
 }
 
 /// Radius of the envelope neighbourhood of a vertex, in median edge lengths (docs/trace.md:
