@@ -7,7 +7,12 @@
 //! and the tracked CT volume of a tooth from `data/`, whose Sobel and GMAN normals are
 //! computed from the gray levels. The camera distance is fitted to the mesh so that the
 //! object fills the frame.
+//!
+//! Each object is also shown in the page's linked WebGL viewers ([`super::viewer`]) with
+//! the face-average, GMAN and SMAN normals computed here for the still renders (and
+//! written as `.glb` files beside them).
 
+use super::viewer::{self, Variant};
 use super::{DemoContext, Figure};
 use crate::panel::write_row;
 use anyhow::Context as _;
@@ -37,10 +42,61 @@ const SMAN_ITERATIONS: (usize, usize, usize) = (15, 8, 5);
 const TOOTH_THRESHOLD: f64 = 120.0;
 
 /// Figures this part contributes to `luz demo`: the torus and the tooth, each as one
-/// side-by-side image of the estimators.
+/// side-by-side image of the estimators followed by its interactive viewers.
 pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
     let d = if ctx.quick { 61 } else { 121 };
-    Ok(vec![torus(ctx, d)?, tooth(ctx)?])
+    let mut figures = torus(ctx, d)?;
+    figures.extend(tooth(ctx)?);
+    Ok(figures)
+}
+
+/// The panels shown in the interactive viewers, by file stem.
+const VIEWER_STEMS: [&str; 3] = ["face", "gman", "sman"];
+
+/// The linked viewers of `mesh` with the face-average, GMAN and SMAN normals of `panels`
+/// (reused from the still renders), labelled with their rms error where known.
+fn viewer_figure(
+    ctx: &DemoContext,
+    name: &str,
+    title: &str,
+    what: &str,
+    mesh: &QuadMesh,
+    panels: &[Panel],
+    view: &View,
+) -> anyhow::Result<Figure> {
+    let variants = VIEWER_STEMS
+        .iter()
+        .map(|stem| {
+            let p = panels
+                .iter()
+                .find(|p| p.stem == *stem)
+                .with_context(|| format!("no {stem} panel"))?;
+            Ok(Variant {
+                label: &p.label,
+                stem: p.stem,
+                normals: &p.normals,
+                error: p
+                    .error
+                    .map(|(rms, deg)| format!("rms {rms:.4}, mean angle {deg:.2}°")),
+            })
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let caption = format!(
+        "{what}, the same tracked surface and vertex normals as the still renders above, in three linked WebGL viewers (three.js): drag to turn, wheel to zoom, right-drag to pan; turning one turns all three. Left to right: face average, GMAN, SMAN{}. Lit by one directional light that moves with the camera and a dim sky light; glossy material (three.js MeshStandardMaterial, roughness 0.3), the same in all three. Positions and triangles are shared by the three; each variant is also a .glb file to download (positions, normals, indices; opens in Blender and any glTF viewer).",
+        if panels.iter().any(|p| p.error.is_some()) {
+            ", each labelled with its error against the analytic normals"
+        } else {
+            ""
+        }
+    );
+    viewer::write(
+        ctx,
+        name,
+        Figure::new(SECTION, "", title, &caption, COMMAND),
+        mesh,
+        &variants,
+        view,
+    )
 }
 
 /// One estimator's normals and what they cost.
@@ -117,8 +173,8 @@ fn sman_panel(
     Ok(panel)
 }
 
-/// The torus phantom of size `d`.
-fn torus(ctx: &DemoContext, d: usize) -> anyhow::Result<Figure> {
+/// The torus phantom of size `d`: its comparison row and its viewers.
+fn torus(ctx: &DemoContext, d: usize) -> anyhow::Result<Vec<Figure>> {
     let phantom = Phantom::new(PhantomKind::Torus, d)?;
     let data = Dataset::phantom(&phantom, false)?;
     let mesh = data.track()?.mesh;
@@ -167,14 +223,25 @@ fn torus(ctx: &DemoContext, d: usize) -> anyhow::Result<Figure> {
             format!("{:.3}", p.seconds),
         );
     }
-    Ok(fig.number(
+    let fig = fig.number(
         &format!("render s ({} panels {}²)", panels.len(), panel_size(ctx)),
         format!("{render_seconds:.2}"),
-    ))
+    );
+    let viewers = viewer_figure(
+        ctx,
+        "torus",
+        &format!("Turn the torus, D = {d}: face average, GMAN, SMAN"),
+        &format!("Torus phantom D = {d}"),
+        &mesh,
+        &panels,
+        &View::torus(),
+    )?;
+    Ok(vec![fig, viewers])
 }
 
-/// The tooth CT volume of `data/`, thresholded at [`TOOTH_THRESHOLD`].
-fn tooth(ctx: &DemoContext) -> anyhow::Result<Figure> {
+/// The tooth CT volume of `data/`, thresholded at [`TOOTH_THRESHOLD`]: its comparison row
+/// and its viewers.
+fn tooth(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
     let path = ctx.data.join("tooth_103x94x161_uint8.raw");
     let data = Dataset::read(&path, Some(TOOTH_THRESHOLD))?;
     let mesh = data.track()?.mesh;
@@ -209,10 +276,20 @@ fn tooth(ctx: &DemoContext) -> anyhow::Result<Figure> {
             format!("{:.3}", p.seconds),
         );
     }
-    Ok(fig.number(
+    let fig = fig.number(
         &format!("render s ({} panels {}²)", panels.len(), panel_size(ctx)),
         format!("{render_seconds:.2}"),
-    ))
+    );
+    let viewers = viewer_figure(
+        ctx,
+        "tooth",
+        "Turn the tooth: face average, GMAN, SMAN",
+        &format!("Tooth CT volume thresholded at {TOOTH_THRESHOLD}"),
+        &mesh,
+        &panels,
+        &View::oblique(),
+    )?;
+    Ok(vec![fig, viewers])
 }
 
 /// Renders `mesh` once per panel with one framing camera and light, writes each panel and
@@ -254,7 +331,8 @@ mod tests {
             quick: true,
             data: crate::paths::data_dir(),
         };
-        let fig = torus(&ctx, 21).unwrap();
+        let figures = torus(&ctx, 21).unwrap();
+        let fig = &figures[0];
         let img = image::open(out.join(&fig.file)).unwrap().to_rgb8();
         assert_eq!(
             img.height(),
@@ -270,6 +348,19 @@ mod tests {
         assert!(rms.len() >= 4);
         // GMAN beats the face average on a phantom.
         assert!(rms[3] < rms[0], "{rms:?}");
+        // The viewers reuse the face, GMAN and SMAN normals and write one .glb for each.
+        let viewers = &figures[1];
+        assert_eq!(viewers.file, "viewer/torus.viewer.js");
+        assert_eq!(
+            viewers.links,
+            [
+                "viewer/torus_face.glb",
+                "viewer/torus_gman.glb",
+                "viewer/torus_sman.glb"
+            ]
+        );
+        let script = std::fs::read_to_string(out.join(&viewers.file)).unwrap();
+        assert!(script.contains("\"label\":\"GMAN\"") && script.contains("rms 0."));
         let _ = std::fs::remove_dir_all(out);
     }
 }

@@ -23,6 +23,7 @@ mod polar;
 mod preview;
 mod render;
 mod surface;
+mod viewer;
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -78,6 +79,10 @@ pub struct Figure {
     pub command: String,
     /// Measured numbers shown under the figure, as (name, value) pairs.
     pub numbers: Vec<(String, String)>,
+    /// More files under the output directory linked for download (e.g. the `.glb` meshes
+    /// of a viewer figure, one per normal variant).
+    #[serde(default)]
+    pub links: Vec<String>,
 }
 
 impl Figure {
@@ -90,7 +95,14 @@ impl Figure {
             caption: caption.into(),
             command: command.into(),
             numbers: Vec::new(),
+            links: Vec::new(),
         }
+    }
+
+    /// Adds a file linked for download.
+    pub fn link(mut self, file: &str) -> Self {
+        self.links.push(file.into());
+        self
     }
 
     /// Adds a measured number.
@@ -120,6 +132,7 @@ const PARTS: [Part; 8] = [
 /// Runs `luz demo`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     crate::paths::create_dir_all(&args.out)?;
+    viewer::write_assets(&args.out)?;
     let ctx = DemoContext {
         out: args.out.clone(),
         quick: args.quick,
@@ -248,8 +261,12 @@ impl PartCache {
     /// The record at `path` if its key is `key` and every figure file is still in `out`.
     fn load(path: &Path, key: &str, out: &Path) -> Option<PartCache> {
         let record: PartCache = serde_json::from_slice(&std::fs::read(path).ok()?).ok()?;
-        (record.key == key && record.figures.iter().all(|f| out.join(&f.file).is_file()))
-            .then_some(record)
+        let present = |f: &Figure| {
+            std::iter::once(&f.file)
+                .chain(&f.links)
+                .all(|file| out.join(file).is_file())
+        };
+        (record.key == key && record.figures.iter().all(present)).then_some(record)
     }
 
     fn store(&self, path: &Path) -> anyhow::Result<()> {
@@ -285,6 +302,13 @@ fn index_html(
          figcaption{font-size:0.9em}\ncode{background:#f3f3f3;padding:0 0.2em}\n\
          table.n{border-collapse:collapse;font-size:0.85em}\n\
          table.n td{border:1px solid #ddd;padding:0 0.4em}\n.fail{color:#a00}\n\
+         figure.viewers{display:block;width:auto}\n\
+         .luz-viewers{display:flex;flex-wrap:wrap;gap:8px}\n\
+         .luz-viewer canvas{display:block;border:1px solid #ccc;touch-action:none;cursor:grab}\n\
+         .luz-viewer-label{font-size:0.9em;text-align:center;padding:0.2em}\n\
+         body.viewers-only{padding:4px}\n\
+         body.viewers-only>:not(figure.viewers),body.viewers-only figcaption{display:none}\n\
+         body.viewers-only figure.viewers{margin:0 0 4px 0}\n\
          </style>\n</head>\n<body>\n<h1>luz demo</h1>\n",
     );
     let _ = writeln!(
@@ -316,13 +340,36 @@ fn index_html(
         );
     }
     let mut section = "";
+    let mut viewers = 0;
     for f in figures {
         if f.section != section {
             section = &f.section;
             let _ = writeln!(h, "<h2>{}</h2>", escape(section));
         }
         let is_image = f.file.ends_with(".png") || f.file.ends_with(".svg");
-        h.push_str("<figure>\n");
+        let viewer_name = f
+            .file
+            .strip_suffix(viewer::DATA_SUFFIX)
+            .map(|p| p.rsplit('/').next().unwrap_or(p));
+        if let Some(name) = viewer_name {
+            // Turned by viewer.js once the page's scripts ran; one canvas per variant, whose
+            // .glb files are the figure's links.
+            let variants = f.links.iter().filter(|l| l.ends_with(".glb")).count();
+            let _ = writeln!(
+                h,
+                "<figure class=\"viewers\"{}>\n<div class=\"luz-viewers\" data-mesh=\"{}\" \
+                 data-variants=\"{variants}\" data-size=\"{}\"></div>\n\
+                 <noscript>The viewers need JavaScript.</noscript>\n\
+                 <script src=\"{}\"></script>",
+                if viewers == 0 { " id=\"viewers\"" } else { "" },
+                escape(name),
+                viewer::CANVAS,
+                escape(&f.file)
+            );
+            viewers += 1;
+        } else {
+            h.push_str("<figure>\n");
+        }
         if is_image {
             let _ = writeln!(
                 h,
@@ -341,6 +388,12 @@ fn index_html(
         if !is_image {
             let _ = write!(h, "<br>File: <a href=\"{0}\">{0}</a>", escape(&f.file));
         }
+        if !f.links.is_empty() {
+            h.push_str("<br>Download:");
+            for l in &f.links {
+                let _ = write!(h, " <a href=\"{0}\" download>{0}</a>", escape(l));
+            }
+        }
         if !f.numbers.is_empty() {
             h.push_str("<table class=\"n\">");
             for (k, v) in &f.numbers {
@@ -349,6 +402,17 @@ fn index_html(
             h.push_str("</table>");
         }
         h.push_str("</figcaption>\n</figure>\n");
+    }
+    if viewers > 0 {
+        let _ = writeln!(
+            h,
+            "<p>The viewers use three.js (MIT licence, <a href=\"{}\">{}</a>), shipped with \
+             the page.</p>\n<script src=\"{}\"></script>\n<script src=\"{}\"></script>",
+            viewer::THREE_LICENSE_FILE,
+            viewer::THREE_LICENSE_FILE,
+            viewer::THREE_FILE,
+            viewer::VIEWER_FILE
+        );
     }
     // A page opened from disk has nothing to report to; the check only leaves its result
     // where a headless browser (scripts/check-demo-page) can read it.
@@ -447,5 +511,42 @@ mod tests {
             !page.contains("http://") && !page.contains("https://"),
             "offline page"
         );
+    }
+
+    #[test]
+    fn a_viewer_figure_becomes_linked_viewers_whose_scripts_are_written() {
+        let figures = vec![
+            Figure::new("S", "a.png", "A", "cap", "luz a"),
+            Figure::new("S", "viewer/torus.viewer.js", "Turn", "cap", "luz b")
+                .link("viewer/torus_face.glb")
+                .link("viewer/torus_gman.glb")
+                .link("viewer/torus_sman.glb"),
+        ];
+        let page = index_html(&figures, &[], &[], true, 1.0);
+        assert!(page.contains(
+            "<figure class=\"viewers\" id=\"viewers\">\n<div class=\"luz-viewers\" data-mesh=\"torus\" data-variants=\"3\""
+        ));
+        assert!(page.contains("<script src=\"viewer/torus.viewer.js\"></script>"));
+        assert!(page.contains("<a href=\"viewer/torus_sman.glb\" download>"));
+        // The page loads the vendored three.js before the viewer code, both classic scripts
+        // (no type="module": Chromium blocks module imports from file:// pages).
+        let three = page.find("<script src=\"viewer/three.min.js\">").unwrap();
+        let code = page.find("<script src=\"viewer/luz-viewer.js\">").unwrap();
+        assert!(three < code);
+        assert!(!page.contains("type=\"module\""));
+        let out = scratch("assets");
+        viewer::write_assets(&out).unwrap();
+        for file in [
+            viewer::THREE_FILE,
+            viewer::VIEWER_FILE,
+            viewer::THREE_LICENSE_FILE,
+        ] {
+            assert!(page.contains(file), "{file} not on the page");
+            assert!(out.join(file).is_file(), "{file} not written");
+        }
+        let _ = std::fs::remove_dir_all(&out);
+        // A page without viewer figures loads no viewer scripts.
+        let plain = index_html(&figures[..1], &[], &[], true, 1.0);
+        assert!(!plain.contains("three.min.js") && !plain.contains("class=\"luz-viewers\""));
     }
 }
