@@ -138,6 +138,8 @@
         blank += Math.max(expected - viewers.length, 0);
       }
       made += viewers.length;
+      // Reachable from the browser's console (and from tests) as LUZ_VIEWERS[name].
+      (window.LUZ_VIEWERS = window.LUZ_VIEWERS || {})[name] = viewers;
       var syncing = false;
       function renderAll() {
         viewers.forEach(function (v) { v.renderer.render(v.scene, v.camera); });
