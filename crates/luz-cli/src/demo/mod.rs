@@ -5,7 +5,9 @@
 //! [`Figure`] per picture, chart or table, with a caption, the command that reproduces it
 //! and the numbers it measured. This module runs the parts in order, keeps going when one
 //! fails (the failure is shown on the page and the exit status is non-zero), and writes
-//! `index.html`, a single page that works offline straight from disk.
+//! `index.html`, a single page that works offline straight from disk. A figure whose file is
+//! a viewer data script (`viewer/NAME.viewer.js`) is shown as a row of linked WebGL viewers
+//! ([`viewer`]); every run writes the vendored three.js and the viewer code beside the page.
 //!
 //! **Re-running.** After a part succeeds its figures are recorded in
 //! `OUT/.cache/PART.json` with a key made of everything the part's output depends on: the
