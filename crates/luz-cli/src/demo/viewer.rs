@@ -301,6 +301,19 @@ mod tests {
     }
 
     #[test]
+    fn the_vendored_bundle_is_the_version_the_vendoring_script_pins() {
+        let script = include_str!("../../../../scripts/vendor-three");
+        let version = script
+            .lines()
+            .find_map(|l| l.strip_prefix("three_version=\""))
+            .and_then(|v| v.strip_suffix('"'))
+            .expect("three_version in scripts/vendor-three");
+        let banner = THREE_JS.lines().next().unwrap();
+        assert!(banner.contains(&format!("npm three@{version}")), "{banner}");
+        assert!(THREE_LICENSE.starts_with("The MIT License"));
+    }
+
+    #[test]
     fn base64_matches_the_rfc_examples() {
         for (plain, coded) in [
             ("", ""),
