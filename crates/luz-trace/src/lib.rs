@@ -40,6 +40,7 @@ pub mod render;
 pub mod sampler;
 pub mod scene;
 pub mod scene_file;
+mod triangles;
 
 pub use camera::Camera;
 pub use error::TraceError;

@@ -89,6 +89,7 @@ pub fn render_as<R: Radiance>(
     let total = (tiles_x * tiles_y) as usize;
     let done = AtomicUsize::new(0);
     let spp = scene.settings.spp.max(1);
+    let strata = Strata::new(spp);
     let seed = scene.settings.seed;
     // Tiles write straight into the image's buffers: no per-tile buffers, no serial copy
     // afterwards and no zero fill first (the Stokes layers are 48 bytes per pixel, 13 MB
@@ -136,7 +137,7 @@ pub fn render_as<R: Radiance>(
                         let (jx, jy) = if spp == 1 {
                             (0.5, 0.5)
                         } else {
-                            stratified(s, spp, &mut sampler)
+                            strata.sample(s, &mut sampler)
                         };
                         let ray = cam.ray(x as f32 + jx, y as f32 + jy);
                         let l: R = radiance(scene, &ray, &mut sampler, &mut ctx);
@@ -182,15 +183,33 @@ pub fn render_as<R: Radiance>(
     (image, stats)
 }
 
-/// Jittered sample `s` of `n` in a √n × √n stratification (rounded up).
-fn stratified(s: u32, n: u32, sampler: &mut Sampler) -> (f32, f32) {
-    let k = (n as f32).sqrt().ceil() as u32;
-    let (a, b) = sampler.next_2d();
-    let cell = s % (k * k);
-    (
-        ((cell % k) as f32 + a) / k as f32,
-        ((cell / k) as f32 + b) / k as f32,
-    )
+/// A √n × √n stratification (rounded up) of the pixel for `n` samples.
+#[derive(Debug, Clone, Copy)]
+struct Strata {
+    /// Cells per side.
+    k: u32,
+    /// `k` as a float (the divisor of the jittered positions).
+    kf: f32,
+}
+
+impl Strata {
+    /// The stratification for `n` samples per pixel.
+    fn new(n: u32) -> Self {
+        let k = (n as f32).sqrt().ceil() as u32;
+        Strata { k, kf: k as f32 }
+    }
+
+    /// Jittered sample `s` (cell `s mod k²`, row by row).
+    #[inline]
+    fn sample(&self, s: u32, sampler: &mut Sampler) -> (f32, f32) {
+        let k = self.k;
+        let (a, b) = sampler.next_2d();
+        let cell = s % (k * k);
+        (
+            ((cell % k) as f32 + a) / self.kf,
+            ((cell / k) as f32 + b) / self.kf,
+        )
+    }
 }
 
 #[cfg(test)]

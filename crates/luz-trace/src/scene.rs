@@ -8,13 +8,13 @@ use crate::material::Material;
 use crate::mesh::{Mesh, quad_weights};
 use crate::primitive::{QuadGeometry, T_MIN, intersect_sphere, intersect_triangle};
 use crate::ray::{Ray, perpendicular};
-use glam::{UVec2, Vec3, Vec3A};
+use crate::triangles::TriangleLanes;
+use glam::{Vec3, Vec3A};
 use obvhs::BvhBuildParams;
 use obvhs::aabb::Aabb;
+use obvhs::cwbvh::CwBvh;
 use obvhs::cwbvh::builder::build_cwbvh;
 use obvhs::cwbvh::node::CwBvhNode;
-use obvhs::cwbvh::{CwBvh, Traversal};
-use obvhs::faststack::FastStack;
 use std::time::Duration;
 
 /// Which integrator renders the scene.
@@ -198,11 +198,22 @@ struct Quad {
     geometry: QuadGeometry,
 }
 
+/// Depth of the traversal stack (obvhs's: a CWBVH is validated to be shallower).
+const STACK: usize = 32;
+
 /// Reusable BVH traversal state for a sequence of ray queries on one thread (SPEC §8
 /// timings): reusing it saves clearing a fresh traversal stack for every ray.
-#[derive(Default)]
 pub struct RayQuery {
-    state: Traversal,
+    /// Node groups still to visit: (first child index, hit bits | child-slot bits).
+    stack: [(u32, u32); STACK],
+}
+
+impl Default for RayQuery {
+    fn default() -> Self {
+        RayQuery {
+            stack: [(0, 0); STACK],
+        }
+    }
 }
 
 impl std::fmt::Debug for RayQuery {
@@ -259,12 +270,17 @@ fn octant_inv4(d: Vec3A) -> u32 {
         | (if d.z < 0.0 { 0 } else { 0x0101_0101 })
 }
 
-/// True if the CPU runs the eight-wide node test ([`node_hits_avx2`]); `LUZ_TRACE_NARROW`
-/// set in the environment forces obvhs's 4-wide test (to compare the two).
+/// True if the CPU runs the eight-wide node and triangle tests ([`node_hits_avx2`],
+/// [`TriangleLanes::hits8`]; AVX2, and the bit-count instructions of the same CPU
+/// generations for the traversal's masks); `LUZ_TRACE_NARROW` set in the environment
+/// forces obvhs's 4-wide node test and one triangle at a time (to compare the two).
 fn wide_node_test() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("popcnt")
+            && std::arch::is_x86_feature_detected!("lzcnt")
+            && std::arch::is_x86_feature_detected!("bmi1")
             && std::env::var_os("LUZ_TRACE_NARROW").is_none()
     }
     #[cfg(not(target_arch = "x86_64"))]
@@ -286,8 +302,23 @@ fn node_hits<const WIDE: bool>(node: &CwBvhNode, ray: &obvhs::ray::Ray, oct_inv4
     node.intersect_ray(ray, oct_inv4)
 }
 
+/// Byte offset of a node's child bounds (x min, x max, y min, …: 8 bytes each).
+const CHILD_BOUNDS: usize = std::mem::offset_of!(CwBvhNode, child_min_x);
+const _: () = assert!(
+    std::mem::offset_of!(CwBvhNode, child_max_x) == CHILD_BOUNDS + 8
+        && std::mem::offset_of!(CwBvhNode, child_min_y) == CHILD_BOUNDS + 16
+        && std::mem::offset_of!(CwBvhNode, child_max_y) == CHILD_BOUNDS + 24
+        && std::mem::offset_of!(CwBvhNode, child_min_z) == CHILD_BOUNDS + 32
+        && std::mem::offset_of!(CwBvhNode, child_max_z) == CHILD_BOUNDS + 40
+        && std::mem::size_of::<CwBvhNode>() == CHILD_BOUNDS + 48
+);
+
 /// Eight-wide CWBVH node test (Ylitie et al. 2017 layout): children's quantized bounds
-/// widened from bytes with one instruction per axis and side, slabs in 8 lanes.
+/// widened from bytes with one instruction per axis and side (the near and far side of
+/// each axis picked by the ray's direction signs, without branches), slabs in 8 lanes,
+/// and the hit mask (obvhs's `get_child_and_index_bits` and per-child shifts) built in
+/// the same 8 lanes and OR-reduced. Same arithmetic as obvhs's 4-wide test, so the same
+/// masks.
 ///
 /// # Safety
 /// The CPU must support AVX2.
@@ -300,58 +331,52 @@ unsafe fn node_hits_avx2(node: &CwBvhNode, ray: &obvhs::ray::Ray, oct_inv4: u32)
     const BOX_T_MIN: f32 = 1e-4;
     let inv = node.compute_extent() * ray.inv_direction;
     let org = (Vec3A::from(node.p) - ray.origin) * ray.inv_direction;
-    let (child_bits8, bit_index8) = node.get_child_and_index_bits(oct_inv4);
-    // SAFETY: 8-byte loads from the node's [u8; 8] arrays; AVX2 is enabled.
-    let mask = unsafe {
-        let widen = |b: &[u8; 8]| {
-            _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_loadl_epi64(b.as_ptr().cast())))
+    let d = ray.direction;
+    // Byte offsets of the near (entry) bounds per axis; the far ones are the other 8.
+    let near = [d.x, d.y, d.z].map(|c| 8 * usize::from(c < 0.0));
+    let bytes: *const u8 = (node as *const CwBvhNode).cast();
+    // SAFETY: 8-byte loads inside the node (offsets from `CHILD_BOUNDS`, checked against
+    // the layout above; `near` is 0 or 8); AVX2 is enabled.
+    unsafe {
+        let widen = |offset: usize| {
+            let b = _mm_loadl_epi64(bytes.add(CHILD_BOUNDS + offset).cast());
+            _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(b))
         };
-        let slab = |lo: &[u8; 8], hi: &[u8; 8], neg: bool, inv: f32, org: f32| {
-            let (near, far) = if neg { (hi, lo) } else { (lo, hi) };
+        let slab = |axis: usize, inv: f32, org: f32| {
             let (i, o) = (_mm256_set1_ps(inv), _mm256_set1_ps(org));
+            let n = 16 * axis + near[axis];
+            let f = 16 * axis + 8 - near[axis];
             (
-                _mm256_add_ps(_mm256_mul_ps(widen(near), i), o),
-                _mm256_add_ps(_mm256_mul_ps(widen(far), i), o),
+                _mm256_add_ps(_mm256_mul_ps(widen(n), i), o),
+                _mm256_add_ps(_mm256_mul_ps(widen(f), i), o),
             )
         };
-        let d = ray.direction;
-        let (tx0, tx1) = slab(
-            &node.child_min_x,
-            &node.child_max_x,
-            d.x < 0.0,
-            inv.x,
-            org.x,
-        );
-        let (ty0, ty1) = slab(
-            &node.child_min_y,
-            &node.child_max_y,
-            d.y < 0.0,
-            inv.y,
-            org.y,
-        );
-        let (tz0, tz1) = slab(
-            &node.child_min_z,
-            &node.child_max_z,
-            d.z < 0.0,
-            inv.z,
-            org.z,
-        );
+        let (tx0, tx1) = slab(0, inv.x, org.x);
+        let (ty0, ty1) = slab(1, inv.y, org.y);
+        let (tz0, tz1) = slab(2, inv.z, org.z);
         let tmin = _mm256_max_ps(tx0, _mm256_max_ps(ty0, tz0));
         let tmax = _mm256_min_ps(tx1, _mm256_min_ps(ty1, tz1));
         let tmin = _mm256_max_ps(tmin, _mm256_set1_ps(BOX_T_MIN));
         let tmax = _mm256_min_ps(tmax, _mm256_set1_ps(ray.tmax));
-        _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(tmin, tmax)) as u32
-    };
-    let mut hit_mask = 0u32;
-    let mut m = mask;
-    while m != 0 {
-        let k = m.trailing_zeros() * 8;
-        let child_bits = ((child_bits8 >> k) as u32) & 0xff;
-        let bit_index = ((bit_index8 >> k) as u32) & 0xff;
-        hit_mask |= child_bits << bit_index;
-        m &= m - 1;
+        let hit = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_LE_OQ>(tmin, tmax));
+        // Per child: inner children (offset 24..32) shift 1 to their slot (turned by the
+        // octant), leaves their unary primitive count to their primitive offset.
+        let meta = _mm256_cvtepu8_epi32(_mm_loadl_epi64(node.child_meta.as_ptr().cast()));
+        let bit4 = _mm256_set1_epi32(0x10);
+        let inner = _mm256_and_si256(_mm256_and_si256(meta, _mm256_slli_epi32::<1>(meta)), bit4);
+        let inner = _mm256_cmpeq_epi32(inner, bit4);
+        let oct = _mm256_and_si256(_mm256_set1_epi32((oct_inv4 & 0xff) as i32), inner);
+        let bit_index = _mm256_and_si256(_mm256_xor_si256(meta, oct), _mm256_set1_epi32(0x1f));
+        let child_bits = _mm256_and_si256(_mm256_srli_epi32::<5>(meta), _mm256_set1_epi32(7));
+        let bits = _mm256_and_si256(_mm256_sllv_epi32(child_bits, bit_index), hit);
+        let x = _mm_or_si128(
+            _mm256_castsi256_si128(bits),
+            _mm256_extracti128_si256::<1>(bits),
+        );
+        let x = _mm_or_si128(x, _mm_shuffle_epi32::<0b01_00_11_10>(x));
+        let x = _mm_or_si128(x, _mm_shuffle_epi32::<0b10_11_00_01>(x));
+        _mm_cvtsi128_si32(x) as u32
     }
-    hit_mask
 }
 
 /// A surface point found by a ray.
@@ -419,6 +444,8 @@ pub struct Scene {
     objects: Vec<Object>,
     meshes: Vec<MeshData>,
     prims: Vec<Prim>,
+    /// The triangles of `prims` in lanes for the 8-wide test.
+    lanes: TriangleLanes,
     quads: Vec<Quad>,
     bvh: CwBvh,
     /// Point lights.
@@ -716,6 +743,10 @@ impl SceneBuilder {
             .iter()
             .map(|p| filter_of_object[p.object() as usize])
             .collect();
+        let lanes = TriangleLanes::new(&bvh, prims.len(), |i| match prims[i] {
+            Prim::Tri { v0, e1, e2, .. } => Some((v0, e1, e2)),
+            _ => None,
+        });
         Ok(Scene {
             camera: self.camera,
             settings: self.settings,
@@ -723,6 +754,7 @@ impl SceneBuilder {
             objects,
             meshes,
             prims,
+            lanes,
             quads,
             bvh,
             point_lights: self.point_lights,
@@ -787,9 +819,9 @@ impl Scene {
     /// [`Scene::closest_hit`] compiled for AVX2.
     ///
     /// # Safety
-    /// The CPU must support AVX2.
+    /// The CPU must support AVX2, POPCNT, LZCNT and BMI1 ([`wide_node_test`]).
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,popcnt,lzcnt,bmi1")]
     unsafe fn closest_hit_avx2(&self, q: &mut RayQuery, ray: &Ray) -> Option<(usize, f32)> {
         self.closest_hit::<true>(q, ray)
     }
@@ -797,12 +829,18 @@ impl Scene {
     /// The primitive and ray parameter of the closest hit along `ray`.
     #[inline(always)]
     fn closest_hit<const WIDE: bool>(&self, q: &mut RayQuery, ray: &Ray) -> Option<(usize, f32)> {
+        if self.prims.is_empty() {
+            return None;
+        }
         let (o, d) = (Vec3A::from(ray.origin), Vec3A::from(ray.dir));
-        let prims = &self.prims;
-        let quads = &self.quads;
-        self.closest::<WIDE>(q, o, d, ray.tmax, |id, tmax| {
-            prims[id].intersect(quads, o, d, tmax)
-        })
+        let mut best = u32::MAX;
+        let t = self.walk::<WIDE>(q, o, d, ray.tmax, |base, bits, node, tmax| {
+            self.leaf_hits::<WIDE>(base, bits, node, o, d, tmax, |id, t| {
+                best = id as u32;
+                t
+            })
+        });
+        (best != u32::MAX).then_some((best as usize, t))
     }
 
     /// The closest hit along `ray` that is not a pass-through filter, in one traversal;
@@ -819,9 +857,23 @@ impl Scene {
         }
         let (o, d) = (Vec3A::from(ray.origin), Vec3A::from(ray.dir));
         let start = filters.len();
-        let hit = self.closest::<false>(q, o, d, ray.tmax, |id, tmax| {
-            self.filter_or_intersect(id, o, d, tmax, filters)
-        });
+        let hit = if self.prims.is_empty() {
+            None
+        } else {
+            let mut best = u32::MAX;
+            let t = self.walk::<false>(q, o, d, ray.tmax, |base, bits, _, mut tmax| {
+                for_each_bit(bits, |k| {
+                    let id = (base + k) as usize;
+                    let t = self.filter_or_intersect(id, o, d, tmax, filters);
+                    if t < tmax {
+                        best = id as u32;
+                        tmax = t;
+                    }
+                });
+                tmax
+            });
+            (best != u32::MAX).then_some((best as usize, t))
+        };
         let end_t = hit.map_or(ray.tmax, |h| h.1);
         self.finish_filters(filters, start, end_t);
         hit.map(|(id, t)| self.surface(ray, id, t))
@@ -862,7 +914,7 @@ impl Scene {
         let tmax = dist * (1.0 - 1e-4);
         let (o, d) = (Vec3A::from(p), Vec3A::from(d));
         let free = if self.has_filters {
-            self.any_hit::<false>(q, o, d, tmax, |id| {
+            self.any_hit(q, o, d, tmax, |id| {
                 let t = self.filter_or_intersect(id, o, d, tmax, filters);
                 self.apply_rule(rule, id, o, d, t)
             })
@@ -883,9 +935,9 @@ impl Scene {
     /// [`Scene::unblocked`] compiled for AVX2 (true if nothing blocks the segment).
     ///
     /// # Safety
-    /// The CPU must support AVX2.
+    /// The CPU must support AVX2, POPCNT, LZCNT and BMI1 ([`wide_node_test`]).
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,popcnt,lzcnt,bmi1")]
     unsafe fn occluded_avx2(
         &self,
         q: &mut RayQuery,
@@ -908,16 +960,26 @@ impl Scene {
         d: Vec3A,
         tmax: f32,
     ) -> bool {
-        let prims = &self.prims;
-        let quads = &self.quads;
-        if rule.distance > 0.0 {
-            self.any_hit::<WIDE>(q, o, d, tmax, |id| {
-                let t = prims[id].intersect(quads, o, d, tmax);
-                self.apply_rule(rule, id, o, d, t)
+        if self.prims.is_empty() {
+            return true;
+        }
+        const BLOCKED: f32 = f32::NEG_INFINITY;
+        let end = if rule.distance > 0.0 {
+            self.walk::<WIDE>(q, o, d, tmax, |base, bits, node, tmax| {
+                self.leaf_hits::<WIDE>(base, bits, node, o, d, tmax, |id, t| {
+                    if self.apply_rule(rule, id, o, d, t) < tmax {
+                        BLOCKED
+                    } else {
+                        tmax
+                    }
+                })
             })
         } else {
-            self.any_hit::<WIDE>(q, o, d, tmax, |id| prims[id].intersect(quads, o, d, tmax))
-        }
+            self.walk::<WIDE>(q, o, d, tmax, |base, bits, node, tmax| {
+                self.leaf_hits::<WIDE>(base, bits, node, o, d, tmax, |_, _| BLOCKED)
+            })
+        };
+        end != BLOCKED
     }
 
     /// `t`, or infinity when the near-origin rule lets the shadow ray through the hit of
@@ -1007,7 +1069,7 @@ impl Scene {
         }
         let tmax = dist * (1.0 - 1e-4);
         let (o, d) = (Vec3A::from(p), Vec3A::from(d));
-        self.any_hit::<false>(q, o, d, tmax, |id| {
+        self.any_hit(q, o, d, tmax, |id| {
             if self.prim_filter[id] != u32::MAX {
                 self.filter_or_intersect(id, o, d, tmax, filters);
             }
@@ -1055,59 +1117,156 @@ impl Scene {
         }
     }
 
-    /// Resets the traversal state for a ray of direction `d`.
+    /// CWBVH traversal of the ray `o + t·d`, `t < tmax`, in obvhs's order (its `traverse!`
+    /// macro, with the state in registers): nodes are tested with [`node_hits`], and for
+    /// each node whose leaf children are hit `leaf(base, bits, node, tmax)` tests
+    /// primitives `base + k` for the set bits `k` of `bits` (24 bits; their triangles are
+    /// in the blocks of node `node`, see [`TriangleLanes`]) and returns the new `tmax`
+    /// (`-∞` stops the traversal). Returns the final `tmax`.
     #[inline(always)]
-    fn begin(&self, q: &mut RayQuery, d: Vec3A) {
-        let s = &mut q.state;
-        s.stack.clear();
-        s.current_group = if self.bvh.nodes.is_empty() {
-            UVec2::ZERO
-        } else {
-            UVec2::new(0, 0x8000_0000)
-        };
-        s.primitive_group = UVec2::ZERO;
-        s.oct_inv4 = octant_inv4(d);
-        s.traversal_direction = d;
-        s.primitive_id = 0;
-        s.hitmask = 0;
-    }
-
-    /// Closest-hit traversal; `prim(id, tmax)` returns the hit parameter or infinity.
-    #[inline(always)]
-    fn closest<const WIDE: bool>(
+    fn walk<const WIDE: bool>(
         &self,
         q: &mut RayQuery,
         o: Vec3A,
         d: Vec3A,
         tmax: f32,
-        mut prim: impl FnMut(usize, f32) -> f32,
-    ) -> Option<(usize, f32)> {
-        if self.prims.is_empty() {
-            return None;
+        mut leaf: impl FnMut(u32, u32, u32, f32) -> f32,
+    ) -> f32 {
+        let nodes = &self.bvh.nodes;
+        if nodes.is_empty() {
+            return tmax;
         }
-        self.begin(q, d);
+        let oct_inv4 = octant_inv4(d);
         let mut ray = obvhs::ray::Ray::new(o, d, 0.0, tmax);
-        let mut best = u32::MAX;
-        let mut node;
-        obvhs::traverse!(
-            self.bvh,
-            node,
-            q.state,
-            node_hits::<WIDE>(node, &ray, q.state.oct_inv4),
-            {
-                let t = prim(q.state.primitive_id as usize, ray.tmax);
-                if t < ray.tmax {
-                    best = q.state.primitive_id;
-                    ray.tmax = t;
+        let stack = &mut q.stack;
+        let mut sp = 0usize;
+        // (first child index, child hit bits in the top byte); the root first.
+        let mut current = (0u32, 0x8000_0000u32);
+        let mut group = (0u32, 0u32, 0u32);
+        loop {
+            if group.1 != 0 {
+                ray.tmax = leaf(group.0, group.1, group.2, ray.tmax);
+                if ray.tmax == f32::NEG_INFINITY {
+                    return ray.tmax;
                 }
+                group.1 = 0;
             }
-        );
-        (best != u32::MAX).then_some((best as usize, ray.tmax))
+            if current.1 & 0xff00_0000 != 0 {
+                let hits = current.1;
+                let offset = 31 - hits.leading_zeros();
+                current.1 &= !(1u32 << offset);
+                if current.1 & 0xff00_0000 != 0 {
+                    stack[sp] = current;
+                    sp = (sp + 1).min(STACK - 1);
+                }
+                let slot = (offset - 24) ^ (oct_inv4 & 0xff);
+                let relative = (hits & !(u32::MAX << slot)).count_ones();
+                let index = (current.0 + relative) as usize;
+                let node = &nodes[index];
+                let mask = node_hits::<WIDE>(node, &ray, oct_inv4);
+                current = (
+                    node.child_base_idx,
+                    (mask & 0xff00_0000) | node.imask as u32,
+                );
+                group = (node.primitive_base_idx, mask & 0x00ff_ffff, index as u32);
+            } else {
+                current = (0, 0);
+            }
+            if group.1 == 0 && current.1 & 0xff00_0000 == 0 {
+                if sp == 0 {
+                    return ray.tmax;
+                }
+                sp -= 1;
+                current = stack[sp];
+            }
+        }
     }
 
-    /// Any-hit traversal: true if `prim(id)` is infinite for every primitive met.
+    /// The hits of a node's leaf primitives `base + k` (set bits `k` of `bits`) in
+    /// `(T_MIN, tmax)`: for each, in the scalar order (highest `k` first, tested against
+    /// the `tmax` so far), `tmax = hit(id, t)`; `-∞` stops. Triangles are tested eight at a
+    /// time when `WIDE` ([`TriangleLanes::hits8`], bit-identical ray parameters), spheres
+    /// and quads one by one after them.
     #[inline(always)]
-    fn any_hit<const WIDE: bool>(
+    #[allow(clippy::too_many_arguments)]
+    fn leaf_hits<const WIDE: bool>(
+        &self,
+        base: u32,
+        bits: u32,
+        node: u32,
+        o: Vec3A,
+        d: Vec3A,
+        mut tmax: f32,
+        mut hit: impl FnMut(usize, f32) -> f32,
+    ) -> f32 {
+        let others = self.lanes.others(base, bits);
+        let tris = bits & !others;
+        let block = if tris != 0 {
+            self.lanes.node_block(node as usize)
+        } else {
+            0
+        };
+        #[cfg(target_arch = "x86_64")]
+        if WIDE {
+            for b in (0..3u32).rev() {
+                let m = (tris >> (8 * b)) & 0xff;
+                if m == 0 {
+                    continue;
+                }
+                let first = (base + 8 * b) as usize;
+                // SAFETY: `WIDE` is only instantiated inside functions compiled for AVX2.
+                let (lanes, ts) = unsafe { self.lanes.hits8((block + b) as usize, o, d, tmax) };
+                let mut h = lanes & m;
+                while h != 0 {
+                    let k = 31 - h.leading_zeros();
+                    h &= !(1 << k);
+                    let t = ts[k as usize];
+                    if t < tmax {
+                        tmax = hit(first + k as usize, t);
+                        if tmax == f32::NEG_INFINITY {
+                            return tmax;
+                        }
+                    }
+                }
+            }
+        }
+        if !WIDE {
+            let mut m = tris;
+            while m != 0 {
+                let k = 31 - m.leading_zeros();
+                m &= !(1 << k);
+                let id = (base + k) as usize;
+                let t = self
+                    .lanes
+                    .hit((block + k / 8) as usize, (k % 8) as usize, o, d, tmax);
+                if t < tmax {
+                    tmax = hit(id, t);
+                    if tmax == f32::NEG_INFINITY {
+                        return tmax;
+                    }
+                }
+            }
+        }
+        let mut m = others;
+        while m != 0 {
+            let k = 31 - m.leading_zeros();
+            m &= !(1 << k);
+            let id = (base + k) as usize;
+            let t = self.prims[id].intersect(&self.quads, o, d, tmax);
+            if t < tmax {
+                tmax = hit(id, t);
+                if tmax == f32::NEG_INFINITY {
+                    return tmax;
+                }
+            }
+        }
+        tmax
+    }
+
+    /// Any-hit traversal one primitive at a time: true if `prim(id)` is infinite (or at
+    /// least `tmax`) for every primitive met.
+    #[inline(always)]
+    fn any_hit(
         &self,
         q: &mut RayQuery,
         o: Vec3A,
@@ -1118,25 +1277,16 @@ impl Scene {
         if self.prims.is_empty() {
             return true;
         }
-        self.begin(q, d);
-        let ray = obvhs::ray::Ray::new(o, d, 0.0, tmax);
-        let mut node;
-        let mut free = true;
-        'outer: {
-            obvhs::traverse!(
-                self.bvh,
-                node,
-                q.state,
-                node_hits::<WIDE>(node, &ray, q.state.oct_inv4),
-                {
-                    if prim(q.state.primitive_id as usize) < tmax {
-                        free = false;
-                        break 'outer;
-                    }
+        let end = self.walk::<false>(q, o, d, tmax, |base, bits, _, tmax| {
+            let mut blocked = false;
+            for_each_bit(bits, |k| {
+                if !blocked && prim((base + k) as usize) < tmax {
+                    blocked = true;
                 }
-            );
-        }
-        free
+            });
+            if blocked { f32::NEG_INFINITY } else { tmax }
+        });
+        end != f32::NEG_INFINITY
     }
 
     fn surface(&self, ray: &Ray, id: usize, t: f32) -> Interaction {
@@ -1220,6 +1370,16 @@ impl Scene {
     /// The reference axis of `object` projected perpendicular to `dir` (unit).
     pub fn object_axis(&self, axis: Vec3, dir: Vec3) -> Vec3 {
         perpendicular(axis, dir)
+    }
+}
+
+/// Calls `f(k)` for the set bits `k` of `bits`, highest first (obvhs's primitive order).
+#[inline(always)]
+fn for_each_bit(mut bits: u32, mut f: impl FnMut(u32)) {
+    while bits != 0 {
+        let k = 31 - bits.leading_zeros();
+        bits &= !(1 << k);
+        f(k);
     }
 }
 
@@ -1521,7 +1681,123 @@ mod tests {
         }
     }
 
+    /// Closest hit by obvhs's own traversal macro and node test (the tracer's traversal
+    /// before its 8-wide triangle tests).
+    fn reference_closest(scene: &Scene, o: Vec3A, d: Vec3A) -> Option<(usize, f32)> {
+        use glam::UVec2;
+        let mut state = scene.bvh.new_traversal(d);
+        let mut ray = obvhs::ray::Ray::new(o, d, 0.0, f32::INFINITY);
+        let mut best = None;
+        let mut node;
+        obvhs::traverse!(
+            scene.bvh,
+            node,
+            state,
+            node.intersect_ray(&ray, state.oct_inv4),
+            {
+                let id = state.primitive_id as usize;
+                let t = scene.prims[id].intersect(&scene.quads, o, d, ray.tmax);
+                if t < ray.tmax {
+                    best = Some((id, t));
+                    ray.tmax = t;
+                }
+            }
+        );
+        best
+    }
+
+    /// A soup of `n` random triangles (some sharing edges: quads of a mesh), a sphere and
+    /// a quad, and the same scene with the scalar tests.
+    fn soup(seed: u64, n: u32, spread: f32) -> (Scene, Scene) {
+        let mut sampler = crate::Sampler::new(seed, 1);
+        let mut r = || sampler.next_f32() * 2.0 - 1.0;
+        let (mut positions, mut triangles, mut quads) = (Vec::new(), Vec::new(), Vec::new());
+        for i in 0..n {
+            let c = Vec3::new(r(), r(), r()) * spread;
+            let k = positions.len() as u32;
+            for _ in 0..4 {
+                positions.push(c + Vec3::new(r(), r(), r()) * 0.4);
+            }
+            if i % 3 == 0 {
+                quads.push([k, k + 1, k + 2, k + 3]);
+            } else {
+                triangles.push([k, k + 1, k + 2]);
+            }
+        }
+        let cam = Camera::look_at(Vec3::Z * 9.0, Vec3::ZERO, Vec3::Y, 40.0, 8, 8).unwrap();
+        let mut b = SceneBuilder::new(cam);
+        let m = b.material(Material::Matte { albedo: Vec3::ONE }).unwrap();
+        let mesh = Mesh::new(positions, None, triangles, quads).unwrap();
+        b.shape(Primitive::Mesh(mesh), m, None).unwrap();
+        let center = Vec3::new(r(), r(), r());
+        b.shape(
+            Primitive::Sphere {
+                center,
+                radius: 0.5,
+            },
+            m,
+            None,
+        )
+        .unwrap();
+        let (corner, u, v) = (Vec3::new(r(), r(), -2.0), Vec3::X * 2.0, Vec3::Y * 1.5);
+        b.shape(Primitive::Quad { corner, u, v }, m, None).unwrap();
+        let wide = b.build().unwrap();
+        let mut narrow = wide.clone();
+        narrow.wide = false;
+        (wide, narrow)
+    }
+
     proptest! {
+        /// The 8-wide triangle and node tests (AVX2) and the scalar ones find the same
+        /// closest hits and the same shadow-ray answers, and the closest hit is the one
+        /// of a brute-force loop over every primitive; rays aimed at triangle corners and
+        /// edge midpoints test the closed edges.
+        #[test]
+        fn wide_and_scalar_triangle_tests_agree_on_random_rays(
+            seed in 0u64..1_000_000, n in 1u32..160, spread in 0.2f32..4.0,
+        ) {
+            let (wide, narrow) = soup(seed, n, spread);
+            let mut sampler = crate::Sampler::new(seed, 2);
+            let mut r = || sampler.next_f32() * 2.0 - 1.0;
+            let mut q = RayQuery::default();
+            let prims = &wide.prims;
+            for i in 0..200 {
+                let o = Vec3::new(r(), r(), r()) * 6.0;
+                let target = match (i % 3, prims[(i / 3) % prims.len()]) {
+                    (0, Prim::Tri { v0, .. }) => Vec3::from(v0),
+                    (1, Prim::Tri { v0, e1, .. }) => Vec3::from(v0 + 0.5 * e1),
+                    _ => Vec3::new(r(), r(), r()) * spread,
+                };
+                let Some(d) = (target - o).try_normalize() else {
+                    continue;
+                };
+                let ray = Ray::new(o, d);
+                let (a, b) = (wide.intersect_with(&mut q, &ray), narrow.intersect_with(&mut q, &ray));
+                prop_assert_eq!(a, b);
+                let (od, dd) = (Vec3A::from(o), Vec3A::from(d));
+                let reference = reference_closest(&wide, od, dd);
+                prop_assert_eq!(a.map(|h| h.t), reference.map(|h| h.1));
+                let brute = prims
+                    .iter()
+                    .map(|p| p.intersect(&wide.quads, od, dd, f32::INFINITY))
+                    .fold(f32::INFINITY, f32::min);
+                if i % 3 == 2 {
+                    // (Rays through a corner can slip past the quantized child boxes in
+                    // obvhs's node test, before as now; random rays must not.)
+                    prop_assert_eq!(a.map_or(f32::INFINITY, |h| h.t), brute, "ray {}", i);
+                }
+                let brute = reference.map_or(f32::INFINITY, |h| h.1);
+                for dist in [0.5, 3.0, 20.0] {
+                    let (a, b) = (
+                        wide.shadow_ray(&mut q, o, d, dist, &mut Vec::new()),
+                        narrow.shadow_ray(&mut q, o, d, dist, &mut Vec::new()),
+                    );
+                    prop_assert_eq!(a, b);
+                    prop_assert_eq!(a, brute >= dist * (1.0 - 1e-4));
+                }
+            }
+        }
+
         #[test]
         fn shadow_origin_lies_on_the_viewers_side_whatever_the_winding(
             tilt in -0.6f32..0.6, s in 0.05f32..0.95, w in 0.05f32..0.95,
