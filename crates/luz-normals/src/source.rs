@@ -69,20 +69,44 @@ impl<'a> Source<'a> {
                 value: gray.as_slice()[i],
             });
         }
-        let (lo, hi) = gray.min_max();
+        Ok(Self::normalised(binary, gray, gray.min_max()))
+    }
+
+    /// A source with gray levels normalised by a given `(min, max)` instead of the volume's
+    /// own: for a block cut out of a larger volume (with its halo), whose normalised values
+    /// must be those of the whole volume. Same checks as [`Source::with_gray`]; `min_max`
+    /// must be finite (the outside of the block then reads as `min`, the background).
+    pub fn with_gray_range(
+        binary: &'a BinaryVolume,
+        gray: &'a Volume<f32>,
+        min_max: (f64, f64),
+    ) -> Result<Self, NormalsError> {
+        let (lo, hi) = min_max;
+        if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+            return Err(NormalsError::BadParameter {
+                name: "gray range",
+                value: format!("({lo}, {hi})"),
+                rule: "must be finite with min <= max",
+            });
+        }
+        Self::with_gray(binary, gray).map(|_| Self::normalised(binary, gray, min_max))
+    }
+
+    /// The gray source normalising `(v − lo) / (hi − lo)` (scale 0 for a constant range).
+    fn normalised(binary: &'a BinaryVolume, gray: &'a Volume<f32>, (lo, hi): (f64, f64)) -> Self {
         let scale = if hi > lo {
             (1.0 / (hi - lo)) as f32
         } else {
             0.0
         };
-        Ok(Source {
+        Source {
             binary,
             gray: Some(Gray {
                 volume: gray,
                 lo: lo as f32,
                 scale,
             }),
-        })
+        }
     }
 
     /// The binary volume (the surface's volume).
@@ -127,5 +151,30 @@ impl<'a> Source<'a> {
                 .get(x, y, z)
                 .map_or(0.0, |&v| f64::from((v - g.lo) * g.scale)),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ndarray::Array3;
+
+    fn gray(values: &[f32]) -> Volume<f32> {
+        Volume::new(Array3::from_shape_vec((1, 1, values.len()), values.to_vec()).unwrap()).unwrap()
+    }
+
+    #[test]
+    fn a_given_range_normalises_a_block_as_the_whole_volume() {
+        let g = gray(&[2.0, 3.0]);
+        let b = g.threshold(2.5);
+        let s = Source::with_gray_range(&b, &g, (0.0, 4.0)).unwrap();
+        match s.field() {
+            Field::Gray { lo, scale, .. } => assert_eq!((lo, scale), (0.0, 0.25)),
+            Field::Binary(_) => panic!("gray source expected"),
+        }
+        let own = Source::with_gray(&b, &g).unwrap();
+        assert!(matches!(own.field(), Field::Gray { lo, scale, .. } if lo == 2.0 && scale == 1.0));
+        assert!(Source::with_gray_range(&b, &g, (1.0, f64::NAN)).is_err());
+        assert!(Source::with_gray_range(&b, &g, (2.0, 1.0)).is_err());
     }
 }

@@ -43,6 +43,6 @@ pub mod sman;
 pub use dataset::{Dataset, Estimate, Tracked, cpu_seconds};
 pub use error::PipelineError;
 pub use fit::{Fit, FitSettings, FitSource, Solver, fit, fit_projections};
-pub use method::{METHODS, Method};
+pub use method::{METHODS, Method, MethodOptions};
 pub use scene::{VolumeShape, VolumeShapes, load_scene, parse_scene};
 pub use sman::{SmanFromFile, SmanFromVoxels, sman_for};

@@ -129,6 +129,58 @@ impl Method {
     }
 }
 
+/// Options given beside a method name, as `luz normals --alpha/--coefficients` and the
+/// keyword arguments of the Python bindings give them; [`Method::with_options`] folds them
+/// into the method.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MethodOptions {
+    /// GMAN taper α (same as `gman:ALPHA`).
+    pub alpha: Option<f64>,
+    /// SMAN coefficient file of `luz art --out` (same as `sman:FILE`).
+    pub coefficients: Option<PathBuf>,
+    /// How the options are spelled in messages: `["--alpha", "--coefficients"]` for the
+    /// command line, `["alpha", "coefficients"]` for keywords.
+    pub names: [&'static str; 2],
+}
+
+impl Method {
+    /// The method with `options` folded in: α into `gman`, the coefficient file into
+    /// `sman`. An option that the method does not take, or that repeats what the method
+    /// name already gives, is an error naming both.
+    pub fn with_options(self, options: &MethodOptions) -> Result<Method> {
+        let [alpha, file] = options.names;
+        let label = self.label();
+        let bad_alpha = |a: f64, rule: String| PipelineError::invalid(alpha, a, rule);
+        let bad_file = |f: &PathBuf, rule: String| PipelineError::invalid(file, f.display(), rule);
+        Ok(match (&self, options.alpha, &options.coefficients) {
+            (Method::Gman(None), Some(a), None) => Method::Gman(Some(a)),
+            (Method::Gman(Some(_)), Some(a), _) => {
+                return Err(bad_alpha(a, "gman:ALPHA gives α already: use one".into()));
+            }
+            (_, Some(a), _) => {
+                return Err(bad_alpha(
+                    a,
+                    format!("applies to method gman only, not {label}"),
+                ));
+            }
+            (Method::Sman(_), None, Some(f)) => Method::SmanFile(f.clone()),
+            (Method::SmanFile(_), None, Some(f)) => {
+                return Err(bad_file(
+                    f,
+                    "sman:FILE gives the file already: use one".into(),
+                ));
+            }
+            (_, None, Some(f)) => {
+                return Err(bad_file(
+                    f,
+                    format!("applies to method sman only, not {label}"),
+                ));
+            }
+            (_, None, None) => self,
+        })
+    }
+}
+
 impl std::str::FromStr for Method {
     type Err = PipelineError;
     fn from_str(s: &str) -> Result<Self> {
@@ -172,6 +224,38 @@ mod tests {
         ] {
             let e = Method::parse(spec, "--method").unwrap_err().to_string();
             assert!(e.contains("--method") && e.contains(rule), "{spec}: {e}");
+        }
+    }
+
+    #[test]
+    fn options_fold_into_their_method_and_clash_otherwise() {
+        let o = |alpha: Option<f64>, file: Option<&str>| MethodOptions {
+            alpha,
+            coefficients: file.map(PathBuf::from),
+            names: ["alpha", "coefficients"],
+        };
+        let gman = Method::parse("gman", "m").unwrap();
+        assert_eq!(
+            gman.clone().with_options(&o(Some(30.0), None)).unwrap(),
+            Method::Gman(Some(30.0))
+        );
+        let sman = Method::parse("sman", "m").unwrap();
+        assert_eq!(
+            sman.with_options(&o(None, Some("c.nrrd"))).unwrap(),
+            Method::SmanFile(PathBuf::from("c.nrrd"))
+        );
+        for (spec, alpha, file, rule) in [
+            ("gman:30", Some(30.0), None, "already"),
+            ("ii", Some(30.0), None, "gman only"),
+            ("sman:c.nrrd", None, Some("d.nrrd"), "already"),
+            ("gman", None, Some("c.nrrd"), "sman only"),
+        ] {
+            let e = Method::parse(spec, "m")
+                .unwrap()
+                .with_options(&o(alpha, file))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(rule), "{spec}: {e}");
         }
     }
 

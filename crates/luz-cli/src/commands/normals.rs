@@ -2,8 +2,8 @@
 //! their error against the analytic normals of phantoms (SPEC §4, eq 3.5).
 
 use crate::input::InputArgs;
-use anyhow::{Context, bail};
-use luz_pipeline::Method;
+use anyhow::Context;
+use luz_pipeline::{Method, MethodOptions};
 use std::path::PathBuf;
 
 /// Arguments of `luz normals`.
@@ -31,20 +31,12 @@ pub struct Args {
 
 /// The method of `--method` with `--alpha` and `--coefficients` folded in.
 pub fn method_of(args: &Args) -> anyhow::Result<Method> {
-    let method = Method::parse(&args.method, "--method")?;
-    Ok(match (method, args.alpha, &args.coefficients) {
-        (Method::Gman(None), Some(a), None) => Method::Gman(Some(a)),
-        (Method::Gman(Some(_)), Some(_), _) => {
-            bail!("--alpha and --method gman:ALPHA both give α: use one")
-        }
-        (_, Some(_), _) => bail!("--alpha applies to --method gman only"),
-        (Method::Sman(_), None, Some(f)) => Method::SmanFile(f.clone()),
-        (Method::SmanFile(_), None, Some(_)) => {
-            bail!("--coefficients and --method sman:FILE both give the file: use one")
-        }
-        (_, None, Some(_)) => bail!("--coefficients applies to --method sman only"),
-        (m, None, None) => m,
-    })
+    let options = MethodOptions {
+        alpha: args.alpha,
+        coefficients: args.coefficients.clone(),
+        names: ["--alpha", "--coefficients"],
+    };
+    Ok(Method::parse(&args.method, "--method")?.with_options(&options)?)
 }
 
 /// Runs `luz normals`.
