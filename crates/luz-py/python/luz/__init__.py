@@ -1,0 +1,48 @@
+"""luz for Python: smooth blob normals for voxel surfaces on NumPy arrays.
+
+Arrays are indexed ``(z, y, x)`` (C order, x fastest, as raw files store them); vertex
+positions and normals are ``(x, y, z)`` in voxel coordinates (voxel ``(i, j, k)`` is
+centred at ``(i, j, k)``). Every function releases the GIL while it computes and raises
+``ValueError`` (bad values) or ``OSError`` (files) with luz's own messages.
+
+Functions
+---------
+read_volume(path) -> (array, spacing)
+phantom(kind, size, gray=False, margin=3, tube=None) -> (array, spacing)
+track(volume, threshold=None, connectivity=6) -> Surface
+normals(volume, surface, method="gman", **options) -> (normals, stats)
+blob(m, alpha, a) -> Blob  (value / derivative / fourier / xray over arrays)
+pattern(aperture="circle", size=512, ...) -> dict of NumPy images
+render(scene, spp=None, seed=None) -> dict with "rgb" and "stokes" arrays
+luz.dask.track_and_normals(dask_array, threshold=None, method="gman", **options)
+
+See ``METHODS`` for every normal method name.
+"""
+
+from ._luz import (
+    METHODS,
+    Blob,
+    Surface,
+    __version__,
+    blob,
+    normals,
+    pattern,
+    phantom,
+    read_volume,
+    render,
+    track,
+)
+
+__all__ = [
+    "METHODS",
+    "Blob",
+    "Surface",
+    "__version__",
+    "blob",
+    "normals",
+    "pattern",
+    "phantom",
+    "read_volume",
+    "render",
+    "track",
+]

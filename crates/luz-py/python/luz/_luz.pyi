@@ -1,0 +1,172 @@
+"""Type stubs of the extension module luz._luz (see luz/__init__.py for the conventions)."""
+
+import os
+from typing import Any, Literal, Mapping, Optional, Sequence, Tuple, TypedDict, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+METHODS: str
+
+Spacing = Tuple[float, float, float]
+PhantomSpec = Union[Tuple[str, int], Tuple[str, int, int], Mapping[str, Any]]
+
+class Surface:
+    """A tracked voxel surface; vertices at voxel corners in x, y, z voxel coordinates."""
+
+    @property
+    def vertices(self) -> npt.NDArray[np.float64]:
+        """V×3 vertex positions (x, y, z voxel coordinates, half-integers)."""
+    @property
+    def quads(self) -> npt.NDArray[np.uint32]:
+        """F×4 vertex indices, counter-clockwise seen from outside."""
+    @property
+    def surfels(self) -> npt.NDArray[np.int32]:
+        """F×4: inside voxel x, y, z and outward direction 0..6 (+x, -x, +y, -y, +z, -z)."""
+    @property
+    def face_normals(self) -> npt.NDArray[np.float64]:
+        """F×3 outward axis direction of each quad."""
+    @property
+    def vertex_keys(self) -> npt.NDArray[np.int64]:
+        """V keys naming each vertex in the whole volume (corner and umbrella)."""
+    @property
+    def euler(self) -> int:
+        """V - E + F summed over components."""
+    @property
+    def components(self) -> int:
+        """Number of connected surfaces."""
+    @property
+    def component_euler(self) -> list[int]:
+        """Euler characteristic of each component."""
+    @property
+    def edges(self) -> int:
+        """Number of edges E."""
+    @property
+    def connectivity(self) -> int:
+        """Object connectivity, 6 or 18."""
+    @property
+    def threshold(self) -> float:
+        """Threshold of the segmentation (object iff value >= threshold)."""
+    def __len__(self) -> int: ...
+
+class Blob:
+    """Kaiser-Bessel blob b(r) of order m, taper alpha and radius a (SPEC section 2)."""
+
+    def __init__(self, m: int, alpha: float, a: float) -> None: ...
+    @property
+    def m(self) -> int: ...
+    @property
+    def alpha(self) -> float: ...
+    @property
+    def a(self) -> float: ...
+    def value(self, r: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """b(r) at radii r."""
+    def derivative(self, r: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """db/dr at radii |r|."""
+    def fourier(self, freq: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """3-D Fourier transform at spatial frequencies (cycles per unit)."""
+    def xray(self, s: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """Line integral at distance s from the centre."""
+
+class NormalStats(TypedDict, total=False):
+    method: str
+    vertices: int
+    fallbacks: int
+    seconds: float
+    cpu_seconds: Optional[float]
+    source: Literal["binary", "gray"]
+    count: int
+    ms: float
+    rms: float
+    mean_deg: float
+    p50_deg: float
+    p95_deg: float
+    p99_deg: float
+    max_deg: float
+
+def read_volume(path: Union[str, os.PathLike[str]]) -> Tuple[npt.NDArray[Any], Spacing]:
+    """A volume file as an array (z, y, x) and its spacing per array axis (z, y, x)."""
+
+def phantom(
+    kind: Literal["ball", "torus"],
+    size: int,
+    gray: bool = False,
+    margin: Optional[int] = None,
+    tube: Optional[float] = None,
+) -> Tuple[npt.NDArray[Any], Spacing]:
+    """luz's ball or torus phantom: bool (binary) or float32 (gray) array (z, y, x)."""
+
+def track(
+    volume: npt.NDArray[Any], threshold: Optional[float] = None, connectivity: int = 6
+) -> Surface:
+    """Every connected boundary surface of the segmented volume (SPEC section 1)."""
+
+def normals(
+    volume: npt.NDArray[Any],
+    surface: Surface,
+    method: str = "gman",
+    *,
+    alpha: Optional[float] = None,
+    radius: Optional[float] = None,
+    support: Optional[float] = None,
+    coefficients: Optional[Union[str, os.PathLike[str]]] = None,
+    iterations: Optional[int] = None,
+    band: Optional[int] = None,
+    smooth: Optional[float] = None,
+    error_against: Optional[PhantomSpec] = None,
+    repeat: int = 1,
+) -> Tuple[npt.NDArray[np.float64], NormalStats]:
+    """V×3 unit normals of the surface's vertices by any method, and their statistics."""
+
+def blob(m: int, alpha: float, a: float) -> Blob:
+    """A Kaiser-Bessel blob whose transforms take arrays."""
+
+def pattern(
+    aperture: str = "circle",
+    size: int = 512,
+    pad: int = 2,
+    form: Literal["modulus", "squared", "log-squared"] = "log-squared",
+    log_weight: float = 1000.0,
+    normalise: Literal["peak", "excluding-peak", "energy", "none"] = "peak",
+    layout: Literal["corner", "centered", "centred"] = "corner",
+    supersample: int = 4,
+    pitch_um: Optional[float] = None,
+) -> dict[str, Any]:
+    """The Fraunhofer pattern of an aperture: intensity, image, aperture and figures."""
+
+def render(
+    scene: Union[str, os.PathLike[str]], spp: Optional[int] = None, seed: Optional[int] = None
+) -> dict[str, Any]:
+    """A TOML scene (path or text) rendered: rgb (h, w, 3) and stokes (h, w, 3, 4) or None."""
+
+def _halo(
+    method: str,
+    alpha: Optional[float] = None,
+    radius: Optional[float] = None,
+    support: Optional[float] = None,
+) -> int: ...
+def _track_chunk(
+    block: npt.NDArray[Any],
+    offset: Sequence[int],
+    core_lo: Sequence[int],
+    core_hi: Sequence[int],
+    threshold: float,
+    gray_range: Optional[Tuple[float, float]],
+    connectivity: int = 6,
+    method: str = "gman",
+    alpha: Optional[float] = None,
+    radius: Optional[float] = None,
+    support: Optional[float] = None,
+) -> Tuple[
+    npt.NDArray[np.int32], npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64]
+]: ...
+def _stitch(
+    surfels: npt.NDArray[np.int32],
+    quad_keys: npt.NDArray[np.int64],
+    vertex_keys: npt.NDArray[np.int64],
+    normals: npt.NDArray[np.float64],
+    threshold: float,
+    connectivity: int = 6,
+) -> Tuple[Surface, npt.NDArray[np.float64]]: ...
+def _threshold_for(lo: float, hi: float, given: Optional[float] = None) -> float: ...

@@ -1,0 +1,298 @@
+//! `luz.normals`: vertex normals of a tracked surface by any method `luz normals` knows
+//! (luz-pipeline's [`Method`]), with the error against a phantom's analytic normals
+//! (SPEC §4, eq 3.5).
+
+use crate::arrays::{VolumeArray, check_voxels, gray_view, segment_view};
+use crate::errors::{OrPy, value_error};
+use crate::surface::Surface;
+use crate::volumes::make_phantom;
+use crate::with_view;
+use glam::DVec3;
+use luz_normals::{ErrorStats, NormalEstimator, Source, VertexNormals};
+use luz_pipeline::{FitSettings, Method, MethodOptions, SmanFromVoxels, cpu_seconds};
+use luz_surface::{AnalyticShape, BinaryVolume, Phantom, QuadMesh, Volume};
+use numpy::{PyArray2, ndarray::Array2};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// The keyword options of a method, as `luz.normals` and `luz.dask` take them.
+#[derive(Debug, Clone, Default)]
+pub struct Options {
+    /// GMAN taper α.
+    pub alpha: Option<f64>,
+    /// Integral-invariant ball radius R.
+    pub radius: Option<f64>,
+    /// Covariance-blob support A.
+    pub support: Option<f64>,
+    /// SMAN coefficient file.
+    pub coefficients: Option<PathBuf>,
+    /// SMAN voxel fit: ART iterations.
+    pub iterations: Option<usize>,
+    /// SMAN voxel fit: band half-width in voxels.
+    pub band: Option<usize>,
+    /// SMAN voxel fit: lattice smoothing radius.
+    pub smooth: Option<f64>,
+}
+
+/// The method named `method` (any spelling `luz normals --method` takes) with `options`.
+pub fn method_with(method: &str, o: &Options) -> PyResult<Method> {
+    let with_param = |value: Option<f64>, for_name: &str, key: &str| -> PyResult<String> {
+        match value {
+            None => Ok(method.to_string()),
+            Some(v) if method == for_name => Ok(format!("{method}:{v}")),
+            Some(v) if method.starts_with(&format!("{for_name}:")) => Err(value_error(format!(
+                "{key} = {v}: method {method:?} gives it already: use one"
+            ))),
+            Some(v) => Err(value_error(format!(
+                "{key} = {v}: applies to method {for_name} only, not {method:?}"
+            ))),
+        }
+    };
+    let mut spec = with_param(o.radius, "ii", "radius")?;
+    if o.support.is_some() {
+        spec = with_param(o.support, "covariance-blob", "support")?;
+    }
+    let options = MethodOptions {
+        alpha: o.alpha,
+        coefficients: o.coefficients.clone(),
+        names: ["alpha", "coefficients"],
+    };
+    let mut m = Method::parse(&spec, "method")
+        .or_py()?
+        .with_options(&options)
+        .or_py()?;
+    let fit = o.iterations.is_some() || o.band.is_some() || o.smooth.is_some();
+    match &mut m {
+        Method::Sman(s) if fit => {
+            let d = SmanFromVoxels::default().settings;
+            let iterations = o.iterations.unwrap_or(d.params.iterations);
+            let mut settings = FitSettings::voxels(o.band.unwrap_or(d.band), iterations);
+            if let Some(r) = o.smooth {
+                settings.smooth = r;
+            }
+            s.settings = settings;
+        }
+        _ if fit => {
+            return Err(value_error(format!(
+                "iterations, band and smooth apply to method sman (fitted to the voxels) only, \
+                 not {method:?}"
+            )));
+        }
+        _ => {}
+    }
+    Ok(m)
+}
+
+/// The phantom of `error_against`: `("torus", 61)`, `("ball", 41, margin)` or a dict with
+/// `kind`, `size` and optionally `margin`, `tube`.
+fn phantom_of(spec: &Bound<'_, PyAny>) -> PyResult<Phantom> {
+    let bad = || {
+        value_error(format!(
+            "error_against = {}: expected (kind, size[, margin]) or a dict with kind, size, \
+             margin, tube (kind 'ball' or 'torus')",
+            spec.repr().map(|r| r.to_string()).unwrap_or_default()
+        ))
+    };
+    if let Ok(d) = spec.cast::<PyDict>() {
+        let get = |k: &str| d.get_item(k).ok().flatten();
+        let kind: String = get("kind").ok_or_else(bad)?.extract().map_err(|_| bad())?;
+        let size: usize = get("size").ok_or_else(bad)?.extract().map_err(|_| bad())?;
+        let margin = get("margin")
+            .map(|m| m.extract::<usize>())
+            .transpose()
+            .map_err(|_| bad())?;
+        let tube = get("tube")
+            .map(|m| m.extract::<f64>())
+            .transpose()
+            .map_err(|_| bad())?;
+        return make_phantom(&kind, size, margin, tube);
+    }
+    if let Ok(t) = spec.cast::<PyTuple>() {
+        let kind: String = t.get_item(0).and_then(|k| k.extract()).map_err(|_| bad())?;
+        let size: usize = t.get_item(1).and_then(|k| k.extract()).map_err(|_| bad())?;
+        let margin = match t.len() {
+            2 => None,
+            3 => Some(t.get_item(2).and_then(|m| m.extract()).map_err(|_| bad())?),
+            _ => return Err(bad()),
+        };
+        return make_phantom(&kind, size, margin, None);
+    }
+    Err(bad())
+}
+
+/// The error of `normals` against `phantom`'s analytic normals at the vertices (SPEC eq
+/// 3.5), the vertices placed in the phantom's world coordinates.
+pub fn error_stats(normals: &[DVec3], mesh: &QuadMesh, phantom: &Phantom) -> PyResult<ErrorStats> {
+    let grid = phantom.grid().or_py()?;
+    let shape = phantom.shape().or_py()?;
+    let reference: Vec<DVec3> = (0..mesh.vertices.len())
+        .map(|i| shape.normal(grid.origin + grid.spacing * mesh.vertex_voxel(i)))
+        .collect();
+    ErrorStats::compare(normals, &reference).or_py()
+}
+
+/// Runs `estimator` `repeat` times on `source` (best wall time kept), as
+/// `luz_pipeline::Dataset::estimate` does.
+fn run(
+    estimator: &dyn NormalEstimator,
+    source: &Source<'_>,
+    mesh: &QuadMesh,
+    repeat: usize,
+) -> Result<(VertexNormals, f64, Option<f64>), luz_normals::NormalsError> {
+    let mut best: Option<(VertexNormals, f64, Option<f64>)> = None;
+    for _ in 0..repeat.max(1) {
+        let c0 = cpu_seconds();
+        let t = Instant::now();
+        let n = estimator.estimate(source, mesh)?;
+        let wall = t.elapsed().as_secs_f64();
+        let cpu = c0.zip(cpu_seconds()).map(|(a, b)| b - a);
+        if best.as_ref().is_none_or(|b| wall < b.1) {
+            best = Some((n, wall, cpu));
+        }
+    }
+    Ok(best.expect("at least one repetition"))
+}
+
+/// The normals as a V×3 array.
+pub fn normals_array<'py>(py: Python<'py>, n: &[DVec3]) -> Bound<'py, PyArray2<f64>> {
+    PyArray2::from_owned_array(py, Array2::from_shape_fn((n.len(), 3), |(i, k)| n[i][k]))
+}
+
+/// normals(volume, surface, method="gman", *, alpha=None, radius=None, support=None, coefficients=None, iterations=None, band=None, smooth=None, error_against=None, repeat=1)
+/// --
+///
+/// Vertex normals of `surface` by any method of `luz normals` (SPEC §4).
+///
+/// Parameters
+/// ----------
+/// volume : ndarray, shape (z, y, x)
+///     What the estimators read. bool: the indicator of the object (a binary phantom, or
+///     the segmentation itself). Any integer or float dtype: gray levels, normalised to
+///     [0, 1] by their range (every value must be finite); the surface's own binary
+///     volume stays the object. Same dimensions as the volume `surface` was tracked on.
+/// surface : Surface
+///     From `luz.track`.
+/// method : str
+///     face-average, sobel-trilinear, sobel-tricubic, sobel-bspline, gman[:ALPHA],
+///     ii[:R], covariance-blob[:A], sman[:FILE].
+/// alpha : float, optional
+///     GMAN taper α (the blob radius follows from SPEC eq 3.4); default the thesis's blob.
+/// radius : float, optional
+///     Integral-invariant ball radius R in voxels (default 5).
+/// support : float, optional
+///     Covariance-blob support A in voxels (default 5).
+/// coefficients : path, optional
+///     SMAN from a coefficient file of `luz art --out`.
+/// iterations, band, smooth : optional
+///     SMAN fitted to the voxels: ART sweeps (25), band half-width in voxels (6),
+///     lattice smoothing radius (the thesis's default for the iterations).
+/// error_against : tuple or dict, optional
+///     The phantom the volume is: ("torus", D[, margin]) or {"kind", "size", "margin",
+///     "tube"}; then `stats` holds the error fields.
+/// repeat : int
+///     Runs; the best wall time is reported.
+///
+/// Returns
+/// -------
+/// (normals, stats)
+///     normals: V×3 float64 unit vectors (x, y, z); stats: dict with method, vertices,
+///     fallbacks, seconds, cpu_seconds, source and, with `error_against`, count, ms, rms
+///     (SPEC eq 3.5), mean_deg, p50_deg, p95_deg, p99_deg, max_deg (degrees).
+#[pyfunction]
+#[pyo3(signature = (volume, surface, method="gman", *, alpha=None, radius=None, support=None,
+    coefficients=None, iterations=None, band=None, smooth=None, error_against=None, repeat=1))]
+#[allow(clippy::too_many_arguments)]
+pub fn normals<'py>(
+    py: Python<'py>,
+    volume: &Bound<'py, PyAny>,
+    surface: &Surface,
+    method: &str,
+    alpha: Option<f64>,
+    radius: Option<f64>,
+    support: Option<f64>,
+    coefficients: Option<PathBuf>,
+    iterations: Option<usize>,
+    band: Option<usize>,
+    smooth: Option<f64>,
+    error_against: Option<&Bound<'py, PyAny>>,
+    repeat: usize,
+) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyDict>)> {
+    let options = Options {
+        alpha,
+        radius,
+        support,
+        coefficients,
+        iterations,
+        band,
+        smooth,
+    };
+    let estimator = method_with(method, &options)?.estimator().or_py()?;
+    let phantom = error_against.map(phantom_of).transpose()?;
+    let array = VolumeArray::extract(volume, "volume")?;
+    let dims = array.dims();
+    let mesh = &surface.mesh;
+    if let Some(b) = &surface.binary
+        && b.dims() != dims
+    {
+        return Err(value_error(format!(
+            "volume has dimensions {dims:?} (x, y, z) but the surface was tracked on {:?}",
+            b.dims()
+        )));
+    }
+    if let Some(p) = &phantom {
+        let g = p.grid().or_py()?;
+        if g.dims != dims {
+            return Err(value_error(format!(
+                "error_against: the phantom {} has dimensions {:?} (x, y, z), the volume {dims:?}",
+                p.label(),
+                g.dims
+            )));
+        }
+    }
+    let is_bool = array.is_bool();
+    check_voxels("the gray levels", dims, if is_bool { 1 } else { 5 })?;
+    let (n, seconds, cpu) = with_view!(&array, v => py.detach(|| {
+        let own: BinaryVolume;
+        let binary: &BinaryVolume = match (&surface.binary, is_bool) {
+            (Some(b), false) => b,
+            _ => {
+                own = segment_view(v, Some(surface.threshold), None, true)?.0;
+                &own
+            }
+        };
+        let gray: Volume<f32>;
+        let source = if is_bool {
+            Source::binary(binary)
+        } else {
+            gray = gray_view(v)?;
+            Source::with_gray(binary, &gray)?
+        };
+        run(estimator.as_ref(), &source, mesh, repeat).map_err(luz_pipeline::PipelineError::from)
+    }))
+    .or_py()?;
+    let stats = PyDict::new(py);
+    stats.set_item("method", estimator.name())?;
+    stats.set_item("vertices", mesh.vertices.len())?;
+    stats.set_item("fallbacks", n.fallbacks)?;
+    stats.set_item("seconds", seconds)?;
+    stats.set_item("cpu_seconds", cpu)?;
+    stats.set_item("source", if is_bool { "binary" } else { "gray" })?;
+    if let Some(p) = &phantom {
+        let s = py.detach(|| error_stats(&n.normals, mesh, p))?;
+        stats.set_item("count", s.count)?;
+        for (k, v) in [
+            ("ms", s.ms),
+            ("rms", s.rms),
+            ("mean_deg", s.mean_deg),
+            ("p50_deg", s.p50_deg),
+            ("p95_deg", s.p95_deg),
+            ("p99_deg", s.p99_deg),
+            ("max_deg", s.max_deg),
+        ] {
+            stats.set_item(k, v)?;
+        }
+    }
+    Ok((normals_array(py, &n.normals), stats))
+}

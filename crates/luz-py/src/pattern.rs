@@ -1,0 +1,146 @@
+//! `luz.pattern`: the Fraunhofer diffraction pattern of an aperture (SPEC §6) as NumPy
+//! images, the computation of `luz pattern` without the file.
+
+use crate::errors::{OrPy, value_error};
+use luz_fraunhofer::{FarField, Form, Layout, Normalisation, Pattern};
+use numpy::{PyArray2, ndarray::Array2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// A pattern as a (height, width) float32 image.
+fn image<'py>(py: Python<'py>, p: &Pattern) -> Bound<'py, PyArray2<f32>> {
+    let (w, h) = (p.width(), p.height());
+    let v = p.values();
+    PyArray2::from_owned_array(py, Array2::from_shape_fn((h, w), |(y, x)| v[y * w + x]))
+}
+
+/// pattern(aperture="circle", size=512, pad=2, form="log-squared", log_weight=1000.0, normalise="peak", layout="corner", supersample=4, pitch_um=None)
+/// --
+///
+/// The far-field (Fraunhofer) pattern of an aperture (SPEC §6): zero-padded FFT, intensity,
+/// display form and normalisation, as `luz pattern --json` computes it.
+///
+/// Parameters
+/// ----------
+/// aperture : str
+///     circle[:R] | hexagon[:R] | polygon:N[:R] | cd-pit | cd-tracks[:SEED] | slit[:W] |
+///     grating:N[:W[:SPACING]] | grating2d:N[:HOLE[:SPACING]] | a PNG/TGA file; lengths in
+///     pixels of the size×size aperture image (default R = size/8).
+/// size : int
+///     Aperture image side N in pixels.
+/// pad : int
+///     Zero-padding factor: the FFT is pad·N on a side.
+/// form : {"modulus", "squared", "log-squared"}
+/// log_weight : float
+///     The weight w of ln(1 + w I / I_max) for form "log-squared".
+/// normalise : {"peak", "excluding-peak", "energy", "none"}
+/// layout : {"corner", "centered"}
+///     Zero frequency at the corners (texture order) or at the centre.
+/// supersample : int
+///     s×s samples per edge pixel of the built-in shapes.
+/// pitch_um : float, optional
+///     Pixel pitch in micrometres.
+///
+/// Returns
+/// -------
+/// dict
+///     intensity: float32 (pad·N, pad·N) raw intensity |F|² (corner layout); image: the
+///     display form, normalised, in `layout`; aperture: float32 (N, N) transmittance;
+///     fft_size, first_zero_bins (first dark ring of the azimuthal mean, bins),
+///     energy_ratio (pattern / aperture energy, 1 by Parseval), seconds.
+#[pyfunction]
+#[pyo3(signature = (aperture="circle", size=512, pad=2, form="log-squared", log_weight=1000.0,
+    normalise="peak", layout="corner", supersample=4, pitch_um=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn pattern<'py>(
+    py: Python<'py>,
+    aperture: &str,
+    size: usize,
+    pad: usize,
+    form: &str,
+    log_weight: f32,
+    normalise: &str,
+    layout: &str,
+    supersample: usize,
+    pitch_um: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let form = match form {
+        "modulus" => Form::Modulus,
+        "squared" => Form::Squared,
+        "log-squared" if log_weight.is_finite() && log_weight > 0.0 => {
+            Form::LogSquared { weight: log_weight }
+        }
+        "log-squared" => {
+            return Err(value_error(format!(
+                "log_weight = {log_weight}: must be > 0"
+            )));
+        }
+        _ => {
+            return Err(value_error(format!(
+                "form = {form:?}: expected modulus, squared or log-squared"
+            )));
+        }
+    };
+    let layout = match layout {
+        "corner" => Layout::Corner,
+        "centered" | "centred" => Layout::Centered,
+        _ => {
+            return Err(value_error(format!(
+                "layout = {layout:?}: expected corner or centered"
+            )));
+        }
+    };
+    if !matches!(normalise, "peak" | "excluding-peak" | "energy" | "none") {
+        return Err(value_error(format!(
+            "normalise = {normalise:?}: expected peak, excluding-peak, energy or none"
+        )));
+    }
+    if let Some(p) = pitch_um
+        && !(p.is_finite() && p > 0.0)
+    {
+        return Err(value_error(format!(
+            "pitch_um = {p}: must be a finite pixel pitch > 0"
+        )));
+    }
+    let t = std::time::Instant::now();
+    let (ap, intensity, ring, display) = py
+        .detach(|| -> Result<_, luz_fraunhofer::FraunhoferError> {
+            let ap = luz_fraunhofer::spec::aperture(
+                aperture,
+                size,
+                pitch_um.map(|p| p * 1e-6),
+                supersample,
+            )?;
+            let far = FarField::new(ap.width(), ap.height(), pad)?;
+            let intensity = far.intensity(&ap)?;
+            let ring = intensity.first_dark_ring();
+            let normalisation = match normalise {
+                "peak" => Normalisation::Peak,
+                "energy" => Normalisation::Energy,
+                "none" => Normalisation::None,
+                _ => Normalisation::ExcludingPeak {
+                    radius: ring.map_or(1.0, |r| r * 1.2),
+                },
+            };
+            let display = intensity.display(form, normalisation)?.to_layout(layout);
+            Ok((ap, intensity, ring, display))
+        })
+        .or_py()?;
+    let seconds = t.elapsed().as_secs_f64();
+    let energy = ap.energy();
+    let out = PyDict::new(py);
+    out.set_item("intensity", image(py, &intensity))?;
+    out.set_item("image", image(py, &display))?;
+    let (w, h) = (ap.width(), ap.height());
+    let av = ap.values();
+    let apv = Array2::from_shape_fn((h, w), |(y, x)| av[y * w + x]);
+    out.set_item("aperture", PyArray2::from_owned_array(py, apv))?;
+    out.set_item("fft_size", intensity.width())?;
+    out.set_item("first_zero_bins", ring)?;
+    out.set_item(
+        "energy_ratio",
+        (energy > 0.0).then(|| intensity.total() / energy),
+    )?;
+    out.set_item("seconds", seconds)?;
+    Ok(out)
+}

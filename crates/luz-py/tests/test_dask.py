@@ -1,0 +1,106 @@
+"""luz.dask on small chunked volumes: the stitched surface and normals equal the in-memory
+ones (odd chunk sizes, objects crossing chunk edges and corners, gray and binary)."""
+
+import numpy as np
+import pytest
+
+import luz
+
+da = pytest.importorskip("dask.array")
+import luz.dask  # noqa: E402
+
+
+def scene(n=40, gray=False):
+    """A torus, a ball and a thin bar placed across chunk corners, plus a ball touching the
+    volume's faces; gray levels by a smooth ramp around each solid."""
+    z, y, x = np.meshgrid(*(np.arange(n, dtype=np.float64),) * 3, indexing="ij")
+    c = (n - 1) / 2
+    rho = np.hypot(x - c, y - c) - n / 4
+    torus = np.sqrt(rho**2 + (z - c) ** 2) - n / 10
+    # The ball holds the chunk corner (34, 33, 13) of the (13, 11, 17) chunking.
+    ball = np.sqrt((x - 33.5) ** 2 + (y - 32.5) ** 2 + (z - 12.5) ** 2) - 4.5
+    face = np.sqrt((x - 0) ** 2 + (y - 0) ** 2 + (z - n + 1) ** 2) - 6.2
+    bar = np.maximum(np.abs(y - 33.5) - 1.2, np.abs(z - 30.5) - 1.2)
+    bar = np.maximum(bar, np.abs(x - 25) - 12)
+    d = np.minimum.reduce([torus, ball, face, bar])
+    if gray:
+        return (100.0 / (1.0 + np.exp(2.0 * d))).astype(np.float32)
+    return d <= 0
+
+
+def key_order(surface, normals):
+    k = surface.vertex_keys
+    o = np.argsort(k, kind="stable")
+    return k[o], normals[o]
+
+
+def compare(volume, chunks, method="gman", **opts):
+    s = luz.track(volume)
+    n, _ = luz.normals(volume, s, method, **opts)
+    ds, dn = luz.dask.track_and_normals(
+        da.from_array(volume, chunks=chunks), method=method, scheduler="sync", **opts)
+    assert len(ds.quads) == len(s.quads)
+    assert ds.euler == s.euler and ds.components == s.components and len(ds) == len(s)
+    assert sorted(ds.component_euler) == sorted(s.component_euler)
+    k0, n0 = key_order(s, n)
+    k1, n1 = key_order(ds, dn)
+    np.testing.assert_array_equal(k0, k1)
+    np.testing.assert_allclose(n1, n0, atol=1e-6, rtol=0)
+    # The stitched quads are the same faces (as sets of vertex keys and surfels).
+    q0 = {tuple(sorted(s.vertex_keys[q])) for q in s.quads}
+    q1 = {tuple(sorted(ds.vertex_keys[q])) for q in ds.quads}
+    assert q0 == q1
+    return s, ds
+
+
+@pytest.mark.parametrize("chunks", [(13, 11, 17), (9, 40, 7)])
+def test_binary_volume_in_odd_chunks_equals_in_memory(chunks):
+    s, _ = compare(scene(), chunks)
+    assert s.components == 4
+
+
+def test_gray_volume_and_other_methods_equal_in_memory():
+    v = scene(gray=True)
+    compare(v, (13, 11, 17))
+    compare(v, (15, 14, 13), "ii", radius=3.0)
+    compare(v, (15, 14, 13), "sobel-tricubic")
+    compare(v, (20, 20, 20), "face-average")
+
+
+def test_surfaces_touching_at_a_corner_keep_their_own_vertices():
+    v = np.zeros((12, 12, 12), bool)
+    v[2:6, 2:6, 2:6] = True
+    v[6:10, 6:10, 6:10] = True  # shares only the corner (6, 6, 6) with the first cube
+    s, ds = compare(v, (5, 7, 6), "face-average")
+    assert s.components == 2 and len(s) == 2 * 98
+
+
+def test_refusals():
+    v = da.from_array(scene(), chunks=20)
+    with pytest.raises(ValueError, match="not local"):
+        luz.dask.track_and_normals(v, method="sman")
+    with pytest.raises(ValueError, match="halo"):
+        luz.dask.track_and_normals(v, halo=1)
+    with pytest.raises(ValueError, match="3-D dask array"):
+        luz.dask.track_and_normals(np.zeros((4, 4, 4)))
+    with pytest.raises(ValueError, match="constant"):
+        luz.dask.track_and_normals(da.ones((8, 8, 8), chunks=4))
+    with pytest.raises(ValueError, match="no surface"):
+        luz.dask.track_and_normals(da.arange(512.0, chunks=100).reshape(8, 8, 8), threshold=1e9)
+
+
+def test_zarr_backed_array_on_a_local_cluster(tmp_path):
+    zarr = pytest.importorskip("zarr")
+    distributed = pytest.importorskip("distributed")
+    v = scene()
+    z = zarr.open_array(str(tmp_path / "v.zarr"), mode="w", shape=v.shape, chunks=(16, 16, 16),
+                        dtype=bool)
+    z[:] = v
+    s = luz.track(v)
+    n, _ = luz.normals(v, s)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster):
+        ds, dn = luz.dask.track_and_normals(da.from_zarr(str(tmp_path / "v.zarr")))
+    assert len(ds.quads) == len(s.quads) and ds.euler == s.euler
+    np.testing.assert_allclose(key_order(ds, dn)[1], key_order(s, n)[1], atol=1e-6)
