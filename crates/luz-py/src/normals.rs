@@ -11,6 +11,7 @@ use glam::DVec3;
 use luz_normals::{ErrorStats, NormalEstimator, Source, VertexNormals};
 use luz_pipeline::{FitSettings, Method, MethodOptions, SmanFromVoxels, cpu_seconds};
 use luz_surface::{AnalyticShape, BinaryVolume, Phantom, QuadMesh, Volume};
+use ndarray::Zip;
 use numpy::{PyArray2, ndarray::Array2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
@@ -253,10 +254,20 @@ pub fn normals<'py>(
     }
     let is_bool = array.is_bool();
     check_voxels("the gray levels", dims, if is_bool { 1 } else { 5 })?;
+    // A bool volume equal to the surface's own binary volume is read as that volume (a
+    // comparison, no new copy); any other is segmented afresh.
+    let same_binary = match (&array, &surface.binary) {
+        (VolumeArray::Bool(a), Some(b)) => {
+            let v = a.as_array();
+            py.detach(|| Zip::from(b.data()).and(&v).all(|x, y| x == y))
+        }
+        (_, Some(_)) => true,
+        (_, None) => false,
+    };
     let (n, seconds, cpu) = with_view!(&array, v => py.detach(|| {
         let own: BinaryVolume;
-        let binary: &BinaryVolume = match (&surface.binary, is_bool) {
-            (Some(b), false) => b,
+        let binary: &BinaryVolume = match &surface.binary {
+            Some(b) if same_binary => b,
             _ => {
                 own = segment_view(v, Some(surface.threshold), None, true)?.0;
                 &own
