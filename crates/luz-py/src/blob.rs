@@ -105,9 +105,6 @@ impl Blob {
     }
 }
 
-/// blob(m, alpha, a)
-/// --
-///
 /// The Kaiser–Bessel blob of order `m`, taper `alpha` and radius `a` (SPEC §2): a `Blob`
 /// whose `value`, `derivative`, `fourier` and `xray` take arrays.
 #[pyfunction]

@@ -32,9 +32,6 @@ fn reach(method: &Method) -> PyResult<Option<f64>> {
     })
 }
 
-/// _halo(method, alpha=None, radius=None, support=None)
-/// --
-///
 /// The halo (voxels) a chunk needs for `method`: its reach from a vertex, rounded up, plus
 /// one voxel for tracking and one for the vertex's half-voxel offset. ValueError for
 /// methods that are not local (SMAN).
@@ -62,9 +59,6 @@ pub fn _halo(
     }
 }
 
-/// _threshold_for(lo, hi, given=None)
-/// --
-///
 /// luz's threshold rule (SPEC §1, `luz_surface::threshold_for`) on a volume's finite range
 /// `(lo, hi)`: `given`, or the midpoint; a constant volume is a ValueError.
 #[pyfunction]
@@ -80,9 +74,6 @@ type ChunkOut<'py> = (
     Bound<'py, PyArray2<f64>>,
 );
 
-/// _track_chunk(block, offset, core_lo, core_hi, threshold, gray_range, connectivity=6, method="gman", alpha=None, radius=None, support=None)
-/// --
-///
 /// Tracks `block` (a chunk with its halo, whose voxel (0, 0, 0) is voxel `offset` (x, y, z)
 /// of the volume), keeps the quads whose inside voxel lies in the core `[core_lo,
 /// core_hi)` (x, y, z, volume voxels) and returns them with the normals of their vertices:
@@ -191,9 +182,6 @@ fn root(parent: &mut [u32], mut i: u32) -> u32 {
     i
 }
 
-/// _stitch(surfels, quad_keys, vertex_keys, normals, threshold, connectivity=6)
-/// --
-///
 /// One surface from the chunks' quads (concatenated outputs of `_track_chunk`): vertices
 /// are the distinct keys (a vertex computed by two chunks keeps the first normal), quads
 /// are grouped into components by shared vertices (the tracker's surfaces, SPEC §1), and

@@ -161,9 +161,6 @@ pub fn normals_array<'py>(py: Python<'py>, n: &[DVec3]) -> Bound<'py, PyArray2<f
     PyArray2::from_owned_array(py, Array2::from_shape_fn((n.len(), 3), |(i, k)| n[i][k]))
 }
 
-/// normals(volume, surface, method="gman", *, alpha=None, radius=None, support=None, coefficients=None, iterations=None, band=None, smooth=None, error_against=None, repeat=1)
-/// --
-///
 /// Vertex normals of `surface` by any method of `luz normals` (SPEC §4).
 ///
 /// Parameters

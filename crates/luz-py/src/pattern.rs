@@ -14,9 +14,6 @@ fn image<'py>(py: Python<'py>, p: &Pattern) -> Bound<'py, PyArray2<f32>> {
     PyArray2::from_owned_array(py, Array2::from_shape_fn((h, w), |(y, x)| v[y * w + x]))
 }
 
-/// pattern(aperture="circle", size=512, pad=2, form="log-squared", log_weight=1000.0, normalise="peak", layout="corner", supersample=4, pitch_um=None)
-/// --
-///
 /// The far-field (Fraunhofer) pattern of an aperture (SPEC §6): zero-padded FFT, intensity,
 /// display form and normalisation, as `luz pattern --json` computes it.
 ///

@@ -10,9 +10,6 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::{Path, PathBuf};
 
-/// render(scene, spp=None, seed=None)
-/// --
-///
 /// Renders a scene as `luz render SCENE.toml` does.
 ///
 /// Parameters

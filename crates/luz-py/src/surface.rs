@@ -163,9 +163,6 @@ pub fn connectivity(n: u32) -> PyResult<Connectivity> {
     Connectivity::from_number(n).or_py()
 }
 
-/// track(volume, threshold=None, connectivity=6)
-/// --
-///
 /// Tracks every connected boundary surface of `volume` (Artzy–Frieder–Herman, SPEC §1).
 ///
 /// Parameters

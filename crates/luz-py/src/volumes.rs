@@ -17,9 +17,6 @@ fn to_array<'py, T: numpy::Element>(py: Python<'py>, v: Volume<T>) -> Bound<'py,
     v.into_data().into_pyarray(py)
 }
 
-/// read_volume(path)
-/// --
-///
 /// Reads a volume file in any format luz reads: raw with a JSON sidecar (NAME.json), NRRD
 /// (.nrrd/.nhdr), MetaImage (.mha/.mhd), VTK ImageData (.vti), NIfTI-1/2 (.nii, .nii.gz),
 /// DICOM (a file or a series directory).
@@ -71,9 +68,6 @@ pub fn make_phantom(
     Ok(p)
 }
 
-/// phantom(kind, size, gray=False, margin=3, tube=None)
-/// --
-///
 /// luz's analytic phantoms (SPEC §1): a ball of diameter D, or a torus (axis z, R = D/3,
 /// r = D/6 unless `tube` gives r) in a grid of D + 2·margin unit voxels centred on the
 /// world origin.
