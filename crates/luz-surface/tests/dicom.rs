@@ -11,7 +11,9 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 /// A hang check, not a speed target: every case reads a file of a few hundred bytes.
-const TIME_BOUND: Duration = Duration::from_secs(5);
+/// Generous so that a loaded CI machine (2 cores shared by several jobs) does not trip it:
+/// unbounded work (the class this guards against) never returns at all.
+const TIME_BOUND: Duration = Duration::from_secs(30);
 
 fn data(p: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

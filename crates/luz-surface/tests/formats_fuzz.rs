@@ -12,7 +12,9 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 /// A hang check, not a speed target: every case reads a file of a few KB.
-const TIME_BOUND: Duration = Duration::from_secs(5);
+/// Generous so that a loaded CI machine (2 cores shared by several jobs) does not trip it:
+/// unbounded work (the class this guards against) never returns at all.
+const TIME_BOUND: Duration = Duration::from_secs(30);
 
 fn data(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

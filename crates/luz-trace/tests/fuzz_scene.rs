@@ -9,7 +9,9 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 /// A hang check, not a speed target: every case builds a scene of a few primitives.
-const TIME_BOUND: Duration = Duration::from_secs(10);
+/// Generous so that a loaded CI machine (2 cores shared by several jobs) does not trip it:
+/// unbounded work (the class this guards against) never returns at all.
+const TIME_BOUND: Duration = Duration::from_secs(30);
 const CHILD_ENV: &str = "LUZ_TRACE_TEST_CHILD";
 const FILE_ENV: &str = "LUZ_TRACE_TEST_FILE";
 
