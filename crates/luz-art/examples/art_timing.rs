@@ -5,6 +5,8 @@
 //! `cargo run --release -p luz-art --example art_timing -- [ball|torus] [D] [views]`
 //! (default: ball 41 100, the geometry of `luz art --phantom ball --size 41 --source
 //! projections --projections 100`: unit pixels, detector D + 14 wide, 3 voxels of margin).
+//! A fourth argument `art` times the ART sweep alone (no pair count, bound, residual or
+//! SART: the run to give `valgrind --tool=callgrind` for instruction counts).
 
 use glam::DVec3;
 use luz_art::solid::{Ball, Solid, Torus};
@@ -71,6 +73,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         std::f64::consts::FRAC_1_SQRT_2,
     )?;
     let system = ProjectionSystem::new(data, grid, blob)?;
+    if args.get(4).map(String::as_str) == Some("art") {
+        let schedule = system.schedule(Order::Spread);
+        let mut c = vec![0.0; system.unknowns()];
+        timed("ART sweep (row action)", 0, || {
+            system.art_sweep(&schedule, 0.5, &mut c)
+        });
+        let sum: f64 = c.iter().sum();
+        println!("  coefficient sum after one ART sweep: {sum:.9e}");
+        return Ok(());
+    }
     let pairs = system.pair_count();
     println!(
         "{shape} D = {d}, {views} views of {side}²: {} rays, {} blobs, {pairs} ray–blob pairs ({:.0} per ray), {} threads",

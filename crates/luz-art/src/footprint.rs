@@ -9,6 +9,12 @@ use luz_blob::Blob;
 /// ([`Footprint::pixel_error`]), is about 5e-7 of p(0), the f32 rounding of the weights.
 pub const PAIR_INTERVALS: usize = 4096;
 
+/// Slots of the f32 table: the 4096 pairs and the zero pair, padded with zero pairs to a
+/// power of two so that the kernels' index, masked by `PAIR_SLOTS − 1` (which changes
+/// nothing: it is at most 4096), needs no bounds check. Only the first 4097 slots are ever
+/// read, so the cache footprint stays 32 KB.
+const PAIR_SLOTS: usize = 2 * PAIR_INTERVALS;
+
 /// Largest number of table intervals.
 pub const MAX_INTERVALS: usize = 1 << 22;
 
@@ -22,8 +28,9 @@ pub struct Footprint {
     inv_h: f64,
     values: Vec<f64>,
     /// (p at the interval's start, slope per interval) in f32, one pair per interval and
-    /// a final (0, 0) pair for s² ≥ a²: the projector kernels' table.
-    pairs: Vec<[f32; 2]>,
+    /// a final (0, 0) pair for s² ≥ a², padded with (0, 0) to [`PAIR_SLOTS`]: the
+    /// projector kernels' table.
+    pairs: Box<[[f32; 2]; PAIR_SLOTS]>,
     max_error: f64,
     pixel_error: f64,
     peak: f64,
@@ -55,12 +62,11 @@ impl Footprint {
                 blob.xray((i as f64 * pair_h).sqrt())
             }
         };
-        let pairs = (0..=PAIR_INTERVALS)
-            .map(|i| {
-                let (v0, v1) = (node(i), node(i + 1));
-                [v0 as f32, (v1 - v0) as f32]
-            })
-            .collect();
+        let mut pairs = Box::new([[0.0f32; 2]; PAIR_SLOTS]);
+        for (i, pair) in pairs.iter_mut().enumerate().take(PAIR_INTERVALS + 1) {
+            let (v0, v1) = (node(i), node(i + 1));
+            *pair = [v0 as f32, (v1 - v0) as f32];
+        }
         let mut table = Footprint {
             a2,
             inv_h: 1.0 / h,
@@ -141,7 +147,7 @@ const MAGIC: f32 = 12_582_912.0;
 /// kernels may evaluate every candidate without a branch.
 #[derive(Debug, Clone, Copy)]
 pub struct PixelFootprint<'a> {
-    pairs: &'a [[f32; 2]],
+    pairs: &'a [[f32; 2]; PAIR_SLOTS],
     scale: f32,
     limit: f32,
     radius: f64,
@@ -160,7 +166,7 @@ impl PixelFootprint<'_> {
         let m = (t - 0.5) + MAGIC;
         let i = (m.to_bits() - MAGIC.to_bits()) as usize;
         let f = t - (m - MAGIC);
-        let [v0, slope] = self.pairs[i];
+        let [v0, slope] = self.pairs[i & (PAIR_SLOTS - 1)];
         // A plain multiply-add: `mul_add` would call a software fma on targets without it.
         v0 + f * slope
     }

@@ -23,7 +23,7 @@ use crate::grid::BccGrid;
 use glam::DVec3;
 use rayon::prelude::*;
 use std::ops::Range;
-use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU32, Ordering};
 
 /// Where the blobs of a grid land on the detector of one view: (u, v) in pixels is affine
 /// in the lattice index k (world point Δβ·k).
@@ -166,6 +166,22 @@ pub(crate) fn splat_into(
     }
 }
 
+/// `values` (one per blob, dense order) cut into the blobs of each layer chunk.
+fn split_layers<'a>(
+    values: &'a mut [u32],
+    chunks: &[Range<usize>],
+    layer_len: usize,
+) -> Vec<&'a mut [u32]> {
+    let mut rest = values;
+    let mut parts = Vec::with_capacity(chunks.len());
+    for layers in chunks {
+        let (head, tail) = rest.split_at_mut(layers.len() * layer_len);
+        parts.push(head);
+        rest = tail;
+    }
+    parts
+}
+
 /// Per-task scratch of the row kernel: the members of one row (bin position, weight).
 #[derive(Debug, Default)]
 pub(crate) struct RowScratch {
@@ -186,8 +202,10 @@ pub(crate) struct ViewBins {
     ch: usize,
     /// First bin position of every cell, and the total at the end.
     start: Vec<u32>,
-    /// (u, v) of every binned blob, as the bits of two f32 (u low).
-    uv: Vec<AtomicU64>,
+    /// u and v of every binned blob, as the bits of an f32 (two arrays, so the row kernel
+    /// loads each with one instruction).
+    u: Vec<AtomicU32>,
+    v: Vec<AtomicU32>,
     value: Vec<AtomicU32>,
     /// Bin position of every blob, or `u32::MAX`.
     pos: Vec<u32>,
@@ -225,7 +243,8 @@ impl ViewBins {
             cw,
             ch,
             start: vec![0; cw * ch + 1],
-            uv: (0..n).map(|_| AtomicU64::new(0)).collect(),
+            u: (0..n).map(|_| AtomicU32::new(0)).collect(),
+            v: (0..n).map(|_| AtomicU32::new(0)).collect(),
             value: (0..n).map(|_| AtomicU32::new(0)).collect(),
             pos: vec![u32::MAX; n],
             cursors: chunks.iter().map(|_| vec![0; cw * ch]).collect(),
@@ -249,20 +268,29 @@ impl ViewBins {
     }
 
     /// Sorts the blobs of `grid` as `proj` projects them, copying their coefficients from
-    /// `c` (counting sort, parallel over layer chunks).
+    /// `c` (counting sort, parallel over layer chunks). The first pass counts the blobs of
+    /// every cell and keeps each blob's cell in `pos`; the second reads it back instead of
+    /// computing it again and replaces it by the blob's bin position.
     pub(crate) fn build(&mut self, grid: &BccGrid, proj: &ViewProjection, c: &[f64]) {
         let layer_len = grid.layer_len();
         let mut cursors = std::mem::take(&mut self.cursors);
+        let mut pos = std::mem::take(&mut self.pos);
         let this = &*self;
         cursors
             .par_iter_mut()
+            .zip(split_layers(&mut pos, &this.chunks, layer_len))
             .zip(&this.chunks)
-            .for_each(|(count, layers)| {
+            .for_each(|((count, pos), layers)| {
                 count.fill(0);
-                proj.for_each_blob(grid, layers.clone(), |_, u, v| {
-                    if let Some(cell) = this.cell(u, v) {
-                        count[cell] += 1;
-                    }
+                let j0 = layers.start * layer_len;
+                proj.for_each_blob(grid, layers.clone(), |j, u, v| {
+                    pos[j - j0] = match this.cell(u, v) {
+                        Some(cell) => {
+                            count[cell] += 1;
+                            cell as u32
+                        }
+                        None => u32::MAX,
+                    };
                 });
             });
         let mut running = 0u32;
@@ -276,34 +304,24 @@ impl ViewBins {
         }
         let cells = self.cw * self.ch;
         self.start[cells] = running;
-        let mut pos = std::mem::take(&mut self.pos);
         let this = &*self;
-        let mut rest: &mut [u32] = &mut pos;
-        let mut parts = Vec::with_capacity(this.chunks.len());
-        for layers in &this.chunks {
-            let (head, tail) = rest.split_at_mut(layers.len() * layer_len);
-            parts.push(head);
-            rest = tail;
-        }
         cursors
             .par_iter_mut()
-            .zip(parts)
+            .zip(split_layers(&mut pos, &this.chunks, layer_len))
             .zip(&this.chunks)
             .for_each(|((cursor, pos), layers)| {
                 let j0 = layers.start * layer_len;
                 proj.for_each_blob(grid, layers.clone(), |j, u, v| {
-                    pos[j - j0] = match this.cell(u, v) {
-                        Some(cell) => {
-                            let at = cursor[cell];
-                            cursor[cell] += 1;
-                            let q = at as usize;
-                            let bits = u64::from(u.to_bits()) | (u64::from(v.to_bits()) << 32);
-                            this.uv[q].store(bits, Ordering::Relaxed);
-                            this.value[q].store((c[j] as f32).to_bits(), Ordering::Relaxed);
-                            at
-                        }
-                        None => u32::MAX,
-                    };
+                    let cell = pos[j - j0];
+                    if cell != u32::MAX {
+                        let at = cursor[cell as usize];
+                        cursor[cell as usize] += 1;
+                        let q = at as usize;
+                        this.u[q].store(u.to_bits(), Ordering::Relaxed);
+                        this.v[q].store(v.to_bits(), Ordering::Relaxed);
+                        this.value[q].store((c[j] as f32).to_bits(), Ordering::Relaxed);
+                        pos[j - j0] = at;
+                    }
                 });
             });
         self.pos = pos;
@@ -362,12 +380,12 @@ impl ViewBins {
         let mut dot = 0.0f32;
         let mut norm = 0.0f32;
         for run in self.runs(i, k) {
-            let uvs = &self.uv[run.clone()];
+            let us = &self.u[run.clone()];
+            let vs = &self.v[run.clone()];
             let cs = &self.value[run.clone()];
-            for (q, (uv, c)) in run.zip(uvs.iter().zip(cs)) {
-                let bits = uv.load(Ordering::Relaxed);
-                let du = fi - f32::from_bits(bits as u32);
-                let dv = fk - f32::from_bits((bits >> 32) as u32);
+            for (q, ((u, v), c)) in run.zip(us.iter().zip(vs).zip(cs)) {
+                let du = fi - f32::from_bits(u.load(Ordering::Relaxed));
+                let dv = fk - f32::from_bits(v.load(Ordering::Relaxed));
                 let w = fp.weight(du * du + dv * dv);
                 dot += w * f32::from_bits(c.load(Ordering::Relaxed));
                 norm += w * w;

@@ -309,19 +309,38 @@ impl ProjectionSystem {
     /// of one ART sweep or one forward projection (counted by splatting every blob in
     /// every view, parallel over views).
     pub fn pair_count(&self) -> u64 {
-        let fp = self.footprint.in_pixels(self.data.beam.pixel());
-        let det = self.detector();
         (0..self.data.beam.views())
             .into_par_iter()
-            .map(|view| {
-                let proj = &self.views[view];
-                let mut n = 0u64;
-                proj.for_each_blob(&self.grid, 0..self.grid.dims()[2], |_, u, v| {
-                    splat(&fp, det, u, v, |_, w| n += u64::from(w > 0.0));
-                });
-                n
-            })
+            .map(|view| self.view_pair_count(view))
             .sum()
+    }
+
+    /// [`ProjectionSystem::pair_count`] from at most `max_views` evenly strided views
+    /// (every ⌈views / max_views⌉-th), scaled to all views: (pairs, whether that is the
+    /// exact count, i.e. every view was counted).
+    pub fn pair_count_sampled(&self, max_views: usize) -> (u64, bool) {
+        let views = self.data.beam.views();
+        let stride = views.div_ceil(max_views.max(1)).max(1);
+        let sample: Vec<usize> = (0..views).step_by(stride).collect();
+        let counted: u64 = sample.par_iter().map(|&v| self.view_pair_count(v)).sum();
+        if stride == 1 {
+            return (counted, true);
+        }
+        let scaled = counted as f64 * views as f64 / sample.len() as f64;
+        (scaled.round() as u64, false)
+    }
+
+    /// The ray–blob pairs with a weight > 0 of the rays of `view` alone (a sample of views
+    /// estimates [`ProjectionSystem::pair_count`] at a fraction of its cost). Panics if
+    /// `view` is not below the view count.
+    pub fn view_pair_count(&self, view: usize) -> u64 {
+        let fp = self.footprint.in_pixels(self.data.beam.pixel());
+        let det = self.detector();
+        let mut n = 0u64;
+        self.views[view].for_each_blob(&self.grid, 0..self.grid.dims()[2], |_, u, v| {
+            splat(&fp, det, u, v, |_, w| n += u64::from(w > 0.0));
+        });
+        n
     }
 
     /// The view of every ray of `phase` if they all belong to one view.
@@ -529,8 +548,13 @@ impl LinearSystem for ProjectionSystem {
         true
     }
 
-    /// Splatted view by view, parallel over views (one f32 image per task).
+    /// Splatted view by view, parallel over views (one f32 image per task). For c = 0
+    /// (a solve from zero) A c = 0 and both sums are Σ y², without a projection.
     fn residual_parts(&self, c: &[f64]) -> (f64, f64) {
+        if c.iter().all(|&cj| cj == 0.0) {
+            let y2: f64 = self.data.values.iter().map(|y| y * y).sum();
+            return (y2, y2);
+        }
         let per = self.data.beam.rays_per_view();
         (0..self.data.beam.views())
             .into_par_iter()

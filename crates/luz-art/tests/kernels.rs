@@ -263,3 +263,35 @@ fn pair_count_is_the_number_of_nonzero_entries() {
         "{pairs} vs {rows}"
     );
 }
+
+#[test]
+fn sampled_pair_count_is_exact_with_every_view_and_close_with_a_sample() {
+    let system = ball_system(12);
+    let pairs = system.pair_count();
+    assert_eq!(system.pair_count_sampled(12), (pairs, true));
+    assert_eq!(system.pair_count_sampled(100), (pairs, true));
+    let per_view: u64 = (0..12).map(|v| system.view_pair_count(v)).sum();
+    assert_eq!(per_view, pairs);
+    // every other view (stride 2), scaled by 2: views of one ball see about as many pairs
+    let (sampled, exact) = system.pair_count_sampled(6);
+    assert!(!exact);
+    let even: u64 = (0..12).step_by(2).map(|v| system.view_pair_count(v)).sum();
+    assert_eq!(sampled, 2 * even);
+    assert!((sampled as f64 - pairs as f64).abs() < 0.1 * pairs as f64);
+}
+
+#[test]
+fn residual_of_zero_coefficients_is_one_without_projecting() {
+    let system = ball_system(4);
+    let zero = vec![0.0; system.unknowns()];
+    let (num, den) = system.residual_parts(&zero);
+    let y2: f64 = system.measurements().iter().map(|y| y * y).sum();
+    assert!(den > 0.0);
+    assert_eq!(num, den);
+    assert!((den - y2).abs() <= 1e-12 * y2);
+    assert_eq!(luz_art::residual(&system, &zero), 1.0);
+    // one non-zero coefficient takes the projecting path
+    let mut one = zero.clone();
+    one[system.unknowns() / 2] = 1.0;
+    assert!(luz_art::residual(&system, &one) != 1.0);
+}
