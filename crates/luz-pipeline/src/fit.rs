@@ -163,8 +163,9 @@ pub fn lattice_for(dims: [usize; 3]) -> Result<BccGrid> {
     )?)
 }
 
-/// The phantom's solid for exact projections, in the voxel coordinates of its volume.
-fn exact_solid(data: &Dataset) -> Result<Option<Box<dyn luz_art::Solid>>> {
+/// The phantom's solid for exact projections, in the voxel coordinates of its volume
+/// (`None` for a volume file).
+pub fn exact_solid(data: &Dataset) -> Result<Option<Box<dyn luz_art::Solid>>> {
     let (Some(shape), Some(centre)) = (data.shape()?, data.phantom_centre()) else {
         return Ok(None);
     };

@@ -1,6 +1,7 @@
 //! `luz bench …`: the experiments that write charts, CSV and logs.
 
 pub mod normals;
+pub mod projections;
 pub mod sman;
 
 /// Benchmarks.

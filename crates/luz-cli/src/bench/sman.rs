@@ -19,9 +19,40 @@ pub struct Args {
     /// Directory for charts, CSV and JSON.
     #[arg(long, default_value = "out/bench")]
     pub out: std::path::PathBuf,
-    /// Coarser sweeps for a quick look.
+    /// Coarser sweeps for a quick look (the projection sweep stops at D = 41).
     #[arg(long)]
     pub quick: bool,
+    /// Largest D of the sweep from projections (torus, ≈ 2.5·D views, one SART
+    /// iteration; sizes 41, 61, 81, 121, 161, 201 up to it). Default 41 with `--quick`,
+    /// else 121; `--max-size 201` is the full sweep (the thesis's kind of experiment: 500
+    /// views), tens of CPU-minutes.
+    #[arg(long, value_name = "D")]
+    pub max_size: Option<usize>,
+    /// Smallest D of the sweep from projections (to run its largest sizes on their own).
+    #[arg(long, value_name = "D", default_value_t = 0)]
+    pub min_size: usize,
+    /// Row-action ART (one sweep) runs next to SART in the projection sweep up to this D.
+    #[arg(long, value_name = "D", default_value_t = 121)]
+    pub art_max_size: usize,
+    /// Points of earlier projection sweeps to chart with this one: the `sman_projections.csv`
+    /// in each DIR (e.g. the largest size run on its own with `--min-size`).
+    #[arg(long = "with", value_name = "DIR")]
+    pub with: Vec<std::path::PathBuf>,
+    /// Run only these parts (comma-separated); all by default.
+    #[arg(long, value_enum, value_delimiter = ',', value_name = "PART")]
+    pub only: Vec<Part>,
+}
+
+/// The parts of `luz bench sman`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Part {
+    /// ART convergence: residual and SMAN rms per iteration.
+    Convergence,
+    /// SMAN from voxels (binary and gray) and projections (25 ART sweeps) against GMAN
+    /// and Sobel+tricubic, ball and torus.
+    Voxels,
+    /// SMAN from projections of the torus against D (`--max-size`).
+    Projections,
 }
 
 /// One point of the rms-vs-D sweep.
@@ -255,21 +286,36 @@ pub fn convergence(
 pub fn run(args: Args) -> anyhow::Result<()> {
     crate::paths::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
+    let wants = |part: Part| args.only.is_empty() || args.only.contains(&part);
+    let max_size = args.max_size.unwrap_or(if args.quick { 41 } else { 121 });
+    let projection_sizes: Vec<usize> = super::projections::sizes_up_to(max_size)?
+        .into_iter()
+        .filter(|&d| d >= args.min_size)
+        .collect();
     let mut log = String::new();
     let (sizes, proj, views, conv): (Vec<usize>, Vec<usize>, usize, usize) = if args.quick {
         (vec![41, 61, 81], vec![41, 61], 100, 31)
     } else {
         (vec![231, 281, 331, 381, 421], vec![], 200, 61)
     };
-    convergence(&args.out, conv, 25, false, &mut log)?;
-    sweep(&args.out, &sizes, &proj, views, 25, &mut log)?;
-    if !args.quick {
-        sweep(
-            &args.out.join("projections"),
-            &[81, 121, 161],
-            &[81, 121, 161],
-            200,
-            25,
+    if wants(Part::Convergence) {
+        convergence(&args.out, conv, 25, false, &mut log)?;
+    }
+    if wants(Part::Voxels) {
+        sweep(&args.out, &sizes, &proj, views, 25, &mut log)?;
+    }
+    if wants(Part::Projections) {
+        let mut earlier = Vec::new();
+        for dir in &args.with {
+            earlier.extend(super::projections::read_points(
+                &dir.join("sman_projections.csv"),
+            )?);
+        }
+        super::projections::sweep(
+            &args.out,
+            &projection_sizes,
+            args.art_max_size,
+            earlier,
             &mut log,
         )?;
     }
