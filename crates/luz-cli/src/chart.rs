@@ -147,6 +147,35 @@ impl Chart {
         (xr, yr)
     }
 
+    /// The corner of the plot holding the fewest points (upper right on a tie), so the legend
+    /// hides as little data as possible: each corner is a box of 40 % × 22 % of the plot, about a legend of five entries.
+    fn legend_corner(&self) -> SeriesLabelPosition {
+        let ((x0, x1), (y0, y1)) = self.range();
+        let unit: Vec<(f64, f64)> = self
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().filter_map(|&p| self.transform(p)))
+            .map(|(x, y)| ((x - x0) / (x1 - x0), (y - y0) / (y1 - y0)))
+            .collect();
+        let count = |right: bool, upper: bool| {
+            unit.iter()
+                .filter(|&&(x, y)| {
+                    (if right { x > 0.6 } else { x < 0.4 })
+                        && (if upper { y > 0.78 } else { y < 0.22 })
+                })
+                .count()
+        };
+        [
+            (SeriesLabelPosition::UpperRight, count(true, true)),
+            (SeriesLabelPosition::UpperLeft, count(false, true)),
+            (SeriesLabelPosition::LowerRight, count(true, false)),
+            (SeriesLabelPosition::LowerLeft, count(false, false)),
+        ]
+        .into_iter()
+        .min_by_key(|&(_, n)| n)
+        .map_or(SeriesLabelPosition::UpperRight, |(corner, _)| corner)
+    }
+
     fn draw<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, plotters::coord::Shift>,
@@ -236,7 +265,7 @@ impl Chart {
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .label_font(("sans-serif", 14))
-            .position(SeriesLabelPosition::UpperRight)
+            .position(self.legend_corner())
             .draw()
             .map_err(err)?;
         Ok(())
@@ -269,7 +298,26 @@ pub fn format_number(v: f64) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::format_number;
+    use super::{Chart, Series, Style, format_number};
+    use plotters::prelude::SeriesLabelPosition;
+
+    #[test]
+    fn legend_goes_to_the_emptiest_corner() {
+        let chart = |points: Vec<(f64, f64)>| Chart {
+            series: vec![Series::new("s", points, Style::LineMarkers)],
+            ..Chart::default()
+        };
+        let rising = chart((0..10).map(|i| (f64::from(i), f64::from(i))).collect());
+        assert!(matches!(
+            rising.legend_corner(),
+            SeriesLabelPosition::UpperLeft
+        ));
+        let falling = chart((0..10).map(|i| (f64::from(i), f64::from(-i))).collect());
+        assert!(matches!(
+            falling.legend_corner(),
+            SeriesLabelPosition::UpperRight
+        ));
+    }
 
     #[test]
     fn labels_keep_three_significant_digits() {
