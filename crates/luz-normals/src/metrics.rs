@@ -31,6 +31,20 @@ pub struct ErrorStats {
 }
 
 impl ErrorStats {
+    /// The error figures by the names the tool's JSON and the Python stats use (all but
+    /// `count`), in one place so every report lists the same fields.
+    pub fn fields(&self) -> [(&'static str, f64); 7] {
+        [
+            ("ms", self.ms),
+            ("rms", self.rms),
+            ("mean_deg", self.mean_deg),
+            ("p50_deg", self.p50_deg),
+            ("p95_deg", self.p95_deg),
+            ("p99_deg", self.p99_deg),
+            ("max_deg", self.max_deg),
+        ]
+    }
+
     /// The statistics of `estimated` against `reference` (same length, at least one pair).
     /// Vectors are used as given: pass unit vectors.
     pub fn compare(estimated: &[DVec3], reference: &[DVec3]) -> Result<Self, NormalsError> {

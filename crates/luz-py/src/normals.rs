@@ -290,15 +290,7 @@ pub fn normals<'py>(
     if let Some(p) = &phantom {
         let s = py.detach(|| error_stats(&n.normals, mesh, p))?;
         stats.set_item("count", s.count)?;
-        for (k, v) in [
-            ("ms", s.ms),
-            ("rms", s.rms),
-            ("mean_deg", s.mean_deg),
-            ("p50_deg", s.p50_deg),
-            ("p95_deg", s.p95_deg),
-            ("p99_deg", s.p99_deg),
-            ("max_deg", s.max_deg),
-        ] {
+        for (k, v) in s.fields() {
             stats.set_item(k, v)?;
         }
     }

@@ -1401,8 +1401,9 @@ fn for_each_bit(mut bits: u32, mut f: impl FnMut(u32)) {
 ///   heights: the envelope of the steps around the face (docs/trace.md).
 ///
 /// Returns `(shading normal, shadow-ray origin, whether the corners have envelope
-/// heights, the sign turning the vertex normals to the viewer's side)`; the shading normal
-/// lies on the geometric normal's side of the face.
+/// heights, the sign turning the vertex normals to the viewer's side)`. The normals `n` come
+/// turned to the mesh's winding as a whole, so the shading normal is on the geometric
+/// normal's side except where a vertex normal leans past its face (thin features).
 #[inline]
 fn smooth_point<const N: usize>(
     point: Vec3,
@@ -1422,9 +1423,8 @@ fn smooth_point<const N: usize>(
         return (ng, point, false, 1.0);
     }
     // The caller turned the normals to the winding's side with one sign for the whole mesh
-    // (MeshData::orientation), so σ = 1 here; the viewer's side of the face: side.
-    let sigma = 1.0;
-    let side = if ng.dot(wo) < 0.0 { -sigma } else { sigma };
+    // (MeshData::orientation); `side` turns them on to the viewer's side of the face.
+    let side = if ng.dot(wo) < 0.0 { -1.0 } else { 1.0 };
     let hs = usize::from(side < 0.0);
     let mut lifted = point;
     let mut envelope = 0.0f32;
@@ -1447,7 +1447,7 @@ fn smooth_point<const N: usize>(
     if !lifted.is_finite() {
         lifted = point;
     }
-    (ns * sigma, lifted, has_envelope, side)
+    (ns, lifted, has_envelope, side)
 }
 
 /// +1 when the vertex normals of a mesh agree with its winding on the whole (the sum over

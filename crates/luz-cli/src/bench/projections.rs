@@ -304,8 +304,7 @@ pub fn sweep(
 /// The points of a `sman_projections.csv` written by [`sweep`] (the file of an earlier
 /// run); a malformed line is an error naming the file and the line.
 pub fn read_points(path: &Path) -> anyhow::Result<Vec<Point>> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let text = luz_io::read_to_string(path)?;
     let mut points = Vec::new();
     for (n, line) in text.lines().enumerate().skip(1) {
         let bad = || format!("{} line {}: not a sweep point", path.display(), n + 1);

@@ -165,11 +165,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "sman_seconds": normal_seconds,
         });
         if let Some(s) = stats {
-            j["rms"] = s.rms.into();
-            j["ms"] = s.ms.into();
-            j["mean_deg"] = s.mean_deg.into();
-            j["p95_deg"] = s.p95_deg.into();
-            j["max_deg"] = s.max_deg.into();
+            for (k, v) in s.fields() {
+                j[k] = v.into();
+            }
         }
         println!("{}", serde_json::to_string_pretty(&j)?);
         return Ok(());

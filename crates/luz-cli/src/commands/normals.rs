@@ -69,15 +69,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         });
         if let Some(s) = r.stats {
             let o = j.as_object_mut().context("json object")?;
-            for (k, v) in [
-                ("ms", s.ms),
-                ("rms", s.rms),
-                ("mean_deg", s.mean_deg),
-                ("p50_deg", s.p50_deg),
-                ("p95_deg", s.p95_deg),
-                ("p99_deg", s.p99_deg),
-                ("max_deg", s.max_deg),
-            ] {
+            for (k, v) in s.fields() {
                 o.insert(k.into(), serde_json::json!(v));
             }
         }
