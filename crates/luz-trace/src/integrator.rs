@@ -10,7 +10,9 @@ use crate::material::{Material, PatternPoint, wire_grid_split};
 use crate::radiance::{Radiance, Specular};
 use crate::ray::{Ray, perpendicular, reflect, refract};
 use crate::sampler::Sampler;
-use crate::scene::{FilterHit, IntegratorKind, Interaction, RayQuery, Scene, SelfShadow};
+use crate::scene::{
+    FilterHit, IntegratorKind, Interaction, LANES, RayQuery, Scene, SelfShadow, ShadowRay,
+};
 use glam::Vec3;
 use num_complex::Complex64;
 
@@ -26,6 +28,103 @@ pub struct Context {
     /// Filters crossed by the camera/secondary rays of the current path, a stack with
     /// one segment per recursion level.
     path_filters: Vec<FilterHit>,
+    /// Shadow rays of a packet's hits waiting to be traced ([`Deferred`]).
+    pending: Vec<Pending>,
+}
+
+/// A shadow ray waiting to be traced in a packet, and what it adds to camera ray `target`'s
+/// direct light when nothing blocks it.
+#[derive(Debug, Clone, Copy)]
+struct Pending {
+    ray: ShadowRay,
+    value: Vec3,
+    target: u32,
+}
+
+/// Where the direct-lighting loops ([`local_direct`], [`whitted_direct`]) send each light
+/// sample: traced at once ([`Immediate`]) or collected for packets ([`Deferred`]).
+trait LightSink {
+    /// A light sample of a shading point: `weight` (BRDF × cosine, over the sample count)
+    /// times the intensity of the light's `value`, if the shadow segment from `p` along
+    /// `wi` over `dist` is unblocked (with `occlusion` false only filters are looked for).
+    #[allow(clippy::too_many_arguments)]
+    fn add<R: Radiance>(
+        &mut self,
+        scene: &Scene,
+        rule: SelfShadow,
+        p: Vec3,
+        wi: Vec3,
+        dist: f32,
+        occlusion: bool,
+        value: impl FnOnce() -> R,
+        weight: Vec3,
+        ctx: &mut Context,
+    );
+}
+
+/// Light samples traced one by one as they come, their sum.
+struct Immediate(Vec3);
+
+impl LightSink for Immediate {
+    #[inline]
+    fn add<R: Radiance>(
+        &mut self,
+        scene: &Scene,
+        rule: SelfShadow,
+        p: Vec3,
+        wi: Vec3,
+        dist: f32,
+        occlusion: bool,
+        value: impl FnOnce() -> R,
+        weight: Vec3,
+        ctx: &mut Context,
+    ) {
+        if let Some(e) = shadow(scene, rule, p, wi, dist, occlusion, value, ctx) {
+            self.0 += e * weight;
+        }
+    }
+}
+
+/// Light samples of camera ray `target` in a scene without filters: shadow rays wait in
+/// [`Context::pending`] for the packet tracer; samples without shadow rays are summed in
+/// `unshadowed`. Without filters a sample brings its light's intensity, whatever its
+/// polarization.
+struct Deferred {
+    target: u32,
+    unshadowed: Vec3,
+}
+
+impl LightSink for Deferred {
+    #[inline]
+    fn add<R: Radiance>(
+        &mut self,
+        _scene: &Scene,
+        rule: SelfShadow,
+        p: Vec3,
+        wi: Vec3,
+        dist: f32,
+        occlusion: bool,
+        value: impl FnOnce() -> R,
+        weight: Vec3,
+        ctx: &mut Context,
+    ) {
+        let value = value().intensity() * weight;
+        if occlusion {
+            let ray = ShadowRay {
+                origin: p,
+                dir: wi,
+                dist,
+                rule,
+            };
+            ctx.pending.push(Pending {
+                ray,
+                value,
+                target: self.target,
+            });
+        } else {
+            self.unshadowed += value;
+        }
+    }
 }
 
 /// `value` after the filters `filters` (ordered nearest to the receiver first), for light
@@ -61,6 +160,109 @@ pub fn radiance<R: Radiance>(
     ctx: &mut Context,
 ) -> R {
     li(scene, ray, 0, sampler, ctx)
+}
+
+/// Radiance arriving at the origins of up to eight rays (`out[i]` for `rays[i]`), as
+/// [`radiance`] gives it for each: in scenes without filters the rays are traced as one
+/// packet, and the shadow rays of the hits lit directly (matte, plastic and diffraction
+/// surfaces) are collected and traced in packets of eight too (SPEC §8 timings). Random
+/// numbers are drawn in ray order, so the result does not depend on whether the CPU runs
+/// packets.
+///
+/// # Panics
+/// If there are more than eight rays or fewer places in `out` than rays.
+pub fn radiance_packet<R: Radiance>(
+    scene: &Scene,
+    rays: &[Ray],
+    sampler: &mut Sampler,
+    ctx: &mut Context,
+    out: &mut [R],
+) {
+    let n = rays.len();
+    assert!(
+        n <= LANES && out.len() >= n,
+        "at most eight rays, and room for them"
+    );
+    if scene.has_filters() {
+        for (ray, o) in rays.iter().zip(out.iter_mut()) {
+            *o = radiance(scene, ray, sampler, ctx);
+        }
+        return;
+    }
+    ctx.rays += n as u64;
+    let mut hits = [None; LANES];
+    scene.intersect_packet(&mut ctx.query, rays, &mut hits);
+    ctx.pending.clear();
+    let mut direct = [Vec3::ZERO; LANES];
+    let mut deferred = 0u32;
+    for (i, (ray, hit)) in rays.iter().zip(hits).enumerate() {
+        match hit {
+            Some(hit) if scene.materials()[hit.material as usize].is_lit_directly() => {
+                let m = &scene.materials()[hit.material as usize];
+                let wo = -ray.dir;
+                let (ng, ns) = facing(&hit, wo);
+                let mut sink = Deferred {
+                    target: i as u32,
+                    unshadowed: Vec3::ZERO,
+                };
+                direct_light::<R, _>(scene, m, &hit, ng, ns, wo, sampler, ctx, &mut sink);
+                direct[i] = sink.unshadowed;
+                deferred |= 1 << i;
+            }
+            hit => out[i] = shade(scene, ray, hit, 0, sampler, ctx),
+        }
+    }
+    for chunk in ctx.pending.chunks(LANES) {
+        ctx.rays += chunk.len() as u64;
+        let shadow_rays: [ShadowRay; LANES] =
+            std::array::from_fn(|k| chunk[k.min(chunk.len() - 1)].ray);
+        let free = scene.unblocked_packet(&mut ctx.query, &shadow_rays[..chunk.len()]);
+        for (k, p) in chunk.iter().enumerate() {
+            if free >> k & 1 == 1 {
+                direct[p.target as usize] += p.value;
+            }
+        }
+    }
+    for (i, ray) in rays.iter().enumerate() {
+        if deferred >> i & 1 == 1 {
+            out[i] = R::unpolarized(direct[i], -ray.dir);
+        }
+    }
+}
+
+/// The geometric and shading normals of `hit` turned to the side of `wo` (the viewer's).
+#[inline]
+fn facing(hit: &Interaction, wo: Vec3) -> (Vec3, Vec3) {
+    if hit.geometric_normal.dot(wo) >= 0.0 {
+        (hit.geometric_normal, hit.shading_normal)
+    } else {
+        (-hit.geometric_normal, -hit.shading_normal)
+    }
+}
+
+/// Direct light leaving a matte, plastic or diffraction surface at `hit` towards `wo`
+/// with the scene's integrator: each light sample goes to `sink`. Shadow rays start at the
+/// hit's shadow origin, offset along `ng`.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn direct_light<R: Radiance, S: LightSink>(
+    scene: &Scene,
+    m: &Material,
+    hit: &Interaction,
+    ng: Vec3,
+    ns: Vec3,
+    wo: Vec3,
+    sampler: &mut Sampler,
+    ctx: &mut Context,
+    sink: &mut S,
+) {
+    let p = offset(hit.shadow_point, ng);
+    match scene.settings.integrator {
+        IntegratorKind::Local => local_direct::<R, S>(scene, m, hit, p, ns, wo, ctx, sink),
+        IntegratorKind::Whitted => {
+            whitted_direct::<R, S>(scene, m, hit, p, ns, wo, sampler, ctx, sink)
+        }
+    }
 }
 
 fn li<R: Radiance>(
@@ -111,11 +313,7 @@ fn shade<R: Radiance>(
     let m = &materials[hit.material as usize];
     let max_depth = scene.settings.max_depth;
     // Geometric and shading normals on the viewer's side.
-    let (ng, ns) = if hit.geometric_normal.dot(wo) >= 0.0 {
-        (hit.geometric_normal, hit.shading_normal)
-    } else {
-        (-hit.geometric_normal, -hit.shading_normal)
-    };
+    let (ng, ns) = facing(&hit, wo);
     match m {
         Material::Polarizer {
             angle_deg,
@@ -189,14 +387,9 @@ fn shade<R: Radiance>(
             }
         }
         Material::Matte { .. } | Material::Plastic { .. } | Material::Diffraction(_) => {
-            let p = offset(hit.shadow_point, ng);
-            let sum = match scene.settings.integrator {
-                IntegratorKind::Local => local_direct::<R>(scene, m, &hit, p, ns, wo, ctx),
-                IntegratorKind::Whitted => {
-                    whitted_direct::<R>(scene, m, &hit, p, ns, wo, sampler, ctx)
-                }
-            };
-            R::unpolarized(sum, wo)
+            let mut sink = Immediate(Vec3::ZERO);
+            direct_light::<R, _>(scene, m, &hit, ng, ns, wo, sampler, ctx, &mut sink);
+            R::unpolarized(sink.0, wo)
         }
         Material::Mirror { .. } | Material::Conductor { .. } => {
             if depth >= max_depth {
@@ -328,7 +521,7 @@ fn pattern_point(hit: &Interaction, light_distance: f32) -> PatternPoint {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn local_direct<R: Radiance>(
+fn local_direct<R: Radiance, S: LightSink>(
     scene: &Scene,
     m: &Material,
     hit: &Interaction,
@@ -336,8 +529,8 @@ fn local_direct<R: Radiance>(
     n: Vec3,
     wo: Vec3,
     ctx: &mut Context,
-) -> Vec3 {
-    let mut sum = Vec3::ZERO;
+    sink: &mut S,
+) {
     for l in &scene.point_lights {
         let to = l.position - hit.point;
         let d2 = to.length_squared();
@@ -359,16 +552,23 @@ fn local_direct<R: Radiance>(
         // The local model has no distance fall-off: unit "distance" for the light value.
         let occlusion = scene.settings.shadows;
         let value = || point_value::<R>(l, wi, 1.0);
-        let Some(e) = shadow(scene, hit.self_shadow, p, wi, dist, occlusion, value, ctx) else {
-            continue;
-        };
-        sum += e * (phong + pattern);
+        let rule = hit.self_shadow;
+        sink.add(
+            scene,
+            rule,
+            p,
+            wi,
+            dist,
+            occlusion,
+            value,
+            phong + pattern,
+            ctx,
+        );
     }
-    sum
 }
 
 #[allow(clippy::too_many_arguments)]
-fn whitted_direct<R: Radiance>(
+fn whitted_direct<R: Radiance, S: LightSink>(
     scene: &Scene,
     m: &Material,
     hit: &Interaction,
@@ -377,8 +577,8 @@ fn whitted_direct<R: Radiance>(
     wo: Vec3,
     sampler: &mut Sampler,
     ctx: &mut Context,
-) -> Vec3 {
-    let mut sum = Vec3::ZERO;
+    sink: &mut S,
+) {
     let f = |wi: Vec3, dist: f32| -> Vec3 {
         let cos = n.dot(wi).max(0.0);
         let pattern = match m {
@@ -400,14 +600,11 @@ fn whitted_direct<R: Radiance>(
             continue;
         }
         let value = || point_value::<R>(l, wi, d2);
-        let Some(e) = shadow(scene, hit.self_shadow, p, wi, dist, true, value, ctx) else {
-            continue;
-        };
-        sum += e * fr;
+        sink.add(scene, hit.self_shadow, p, wi, dist, true, value, fr, ctx);
     }
     let n_samples = scene.settings.area_samples.max(1);
+    let per_sample = 1.0 / n_samples as f32;
     for a in &scene.area_lights {
-        let mut acc = Vec3::ZERO;
         for _ in 0..n_samples {
             let Some(ls) = a.sample(p, sampler) else {
                 continue;
@@ -423,21 +620,8 @@ fn whitted_direct<R: Radiance>(
                 Some(pol) if R::POLARIZED => R::linear(ls.weight, -ls.wi, pol.field_axis(-ls.wi)),
                 _ => R::unpolarized(ls.weight, -ls.wi),
             };
-            let Some(e) = shadow(
-                scene,
-                hit.self_shadow,
-                p,
-                ls.wi,
-                ls.distance,
-                true,
-                value,
-                ctx,
-            ) else {
-                continue;
-            };
-            acc += e * fr;
+            let (rule, weight) = (hit.self_shadow, fr * per_sample);
+            sink.add(scene, rule, p, ls.wi, ls.distance, true, value, weight, ctx);
         }
-        sum += acc / n_samples as f32;
     }
-    sum
 }

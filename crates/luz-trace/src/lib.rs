@@ -56,5 +56,5 @@ pub use render::{RenderStats, render, render_as, render_with_progress};
 pub use sampler::Sampler;
 pub use scene::{
     Filter, FilterHit, IntegratorKind, MaterialId, PolarizationMode, Primitive, RayQuery,
-    RenderSettings, Scene, SceneBuilder, SelfShadow,
+    RenderSettings, Scene, SceneBuilder, SelfShadow, ShadowRay,
 };

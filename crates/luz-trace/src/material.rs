@@ -634,6 +634,15 @@ impl Material {
         )
     }
 
+    /// True if the material's light is its direct lighting alone (matte, plastic,
+    /// diffraction): light samples and shadow rays, no secondary rays.
+    pub fn is_lit_directly(&self) -> bool {
+        matches!(
+            self,
+            Material::Matte { .. } | Material::Plastic { .. } | Material::Diffraction(_)
+        )
+    }
+
     /// True if the material polarizes light (needs the polarized path to be right).
     pub fn is_polarizing(&self) -> bool {
         matches!(

@@ -2,11 +2,12 @@
 //! (identical output for identical seeds, whatever the thread schedule).
 
 use crate::film::Image;
-use crate::integrator::{Context, radiance};
+use crate::integrator::{Context, radiance_packet};
 use crate::polarized::PolarizedRgb;
 use crate::radiance::{Radiance, Rgb};
-use crate::ray::perpendicular;
+use crate::ray::{Ray, perpendicular};
 use crate::sampler::Sampler;
+use crate::scene::LANES;
 use crate::scene::Scene;
 use glam::{Vec3, Vec4};
 use rayon::prelude::*;
@@ -133,19 +134,29 @@ pub fn render_as<R: Radiance>(
                     let mut sampler = Sampler::new(seed, (y * w + x) as u64);
                     let mut sum = Vec3::ZERO;
                     let mut st = [Vec4::ZERO; 3];
-                    for s in 0..spp {
-                        let (jx, jy) = if spp == 1 {
-                            (0.5, 0.5)
-                        } else {
-                            strata.sample(s, &mut sampler)
-                        };
-                        let ray = cam.ray(x as f32 + jx, y as f32 + jy);
-                        let l: R = radiance(scene, &ray, &mut sampler, &mut ctx);
-                        sum += l.intensity();
-                        if R::POLARIZED {
-                            let v = l.stokes_with(|| perpendicular(cam.right, -ray.dir));
-                            for c in 0..3 {
-                                st[c] += v[c];
+                    // The samples eight at a time: their camera rays form one packet.
+                    for first in (0..spp).step_by(LANES) {
+                        let n = (spp - first).min(LANES as u32) as usize;
+                        let rays: [Ray; LANES] = std::array::from_fn(|k| {
+                            if k >= n {
+                                return Ray::new(cam.position, cam.forward);
+                            }
+                            let (jx, jy) = if spp == 1 {
+                                (0.5, 0.5)
+                            } else {
+                                strata.sample(first + k as u32, &mut sampler)
+                            };
+                            cam.ray(x as f32 + jx, y as f32 + jy)
+                        });
+                        let mut ls = [R::zero(); LANES];
+                        radiance_packet(scene, &rays[..n], &mut sampler, &mut ctx, &mut ls);
+                        for (l, ray) in ls[..n].iter().zip(&rays) {
+                            sum += l.intensity();
+                            if R::POLARIZED {
+                                let v = l.stokes_with(|| perpendicular(cam.right, -ray.dir));
+                                for c in 0..3 {
+                                    st[c] += v[c];
+                                }
                             }
                         }
                     }

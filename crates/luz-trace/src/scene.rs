@@ -17,6 +17,10 @@ use obvhs::cwbvh::builder::build_cwbvh;
 use obvhs::cwbvh::node::CwBvhNode;
 use std::time::Duration;
 
+mod packet;
+
+pub use packet::{LANES, ShadowRay};
+
 /// Which integrator renders the scene.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum IntegratorKind {
@@ -1611,7 +1615,7 @@ fn within_extent(field: &str, v: f32) -> Result<()> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use proptest::prelude::*;
 
@@ -1708,7 +1712,12 @@ mod tests {
 
     /// A soup of `n` random triangles (some sharing edges: quads of a mesh), a sphere and
     /// a quad, and the same scene with the scalar tests.
-    fn soup(seed: u64, n: u32, spread: f32) -> (Scene, Scene) {
+    pub(super) fn soup(seed: u64, n: u32, spread: f32) -> (Scene, Scene) {
+        soup_with(seed, n, spread, false)
+    }
+
+    /// As [`soup`], with random unit vertex normals on the mesh when `normals`.
+    pub(super) fn soup_with(seed: u64, n: u32, spread: f32, normals: bool) -> (Scene, Scene) {
         let mut sampler = crate::Sampler::new(seed, 1);
         let mut r = || sampler.next_f32() * 2.0 - 1.0;
         let (mut positions, mut triangles, mut quads) = (Vec::new(), Vec::new(), Vec::new());
@@ -1727,7 +1736,12 @@ mod tests {
         let cam = Camera::look_at(Vec3::Z * 9.0, Vec3::ZERO, Vec3::Y, 40.0, 8, 8).unwrap();
         let mut b = SceneBuilder::new(cam);
         let m = b.material(Material::Matte { albedo: Vec3::ONE }).unwrap();
-        let mesh = Mesh::new(positions, None, triangles, quads).unwrap();
+        let vertex_normals = normals.then(|| {
+            (0..positions.len())
+                .map(|_| Vec3::new(r(), r(), r()).normalize_or(Vec3::Z))
+                .collect()
+        });
+        let mesh = Mesh::new(positions, vertex_normals, triangles, quads).unwrap();
         b.shape(Primitive::Mesh(mesh), m, None).unwrap();
         let center = Vec3::new(r(), r(), r());
         b.shape(

@@ -137,42 +137,10 @@ impl TriangleLanes {
         // SAFETY: aligned 8-lane loads of the block's arrays (32-byte aligned); AVX2 is
         // enabled.
         unsafe {
-            let ld = |k: usize| _mm256_load_ps(c[k].as_ptr());
-            let (mul, sub, add) = (_mm256_mul_ps, _mm256_sub_ps, _mm256_add_ps);
+            let tri = std::array::from_fn(|k| _mm256_load_ps(c[k].as_ptr()));
             let s1 = _mm256_set1_ps;
-            let (ox, oy, oz) = (s1(o.x), s1(o.y), s1(o.z));
-            let (dx, dy, dz) = (s1(d.x), s1(d.y), s1(d.z));
-            let (v0x, v0y, v0z) = (ld(0), ld(1), ld(2));
-            let (e1x, e1y, e1z) = (ld(3), ld(4), ld(5));
-            let (e2x, e2y, e2z) = (ld(6), ld(7), ld(8));
-            // p = d × e2, det = e1 · p (dot products summed x + y, then + z, as glam does).
-            let px = sub(mul(dy, e2z), mul(dz, e2y));
-            let py = sub(mul(dz, e2x), mul(dx, e2z));
-            let pz = sub(mul(dx, e2y), mul(dy, e2x));
-            let det = add(add(mul(e1x, px), mul(e1y, py)), mul(e1z, pz));
-            let abs = _mm256_andnot_ps(_mm256_set1_ps(-0.0), det);
-            let zero = _mm256_setzero_ps();
-            let one = _mm256_set1_ps(1.0);
-            let ok = _mm256_and_ps(
-                _mm256_cmp_ps::<_CMP_NEQ_OQ>(det, zero),
-                _mm256_cmp_ps::<_CMP_LT_OQ>(abs, _mm256_set1_ps(f32::INFINITY)),
-            );
-            let inv = _mm256_div_ps(one, det);
-            let (sx, sy, sz) = (sub(ox, v0x), sub(oy, v0y), sub(oz, v0z));
-            let b1 = mul(add(add(mul(sx, px), mul(sy, py)), mul(sz, pz)), inv);
-            let ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_GE_OQ>(b1, zero));
-            let ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_LE_OQ>(b1, one));
-            // q = s × e1
-            let qx = sub(mul(sy, e1z), mul(sz, e1y));
-            let qy = sub(mul(sz, e1x), mul(sx, e1z));
-            let qz = sub(mul(sx, e1y), mul(sy, e1x));
-            let b2 = mul(add(add(mul(dx, qx), mul(dy, qy)), mul(dz, qz)), inv);
-            // Rejected iff b2 < 0 or b1 + b2 > 1 (as the scalar test: NaN is not rejected).
-            let ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_NLT_UQ>(b2, zero));
-            let ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_NGT_UQ>(add(b1, b2), one));
-            let t = mul(add(add(mul(e2x, qx), mul(e2y, qy)), mul(e2z, qz)), inv);
-            let ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_GT_OQ>(t, _mm256_set1_ps(T_MIN)));
-            let ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_LT_OQ>(t, _mm256_set1_ps(tmax)));
+            let ray = [s1(o.x), s1(o.y), s1(o.z), s1(d.x), s1(d.y), s1(d.z)];
+            let (ok, t) = moller_trumbore8(&tri, &ray, s1(tmax));
             let mask = _mm256_movemask_ps(ok) as u32;
             let mut ts = [0.0f32; 8];
             if mask != 0 {
@@ -181,6 +149,90 @@ impl TriangleLanes {
             (mask, ts)
         }
     }
+
+    /// The triangle in lane `lane` of block `block` against eight rays (origins `o` and
+    /// directions `d` in lanes, per-lane segment ends `tmax`): the lanes hit in
+    /// `(T_MIN, tmax)` (all-ones lanes) and their ray parameters, each lane computed as
+    /// [`TriangleLanes::hit`] computes it for its ray.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(crate) unsafe fn hit_packet(
+        &self,
+        block: usize,
+        lane: usize,
+        o: &[[f32; 8]; 3],
+        d: &[[f32; 8]; 3],
+        tmax: std::arch::x86_64::__m256,
+    ) -> (std::arch::x86_64::__m256, std::arch::x86_64::__m256) {
+        use std::arch::x86_64::*;
+        let c = &self.blocks[block].0;
+        let tri = std::array::from_fn(|k| _mm256_set1_ps(c[k][lane]));
+        // SAFETY: 8-lane loads of the rays' 32-byte aligned arrays; AVX2 is enabled.
+        let ray = unsafe {
+            let ld = |a: &[f32; 8]| _mm256_load_ps(a.as_ptr());
+            [
+                ld(&o[0]),
+                ld(&o[1]),
+                ld(&o[2]),
+                ld(&d[0]),
+                ld(&d[1]),
+                ld(&d[2]),
+            ]
+        };
+        moller_trumbore8(&tri, &ray, tmax)
+    }
+}
+
+/// Möller–Trumbore in eight lanes ([`crate::primitive::intersect_triangle`], the same
+/// operations in the same order): triangles `tri = [v0.x, v0.y, v0.z, e1.x, …, e2.z]`
+/// against rays `ray = [o.x, o.y, o.z, d.x, d.y, d.z]`, lane by lane (either side may be
+/// one value in every lane). Returns the lanes hit in `(T_MIN, tmax)` (all-ones) and the
+/// ray parameters.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx2")]
+fn moller_trumbore8(
+    tri: &[std::arch::x86_64::__m256; 9],
+    ray: &[std::arch::x86_64::__m256; 6],
+    tmax: std::arch::x86_64::__m256,
+) -> (std::arch::x86_64::__m256, std::arch::x86_64::__m256) {
+    use std::arch::x86_64::*;
+    let (mul, sub, add) = (_mm256_mul_ps, _mm256_sub_ps, _mm256_add_ps);
+    let [ox, oy, oz, dx, dy, dz] = *ray;
+    let [v0x, v0y, v0z, e1x, e1y, e1z, e2x, e2y, e2z] = *tri;
+    // p = d × e2, det = e1 · p (dot products summed x + y, then + z, as glam does).
+    let px = sub(mul(dy, e2z), mul(dz, e2y));
+    let py = sub(mul(dz, e2x), mul(dx, e2z));
+    let pz = sub(mul(dx, e2y), mul(dy, e2x));
+    let det = add(add(mul(e1x, px), mul(e1y, py)), mul(e1z, pz));
+    let abs = _mm256_andnot_ps(_mm256_set1_ps(-0.0), det);
+    let zero = _mm256_setzero_ps();
+    let one = _mm256_set1_ps(1.0);
+    let ok = _mm256_and_ps(
+        _mm256_cmp_ps::<_CMP_NEQ_OQ>(det, zero),
+        _mm256_cmp_ps::<_CMP_LT_OQ>(abs, _mm256_set1_ps(f32::INFINITY)),
+    );
+    let inv = _mm256_div_ps(one, det);
+    let (sx, sy, sz) = (sub(ox, v0x), sub(oy, v0y), sub(oz, v0z));
+    let b1 = mul(add(add(mul(sx, px), mul(sy, py)), mul(sz, pz)), inv);
+    let ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_GE_OQ>(b1, zero));
+    let ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_LE_OQ>(b1, one));
+    // q = s × e1
+    let qx = sub(mul(sy, e1z), mul(sz, e1y));
+    let qy = sub(mul(sz, e1x), mul(sx, e1z));
+    let qz = sub(mul(sx, e1y), mul(sy, e1x));
+    let b2 = mul(add(add(mul(dx, qx), mul(dy, qy)), mul(dz, qz)), inv);
+    // Rejected iff b2 < 0 or b1 + b2 > 1 (as the scalar test: NaN is not rejected).
+    let ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_NLT_UQ>(b2, zero));
+    let ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_NGT_UQ>(add(b1, b2), one));
+    let t = mul(add(add(mul(e2x, qx), mul(e2y, qy)), mul(e2z, qz)), inv);
+    let ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_GT_OQ>(t, _mm256_set1_ps(T_MIN)));
+    let ok = _mm256_and_ps(ok, _mm256_cmp_ps::<_CMP_LT_OQ>(t, tmax));
+    (ok, t)
 }
 
 /// How many primitive slots (from the node's first primitive) the node's leaf children

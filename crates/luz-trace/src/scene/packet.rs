@@ -1,0 +1,612 @@
+//! Eight coherent rays through the BVH at once (SPEC §8 timings): the samples of one pixel,
+//! and the shadow rays of neighbouring shading points, visit nearly the same nodes, so one
+//! traversal serves all of them. Each CWBVH child box is tested against the eight rays in
+//! the lanes of one AVX2 register, and each leaf triangle likewise; a lane's arithmetic is
+//! that of the single-ray tests ([`super::node_hits_avx2`], [`TriangleLanes::hits8`]), so
+//! every ray finds the same hit as it would alone (Wald et al. 2001, "Interactive rendering
+//! with coherent ray tracing"; Embree's packet kernels).
+//!
+//! A packet needs rays of one direction octant (the child order of the CWBVH depends on
+//! it); the callers trace other groups one ray at a time.
+
+use super::{CHILD_BOUNDS, RayQuery, STACK, Scene, SelfShadow, octant_inv4};
+use crate::ray::Ray;
+use glam::{Vec3, Vec3A};
+use obvhs::cwbvh::node::CwBvhNode;
+use obvhs::ray::safe_inverse;
+
+/// Rays per packet.
+pub const LANES: usize = 8;
+
+/// A shadow segment: from `origin` along unit `dir`, blocked by opaque surfaces closer than
+/// `dist` (pass-through filters never block), leaving its surface with the near-origin
+/// rule `rule`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShadowRay {
+    /// Start point (a shading point's shadow origin).
+    pub origin: Vec3,
+    /// Unit direction towards the light.
+    pub dir: Vec3,
+    /// Distance to the light.
+    pub dist: f32,
+    /// The near-origin rule of the surface the ray leaves ([`super::Interaction::self_shadow`]).
+    pub rule: SelfShadow,
+}
+
+/// Up to eight rays in lanes (structure of arrays): origins, directions, their safe inverses
+/// (obvhs's [`safe_inverse`], as in its single-ray test) and the segment ends; unused lanes
+/// end at `-∞`, so no box or primitive ever takes them.
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(32))]
+pub(crate) struct Lanes {
+    /// Origins, one array per axis.
+    pub(crate) o: [[f32; LANES]; 3],
+    /// Unit directions, one array per axis.
+    pub(crate) d: [[f32; LANES]; 3],
+    inv: [[f32; LANES]; 3],
+    tmax: [f32; LANES],
+    /// Lanes in use (bit `i`: lane `i`).
+    used: u32,
+}
+
+impl Lanes {
+    /// The rays `ray(i) = (origin, direction, tmax)` in lanes `0..n` (`n ≤ 8`).
+    fn new(n: usize, ray: impl Fn(usize) -> (Vec3A, Vec3A, f32)) -> Self {
+        let mut l = Lanes {
+            o: [[0.0; LANES]; 3],
+            d: [[1.0; LANES]; 3],
+            inv: [[1.0; LANES]; 3],
+            tmax: [f32::NEG_INFINITY; LANES],
+            used: (1u32 << n) - 1,
+        };
+        for i in 0..n {
+            let (o, d, tmax) = ray(i);
+            for a in 0..3 {
+                l.o[a][i] = o[a];
+                l.d[a][i] = d[a];
+                l.inv[a][i] = safe_inverse(d[a]);
+            }
+            l.tmax[i] = tmax;
+        }
+        l
+    }
+
+    /// Origin and direction of lane `i`.
+    #[inline(always)]
+    fn ray(&self, i: usize) -> (Vec3A, Vec3A) {
+        (
+            Vec3A::new(self.o[0][i], self.o[1][i], self.o[2][i]),
+            Vec3A::new(self.d[0][i], self.d[1][i], self.d[2][i]),
+        )
+    }
+}
+
+/// The common octant code of the directions `dirs`, or `None` when they differ.
+fn common_octant(mut dirs: impl Iterator<Item = Vec3A>) -> Option<u32> {
+    let first = octant_inv4(dirs.next()?);
+    dirs.all(|d| octant_inv4(d) == first).then_some(first)
+}
+
+/// Calls `f(i)` for the set bits `i` of `bits`, lowest first.
+#[inline(always)]
+fn for_lanes(mut bits: u32, mut f: impl FnMut(usize)) {
+    while bits != 0 {
+        f(bits.trailing_zeros() as usize);
+        bits &= bits - 1;
+    }
+}
+
+impl Scene {
+    /// The closest hits of up to eight rays, as [`Scene::intersect_with`] would find them
+    /// one by one in a scene without filters: `out[i]` is ray `i`'s primitive and ray
+    /// parameter. Rays of one direction octant are traced as one packet.
+    pub(crate) fn closest_hits(
+        &self,
+        q: &mut RayQuery,
+        rays: &[Ray],
+        out: &mut [Option<(usize, f32)>],
+    ) {
+        debug_assert!(rays.len() <= LANES && out.len() >= rays.len());
+        #[cfg(target_arch = "x86_64")]
+        if self.packets_for(rays.len()) {
+            if let Some(oct) = common_octant(rays.iter().map(|r| Vec3A::from(r.dir))) {
+                let lanes = Lanes::new(rays.len(), |i| {
+                    (rays[i].origin.into(), rays[i].dir.into(), rays[i].tmax)
+                });
+                let mut ids = [u32::MAX; LANES];
+                // SAFETY: `wide` (checked by `packets_for`) is set only when the CPU has
+                // AVX2, POPCNT, LZCNT and BMI1.
+                let t = unsafe { self.closest_packet_avx2(q, &lanes, oct, &mut ids) };
+                for i in 0..rays.len() {
+                    out[i] = (ids[i] != u32::MAX).then_some((ids[i] as usize, t[i]));
+                }
+                return;
+            }
+        }
+        for (ray, o) in rays.iter().zip(out.iter_mut()) {
+            *o = self.closest_hit_any(q, ray);
+        }
+    }
+
+    /// The closest surface hits of up to eight rays, as [`Scene::intersect_with`] for each
+    /// ray: in a scene without pass-through filters, rays of one direction octant are
+    /// traced as one packet, with the same results.
+    ///
+    /// # Panics
+    /// If there are more than eight rays or fewer places in `out` than rays.
+    pub fn intersect_packet(
+        &self,
+        q: &mut RayQuery,
+        rays: &[Ray],
+        out: &mut [Option<super::Interaction>],
+    ) {
+        assert!(
+            rays.len() <= LANES && out.len() >= rays.len(),
+            "at most eight rays, and room for their hits"
+        );
+        if self.has_filters {
+            for (ray, o) in rays.iter().zip(out.iter_mut()) {
+                *o = self.intersect_with(q, ray);
+            }
+            return;
+        }
+        let mut hits = [None; LANES];
+        self.closest_hits(q, rays, &mut hits);
+        for i in 0..rays.len() {
+            out[i] = hits[i].map(|(id, t)| self.surface(&rays[i], id, t));
+        }
+    }
+
+    /// Which of up to eight shadow segments nothing opaque blocks (bit `i` for `rays[i]`),
+    /// as [`Scene::shadow_ray_from`] for each: segments of one direction octant are traced
+    /// as one packet, which stops once every segment is blocked.
+    ///
+    /// # Panics
+    /// If there are more than eight rays.
+    pub fn unblocked_packet(&self, q: &mut RayQuery, rays: &[ShadowRay]) -> u32 {
+        assert!(rays.len() <= LANES, "at most eight shadow rays");
+        #[cfg(target_arch = "x86_64")]
+        if !self.has_filters && self.packets_for(rays.len()) {
+            if let Some(oct) = common_octant(rays.iter().map(|r| Vec3A::from(r.dir))) {
+                let lanes = Lanes::new(rays.len(), |i| {
+                    let r = &rays[i];
+                    (r.origin.into(), r.dir.into(), r.dist * (1.0 - 1e-4))
+                });
+                let rules =
+                    std::array::from_fn(|i| rays.get(i).map_or(SelfShadow::OFF, |r| r.rule));
+                // SAFETY: `wide` (checked by `packets_for`) is set only when the CPU has
+                // AVX2, POPCNT, LZCNT and BMI1.
+                return unsafe { self.unblocked_packet_avx2(q, &lanes, oct, &rules) };
+            }
+        }
+        let mut filters = Vec::new();
+        let mut free = 0;
+        for (i, r) in rays.iter().enumerate() {
+            if self.shadow_ray_from(q, r.rule, r.origin, r.dir, r.dist, &mut filters) {
+                free |= 1 << i;
+            }
+        }
+        free
+    }
+
+    /// True if `n` rays are worth a packet here: more than one ray, the AVX2 tests, and a
+    /// BVH to walk.
+    #[inline]
+    fn packets_for(&self, n: usize) -> bool {
+        self.wide && n > 1 && !self.prims.is_empty() && !self.bvh.nodes.is_empty()
+    }
+
+    /// The closest hit of one ray (primitive, ray parameter), pass-through filters
+    /// included.
+    fn closest_hit_any(&self, q: &mut RayQuery, ray: &Ray) -> Option<(usize, f32)> {
+        #[cfg(target_arch = "x86_64")]
+        if self.wide {
+            // SAFETY: `wide` is set only when the CPU has AVX2, POPCNT, LZCNT and BMI1.
+            return unsafe { self.closest_hit_avx2(q, ray) };
+        }
+        self.closest_hit::<false>(q, ray)
+    }
+
+    /// Closest hits of a packet of octant `oct`: per lane the primitive (`ids`, `u32::MAX`
+    /// for none) and the ray parameter (returned).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,popcnt,lzcnt,bmi1")]
+    unsafe fn closest_packet_avx2(
+        &self,
+        q: &mut RayQuery,
+        lanes: &Lanes,
+        oct: u32,
+        ids: &mut [u32; LANES],
+    ) -> [f32; LANES] {
+        use std::arch::x86_64::*;
+        // SAFETY (all blocks): AVX2 is enabled; loads and stores of 8 floats from and to
+        // 32-byte aligned or local arrays.
+        let mut tmax = unsafe { _mm256_load_ps(lanes.tmax.as_ptr()) };
+        let leaf = |base, bits, node, tmax: &mut __m256| unsafe {
+            self.leaf_packet(base, bits, node, lanes, tmax, |id, hit, t, tmax| {
+                let m = _mm256_movemask_ps(hit) as u32;
+                if m != 0 {
+                    *tmax = _mm256_blendv_ps(*tmax, t, hit);
+                    for_lanes(m, |i| ids[i] = id as u32);
+                }
+                false
+            })
+        };
+        unsafe { self.walk_packet(q, lanes, oct, &mut tmax, leaf) };
+        let mut out = [0.0f32; LANES];
+        unsafe { _mm256_storeu_ps(out.as_mut_ptr(), tmax) };
+        out
+    }
+
+    /// The unblocked lanes of a shadow packet of octant `oct` (a bit per lane in use),
+    /// with each lane's near-origin rule.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,popcnt,lzcnt,bmi1")]
+    unsafe fn unblocked_packet_avx2(
+        &self,
+        q: &mut RayQuery,
+        lanes: &Lanes,
+        oct: u32,
+        rules: &[SelfShadow; LANES],
+    ) -> u32 {
+        use std::arch::x86_64::*;
+        let used = lanes.used;
+        let ruled = rules.iter().any(|r| r.distance > 0.0);
+        let mut blocked = 0u32;
+        // SAFETY (all blocks): AVX2 is enabled; loads and stores of 8 floats from and to
+        // 32-byte aligned or local arrays.
+        let mut tmax = unsafe { _mm256_load_ps(lanes.tmax.as_ptr()) };
+        let leaf = |base, bits, node, tmax: &mut __m256| unsafe {
+            self.leaf_packet(base, bits, node, lanes, tmax, |id, hit, t, tmax| {
+                let mut m = _mm256_movemask_ps(hit) as u32;
+                if m == 0 {
+                    return false;
+                }
+                if ruled {
+                    let mut ts = [0.0f32; LANES];
+                    _mm256_storeu_ps(ts.as_mut_ptr(), t);
+                    for_lanes(m, |i| {
+                        let (o, d) = lanes.ray(i);
+                        if self.apply_rule(rules[i], id, o, d, ts[i]) >= lanes.tmax[i] {
+                            m &= !(1 << i);
+                        }
+                    });
+                }
+                blocked |= m;
+                *tmax =
+                    _mm256_blendv_ps(*tmax, _mm256_set1_ps(f32::NEG_INFINITY), lane_mask(blocked));
+                blocked & used == used
+            })
+        };
+        unsafe { self.walk_packet(q, lanes, oct, &mut tmax, leaf) };
+        used & !blocked
+    }
+
+    /// CWBVH traversal of a packet in obvhs's child order for the packet's octant `oct`
+    /// (as [`Scene::walk`] for one ray): a child is visited if some lane's segment, up to
+    /// that lane's `tmax`, meets its box; for each node whose leaf children are met,
+    /// `leaf(base, bits, node, tmax)` tests primitives `base + k` (set bits `k` of `bits`)
+    /// against the lanes, lowering `tmax`, and returns true to stop.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2, POPCNT, LZCNT and BMI1.
+    #[cfg(target_arch = "x86_64")]
+    #[inline]
+    #[target_feature(enable = "avx2,popcnt,lzcnt,bmi1")]
+    unsafe fn walk_packet(
+        &self,
+        q: &mut RayQuery,
+        lanes: &Lanes,
+        oct: u32,
+        tmax: &mut std::arch::x86_64::__m256,
+        mut leaf: impl FnMut(u32, u32, u32, &mut std::arch::x86_64::__m256) -> bool,
+    ) {
+        let nodes = &self.bvh.nodes;
+        let stack = &mut q.stack;
+        let mut sp = 0usize;
+        // (first child index, child hit bits in the top byte); the root first.
+        let mut current = (0u32, 0x8000_0000u32);
+        let mut group = (0u32, 0u32, 0u32);
+        loop {
+            if group.1 != 0 {
+                if leaf(group.0, group.1, group.2, tmax) {
+                    return;
+                }
+                group.1 = 0;
+            }
+            if current.1 & 0xff00_0000 != 0 {
+                let hits = current.1;
+                let offset = 31 - hits.leading_zeros();
+                current.1 &= !(1u32 << offset);
+                if current.1 & 0xff00_0000 != 0 {
+                    stack[sp] = current;
+                    sp = (sp + 1).min(STACK - 1);
+                }
+                let slot = (offset - 24) ^ (oct & 0xff);
+                let relative = (hits & !(u32::MAX << slot)).count_ones();
+                let index = (current.0 + relative) as usize;
+                let node = &nodes[index];
+                // SAFETY: AVX2 is enabled.
+                let mask = unsafe { node_hits_packet(node, lanes, oct, *tmax) };
+                current = (
+                    node.child_base_idx,
+                    (mask & 0xff00_0000) | node.imask as u32,
+                );
+                group = (node.primitive_base_idx, mask & 0x00ff_ffff, index as u32);
+            } else {
+                current = (0, 0);
+            }
+            if group.1 == 0 && current.1 & 0xff00_0000 == 0 {
+                if sp == 0 {
+                    return;
+                }
+                sp -= 1;
+                current = stack[sp];
+            }
+        }
+    }
+
+    /// A node's leaf primitives `base + k` (set bits `k` of `bits`) against the packet, in
+    /// the single-ray order (highest `k` first): triangles from the node's lane blocks, one
+    /// triangle against the eight rays ([`TriangleLanes::hit_packet`]), spheres and quads
+    /// lane by lane. `hit(id, lanes hit, their t, tmax)` takes each primitive's hits in
+    /// `(T_MIN, tmax)` and returns true to stop.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn leaf_packet(
+        &self,
+        base: u32,
+        bits: u32,
+        node: u32,
+        lanes: &Lanes,
+        tmax: &mut std::arch::x86_64::__m256,
+        mut hit: impl FnMut(
+            usize,
+            std::arch::x86_64::__m256,
+            std::arch::x86_64::__m256,
+            &mut std::arch::x86_64::__m256,
+        ) -> bool,
+    ) -> bool {
+        use std::arch::x86_64::*;
+        let others = self.lanes.others(base, bits);
+        let mut tris = bits & !others;
+        if tris != 0 {
+            let block = self.lanes.node_block(node as usize);
+            while tris != 0 {
+                let k = 31 - tris.leading_zeros();
+                tris &= !(1 << k);
+                let (b, lane) = ((block + k / 8) as usize, (k % 8) as usize);
+                // SAFETY: AVX2 is enabled.
+                let (m, t) = unsafe { self.lanes.hit_packet(b, lane, &lanes.o, &lanes.d, *tmax) };
+                if hit((base + k) as usize, m, t, tmax) {
+                    return true;
+                }
+            }
+        }
+        let mut rest = others;
+        while rest != 0 {
+            let k = 31 - rest.leading_zeros();
+            rest &= !(1 << k);
+            let id = (base + k) as usize;
+            let mut ends = [0.0f32; LANES];
+            // SAFETY: 8-float stores and loads of local arrays.
+            unsafe { _mm256_storeu_ps(ends.as_mut_ptr(), *tmax) };
+            let mut ts = [f32::INFINITY; LANES];
+            for i in 0..LANES {
+                if ends[i] > f32::NEG_INFINITY {
+                    let (o, d) = lanes.ray(i);
+                    ts[i] = self.prims[id].intersect(&self.quads, o, d, ends[i]);
+                }
+            }
+            let t = unsafe { _mm256_loadu_ps(ts.as_ptr()) };
+            let met = _mm256_cmp_ps::<_CMP_LT_OQ>(t, *tmax);
+            if hit(id, met, t, tmax) {
+                return true;
+            }
+        }
+        false
+    }
+}
+
+/// The lanes of the set bits of `bits` as an all-ones mask per lane.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn lane_mask(bits: u32) -> std::arch::x86_64::__m256 {
+    use std::arch::x86_64::*;
+    let lane_bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+    let set = _mm256_and_si256(_mm256_set1_epi32(bits as i32), lane_bits);
+    _mm256_castsi256_ps(_mm256_cmpeq_epi32(set, lane_bits))
+}
+
+/// The hit mask of a CWBVH node's children for a packet (obvhs's layout, as
+/// [`super::node_hits_avx2`] for one ray): a child's bits are set if its box meets the
+/// segment of some lane, up to that lane's `tmax`. The children's quantized bounds are
+/// widened once per node; each child box is then tested against the eight lanes with the
+/// single-ray arithmetic in the same order, so every lane sees the mask it would alone.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn node_hits_packet(
+    node: &CwBvhNode,
+    lanes: &Lanes,
+    oct_inv4: u32,
+    tmax: std::arch::x86_64::__m256,
+) -> u32 {
+    use std::arch::x86_64::*;
+    /// obvhs's lower bound on box entry (its `EPSILON`).
+    const BOX_T_MIN: f32 = 1e-4;
+    #[repr(C, align(32))]
+    struct Widened([[f32; LANES]; 6]);
+    let ext = node.compute_extent();
+    let p = Vec3A::from(node.p);
+    // Byte offsets of the near (entry) bounds per axis: the octant code has a bit per
+    // axis set for non-negative directions.
+    let near = [0x04, 0x02, 0x01].map(|b| if oct_inv4 & b == 0 { 8 } else { 0 });
+    let bytes: *const u8 = (node as *const CwBvhNode).cast();
+    let mut q = Widened([[0.0; LANES]; 6]);
+    let mut shift = [0u32; LANES];
+    // SAFETY: 8-byte loads inside the node (offsets from `CHILD_BOUNDS`, checked against
+    // its layout in the parent module; `near` is 0 or 8); aligned stores into `q` and
+    // unaligned ones into `shift`; AVX2 is enabled.
+    unsafe {
+        let widen = |offset: usize| {
+            let b = _mm_loadl_epi64(bytes.add(CHILD_BOUNDS + offset).cast());
+            _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(b))
+        };
+        for (axis, near) in near.into_iter().enumerate() {
+            let n = 16 * axis + near;
+            let f = 16 * axis + 8 - near;
+            _mm256_store_ps(q.0[2 * axis].as_mut_ptr(), widen(n));
+            _mm256_store_ps(q.0[2 * axis + 1].as_mut_ptr(), widen(f));
+        }
+        // Per child: the bits it sets in the node's hit mask (see `node_hits_avx2`).
+        let meta = _mm256_cvtepu8_epi32(_mm_loadl_epi64(node.child_meta.as_ptr().cast()));
+        let bit4 = _mm256_set1_epi32(0x10);
+        let inner = _mm256_and_si256(_mm256_and_si256(meta, _mm256_slli_epi32::<1>(meta)), bit4);
+        let inner = _mm256_cmpeq_epi32(inner, bit4);
+        let oct = _mm256_and_si256(_mm256_set1_epi32((oct_inv4 & 0xff) as i32), inner);
+        let bit_index = _mm256_and_si256(_mm256_xor_si256(meta, oct), _mm256_set1_epi32(0x1f));
+        let child_bits = _mm256_and_si256(_mm256_srli_epi32::<5>(meta), _mm256_set1_epi32(7));
+        _mm256_storeu_si256(
+            shift.as_mut_ptr().cast(),
+            _mm256_sllv_epi32(child_bits, bit_index),
+        );
+        // Per lane: the ray in the node's quantized frame.
+        let ld = |a: &[f32; LANES]| _mm256_load_ps(a.as_ptr());
+        let adj = |a: usize, e: f32| _mm256_mul_ps(_mm256_set1_ps(e), ld(&lanes.inv[a]));
+        let org = |a: usize, p: f32| {
+            _mm256_mul_ps(
+                _mm256_sub_ps(_mm256_set1_ps(p), ld(&lanes.o[a])),
+                ld(&lanes.inv[a]),
+            )
+        };
+        let (ax, ay, az) = (adj(0, ext.x), adj(1, ext.y), adj(2, ext.z));
+        let (ox, oy, oz) = (org(0, p.x), org(1, p.y), org(2, p.z));
+        let lo = _mm256_set1_ps(BOX_T_MIN);
+        let mut mask = 0u32;
+        for (c, &bits) in shift.iter().enumerate() {
+            if bits == 0 {
+                continue;
+            }
+            let t = |k: usize, a: __m256, o: __m256| {
+                _mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(q.0[k][c]), a), o)
+            };
+            let (tx0, tx1) = (t(0, ax, ox), t(1, ax, ox));
+            let (ty0, ty1) = (t(2, ay, oy), t(3, ay, oy));
+            let (tz0, tz1) = (t(4, az, oz), t(5, az, oz));
+            let t0 = _mm256_max_ps(tx0, _mm256_max_ps(ty0, tz0));
+            let t1 = _mm256_min_ps(tx1, _mm256_min_ps(ty1, tz1));
+            let t0 = _mm256_max_ps(t0, lo);
+            let t1 = _mm256_min_ps(t1, tmax);
+            if _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(t0, t1)) != 0 {
+                mask |= bits;
+            }
+        }
+        mask
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Sampler;
+    use crate::scene::tests::soup_with;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Packets of up to eight rays, coherent (a narrow cone from nearby origins) or not
+        /// (`cone` near 1: mixed octants, traced one by one), find exactly the closest hits
+        /// and shadow answers that the rays find alone, with and without the near-origin
+        /// rule of smooth-normal meshes.
+        #[test]
+        fn packets_find_what_single_rays_find(
+            seed in 0u64..1_000_000, n in 1u32..160, spread in 0.2f32..4.0,
+            cone in 0.0f32..1.0, count in 1usize..=8, ruled in proptest::bool::ANY,
+        ) {
+            let (scene, _) = soup_with(seed, n, spread, ruled);
+            let mut s = Sampler::new(seed, 3);
+            let mut r = || s.next_f32() * 2.0 - 1.0;
+            let mut q = RayQuery::default();
+            for _ in 0..40 {
+                let o = Vec3::new(r(), r(), r()) * 6.0;
+                let aim = (Vec3::new(r(), r(), r()) * spread - o).normalize_or(Vec3::Z);
+                let rays: Vec<Ray> = (0..count)
+                    .map(|_| {
+                        let d = (aim + Vec3::new(r(), r(), r()) * cone * 0.3).normalize_or(aim);
+                        Ray::new(o + Vec3::new(r(), r(), r()) * cone * 0.2, d)
+                    })
+                    .collect();
+                let mut packed = [None; LANES];
+                scene.closest_hits(&mut q, &rays, &mut packed);
+                for (ray, hit) in rays.iter().zip(packed) {
+                    prop_assert_eq!(hit, scene.closest_hit_any(&mut q, ray));
+                }
+                let mut surfaces = [None; LANES];
+                scene.intersect_packet(&mut q, &rays, &mut surfaces);
+                for (ray, hit) in rays.iter().zip(surfaces) {
+                    prop_assert_eq!(hit, scene.intersect_with(&mut q, ray));
+                }
+                let rule = SelfShadow {
+                    object: 0,
+                    distance: if ruled { 3.0 } else { 0.0 },
+                    side: if r() < 0.0 { -1.0 } else { 1.0 },
+                };
+                let shadows: Vec<ShadowRay> = rays
+                    .iter()
+                    .map(|ray| ShadowRay {
+                        origin: ray.origin,
+                        dir: ray.dir,
+                        dist: (r() + 1.0) * 6.0,
+                        rule,
+                    })
+                    .collect();
+                let free = scene.unblocked_packet(&mut q, &shadows);
+                prop_assert_eq!(free >> count, 0);
+                for (k, sr) in shadows.iter().enumerate() {
+                    let alone = scene.shadow_ray_from(
+                        &mut q, sr.rule, sr.origin, sr.dir, sr.dist, &mut Vec::new(),
+                    );
+                    prop_assert_eq!(free >> k & 1 == 1, alone, "shadow ray {}", k);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn empty_packets_and_empty_scenes() {
+        let (scene, _) = soup_with(1, 4, 1.0, false);
+        let mut q = RayQuery::default();
+        scene.closest_hits(&mut q, &[], &mut []);
+        assert_eq!(scene.unblocked_packet(&mut q, &[]), 0);
+        let cam = crate::Camera::look_at(Vec3::Z, Vec3::ZERO, Vec3::Y, 40.0, 4, 4).unwrap();
+        let empty = crate::SceneBuilder::new(cam).build().unwrap();
+        let rays = [Ray::new(Vec3::Z, -Vec3::Z); 8];
+        let mut out = [None; LANES];
+        empty.intersect_packet(&mut q, &rays, &mut out);
+        assert!(out.iter().all(Option::is_none));
+        let shadow = ShadowRay {
+            origin: Vec3::Z,
+            dir: -Vec3::Z,
+            dist: 2.0,
+            rule: SelfShadow::OFF,
+        };
+        assert_eq!(empty.unblocked_packet(&mut q, &[shadow; 8]), 0xff);
+    }
+}
