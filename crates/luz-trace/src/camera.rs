@@ -96,6 +96,69 @@ impl Camera {
         Ray::new(self.position, d)
     }
 
+    /// The rays through the image positions `points` (pixels, as [`Camera::ray`]) into
+    /// `out`, eight at a time in AVX2 lanes where the CPU has them, with the same
+    /// arithmetic as [`Camera::ray`] (so the same rays, bit for bit).
+    ///
+    /// # Panics
+    /// If `out` is shorter than `points`.
+    pub fn rays(&self, points: &[(f32, f32)], out: &mut [Ray]) {
+        assert!(out.len() >= points.len(), "room for every ray");
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            for (p, o) in points.chunks(8).zip(out.chunks_mut(8)) {
+                // SAFETY: AVX2 was detected.
+                unsafe { self.rays8(p, o) };
+            }
+            return;
+        }
+        for (&(px, py), o) in points.iter().zip(out.iter_mut()) {
+            *o = self.ray(px, py);
+        }
+    }
+
+    /// Up to eight rays of [`Camera::rays`] in lanes.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn rays8(&self, points: &[(f32, f32)], out: &mut [Ray]) {
+        use std::arch::x86_64::*;
+        let (mut px, mut py) = ([0.5f32; 8], [0.5f32; 8]);
+        for (k, &(x, y)) in points.iter().enumerate() {
+            (px[k], py[k]) = (x, y);
+        }
+        let s1 = _mm256_set1_ps;
+        let (mul, sub, add) = (_mm256_mul_ps, _mm256_sub_ps, _mm256_add_ps);
+        let (w, h) = (self.width as f32, self.height as f32);
+        let aspect = w / h;
+        let mut d = [[0.0f32; 8]; 3];
+        // SAFETY: unaligned 8-float loads and stores of local arrays; AVX2 is enabled.
+        unsafe {
+            let (x, y) = (_mm256_loadu_ps(px.as_ptr()), _mm256_loadu_ps(py.as_ptr()));
+            let sx = _mm256_div_ps(mul(s1(2.0), x), s1(w));
+            let sx = mul(mul(sub(sx, s1(1.0)), s1(self.tan_half)), s1(aspect));
+            let sy = _mm256_div_ps(mul(s1(2.0), y), s1(h));
+            let sy = mul(sub(s1(1.0), sy), s1(self.tan_half));
+            let (f, r, u) = (self.forward, self.right, self.up);
+            let axis = |f: f32, r: f32, u: f32| add(add(s1(f), mul(sx, s1(r))), mul(sy, s1(u)));
+            let (dx, dy, dz) = (
+                axis(f.x, r.x, u.x),
+                axis(f.y, r.y, u.y),
+                axis(f.z, r.z, u.z),
+            );
+            let len = _mm256_sqrt_ps(add(add(mul(dx, dx), mul(dy, dy)), mul(dz, dz)));
+            let recip = _mm256_div_ps(s1(1.0), len);
+            _mm256_storeu_ps(d[0].as_mut_ptr(), mul(dx, recip));
+            _mm256_storeu_ps(d[1].as_mut_ptr(), mul(dy, recip));
+            _mm256_storeu_ps(d[2].as_mut_ptr(), mul(dz, recip));
+        }
+        for (k, o) in out.iter_mut().enumerate().take(points.len()) {
+            *o = Ray::new(self.position, Vec3::new(d[0][k], d[1][k], d[2][k]));
+        }
+    }
+
     /// Projects a world point to image coordinates in pixels (`None` if behind the camera).
     pub fn project(&self, p: Vec3) -> Option<(f32, f32)> {
         let v = p - self.position;
@@ -134,6 +197,29 @@ mod tests {
             let p = c.ray(px, py).at(3.0);
             let (qx, qy) = c.project(p).unwrap();
             assert!((qx - px).abs() < 1e-3 && (qy - py).abs() < 1e-3);
+        }
+    }
+
+    proptest::proptest! {
+        /// The lane-wise rays are the single rays, bit for bit, for any camera and any
+        /// number of points.
+        #[test]
+        fn rays_in_lanes_are_the_single_rays(
+            eye in proptest::array::uniform3(-50.0f32..50.0), fov in 1.0f32..170.0,
+            w in 1u32..4000, h in 1u32..4000, n in 0usize..20, seed in 0u64..1000,
+        ) {
+            let position = Vec3::from_array(eye);
+            let Ok(c) = Camera::look_at(position, position + Vec3::new(0.3, -0.2, -1.0), Vec3::Y, fov, w, h) else {
+                return Ok(());
+            };
+            let mut s = crate::Sampler::new(seed, 0);
+            let points: Vec<(f32, f32)> =
+                (0..n).map(|_| (s.next_f32() * w as f32, s.next_f32() * h as f32)).collect();
+            let mut out = vec![Ray::new(Vec3::ZERO, Vec3::Z); n];
+            c.rays(&points, &mut out);
+            for (&(x, y), r) in points.iter().zip(&out) {
+                proptest::prop_assert_eq!(*r, c.ray(x, y));
+            }
         }
     }
 

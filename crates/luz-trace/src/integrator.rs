@@ -191,12 +191,12 @@ pub fn radiance_packet<R: Radiance>(
     }
     ctx.rays += n as u64;
     let mut hits = [None; LANES];
-    scene.intersect_packet(&mut ctx.query, rays, &mut hits);
+    scene.closest_hits(&mut ctx.query, rays, &mut hits);
     ctx.pending.clear();
     let mut direct = [Vec3::ZERO; LANES];
     let mut deferred = 0u32;
     for (i, (ray, hit)) in rays.iter().zip(hits).enumerate() {
-        match hit {
+        match hit.map(|(id, t)| scene.surface(ray, id, t)) {
             Some(hit) if scene.materials()[hit.material as usize].is_lit_directly() => {
                 let m = &scene.materials()[hit.material as usize];
                 let wo = -ray.dir;

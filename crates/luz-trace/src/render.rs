@@ -134,20 +134,20 @@ pub fn render_as<R: Radiance>(
                     let mut sampler = Sampler::new(seed, (y * w + x) as u64);
                     let mut sum = Vec3::ZERO;
                     let mut st = [Vec4::ZERO; 3];
+                    let mut cells = strata.cells();
                     // The samples eight at a time: their camera rays form one packet.
                     for first in (0..spp).step_by(LANES) {
                         let n = (spp - first).min(LANES as u32) as usize;
-                        let rays: [Ray; LANES] = std::array::from_fn(|k| {
-                            if k >= n {
-                                return Ray::new(cam.position, cam.forward);
-                            }
-                            let (jx, jy) = if spp == 1 {
+                        let points: [(f32, f32); LANES] = std::array::from_fn(|k| {
+                            let (jx, jy) = if spp == 1 || k >= n {
                                 (0.5, 0.5)
                             } else {
-                                strata.sample(first + k as u32, &mut sampler)
+                                strata.sample(cells.next().unwrap_or((0, 0)), &mut sampler)
                             };
-                            cam.ray(x as f32 + jx, y as f32 + jy)
+                            (x as f32 + jx, y as f32 + jy)
                         });
+                        let mut rays = [Ray::new(cam.position, cam.forward); LANES];
+                        cam.rays(&points[..n], &mut rays);
                         let mut ls = [R::zero(); LANES];
                         radiance_packet(scene, &rays[..n], &mut sampler, &mut ctx, &mut ls);
                         for (l, ray) in ls[..n].iter().zip(&rays) {
@@ -194,7 +194,8 @@ pub fn render_as<R: Radiance>(
     (image, stats)
 }
 
-/// A √n × √n stratification (rounded up) of the pixel for `n` samples.
+/// A √n × √n stratification (rounded up) of the pixel for `n` samples: sample `s` lies
+/// in cell `s mod k²`, row by row.
 #[derive(Debug, Clone, Copy)]
 struct Strata {
     /// Cells per side.
@@ -210,16 +211,46 @@ impl Strata {
         Strata { k, kf: k as f32 }
     }
 
-    /// Jittered sample `s` (cell `s mod k²`, row by row).
+    /// The cells of samples 0, 1, 2, … of a pixel, in order.
+    fn cells(&self) -> Cells {
+        Cells {
+            k: self.k,
+            column: 0,
+            row: 0,
+        }
+    }
+
+    /// The jittered position of the sample of cell `cell` ([`Strata::cells`]).
     #[inline]
-    fn sample(&self, s: u32, sampler: &mut Sampler) -> (f32, f32) {
-        let k = self.k;
+    fn sample(&self, cell: (u32, u32), sampler: &mut Sampler) -> (f32, f32) {
         let (a, b) = sampler.next_2d();
-        let cell = s % (k * k);
-        (
-            ((cell % k) as f32 + a) / self.kf,
-            ((cell / k) as f32 + b) / self.kf,
-        )
+        ((cell.0 as f32 + a) / self.kf, (cell.1 as f32 + b) / self.kf)
+    }
+}
+
+/// The (column, row) cells of a pixel's samples in order (no division per sample).
+#[derive(Debug, Clone, Copy)]
+struct Cells {
+    k: u32,
+    column: u32,
+    row: u32,
+}
+
+impl Iterator for Cells {
+    type Item = (u32, u32);
+
+    #[inline]
+    fn next(&mut self) -> Option<(u32, u32)> {
+        let cell = (self.column, self.row);
+        self.column += 1;
+        if self.column == self.k {
+            self.column = 0;
+            self.row += 1;
+            if self.row == self.k {
+                self.row = 0;
+            }
+        }
+        Some(cell)
     }
 }
 

@@ -1293,7 +1293,8 @@ impl Scene {
         end != f32::NEG_INFINITY
     }
 
-    fn surface(&self, ray: &Ray, id: usize, t: f32) -> Interaction {
+    /// The surface point of the hit of `ray` with primitive `id` at `t`.
+    pub(crate) fn surface(&self, ray: &Ray, id: usize, t: f32) -> Interaction {
         self.surface_of(ray, &self.prims[id], t)
     }
 

@@ -51,7 +51,14 @@ pub(crate) struct Lanes {
 
 impl Lanes {
     /// The rays `ray(i) = (origin, direction, tmax)` in lanes `0..n` (`n ≤ 8`).
-    fn new(n: usize, ray: impl Fn(usize) -> (Vec3A, Vec3A, f32)) -> Self {
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn new(n: usize, ray: impl Fn(usize) -> (Vec3, Vec3, f32)) -> Self {
+        use std::arch::x86_64::*;
         let mut l = Lanes {
             o: [[0.0; LANES]; 3],
             d: [[1.0; LANES]; 3],
@@ -61,13 +68,27 @@ impl Lanes {
         };
         for i in 0..n {
             let (o, d, tmax) = ray(i);
-            for a in 0..3 {
-                l.o[a][i] = o[a];
-                l.d[a][i] = d[a];
-                l.inv[a][i] = safe_inverse(d[a]);
-            }
+            (l.o[0][i], l.o[1][i], l.o[2][i]) = (o.x, o.y, o.z);
+            (l.d[0][i], l.d[1][i], l.d[2][i]) = (d.x, d.y, d.z);
             l.tmax[i] = tmax;
         }
+        // obvhs's `safe_inverse` in lanes: ±1/ε for |d| ≤ ε (the sign of d, zeros
+        // included), 1/d elsewhere.
+        let eps = _mm256_set1_ps(f32::EPSILON);
+        let sign = _mm256_set1_ps(-0.0);
+        for a in 0..3 {
+            // SAFETY: aligned 8-float loads and stores of the lanes' arrays.
+            unsafe {
+                let d = _mm256_load_ps(l.d[a].as_ptr());
+                let abs = _mm256_andnot_ps(sign, d);
+                let unit = _mm256_or_ps(_mm256_and_ps(d, sign), _mm256_set1_ps(1.0));
+                let small = _mm256_cmp_ps::<_CMP_LE_OQ>(abs, eps);
+                let one = _mm256_set1_ps(1.0);
+                let inv = _mm256_blendv_ps(_mm256_div_ps(one, d), _mm256_div_ps(unit, eps), small);
+                _mm256_store_ps(l.inv[a].as_mut_ptr(), inv);
+            }
+        }
+        debug_assert!((0..n).all(|i| (0..3).all(|a| l.inv[a][i] == safe_inverse(l.d[a][i]))));
         l
     }
 
@@ -110,9 +131,11 @@ impl Scene {
         #[cfg(target_arch = "x86_64")]
         if self.packets_for(rays.len()) {
             if let Some(oct) = common_octant(rays.iter().map(|r| Vec3A::from(r.dir))) {
-                let lanes = Lanes::new(rays.len(), |i| {
-                    (rays[i].origin.into(), rays[i].dir.into(), rays[i].tmax)
-                });
+                // SAFETY: `wide` (checked by `packets_for`) is set only when the CPU has
+                // AVX2, POPCNT, LZCNT and BMI1.
+                let lanes = unsafe {
+                    Lanes::new(rays.len(), |i| (rays[i].origin, rays[i].dir, rays[i].tmax))
+                };
                 let mut ids = [u32::MAX; LANES];
                 // SAFETY: `wide` (checked by `packets_for`) is set only when the CPU has
                 // AVX2, POPCNT, LZCNT and BMI1.
@@ -168,10 +191,13 @@ impl Scene {
         #[cfg(target_arch = "x86_64")]
         if !self.has_filters && self.packets_for(rays.len()) {
             if let Some(oct) = common_octant(rays.iter().map(|r| Vec3A::from(r.dir))) {
-                let lanes = Lanes::new(rays.len(), |i| {
-                    let r = &rays[i];
-                    (r.origin.into(), r.dir.into(), r.dist * (1.0 - 1e-4))
-                });
+                // SAFETY: as below.
+                let lanes = unsafe {
+                    Lanes::new(rays.len(), |i| {
+                        let r = &rays[i];
+                        (r.origin, r.dir, r.dist * (1.0 - 1e-4))
+                    })
+                };
                 let rules =
                     std::array::from_fn(|i| rays.get(i).map_or(SelfShadow::OFF, |r| r.rule));
                 // SAFETY: `wide` (checked by `packets_for`) is set only when the CPU has
