@@ -2,30 +2,54 @@
 """luz-trace against Mitsuba 3 on the same scenes: render times and image agreement.
 
     python3 benches/mitsuba_trace.py [--hires data/bunny_hires.obj] [--threads 1 2]
-                                     [--variant llvm_ad_rgb] [--repeats 5] [--venv DIR]
+                                     [--variant llvm_ad_rgb] [--repeats 5] [--only NAME...]
+                                     [--images DIR] [--venv DIR]
 
 Scenes (benches/tracer/): the 3,674-triangle bunny on a matte floor under a point light
 (`bunny`), the same with a 0.5 x 0.5 area light sampled 16 times per shading point
-instead (`bunny_area`), and with `--hires` the 69,451-triangle Stanford scan (scale 6.2,
+instead (`bunny_area`), with `--hires` the 69,451-triangle Stanford scan (scale 6.2,
 re-wound to face outwards for Mitsuba, whose diffuse BSDF is one-sided; luz renders the
-same file; `bunny_hires`). 640 x 420, 16 spp of direct light.
+same file; `bunny_hires`, and `bunny_hires_inward`: luz alone on the file as distributed,
+compared with the re-wound image), and `torus201`: the tracked D = 201 torus phantom
+(6-connectivity, 128,296 quads, split into 256,592 triangles) with GMAN vertex normals,
+in the bunny's place under the same camera, floor and light. 640 x 420, 16 spp of direct
+light. `--only NAME...` runs only the named scenes.
+
+The torus mesh is made at run time in the temporary directory: `luz normals --phantom
+torus --size 201 --method gman --out FILE.ply` (the `luz` binary of luz-cli), then
+centred, scaled to an outer diameter of 1.1, tilted back 30 degrees about x, turned 25
+degrees about y and set on the floor, and written as one triangle OBJ with vertex normals
+that both renderers load (luz's `mesh` shape; Mitsuba's `obj` shape with `face_normals`
+false, which shades with the vertex normals and gives the same image as its `ply` shape on
+the same vertices). Its relative RMS is not noise: Mitsuba starts shadow rays on the voxel
+staircase, and wherever a step hides the light from the next step, its pixels go dark;
+luz's shadow-terminator handling for voxel surfaces (docs/trace.md) removes those dots.
+`mitsuba_dark_px` counts them: the share of the pixels lit in luz's image where
+Mitsuba's is below half of luz's (0.3-0.4 % on the bunny scenes, at silhouettes and
+shadow edges; 8.5 % of the torus201 image, a quarter of the torus's own pixels). Away
+from those dots the torus images agree: where Mitsuba's pixel is at least half of luz's,
+the median ratio Mitsuba / luz is 0.999, and the floor alone differs by 0.3 % RMS.
 
 The script creates a virtual environment (default ~/.cache/luz-mitsuba-venv), pip-installs
 `mitsuba` and `numpy` there, and runs Mitsuba from it. The LLVM variants need the system's
 LLVM 19 (Debian: `apt-get install libllvm19`); the script looks for libLLVM-19.so and sets
 DRJIT_LIBLLVM_PATH. luz renders with `cargo run --release -p luz-trace --example
-trace_scene`. Each renderer renders once to warm up and then `--repeats` times; the
-minimum is reported. It prints one line per scene and thread count: both times, the ratio
-luz / Mitsuba, both image means and the relative RMS difference of the two images after a
-4 x 4 box filter (the Monte Carlo noise of 16 spp mostly averages out).
+trace_scene` (under CARGO_TARGET_DIR if set). Each renderer renders once to warm up and
+then `--repeats` times; the minimum is reported. It prints one line per scene and thread
+count: both times, the ratio luz / Mitsuba, both image means and the relative RMS
+difference of the two images after a 4 x 4 box filter (the Monte Carlo noise of 16 spp
+mostly averages out). `--images DIR` writes both images of each scene (at the last thread
+count) as clamped sRGB PNGs, NAME_luz.png and NAME_mitsuba.png.
 """
 import argparse
 import glob
 import json
 import os
+import struct
 import subprocess
 import sys
 import tempfile
+import zlib
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TRACER = os.path.join(ROOT, "benches", "tracer")
@@ -91,6 +115,24 @@ def box(a, k=4):
     return a[:h, :w].reshape(h // k, k, w // k, k, 3).mean(axis=(1, 3))
 
 
+def write_png(path, rgb):
+    """Writes linear radiance as an 8-bit sRGB PNG, clamped to [0, 1] (rows top to bottom)."""
+    import numpy as np
+    v = np.clip(np.nan_to_num(rgb, nan=0.0, posinf=1.0, neginf=0.0), 0.0, 1.0)
+    enc = np.where(v <= 0.0031308, 12.92 * v, 1.055 * np.power(v, 1.0 / 2.4) - 0.055)
+    h, w, _ = v.shape
+    raw = np.empty((h, w * 3 + 1), dtype=np.uint8)
+    raw[:, 0] = 0
+    raw[:, 1:] = (enc * 255.0 + 0.5).astype(np.uint8).reshape(h, w * 3)
+
+    def chunk(tag, data):
+        return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF)
+
+    with open(path, "wb") as f:
+        f.write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
+                + chunk(b"IDAT", zlib.compress(raw.tobytes(), 6)) + chunk(b"IEND", b""))
+
+
 def rewind_obj(src, dst):
     """Copies an OBJ file with every face's vertex order reversed."""
     with open(src) as f, open(dst, "w") as g:
@@ -102,8 +144,65 @@ def rewind_obj(src, dst):
                 g.write(line)
 
 
-def scenes(tmp, hires):
-    """(name, luz scene file, Mitsuba scene file, emitter samples)."""
+def read_luz_ply(path):
+    """Vertices (n x 3), vertex normals (n x 3) and quads (m x 4) of the binary PLY that
+    `luz normals --out FILE.ply` writes (float x y z nx ny nz; uchar-int face lists of 4)."""
+    import numpy as np
+    data = open(path, "rb").read()
+    end = data.index(b"end_header\n") + len(b"end_header\n")
+    header = data[:end].decode("ascii").split("\n")
+    counts = {l.split()[1]: int(l.split()[2]) for l in header if l.startswith("element ")}
+    props = [l.split()[-1] for l in header if l.startswith("property float")]
+    if props != ["x", "y", "z", "nx", "ny", "nz"] or "format binary_little_endian 1.0" not in header:
+        sys.exit(f"{path}: not the PLY layout of `luz normals` (float x y z nx ny nz, little-endian)")
+    nv, nf = counts["vertex"], counts["face"]
+    v = np.frombuffer(data, "<f4", nv * 6, end).reshape(nv, 6)
+    f = np.frombuffer(data, np.dtype([("n", "u1"), ("i", "<i4", (4,))]), nf, end + nv * 24)
+    if nf and (f["n"] != 4).any():
+        sys.exit(f"{path}: a face is not a quad")
+    return v[:, :3].astype(np.float64), v[:, 3:].astype(np.float64), f["i"].astype(np.int64)
+
+
+def torus_mesh(luz, tmp):
+    """The tracked D = 201 torus with GMAN normals as a triangle OBJ with vertex normals,
+    placed in world space; returns its path and the `luz normals` JSON line.
+
+    `luz normals` writes the quad mesh in voxel units; here it is centred, scaled to an
+    outer diameter of 1.1, tilted back 30 degrees about x (its axis, z in the file and
+    so towards the camera, turns 30 degrees upwards), turned 25 degrees about y and set on
+    the floor y = 0. The normals turn with it. Each quad becomes the triangles
+    (0, 1, 2) and (0, 2, 3), as luz-trace and Mitsuba would split it; coordinates are
+    written with 9 significant digits, so both renderers read the same float32 values from
+    the same file and the placement lives in the file, not in two scene formats."""
+    import numpy as np
+    ply = os.path.join(tmp, "torus201_gman.ply")
+    stats = json.loads(subprocess.run(
+        [luz, "normals", "--phantom", "torus", "--size", "201", "--method", "gman", "--out", ply, "--json"],
+        check=True, capture_output=True, text=True).stdout)
+    p, n, q = read_luz_ply(ply)
+    p = (p - 0.5 * (p.min(axis=0) + p.max(axis=0))) * (1.1 / (p.max(axis=0) - p.min(axis=0))[:2].max())
+    a, b = np.radians(-30.0), np.radians(25.0)
+    rx = np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
+    ry = np.array([[np.cos(b), 0, np.sin(b)], [0, 1, 0], [-np.sin(b), 0, np.cos(b)]])
+    m = ry @ rx
+    p, n = p @ m.T, n @ m.T
+    p[:, 1] -= p[:, 1].min()
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    tris = np.concatenate([q[:, [0, 1, 2]], q[:, [0, 2, 3]]]) + 1
+    obj = os.path.join(tmp, "torus201_gman.obj")
+    with open(obj, "w") as f:
+        f.write(f"# tracked D = 201 torus, GMAN normals: {len(p)} vertices, {len(tris)} triangles\n")
+        np.savetxt(f, p.astype(np.float32), fmt="v %.9g %.9g %.9g")
+        np.savetxt(f, n.astype(np.float32), fmt="vn %.9g %.9g %.9g")
+        np.savetxt(f, np.repeat(tris, 2, axis=1), fmt="f %d//%d %d//%d %d//%d")
+    return obj, stats, len(tris)
+
+
+SCENES = ["bunny", "bunny_area", "bunny_hires", "bunny_hires_inward", "torus201"]
+
+
+def scenes(tmp, hires, only, luz_bin):
+    """(name, luz scene file, Mitsuba scene file, emitter samples) of the scenes in `only`."""
     luz = open(os.path.join(TRACER, "bunny_luz.toml")).read()
     mit = open(os.path.join(TRACER, "bunny_mitsuba.xml")).read()
     bunny = os.path.join(ROOT, "data", "bunny.obj")
@@ -112,6 +211,8 @@ def scenes(tmp, hires):
     out = []
 
     def write(name, l, m, samples):
+        if name not in only:
+            return
         lp, mp = os.path.join(tmp, name + ".toml"), os.path.join(tmp, name + ".xml")
         open(lp, "w").write(l)
         open(mp, "w").write(m)
@@ -147,6 +248,16 @@ material = "lamp"
         write("bunny_hires", l, m, 1)
         # As distributed (inward-wound): luz only, its image should match the re-wound one.
         write("bunny_hires_inward", l.replace(rewound, os.path.abspath(hires)), m, 0)
+    if "torus201" in only:
+        obj, stats, triangles = torus_mesh(luz_bin, tmp)
+        print(json.dumps({"scene": "torus201", "mesh": "luz normals --phantom torus --size 201 --method gman",
+                          "vertices": stats["vertices"], "triangles": triangles,
+                          "gman_mean_deg": round(stats["mean_deg"], 3)}))
+        l = luz.replace(f'file = "{bunny}"', f'file = "{obj}"').replace("scale = 0.1", "scale = 1.0")
+        m = mit.replace(f'value="{bunny}"', f'value="{obj}"').replace(
+            '<transform name="to_world"><scale value="0.1"/></transform>',
+            '<boolean name="face_normals" value="false"/>')
+        write("torus201", l, m, 1)
     return out
 
 
@@ -156,8 +267,17 @@ def main():
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--variant", default="llvm_ad_rgb")
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--only", nargs="+", metavar="NAME", choices=SCENES,
+                    help="run only these scenes (default: all; the bunny_hires ones need --hires)")
+    ap.add_argument("--images", metavar="DIR",
+                    help="write both renderers' images of each scene (last thread count) as PNG into DIR")
     ap.add_argument("--venv", default=os.path.join(os.path.expanduser("~"), ".cache", "luz-mitsuba-venv"))
     args = ap.parse_args()
+    only = set(args.only or SCENES)
+    if args.only and not args.hires and only & {"bunny_hires", "bunny_hires_inward"}:
+        ap.error("bunny_hires and bunny_hires_inward need --hires")
+    if "bunny_hires_inward" in only:
+        only.add("bunny_hires")  # the inward mesh is compared with the re-wound one
 
     import numpy as np  # noqa: F401  (the comparison needs numpy here too)
 
@@ -170,11 +290,15 @@ def main():
         env["DRJIT_LIBLLVM_PATH"] = llvm
     subprocess.run(["cargo", "build", "--release", "-q", "-p", "luz-trace", "--example", "trace_scene"],
                    cwd=ROOT, check=True)
-    luz_bin = os.path.join(ROOT, "target", "release", "examples", "trace_scene")
+    target = os.environ.get("CARGO_TARGET_DIR", os.path.join(ROOT, "target"))
+    luz_bin = os.path.join(target, "release", "examples", "trace_scene")
+    luz_cli = os.path.join(target, "release", "luz")
+    if "torus201" in only:
+        subprocess.run(["cargo", "build", "--release", "-q", "-p", "luz-cli"], cwd=ROOT, check=True)
     with tempfile.TemporaryDirectory() as tmp:
         timer = os.path.join(tmp, "mitsuba_timer.py")
         open(timer, "w").write(MITSUBA_TIMER)
-        for name, lp, mp, samples in scenes(tmp, args.hires):
+        for name, lp, mp, samples in scenes(tmp, args.hires, only, luz_cli):
             for threads in args.threads:
                 lpfm = os.path.join(tmp, f"{name}_{threads}.pfm")
                 e = dict(env, RAYON_NUM_THREADS=str(threads))
@@ -192,12 +316,19 @@ def main():
                     [py, timer, args.variant, str(threads), "16", mp, mnpy, str(args.repeats), str(samples)],
                     env=e, check=True, capture_output=True, text=True).stdout.strip().splitlines()[-1])
                 b = np.load(mnpy)
+                if args.images:
+                    os.makedirs(args.images, exist_ok=True)
+                    write_png(os.path.join(args.images, f"{name}_luz.png"), a)
+                    write_png(os.path.join(args.images, f"{name}_mitsuba.png"), b)
                 rms = float(np.sqrt(((box(a) - box(b)) ** 2).mean()) / box(b).mean())
+                ga, gb = a.mean(axis=-1), b.mean(axis=-1)
+                lit = ga > 0.01
+                dark = float((lit & (gb < 0.5 * ga)).sum() / max(int(lit.sum()), 1))
                 print(json.dumps({
                     "scene": name, "threads": threads, "luz_s": round(l["min_s"], 4),
                     "mitsuba_s": round(m["min_s"], 4), "ratio": round(l["min_s"] / m["min_s"], 3),
                     "luz_mean": round(l["mean"], 5), "mitsuba_mean": round(m["mean"], 5),
-                    "rel_rms_4x4": round(rms, 4), "variant": args.variant}))
+                    "rel_rms_4x4": round(rms, 4), "mitsuba_dark_px": round(dark, 4), "variant": args.variant}))
 
 
 if __name__ == "__main__":
