@@ -18,28 +18,30 @@ light. `--only NAME...` runs only the named scenes.
 The torus mesh is made at run time in the temporary directory: `luz normals --phantom
 torus --size 201 --method gman --out FILE.ply` (the `luz` binary of luz-cli), then
 centred, scaled to an outer diameter of 1.1, tilted back 30 degrees about x, turned 25
-degrees about y and set on the floor, and written as one triangle OBJ with vertex normals
-that both renderers load (luz's `mesh` shape; Mitsuba's `obj` shape with `face_normals`
-false, which shades with the vertex normals and gives the same image as its `ply` shape on
-the same vertices). The torus's relative RMS (0.25) is not noise: Mitsuba starts shadow rays on the voxel
-staircase, and wherever a step hides the light from the next step, its pixels go dark;
-luz's shadow-terminator handling for voxel surfaces (docs/trace.md) removes those dots.
-`mitsuba_dark_px` counts them: the share of the pixels lit in luz's image where
-Mitsuba's is below half of luz's (0.3-0.4 % on the bunny scenes, at silhouettes and
-shadow edges; 8.5 % on torus201, a quarter of the torus's own pixels). Away
-from those dots the torus images agree: where Mitsuba's pixel is at least half of luz's,
-the median ratio Mitsuba / luz is 0.999, and the floor alone differs by 0.3 % RMS.
+degrees about y and set on the floor, and written as one triangle OBJ with vertex
+normals that both renderers load (luz's `mesh` shape; Mitsuba's `obj` shape with
+`face_normals` false, which shades with the vertex normals and gives the same image as
+its `ply` shape on the same vertices). The torus's relative RMS (0.25) is not noise:
+Mitsuba starts shadow rays on the voxel staircase, and wherever a step hides the light
+from the next step, its pixels go dark; luz's shadow-terminator handling for voxel
+surfaces (docs/trace.md) removes those dots. `mitsuba_dark_px` counts them: the share of
+the pixels lit in luz's image where Mitsuba's is below half of luz's (0.3-0.4 % on the
+bunny scenes, at silhouettes and shadow edges; 8.5 % on torus201, a quarter of the
+torus's own pixels). Away from those dots the torus images agree: where Mitsuba's pixel
+is at least half of luz's, the median ratio Mitsuba / luz is 0.999, and the floor alone
+differs by 0.3 % RMS.
 
-The script creates a virtual environment (default ~/.cache/luz-mitsuba-venv), pip-installs
-`mitsuba` and `numpy` there, and runs Mitsuba from it. The LLVM variants need the system's
-LLVM 19 (Debian: `apt-get install libllvm19`); the script looks for libLLVM-19.so and sets
-DRJIT_LIBLLVM_PATH. luz renders with `cargo run --release -p luz-trace --example
-trace_scene` (under CARGO_TARGET_DIR if set; torus201 also builds luz-cli for `luz`). Each renderer renders once to warm up and
-then `--repeats` times; the minimum is reported. It prints one line per scene and thread
-count: both times, the ratio luz / Mitsuba, both image means and the relative RMS
-difference of the two images after a 4 x 4 box filter (the Monte Carlo noise of 16 spp
-mostly averages out). `--images DIR` writes both images of each scene (at the last thread
-count) as clamped sRGB PNGs, NAME_luz.png and NAME_mitsuba.png.
+The script creates a virtual environment (default ~/.cache/luz-mitsuba-venv),
+pip-installs `mitsuba` and `numpy` there, and runs Mitsuba from it. The LLVM variants
+need the system's LLVM 19 (Debian: `apt-get install libllvm19`); the script looks for
+libLLVM-19.so and sets DRJIT_LIBLLVM_PATH. luz renders with `cargo run --release -p
+luz-trace --example trace_scene` (under CARGO_TARGET_DIR if set; torus201 also builds
+luz-cli for `luz`). Each renderer renders once to warm up and then `--repeats` times; the
+minimum is reported. It prints one line per scene and thread count: both times, the ratio
+luz / Mitsuba, both image means and the relative RMS difference of the two images after a
+4 x 4 box filter (the Monte Carlo noise of 16 spp mostly averages out). `--images DIR`
+writes both images of each scene (at the last thread count) as clamped sRGB PNGs,
+NAME_luz.png and NAME_mitsuba.png.
 """
 import argparse
 import glob
