@@ -163,29 +163,31 @@ pub fn radiance<R: Radiance>(
 }
 
 /// Radiance arriving at the origins of up to eight rays (`out[i]` for `rays[i]`), as
-/// [`radiance`] gives it for each: in scenes without filters the rays are traced as one
-/// packet, and the shadow rays of the hits lit directly (matte, plastic and diffraction
-/// surfaces) are collected and traced in packets of eight too (SPEC §8 timings). Random
-/// numbers are drawn in ray order, so the result does not depend on whether the CPU runs
-/// packets.
+/// [`radiance`] gives it for each, ray `i` drawing its random numbers from
+/// `samplers[owner[i]]`: in scenes without filters the rays are traced as one packet, and
+/// the shadow rays of the hits lit directly (matte, plastic and diffraction surfaces) are
+/// collected and traced in packets of eight too (SPEC §8 timings). Random numbers are
+/// drawn in ray order, so the result does not depend on whether the CPU runs packets.
 ///
 /// # Panics
-/// If there are more than eight rays or fewer places in `out` than rays.
+/// If there are more than eight rays, fewer owners or places in `out` than rays, or an
+/// owner past the end of `samplers`.
 pub fn radiance_packet<R: Radiance>(
     scene: &Scene,
     rays: &[Ray],
-    sampler: &mut Sampler,
+    samplers: &mut [Sampler],
+    owner: &[usize],
     ctx: &mut Context,
     out: &mut [R],
 ) {
     let n = rays.len();
     assert!(
-        n <= LANES && out.len() >= n,
-        "at most eight rays, and room for them"
+        n <= LANES && out.len() >= n && owner.len() >= n,
+        "at most eight rays, an owner and a place for each"
     );
     if scene.has_filters() {
-        for (ray, o) in rays.iter().zip(out.iter_mut()) {
-            *o = radiance(scene, ray, sampler, ctx);
+        for ((ray, o), &k) in rays.iter().zip(out.iter_mut()).zip(owner) {
+            *o = radiance(scene, ray, &mut samplers[k], ctx);
         }
         return;
     }
@@ -205,11 +207,12 @@ pub fn radiance_packet<R: Radiance>(
                     target: i as u32,
                     unshadowed: Vec3::ZERO,
                 };
+                let sampler = &mut samplers[owner[i]];
                 direct_light::<R, _>(scene, m, &hit, ng, ns, wo, sampler, ctx, &mut sink);
                 direct[i] = sink.unshadowed;
                 deferred |= 1 << i;
             }
-            hit => out[i] = shade(scene, ray, hit, 0, sampler, ctx),
+            hit => out[i] = shade(scene, ray, hit, 0, &mut samplers[owner[i]], ctx),
         }
     }
     for chunk in ctx.pending.chunks(LANES) {

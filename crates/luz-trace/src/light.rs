@@ -126,6 +126,9 @@ pub struct LightSample {
 
 impl AreaLight {
     /// Samples a point of the emitter as seen from `p`; `None` if it faces away.
+    /// (Inlined into the sample loops, which then compute the emitter's normal and area
+    /// once per loop.)
+    #[inline(always)]
     pub fn sample(&self, p: Vec3, sampler: &mut Sampler) -> Option<LightSample> {
         match self.emitter {
             Emitter::Quad { corner, u, v } => {

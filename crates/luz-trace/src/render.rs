@@ -91,7 +91,6 @@ pub fn render_as<R: Radiance>(
     let done = AtomicUsize::new(0);
     let spp = scene.settings.spp.max(1);
     let strata = Strata::new(spp);
-    let seed = scene.settings.seed;
     // Tiles write straight into the image's buffers: no per-tile buffers, no serial copy
     // afterwards and no zero fill first (the Stokes layers are 48 bytes per pixel, 13 MB
     // at 640×420: a fill is a pass over memory that also evicts the caches before the
@@ -124,47 +123,13 @@ pub fn render_as<R: Radiance>(
                 rgb: rows,
                 stokes: mut stokes_rows,
             } = target;
+            debug_assert!(R::POLARIZED != stokes_rows.is_empty() || rows.is_empty());
             let tx = (tile % tiles_x) * TILE;
             let ty = (tile / tiles_x) * TILE;
             let mut ctx = Context::default();
             for (j, row) in rows.into_iter().enumerate() {
-                let y = ty + j as u32;
-                for (i, px) in row.iter_mut().enumerate() {
-                    let x = tx + i as u32;
-                    let mut sampler = Sampler::new(seed, (y * w + x) as u64);
-                    let mut sum = Vec3::ZERO;
-                    let mut st = [Vec4::ZERO; 3];
-                    let mut cells = strata.cells();
-                    // The samples eight at a time: their camera rays form one packet.
-                    for first in (0..spp).step_by(LANES) {
-                        let n = (spp - first).min(LANES as u32) as usize;
-                        let points: [(f32, f32); LANES] = std::array::from_fn(|k| {
-                            let (jx, jy) = if spp == 1 || k >= n {
-                                (0.5, 0.5)
-                            } else {
-                                strata.sample(cells.next().unwrap_or((0, 0)), &mut sampler)
-                            };
-                            (x as f32 + jx, y as f32 + jy)
-                        });
-                        let mut rays = [Ray::new(cam.position, cam.forward); LANES];
-                        cam.rays(&points[..n], &mut rays);
-                        let mut ls = [R::zero(); LANES];
-                        radiance_packet(scene, &rays[..n], &mut sampler, &mut ctx, &mut ls);
-                        for (l, ray) in ls[..n].iter().zip(&rays) {
-                            sum += l.intensity();
-                            if R::POLARIZED {
-                                let v = l.stokes_with(|| perpendicular(cam.right, -ray.dir));
-                                for c in 0..3 {
-                                    st[c] += v[c];
-                                }
-                            }
-                        }
-                    }
-                    px.write(sum / spp as f32);
-                    if R::POLARIZED {
-                        stokes_rows[j][i].write(st.map(|v| v / spp as f32));
-                    }
-                }
+                let stokes = stokes_rows.get_mut(j).map(|r| &mut **r);
+                render_row::<R>(scene, &strata, (tx, ty + j as u32), row, stokes, &mut ctx);
             }
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
             progress(d, total);
@@ -192,6 +157,97 @@ pub fn render_as<R: Radiance>(
         polarized: R::POLARIZED,
     };
     (image, stats)
+}
+
+/// One tile row starting at pixel `start`: its pixels' samples in order, eight at a time
+/// as one packet (samples of one pixel, or of several when there are fewer than eight per
+/// pixel), each pixel drawing from its own sampler stream. Writes the row's radiance (and
+/// Stokes vectors into `stokes` when polarized).
+fn render_row<R: Radiance>(
+    scene: &Scene,
+    strata: &Strata,
+    start: (u32, u32),
+    row: &mut [MaybeUninit<Vec3>],
+    mut stokes: Option<&mut [MaybeUninit<[Vec4; 3]>]>,
+    ctx: &mut Context,
+) {
+    const T: usize = TILE as usize;
+    let (x0, y) = start;
+    let (w, seed) = (scene.camera.width, scene.settings.seed);
+    let spp = scene.settings.spp.max(1);
+    let n = row.len().min(T);
+    let mut samplers: [Sampler; T] =
+        std::array::from_fn(|i| Sampler::new(seed, u64::from(y * w + x0) + i as u64));
+    let mut cells = [strata.cells(); T];
+    let mut sums = [Vec3::ZERO; T];
+    let mut st = [[Vec4::ZERO; 3]; T];
+    let mut points = [(0.0f32, 0.0f32); LANES];
+    let mut owner = [0usize; LANES];
+    let mut k = 0;
+    for i in 0..n {
+        let x = (x0 + i as u32) as f32;
+        for _ in 0..spp {
+            let (jx, jy) = if spp == 1 {
+                (0.5, 0.5)
+            } else {
+                let cell = cells[i].next().unwrap_or((0, 0));
+                strata.sample(cell, &mut samplers[i])
+            };
+            (points[k], owner[k]) = ((x + jx, y as f32 + jy), i);
+            k += 1;
+            if k == LANES {
+                trace_batch::<R>(
+                    scene,
+                    &points,
+                    &owner,
+                    &mut samplers,
+                    ctx,
+                    &mut sums,
+                    &mut st,
+                );
+                k = 0;
+            }
+        }
+    }
+    if k > 0 {
+        let (p, o) = (&points[..k], &owner[..k]);
+        trace_batch::<R>(scene, p, o, &mut samplers, ctx, &mut sums, &mut st);
+    }
+    for i in 0..n {
+        row[i].write(sums[i] / spp as f32);
+        if let Some(stokes) = stokes.as_deref_mut() {
+            stokes[i].write(st[i].map(|v| v / spp as f32));
+        }
+    }
+}
+
+/// Traces the camera rays through the image `points` (pixel `owner[k]` of the row for
+/// point `k`) as one packet and adds their radiance (and Stokes vectors) to their pixels'
+/// sums.
+fn trace_batch<R: Radiance>(
+    scene: &Scene,
+    points: &[(f32, f32)],
+    owner: &[usize],
+    samplers: &mut [Sampler],
+    ctx: &mut Context,
+    sums: &mut [Vec3],
+    stokes: &mut [[Vec4; 3]],
+) {
+    let cam = &scene.camera;
+    let m = points.len();
+    let mut rays = [Ray::new(cam.position, cam.forward); LANES];
+    cam.rays(points, &mut rays[..m]);
+    let mut ls = [R::zero(); LANES];
+    radiance_packet(scene, &rays[..m], samplers, owner, ctx, &mut ls);
+    for ((l, ray), &i) in ls[..m].iter().zip(&rays).zip(owner) {
+        sums[i] += l.intensity();
+        if R::POLARIZED {
+            let v = l.stokes_with(|| perpendicular(cam.right, -ray.dir));
+            for c in 0..3 {
+                stokes[i][c] += v[c];
+            }
+        }
+    }
 }
 
 /// A √n × √n stratification (rounded up) of the pixel for `n` samples: sample `s` lies

@@ -9,7 +9,8 @@
 //! A packet needs rays of one direction octant (the child order of the CWBVH depends on
 //! it); the callers trace other groups one ray at a time.
 
-use super::{CHILD_BOUNDS, RayQuery, STACK, Scene, SelfShadow, octant_inv4};
+use super::{CHILD_BOUNDS, Prim, RayQuery, STACK, Scene, SelfShadow, octant_inv4};
+use crate::primitive::{QuadGeometry, T_MIN};
 use crate::ray::Ray;
 use glam::{Vec3, Vec3A};
 use obvhs::cwbvh::node::CwBvhNode;
@@ -108,6 +109,31 @@ fn common_octant(mut dirs: impl Iterator<Item = Vec3A>) -> Option<u32> {
     dirs.all(|d| octant_inv4(d) == first).then_some(first)
 }
 
+/// The OR of `f(group)` over the groups of `0..n` (`n ≤ 8`) whose directions `dir(i)`
+/// share an octant (each group's indices in order; no allocation).
+fn by_octant(n: usize, dir: impl Fn(usize) -> Vec3, mut f: impl FnMut(&[usize]) -> u32) -> u32 {
+    let octants: [u32; LANES] =
+        std::array::from_fn(|i| if i < n { octant_inv4(dir(i).into()) } else { 0 });
+    let mut done = 0u32;
+    let mut out = 0;
+    for i in 0..n {
+        if done >> i & 1 == 1 {
+            continue;
+        }
+        let mut group = [0usize; LANES];
+        let mut len = 0;
+        for j in i..n {
+            if octants[j] == octants[i] {
+                group[len] = j;
+                len += 1;
+                done |= 1 << j;
+            }
+        }
+        out |= f(&group[..len]);
+    }
+    out
+}
+
 /// Calls `f(i)` for the set bits `i` of `bits`, lowest first.
 #[inline(always)]
 fn for_lanes(mut bits: u32, mut f: impl FnMut(usize)) {
@@ -204,6 +230,24 @@ impl Scene {
                 // AVX2, POPCNT, LZCNT and BMI1.
                 return unsafe { self.unblocked_packet_avx2(q, &lanes, oct, &rules) };
             }
+        }
+        if !self.has_filters && self.packets_for(rays.len()) {
+            // Mixed octants (an area light straight above the point): one packet per
+            // octant.
+            return by_octant(
+                rays.len(),
+                |i| rays[i].dir,
+                |lanes| {
+                    let part: [ShadowRay; LANES] =
+                        std::array::from_fn(|k| rays[lanes[k.min(lanes.len() - 1)]]);
+                    let free = self.unblocked_packet(q, &part[..lanes.len()]);
+                    lanes
+                        .iter()
+                        .enumerate()
+                        .filter(|&(k, _)| free >> k & 1 == 1)
+                        .fold(0, |acc, (_, &i)| acc | 1 << i)
+                },
+            );
         }
         let mut filters = Vec::new();
         let mut free = 0;
@@ -424,6 +468,15 @@ impl Scene {
             let k = 31 - rest.leading_zeros();
             rest &= !(1 << k);
             let id = (base + k) as usize;
+            if let Prim::Quad { quad, .. } = self.prims[id] {
+                let geometry = &self.quads[quad as usize].geometry;
+                // SAFETY: AVX2 is enabled.
+                let (met, t) = unsafe { quad_packet(geometry, lanes, *tmax) };
+                if hit(id, met, t, tmax) {
+                    return true;
+                }
+                continue;
+            }
             let mut ends = [0.0f32; LANES];
             // SAFETY: 8-float stores and loads of local arrays.
             unsafe { _mm256_storeu_ps(ends.as_mut_ptr(), *tmax) };
@@ -442,6 +495,57 @@ impl Scene {
         }
         false
     }
+}
+
+/// A quad ([`QuadGeometry::intersect`]) against the eight rays of `lanes`: the lanes hit
+/// in `(T_MIN, tmax)` (all-ones) and their ray parameters, each lane computed with the
+/// single-ray arithmetic in the same order (dot products summed x + y, then + z).
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn quad_packet(
+    quad: &QuadGeometry,
+    lanes: &Lanes,
+    tmax: std::arch::x86_64::__m256,
+) -> (std::arch::x86_64::__m256, std::arch::x86_64::__m256) {
+    use std::arch::x86_64::*;
+    let (mul, sub, add) = (_mm256_mul_ps, _mm256_sub_ps, _mm256_add_ps);
+    let s1 = _mm256_set1_ps;
+    let dot = |a: [__m256; 3], b: [__m256; 3]| {
+        add(add(mul(a[0], b[0]), mul(a[1], b[1])), mul(a[2], b[2]))
+    };
+    let splat = |v: glam::Vec3A| [s1(v.x), s1(v.y), s1(v.z)];
+    // SAFETY: aligned 8-float loads of the lanes' arrays.
+    let (o, d) = unsafe {
+        let ld = |a: &[f32; LANES]| _mm256_load_ps(a.as_ptr());
+        (
+            [ld(&lanes.o[0]), ld(&lanes.o[1]), ld(&lanes.o[2])],
+            [ld(&lanes.d[0]), ld(&lanes.d[1]), ld(&lanes.d[2])],
+        )
+    };
+    let (n, c) = (splat(quad.n), splat(quad.corner));
+    let denom = dot(n, d);
+    let to_corner = [sub(c[0], o[0]), sub(c[1], o[1]), sub(c[2], o[2])];
+    let t = _mm256_div_ps(dot(n, to_corner), denom);
+    let ok = _mm256_and_ps(
+        _mm256_cmp_ps::<_CMP_NEQ_OQ>(denom, _mm256_setzero_ps()),
+        _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_GT_OQ>(t, s1(T_MIN)),
+            _mm256_cmp_ps::<_CMP_LT_OQ>(t, tmax),
+        ),
+    );
+    let p: [__m256; 3] = std::array::from_fn(|a| sub(add(o[a], mul(d[a], t)), c[a]));
+    let (u, w) = (dot(p, splat(quad.du)), dot(p, splat(quad.dv)));
+    let inside = |x: __m256| {
+        _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_GE_OQ>(x, _mm256_setzero_ps()),
+            _mm256_cmp_ps::<_CMP_LE_OQ>(x, s1(1.0)),
+        )
+    };
+    (_mm256_and_ps(ok, _mm256_and_ps(inside(u), inside(w))), t)
 }
 
 /// The lanes of the set bits of `bits` as an all-ones mask per lane.
