@@ -29,16 +29,10 @@ pub struct Context {
     /// one segment per recursion level.
     path_filters: Vec<FilterHit>,
     /// Shadow rays of a packet's hits waiting to be traced ([`Deferred`]).
-    pending: Vec<Pending>,
-}
-
-/// A shadow ray waiting to be traced in a packet, and what it adds to camera ray `target`'s
-/// direct light when nothing blocks it.
-#[derive(Debug, Clone, Copy)]
-struct Pending {
-    ray: ShadowRay,
-    value: Vec3,
-    target: u32,
+    pending_rays: Vec<ShadowRay>,
+    /// Per waiting shadow ray: what it adds, when unblocked, to the direct light of camera
+    /// ray `.1` of the packet.
+    pending: Vec<(Vec3, u32)>,
 }
 
 /// Where the direct-lighting loops ([`local_direct`], [`whitted_direct`]) send each light
@@ -86,7 +80,7 @@ impl LightSink for Immediate {
 }
 
 /// Light samples of camera ray `target` in a scene without filters: shadow rays wait in
-/// [`Context::pending`] for the packet tracer; samples without shadow rays are summed in
+/// [`Context::pending_rays`] for the packet tracer; samples without shadow rays are summed in
 /// `unshadowed`. Without filters a sample brings its light's intensity, whatever its
 /// polarization.
 struct Deferred {
@@ -110,17 +104,13 @@ impl LightSink for Deferred {
     ) {
         let value = value().intensity() * weight;
         if occlusion {
-            let ray = ShadowRay {
+            ctx.pending_rays.push(ShadowRay {
                 origin: p,
                 dir: wi,
                 dist,
                 rule,
-            };
-            ctx.pending.push(Pending {
-                ray,
-                value,
-                target: self.target,
             });
+            ctx.pending.push((value, self.target));
         } else {
             self.unshadowed += value;
         }
@@ -195,34 +185,39 @@ pub fn radiance_packet<R: Radiance>(
     let mut hits = [None; LANES];
     scene.closest_hits(&mut ctx.query, rays, &mut hits);
     ctx.pending.clear();
+    ctx.pending_rays.clear();
     let mut direct = [Vec3::ZERO; LANES];
     let mut deferred = 0u32;
     for (i, (ray, hit)) in rays.iter().zip(hits).enumerate() {
-        match hit.map(|(id, t)| scene.surface(ray, id, t)) {
-            Some(hit) if scene.materials()[hit.material as usize].is_lit_directly() => {
-                let m = &scene.materials()[hit.material as usize];
-                let wo = -ray.dir;
-                let (ng, ns) = facing(&hit, wo);
-                let mut sink = Deferred {
-                    target: i as u32,
-                    unshadowed: Vec3::ZERO,
-                };
-                let sampler = &mut samplers[owner[i]];
-                direct_light::<R, _>(scene, m, &hit, ng, ns, wo, sampler, ctx, &mut sink);
-                direct[i] = sink.unshadowed;
-                deferred |= 1 << i;
-            }
-            hit => out[i] = shade(scene, ray, hit, 0, &mut samplers[owner[i]], ctx),
+        let sampler = &mut samplers[owner[i]];
+        let Some((id, t)) = hit else {
+            out[i] = shade(scene, ray, None, 0, sampler, ctx);
+            continue;
+        };
+        // Built in place and used by reference (a moved copy costs a store-forwarding
+        // stall per sample).
+        let hit = scene.surface(ray, id, t);
+        let m = &scene.materials()[hit.material as usize];
+        if !m.is_lit_directly() {
+            out[i] = shade(scene, ray, Some(hit), 0, sampler, ctx);
+            continue;
         }
+        let wo = -ray.dir;
+        let (ng, ns) = facing(&hit, wo);
+        let mut sink = Deferred {
+            target: i as u32,
+            unshadowed: Vec3::ZERO,
+        };
+        direct_light::<R, _>(scene, m, &hit, ng, ns, wo, sampler, ctx, &mut sink);
+        direct[i] = sink.unshadowed;
+        deferred |= 1 << i;
     }
-    for chunk in ctx.pending.chunks(LANES) {
+    for (chunk, gains) in ctx.pending_rays.chunks(LANES).zip(ctx.pending.chunks(LANES)) {
         ctx.rays += chunk.len() as u64;
-        let shadow_rays: [ShadowRay; LANES] =
-            std::array::from_fn(|k| chunk[k.min(chunk.len() - 1)].ray);
-        let free = scene.unblocked_packet(&mut ctx.query, &shadow_rays[..chunk.len()]);
-        for (k, p) in chunk.iter().enumerate() {
+        let free = scene.unblocked_packet(&mut ctx.query, chunk);
+        for (k, &(value, target)) in gains.iter().enumerate() {
             if free >> k & 1 == 1 {
-                direct[p.target as usize] += p.value;
+                direct[target as usize] += value;
             }
         }
     }
