@@ -281,9 +281,11 @@ def main():
     if "bunny_hires_inward" in only:
         only.add("bunny_hires")  # the inward mesh is compared with the re-wound one
 
-    import numpy as np  # noqa: F401  (the comparison needs numpy here too)
-
     py = venv_python(args.venv)
+    try:
+        import numpy as np  # the comparison needs numpy here too
+    except ImportError:  # run the whole script with the environment's Python, which has it
+        os.execv(py, [py, os.path.abspath(__file__)] + sys.argv[1:])
     env = dict(os.environ)
     if args.variant.startswith("llvm"):
         llvm = find_llvm()
