@@ -212,7 +212,11 @@ pub fn radiance_packet<R: Radiance>(
         direct[i] = sink.unshadowed;
         deferred |= 1 << i;
     }
-    for (chunk, gains) in ctx.pending_rays.chunks(LANES).zip(ctx.pending.chunks(LANES)) {
+    for (chunk, gains) in ctx
+        .pending_rays
+        .chunks(LANES)
+        .zip(ctx.pending.chunks(LANES))
+    {
         ctx.rays += chunk.len() as u64;
         let free = scene.unblocked_packet(&mut ctx.query, chunk);
         for (k, &(value, target)) in gains.iter().enumerate() {
@@ -565,6 +569,27 @@ fn local_direct<R: Radiance, S: LightSink>(
     }
 }
 
+/// BRDF plus diffraction pattern, times `cos`, of light from `wi` (at distance `dist`)
+/// leaving towards `wo` (SPEC §8). Kept out of line so that the light-sample loops, which
+/// call it only for direction-dependent BRDFs, stay small enough to inline.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn brdf_cos(
+    m: &Material,
+    hit: &Interaction,
+    n: Vec3,
+    wi: Vec3,
+    wo: Vec3,
+    dist: f32,
+    cos: f32,
+) -> Vec3 {
+    let pattern = match m {
+        Material::Diffraction(d) => d.term(n, wi, wo, hit.axis, &pattern_point(hit, dist)),
+        _ => Vec3::ZERO,
+    };
+    (m.brdf(n, wi, wo) + pattern) * cos
+}
+
 #[allow(clippy::too_many_arguments)]
 fn whitted_direct<R: Radiance, S: LightSink>(
     scene: &Scene,
@@ -577,13 +602,16 @@ fn whitted_direct<R: Radiance, S: LightSink>(
     ctx: &mut Context,
     sink: &mut S,
 ) {
+    // BRDF × cosine of a light sample. A constant BRDF (matte) is taken once, outside
+    // the per-sample call, which the compiler then inlines into the sample loops; the
+    // same product either way ((f + 0) · cos = f · cos).
+    let constant = m.constant_brdf();
     let f = |wi: Vec3, dist: f32| -> Vec3 {
         let cos = n.dot(wi).max(0.0);
-        let pattern = match m {
-            Material::Diffraction(d) => d.term(n, wi, wo, hit.axis, &pattern_point(hit, dist)),
-            _ => Vec3::ZERO,
-        };
-        (m.brdf(n, wi, wo) + pattern) * cos
+        match constant {
+            Some(fr) => fr * cos,
+            None => brdf_cos(m, hit, n, wi, wo, dist, cos),
+        }
     };
     for l in &scene.point_lights {
         let to = l.position - hit.point;
@@ -603,16 +631,13 @@ fn whitted_direct<R: Radiance, S: LightSink>(
     let n_samples = scene.settings.area_samples.max(1);
     let per_sample = 1.0 / n_samples as f32;
     for a in &scene.area_lights {
-        for _ in 0..n_samples {
-            let Some(ls) = a.sample(p, sampler) else {
-                continue;
-            };
+        a.for_each_sample(p, sampler, n_samples, |ls| {
             if n.dot(ls.wi) <= 0.0 {
-                continue;
+                return;
             }
             let fr = f(ls.wi, ls.distance);
             if fr == Vec3::ZERO {
-                continue;
+                return;
             }
             let value = || match &a.polarization {
                 Some(pol) if R::POLARIZED => R::linear(ls.weight, -ls.wi, pol.field_axis(-ls.wi)),
@@ -620,6 +645,6 @@ fn whitted_direct<R: Radiance, S: LightSink>(
             };
             let (rule, weight) = (hit.self_shadow, fr * per_sample);
             sink.add(scene, rule, p, ls.wi, ls.distance, true, value, weight, ctx);
-        }
+        });
     }
 }

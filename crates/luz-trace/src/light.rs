@@ -142,7 +142,8 @@ impl AreaLight {
                 let d = d2.sqrt();
                 let wi = to / d;
                 let cos_l = -wi.dot(n);
-                if cos_l <= 0.0 {
+                // Behind the emitter, or at it (NaN): no sample.
+                if cos_l.is_nan() || cos_l <= 0.0 {
                     return None;
                 }
                 // pdf_area = 1/A → pdf_ω = d²/(A cosθ_l).
@@ -179,6 +180,114 @@ impl AreaLight {
                 })
             }
         }
+    }
+
+    /// `n` light samples as seen from `p`, drawn from `sampler` in the order of `n` calls
+    /// to [`AreaLight::sample`] and equal to theirs bit for bit: `f(sample)` for each
+    /// sample that faces the emitter (and is not at it), in order. A quad's samples are computed eight at a
+    /// time in lanes (structure of arrays, which the compiler turns into vector square
+    /// roots and divisions), so the shading point's sixteen samples of SPEC §8 cost two
+    /// passes rather than sixteen dependent chains.
+    #[inline]
+    pub fn for_each_sample(
+        &self,
+        p: Vec3,
+        sampler: &mut Sampler,
+        n: u32,
+        mut f: impl FnMut(LightSample),
+    ) {
+        let mut left = n as usize;
+        while left > 0 {
+            let k = left.min(QUAD_LANES);
+            for ls in self.sample_batch(p, sampler, k).iter().flatten() {
+                f(*ls);
+            }
+            left -= k;
+        }
+    }
+
+    /// `k ≤ 8` samples as seen from `p` (entries past `k` are `None`): a quad's in lanes,
+    /// a sphere's one by one.
+    #[inline(always)]
+    fn sample_batch(
+        &self,
+        p: Vec3,
+        sampler: &mut Sampler,
+        k: usize,
+    ) -> [Option<LightSample>; QUAD_LANES] {
+        let Emitter::Quad { corner, u, v } = self.emitter else {
+            return std::array::from_fn(|i| if i < k { self.sample(p, sampler) } else { None });
+        };
+        let n_area = u.cross(v);
+        let area = n_area.length();
+        let normal = n_area / area;
+        let mut ab = [(0.0f32, 0.0f32); QUAD_LANES];
+        for x in &mut ab[..k] {
+            *x = sampler.next_2d();
+        }
+        let lanes = QuadSamples::new(corner, u, v, area, normal, p, &ab);
+        std::array::from_fn(|i| {
+            (i < k && lanes.cos_l[i] > 0.0).then(|| LightSample {
+                wi: Vec3::new(lanes.wi[0][i], lanes.wi[1][i], lanes.wi[2][i]),
+                distance: lanes.distance[i],
+                weight: self.radiance * lanes.scale[i],
+            })
+        })
+    }
+}
+
+/// Samples per pass of [`AreaLight::for_each_sample`] on a quad.
+const QUAD_LANES: usize = 8;
+
+/// Eight samples of a quad emitter seen from one point, one array per quantity: the
+/// arithmetic of [`AreaLight::sample`] in the same order per lane.
+struct QuadSamples {
+    /// Unit directions to the light points, one array per axis.
+    wi: [[f32; QUAD_LANES]; 3],
+    /// Distances to the light points.
+    distance: [f32; QUAD_LANES],
+    /// Cosine at the emitter (the sample counts only if positive).
+    cos_l: [f32; QUAD_LANES],
+    /// `A cosθ_l / d²`: the weight over the radiance.
+    scale: [f32; QUAD_LANES],
+}
+
+impl QuadSamples {
+    /// The points `corner + a·u + b·v` for the pairs `ab`, seen from `p`.
+    #[inline(always)]
+    fn new(
+        corner: Vec3,
+        u: Vec3,
+        v: Vec3,
+        area: f32,
+        normal: Vec3,
+        p: Vec3,
+        ab: &[(f32, f32); QUAD_LANES],
+    ) -> Self {
+        let mut s = QuadSamples {
+            wi: [[0.0; QUAD_LANES]; 3],
+            distance: [0.0; QUAD_LANES],
+            cos_l: [0.0; QUAD_LANES],
+            scale: [0.0; QUAD_LANES],
+        };
+        for (i, &(a, b)) in ab.iter().enumerate() {
+            let to = [
+                corner.x + a * u.x + b * v.x - p.x,
+                corner.y + a * u.y + b * v.y - p.y,
+                corner.z + a * u.z + b * v.z - p.z,
+            ];
+            let d2 = to[0] * to[0] + to[1] * to[1] + to[2] * to[2];
+            let d = d2.sqrt();
+            let wi = [to[0] / d, to[1] / d, to[2] / d];
+            let cos_l = -(wi[0] * normal.x + wi[1] * normal.y + wi[2] * normal.z);
+            for (lane, w) in s.wi.iter_mut().zip(wi) {
+                lane[i] = w;
+            }
+            s.distance[i] = d;
+            s.cos_l[i] = cos_l;
+            s.scale[i] = area * cos_l / d2;
+        }
+        s
     }
 }
 
@@ -253,5 +362,41 @@ mod tests {
         e /= n as f64;
         let exact = std::f64::consts::PI / 16.0;
         assert!((e - exact).abs() / exact < 0.01, "{e} vs {exact}");
+    }
+
+    proptest::proptest! {
+        /// The batched samples are the one-by-one samples, bit for bit, and leave the
+        /// sampler where they leave it, for any quad, point, seed and count (points
+        /// behind the quad included, where every sample is dropped).
+        #[test]
+        fn batched_samples_are_the_single_samples(
+            c in proptest::array::uniform3(-2.0f32..2.0),
+            u in proptest::array::uniform3(-1.0f32..1.0),
+            v in proptest::array::uniform3(-1.0f32..1.0),
+            p in proptest::array::uniform3(-3.0f32..3.0),
+            seed in 0u64..1000,
+            n in 0u32..40,
+        ) {
+            let (u, v) = (Vec3::from(u), Vec3::from(v));
+            proptest::prop_assume!(u.cross(v).length() > 1e-3);
+            let light = AreaLight {
+                emitter: Emitter::Quad { corner: Vec3::from(c), u, v },
+                radiance: Vec3::new(1.0, 2.0, 3.0),
+                object: 0,
+                polarization: None,
+            };
+            let p = Vec3::from(p);
+            let (mut one, mut many) = (Sampler::new(seed, 3), Sampler::new(seed, 3));
+            let bits = |ls: LightSample| {
+                [ls.wi, ls.weight].map(|w| w.to_array().map(f32::to_bits)).concat()
+                    .into_iter().chain([ls.distance.to_bits()]).collect::<Vec<u32>>()
+            };
+            let single: Vec<_> =
+                (0..n).filter_map(|_| light.sample(p, &mut one)).map(bits).collect();
+            let mut batched = Vec::new();
+            light.for_each_sample(p, &mut many, n, |ls| batched.push(bits(ls)));
+            proptest::prop_assert_eq!(&single, &batched);
+            proptest::prop_assert_eq!(one.next_u32(), many.next_u32());
+        }
     }
 }

@@ -643,6 +643,17 @@ impl Material {
         )
     }
 
+    /// The BRDF if it does not depend on the directions (matte: `albedo/π`, SPEC §8), so
+    /// that a shading point evaluates it once for all its light samples; `None` for the
+    /// others. Equal to [`Material::brdf`] for every pair of directions.
+    #[inline]
+    pub fn constant_brdf(&self) -> Option<Vec3> {
+        match self {
+            Material::Matte { albedo } => Some(*albedo * FRAC_1_PI),
+            _ => None,
+        }
+    }
+
     /// True if the material polarizes light (needs the polarized path to be right).
     pub fn is_polarizing(&self) -> bool {
         matches!(
@@ -736,6 +747,26 @@ pub fn any_tangent(n: Vec3) -> Vec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_constant_brdf_is_the_brdf_in_every_direction() {
+        let matte = Material::Matte {
+            albedo: Vec3::new(0.2, 0.5, 0.9),
+        };
+        let plastic = Material::Plastic {
+            diffuse: Vec3::splat(0.5),
+            specular: Vec3::splat(0.3),
+            exponent: 20.0,
+        };
+        let n = Vec3::Z;
+        for k in 0..50 {
+            let a = k as f32 * 0.7;
+            let wi = Vec3::new(a.cos(), a.sin(), 0.5 + 0.01 * k as f32).normalize();
+            let wo = Vec3::new(-(2.0 * a).sin(), (2.0 * a).cos(), 1.0).normalize();
+            assert_eq!(matte.constant_brdf(), Some(matte.brdf(n, wi, wo)));
+        }
+        assert_eq!(plastic.constant_brdf(), None);
+    }
 
     fn gaussian() -> Arc<PatternTexture> {
         Arc::new(
