@@ -1141,7 +1141,10 @@ impl Scene {
             return tmax;
         }
         let oct_inv4 = octant_inv4(d);
-        let mut ray = obvhs::ray::Ray::new(o, d, 0.0, tmax);
+        // `d + 0` turns -0.0 components into +0.0: the octant counts -0.0 as
+        // non-negative, so its inverse must be +1/ε (obvhs's `safe_inverse` takes the sign
+        // bit and would give -1/ε, and the ray would enter no box it starts inside).
+        let mut ray = obvhs::ray::Ray::new(o, d + Vec3A::ZERO, 0.0, tmax);
         let stack = &mut q.stack;
         let mut sp = 0usize;
         // (first child index, child hit bits in the top byte); the root first.
@@ -1760,6 +1763,58 @@ pub(crate) mod tests {
         let mut narrow = wide.clone();
         narrow.wide = false;
         (wide, narrow)
+    }
+
+    #[test]
+    fn directions_with_negative_zero_components_find_their_hits() {
+        // -0.0 has the sign bit of a negative number and obvhs's safe inverse -1/ε: the
+        // octant must count it as negative, or the ray enters no box it starts inside.
+        let (wide, narrow) = soup(7, 40, 1.0);
+        let mut q = RayQuery::default();
+        let mut hits = 0;
+        for scene in [&wide, &narrow] {
+            for prim in &scene.prims {
+                let Prim::Tri { v0, e1, e2, .. } = *prim else {
+                    continue;
+                };
+                let target = Vec3::from(v0 + 0.3 * e1 + 0.3 * e2);
+                for d in [
+                    Vec3::new(-0.0, -1.0, -0.0),
+                    Vec3::new(0.0, -1.0, 0.0),
+                    Vec3::new(1.0, -0.0, 0.0),
+                    Vec3::new(-0.0, 0.0, -1.0),
+                ] {
+                    let o = target - 8.0 * d;
+                    let (od, dd) = (Vec3A::from(o), Vec3A::from(d));
+                    let brute = (scene.prims.iter())
+                        .map(|p| p.intersect(&scene.quads, od, dd, f32::INFINITY))
+                        .fold(f32::INFINITY, f32::min);
+                    let hit = scene.intersect_with(&mut q, &Ray::new(o, d)).map(|h| h.t);
+                    assert_eq!(hit.unwrap_or(f32::INFINITY), brute, "from {o} along {d:?}");
+                    hits += usize::from(hit.is_some());
+                }
+            }
+            // Packets of such rays find the same.
+            let targets: Vec<Vec3> = (scene.prims.iter())
+                .filter_map(|p| match *p {
+                    Prim::Tri { v0, e1, e2, .. } => Some(Vec3::from(v0 + 0.3 * e1 + 0.3 * e2)),
+                    _ => None,
+                })
+                .collect();
+            for d in [Vec3::new(-0.0, -1.0, -0.0), Vec3::new(-0.0, 0.0, -1.0)] {
+                for group in targets.chunks(8) {
+                    let rays: Vec<Ray> = group.iter().map(|&t| Ray::new(t - 8.0 * d, d)).collect();
+                    let mut packet = [None; 8];
+                    scene.intersect_packet(&mut q, &rays, &mut packet);
+                    for (ray, hit) in rays.iter().zip(packet) {
+                        let alone = scene.intersect_with(&mut q, ray);
+                        assert_eq!(hit.map(|h| h.t), alone.map(|h| h.t));
+                        assert!(hit.is_some());
+                    }
+                }
+            }
+        }
+        assert!(hits > 100, "{hits} hits");
     }
 
     proptest! {

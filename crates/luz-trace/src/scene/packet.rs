@@ -73,14 +73,15 @@ impl Lanes {
             (l.d[0][i], l.d[1][i], l.d[2][i]) = (d.x, d.y, d.z);
             l.tmax[i] = tmax;
         }
-        // obvhs's `safe_inverse` in lanes: ±1/ε for |d| ≤ ε (the sign of d, zeros
-        // included), 1/d elsewhere.
+        // obvhs's `safe_inverse` in lanes: ±1/ε for |d| ≤ ε (the sign of d), 1/d
+        // elsewhere, of d + 0, whose zeros are +0.0, as the octant counts them (see
+        // `Scene::walk`).
         let eps = _mm256_set1_ps(f32::EPSILON);
         let sign = _mm256_set1_ps(-0.0);
         for a in 0..3 {
             // SAFETY: aligned 8-float loads and stores of the lanes' arrays.
             unsafe {
-                let d = _mm256_load_ps(l.d[a].as_ptr());
+                let d = _mm256_add_ps(_mm256_load_ps(l.d[a].as_ptr()), _mm256_setzero_ps());
                 let abs = _mm256_andnot_ps(sign, d);
                 let unit = _mm256_or_ps(_mm256_and_ps(d, sign), _mm256_set1_ps(1.0));
                 let small = _mm256_cmp_ps::<_CMP_LE_OQ>(abs, eps);
@@ -89,7 +90,7 @@ impl Lanes {
                 _mm256_store_ps(l.inv[a].as_mut_ptr(), inv);
             }
         }
-        debug_assert!((0..n).all(|i| (0..3).all(|a| l.inv[a][i] == safe_inverse(l.d[a][i]))));
+        debug_assert!((0..n).all(|i| (0..3).all(|a| l.inv[a][i] == safe_inverse(l.d[a][i] + 0.0))));
         l
     }
 
