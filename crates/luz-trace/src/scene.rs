@@ -1814,6 +1814,47 @@ pub(crate) mod tests {
                 }
             }
         }
+        // Shadow packets mixing signed zeros and octants answer as their rays alone.
+        let dirs = [
+            (-0.0, -1.0, -0.0),
+            (0.0, -1.0, 0.0),
+            (0.3, -1.0, -0.0),
+            (-0.2, -1.0, 0.4),
+        ]
+        .map(|(x, y, z)| Vec3::new(x, y, z).normalize());
+        for scene in [&wide, &narrow] {
+            let points: Vec<Vec3> = (scene.prims.iter())
+                .filter_map(|p| match *p {
+                    Prim::Tri { v0, e1, e2, .. } => Some(Vec3::from(v0 + 0.3 * e1 + 0.3 * e2)),
+                    _ => None,
+                })
+                .collect();
+            for (k, group) in points.chunks(8).enumerate() {
+                let rays: Vec<ShadowRay> = (group.iter().enumerate())
+                    .map(|(i, &t)| {
+                        let dir = -dirs[(i + k) % 4];
+                        ShadowRay {
+                            origin: t - 4.0 * dir,
+                            dir,
+                            dist: 3.0 + i as f32,
+                            rule: SelfShadow::OFF,
+                        }
+                    })
+                    .collect();
+                let free = scene.unblocked_packet(&mut q, &rays);
+                for (i, r) in rays.iter().enumerate() {
+                    let alone = scene.shadow_ray_from(
+                        &mut q,
+                        r.rule,
+                        r.origin,
+                        r.dir,
+                        r.dist,
+                        &mut Vec::new(),
+                    );
+                    assert_eq!(free >> i & 1 == 1, alone, "shadow ray {i} of group {k}");
+                }
+            }
+        }
         assert!(hits > 100, "{hits} hits");
     }
 

@@ -6,8 +6,11 @@
 //! every ray finds the same hit as it would alone (Wald et al. 2001, "Interactive rendering
 //! with coherent ray tracing"; Embree's packet kernels).
 //!
-//! A packet needs rays of one direction octant (the child order of the CWBVH depends on
-//! it); the callers trace other groups one ray at a time.
+//! A closest-hit packet needs rays of one direction octant (the child order of the CWBVH
+//! depends on it, and with it which of two equally close primitives is found first); the
+//! callers trace other groups one ray at a time. A shadow packet's answer does not depend
+//! on the order, so shadow rays of mixed octants go as one packet whose box tests pick each
+//! lane's entry and exit planes by the lane's own direction.
 
 use super::{CHILD_BOUNDS, Prim, RayQuery, STACK, Scene, SelfShadow, octant_inv4};
 use crate::primitive::{QuadGeometry, T_MIN};
@@ -110,31 +113,6 @@ fn common_octant(mut dirs: impl Iterator<Item = Vec3A>) -> Option<u32> {
     dirs.all(|d| octant_inv4(d) == first).then_some(first)
 }
 
-/// The OR of `f(group)` over the groups of `0..n` (`n ≤ 8`) whose directions `dir(i)`
-/// share an octant (each group's indices in order; no allocation).
-fn by_octant(n: usize, dir: impl Fn(usize) -> Vec3, mut f: impl FnMut(&[usize]) -> u32) -> u32 {
-    let octants: [u32; LANES] =
-        std::array::from_fn(|i| if i < n { octant_inv4(dir(i).into()) } else { 0 });
-    let mut done = 0u32;
-    let mut out = 0;
-    for i in 0..n {
-        if done >> i & 1 == 1 {
-            continue;
-        }
-        let mut group = [0usize; LANES];
-        let mut len = 0;
-        for j in i..n {
-            if octants[j] == octants[i] {
-                group[len] = j;
-                len += 1;
-                done |= 1 << j;
-            }
-        }
-        out |= f(&group[..len]);
-    }
-    out
-}
-
 /// Calls `f(i)` for the set bits `i` of `bits`, lowest first.
 #[inline(always)]
 fn for_lanes(mut bits: u32, mut f: impl FnMut(usize)) {
@@ -217,38 +195,28 @@ impl Scene {
         assert!(rays.len() <= LANES, "at most eight shadow rays");
         #[cfg(target_arch = "x86_64")]
         if !self.has_filters && self.packets_for(rays.len()) {
-            if let Some(oct) = common_octant(rays.iter().map(|r| Vec3A::from(r.dir))) {
-                // SAFETY: as below.
-                let lanes = unsafe {
-                    Lanes::new(rays.len(), |i| {
-                        let r = &rays[i];
-                        (r.origin, r.dir, r.dist * (1.0 - 1e-4))
-                    })
-                };
-                let rules =
-                    std::array::from_fn(|i| rays.get(i).map_or(SelfShadow::OFF, |r| r.rule));
-                // SAFETY: `wide` (checked by `packets_for`) is set only when the CPU has
-                // AVX2, POPCNT, LZCNT and BMI1.
-                return unsafe { self.unblocked_packet_avx2(q, &lanes, oct, &rules) };
-            }
-        }
-        if !self.has_filters && self.packets_for(rays.len()) {
-            // Mixed octants (an area light straight above the point): one packet per
-            // octant.
-            return by_octant(
-                rays.len(),
-                |i| rays[i].dir,
-                |lanes| {
-                    let part: [ShadowRay; LANES] =
-                        std::array::from_fn(|k| rays[lanes[k.min(lanes.len() - 1)]]);
-                    let free = self.unblocked_packet(q, &part[..lanes.len()]);
-                    lanes
-                        .iter()
-                        .enumerate()
-                        .filter(|&(k, _)| free >> k & 1 == 1)
-                        .fold(0, |acc, (_, &i)| acc | 1 << i)
-                },
-            );
+            // SAFETY: as below.
+            let lanes = unsafe {
+                Lanes::new(rays.len(), |i| {
+                    let r = &rays[i];
+                    (r.origin, r.dir, r.dist * (1.0 - 1e-4))
+                })
+            };
+            let rules = std::array::from_fn(|i| rays.get(i).map_or(SelfShadow::OFF, |r| r.rule));
+            let common = common_octant(rays.iter().map(|r| Vec3A::from(r.dir)));
+            // SAFETY: `wide` (checked by `packets_for`) is set only when the CPU has AVX2,
+            // POPCNT, LZCNT and BMI1.
+            return unsafe {
+                match common {
+                    Some(oct) => self.unblocked_packet_avx2::<false>(q, &lanes, oct, &rules),
+                    // Mixed octants (an area light straight above the point): the child
+                    // order of the first ray's octant, each lane's own slab planes.
+                    None => {
+                        let oct = octant_inv4(rays[0].dir.into());
+                        self.unblocked_packet_avx2::<true>(q, &lanes, oct, &rules)
+                    }
+                }
+            };
         }
         let mut filters = Vec::new();
         let mut free = 0;
@@ -306,20 +274,21 @@ impl Scene {
                 false
             })
         };
-        unsafe { self.walk_packet(q, lanes, oct, &mut tmax, leaf) };
+        unsafe { self.walk_packet::<false>(q, lanes, oct, &mut tmax, leaf) };
         let mut out = [0.0f32; LANES];
         unsafe { _mm256_storeu_ps(out.as_mut_ptr(), tmax) };
         out
     }
 
-    /// The unblocked lanes of a shadow packet of octant `oct` (a bit per lane in use),
-    /// with each lane's near-origin rule.
+    /// The unblocked lanes of a shadow packet (a bit per lane in use), with each lane's
+    /// near-origin rule: of octant `oct`, or with `MIXED` of any octants, visited in the
+    /// child order of `oct`.
     ///
     /// # Safety
     /// The CPU must support AVX2, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,popcnt,lzcnt,bmi1")]
-    unsafe fn unblocked_packet_avx2(
+    unsafe fn unblocked_packet_avx2<const MIXED: bool>(
         &self,
         q: &mut RayQuery,
         lanes: &Lanes,
@@ -355,7 +324,7 @@ impl Scene {
                 blocked & used == used
             })
         };
-        unsafe { self.walk_packet(q, lanes, oct, &mut tmax, leaf) };
+        unsafe { self.walk_packet::<MIXED>(q, lanes, oct, &mut tmax, leaf) };
         used & !blocked
     }
 
@@ -363,14 +332,15 @@ impl Scene {
     /// (as [`Scene::walk`] for one ray): a child is visited if some lane's segment, up to
     /// that lane's `tmax`, meets its box; for each node whose leaf children are met,
     /// `leaf(base, bits, node, tmax)` tests primitives `base + k` (set bits `k` of `bits`)
-    /// against the lanes, lowering `tmax`, and returns true to stop.
+    /// against the lanes, lowering `tmax`, and returns true to stop. With `MIXED` the
+    /// lanes may have any octants ([`node_hits_packet`]).
     ///
     /// # Safety
     /// The CPU must support AVX2, POPCNT, LZCNT and BMI1.
     #[cfg(target_arch = "x86_64")]
     #[inline]
     #[target_feature(enable = "avx2,popcnt,lzcnt,bmi1")]
-    unsafe fn walk_packet(
+    unsafe fn walk_packet<const MIXED: bool>(
         &self,
         q: &mut RayQuery,
         lanes: &Lanes,
@@ -404,7 +374,7 @@ impl Scene {
                 let index = (current.0 + relative) as usize;
                 let node = &nodes[index];
                 // SAFETY: AVX2 is enabled.
-                let mask = unsafe { node_hits_packet(node, lanes, oct, *tmax) };
+                let mask = unsafe { node_hits_packet::<MIXED>(node, lanes, oct, *tmax) };
                 current = (
                     node.child_base_idx,
                     (mask & 0xff00_0000) | node.imask as u32,
@@ -569,12 +539,18 @@ unsafe fn lane_mask(bits: u32) -> std::arch::x86_64::__m256 {
 /// widened once per node; each child box is then tested against the eight lanes with the
 /// single-ray arithmetic in the same order, so every lane sees the mask it would alone.
 ///
+/// The child order, and the entry and exit planes, are those of octant `oct_inv4`; with
+/// `MIXED` the lanes may lie in other octants, and each lane takes per axis the nearer of
+/// the two planes' parameters as entry and the farther as exit: with the same sign of the
+/// inverse direction on both sides of the comparison these are the planes its octant
+/// picks, so the mask is still each lane's own.
+///
 /// # Safety
 /// The CPU must support AVX2.
 #[cfg(target_arch = "x86_64")]
 #[inline]
 #[target_feature(enable = "avx2")]
-unsafe fn node_hits_packet(
+unsafe fn node_hits_packet<const MIXED: bool>(
     node: &CwBvhNode,
     lanes: &Lanes,
     oct_inv4: u32,
@@ -589,7 +565,7 @@ unsafe fn node_hits_packet(
     let p = Vec3A::from(node.p);
     // Byte offsets of the near (entry) bounds per axis: the octant code has a bit per
     // axis set for non-negative directions.
-    let near = [0x04, 0x02, 0x01].map(|b| if oct_inv4 & b == 0 { 8 } else { 0 });
+    let near = [0x04, 0x02, 0x01].map(|b| if MIXED || oct_inv4 & b != 0 { 0 } else { 8 });
     let bytes: *const u8 = (node as *const CwBvhNode).cast();
     let mut q = Widened([[0.0; LANES]; 6]);
     let mut shift = [0u32; LANES];
@@ -639,9 +615,16 @@ unsafe fn node_hits_packet(
             let t = |k: usize, a: __m256, o: __m256| {
                 _mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(q.0[k][c]), a), o)
             };
-            let (tx0, tx1) = (t(0, ax, ox), t(1, ax, ox));
-            let (ty0, ty1) = (t(2, ay, oy), t(3, ay, oy));
-            let (tz0, tz1) = (t(4, az, oz), t(5, az, oz));
+            let slab = |a: __m256, b: __m256| {
+                if MIXED {
+                    (_mm256_min_ps(a, b), _mm256_max_ps(a, b))
+                } else {
+                    (a, b)
+                }
+            };
+            let (tx0, tx1) = slab(t(0, ax, ox), t(1, ax, ox));
+            let (ty0, ty1) = slab(t(2, ay, oy), t(3, ay, oy));
+            let (tz0, tz1) = slab(t(4, az, oz), t(5, az, oz));
             let t0 = _mm256_max_ps(tx0, _mm256_max_ps(ty0, tz0));
             let t1 = _mm256_min_ps(tx1, _mm256_min_ps(ty1, tz1));
             let t0 = _mm256_max_ps(t0, lo);
@@ -663,7 +646,8 @@ mod tests {
 
     proptest! {
         /// Packets of up to eight rays, coherent (a narrow cone from nearby origins) or not
-        /// (`cone` near 1: mixed octants, traced one by one), find exactly the closest hits
+        /// (`cone` near 1: mixed octants, whose closest hits are traced one by one and
+        /// whose shadow rays go as one packet), find exactly the closest hits
         /// and shadow answers that the rays find alone, with and without the near-origin
         /// rule of smooth-normal meshes.
         #[test]
