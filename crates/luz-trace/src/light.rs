@@ -154,25 +154,7 @@ impl AreaLight {
                 })
             }
             Emitter::Sphere { center, radius } => {
-                // Uniform sampling of the cone of directions subtended by the sphere.
-                let to_c = center - p;
-                let dc2 = to_c.length_squared();
-                if dc2 <= radius * radius {
-                    return None;
-                }
-                let dc = dc2.sqrt();
-                let axis = to_c / dc;
-                let cos_max = (1.0 - radius * radius / dc2).max(0.0).sqrt();
-                let (a, b) = sampler.next_2d();
-                let cos_t = 1.0 - a * (1.0 - cos_max);
-                let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
-                let phi = 2.0 * PI * b;
-                let (t1, t2) = crate::ray::orthonormal_basis(axis);
-                let wi = (axis * cos_t + (t1 * phi.cos() + t2 * phi.sin()) * sin_t).normalize();
-                let distance =
-                    crate::primitive::intersect_sphere(center, radius, p, wi, 0.0, f32::INFINITY)
-                        .unwrap_or(dc - radius);
-                let solid_angle = 2.0 * PI * (1.0 - cos_max);
+                let (wi, distance, solid_angle) = sphere_sample(center, radius, p, sampler)?;
                 Some(LightSample {
                     wi,
                     distance,
@@ -184,10 +166,10 @@ impl AreaLight {
 
     /// `n` light samples as seen from `p`, drawn from `sampler` in the order of `n` calls
     /// to [`AreaLight::sample`] and equal to theirs bit for bit: `f(sample)` for each
-    /// sample that faces the emitter (and is not at it), in order. A quad's samples are computed eight at a
-    /// time in lanes (structure of arrays, which the compiler turns into vector square
-    /// roots and divisions), so the shading point's sixteen samples of SPEC §8 cost two
-    /// passes rather than sixteen dependent chains.
+    /// sample that faces the emitter (and is not at it), in order. They are computed eight
+    /// at a time into lanes (structure of arrays), a quad's in one pass that the compiler
+    /// turns into vector square roots and divisions, so the sixteen samples of a shading
+    /// point (SPEC §8) cost two passes rather than sixteen dependent chains.
     #[inline]
     pub fn for_each_sample(
         &self,
@@ -198,78 +180,116 @@ impl AreaLight {
     ) {
         let mut left = n as usize;
         while left > 0 {
-            let k = left.min(QUAD_LANES);
-            for ls in self.sample_batch(p, sampler, k).iter().flatten() {
-                f(*ls);
+            let k = left.min(SAMPLE_LANES);
+            let batch = self.sample_lanes(p, sampler, k);
+            for i in 0..k {
+                if batch.kept >> i & 1 == 1 {
+                    f(LightSample {
+                        wi: Vec3::new(batch.wi[0][i], batch.wi[1][i], batch.wi[2][i]),
+                        distance: batch.distance[i],
+                        weight: self.radiance * batch.scale[i],
+                    });
+                }
             }
             left -= k;
         }
     }
 
-    /// `k ≤ 8` samples as seen from `p` (entries past `k` are `None`): a quad's in lanes,
-    /// a sphere's one by one.
+    /// `k ≤ 8` samples as seen from `p`: a quad's in lanes, a sphere's one by one.
     #[inline(always)]
-    fn sample_batch(
-        &self,
-        p: Vec3,
-        sampler: &mut Sampler,
-        k: usize,
-    ) -> [Option<LightSample>; QUAD_LANES] {
-        let Emitter::Quad { corner, u, v } = self.emitter else {
-            return std::array::from_fn(|i| if i < k { self.sample(p, sampler) } else { None });
+    fn sample_lanes(&self, p: Vec3, sampler: &mut Sampler, k: usize) -> SampleLanes {
+        let mut s = SampleLanes {
+            wi: [[0.0; SAMPLE_LANES]; 3],
+            distance: [0.0; SAMPLE_LANES],
+            scale: [0.0; SAMPLE_LANES],
+            kept: 0,
         };
-        let n_area = u.cross(v);
-        let area = n_area.length();
-        let normal = n_area / area;
-        let mut ab = [(0.0f32, 0.0f32); QUAD_LANES];
-        for x in &mut ab[..k] {
-            *x = sampler.next_2d();
+        match self.emitter {
+            Emitter::Quad { corner, u, v } => {
+                let mut ab = [(0.0f32, 0.0f32); SAMPLE_LANES];
+                for x in &mut ab[..k] {
+                    *x = sampler.next_2d();
+                }
+                s.quad(corner, u, v, p, &ab, k);
+            }
+            Emitter::Sphere { center, radius } => {
+                for i in 0..k {
+                    if let Some((wi, d, solid_angle)) = sphere_sample(center, radius, p, sampler) {
+                        s.set(i, wi.to_array(), d, solid_angle);
+                    }
+                }
+            }
         }
-        let lanes = QuadSamples::new(corner, u, v, area, normal, p, &ab);
-        std::array::from_fn(|i| {
-            (i < k && lanes.cos_l[i] > 0.0).then(|| LightSample {
-                wi: Vec3::new(lanes.wi[0][i], lanes.wi[1][i], lanes.wi[2][i]),
-                distance: lanes.distance[i],
-                weight: self.radiance * lanes.scale[i],
-            })
-        })
+        s
     }
 }
 
-/// Samples per pass of [`AreaLight::for_each_sample`] on a quad.
-const QUAD_LANES: usize = 8;
-
-/// Eight samples of a quad emitter seen from one point, one array per quantity: the
-/// arithmetic of [`AreaLight::sample`] in the same order per lane.
-struct QuadSamples {
-    /// Unit directions to the light points, one array per axis.
-    wi: [[f32; QUAD_LANES]; 3],
-    /// Distances to the light points.
-    distance: [f32; QUAD_LANES],
-    /// Cosine at the emitter (the sample counts only if positive).
-    cos_l: [f32; QUAD_LANES],
-    /// `A cosθ_l / d²`: the weight over the radiance.
-    scale: [f32; QUAD_LANES],
+/// A direction to a sphere emitter seen from `p`, uniform in the cone it subtends, with
+/// the distance to its surface and the cone's solid angle (the weight over the radiance);
+/// `None` from inside the sphere.
+#[inline(always)]
+fn sphere_sample(
+    center: Vec3,
+    radius: f32,
+    p: Vec3,
+    sampler: &mut Sampler,
+) -> Option<(Vec3, f32, f32)> {
+    let to_c = center - p;
+    let dc2 = to_c.length_squared();
+    if dc2 <= radius * radius {
+        return None;
+    }
+    let dc = dc2.sqrt();
+    let axis = to_c / dc;
+    let cos_max = (1.0 - radius * radius / dc2).max(0.0).sqrt();
+    let (a, b) = sampler.next_2d();
+    let cos_t = 1.0 - a * (1.0 - cos_max);
+    let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
+    let phi = 2.0 * PI * b;
+    let (t1, t2) = crate::ray::orthonormal_basis(axis);
+    let wi = (axis * cos_t + (t1 * phi.cos() + t2 * phi.sin()) * sin_t).normalize();
+    let distance = crate::primitive::intersect_sphere(center, radius, p, wi, 0.0, f32::INFINITY)
+        .unwrap_or(dc - radius);
+    Some((wi, distance, 2.0 * PI * (1.0 - cos_max)))
 }
 
-impl QuadSamples {
-    /// The points `corner + a·u + b·v` for the pairs `ab`, seen from `p`.
+/// Samples per pass of [`AreaLight::for_each_sample`].
+const SAMPLE_LANES: usize = 8;
+
+/// Up to eight light samples seen from one point, one array per quantity.
+struct SampleLanes {
+    /// Unit directions to the light points, one array per axis.
+    wi: [[f32; SAMPLE_LANES]; 3],
+    /// Distances to the light points.
+    distance: [f32; SAMPLE_LANES],
+    /// The weight over the radiance (`A cosθ_l / d²` for a quad, the solid angle for a
+    /// sphere).
+    scale: [f32; SAMPLE_LANES],
+    /// The samples kept (bit `i`: lane `i`).
+    kept: u32,
+}
+
+impl SampleLanes {
+    /// Lane `i` holds a kept sample.
     #[inline(always)]
-    fn new(
-        corner: Vec3,
-        u: Vec3,
-        v: Vec3,
-        area: f32,
-        normal: Vec3,
-        p: Vec3,
-        ab: &[(f32, f32); QUAD_LANES],
-    ) -> Self {
-        let mut s = QuadSamples {
-            wi: [[0.0; QUAD_LANES]; 3],
-            distance: [0.0; QUAD_LANES],
-            cos_l: [0.0; QUAD_LANES],
-            scale: [0.0; QUAD_LANES],
-        };
+    fn set(&mut self, i: usize, wi: [f32; 3], distance: f32, scale: f32) {
+        for (lane, w) in self.wi.iter_mut().zip(wi) {
+            lane[i] = w;
+        }
+        self.distance[i] = distance;
+        self.scale[i] = scale;
+        self.kept |= 1 << i;
+    }
+
+    /// The first `k` of the points `corner + a·u + b·v` for the pairs `ab`, seen from `p`:
+    /// the arithmetic of [`AreaLight::sample`] in the same order per lane, all eight lanes
+    /// computed (the branch-free loop vectorizes), the samples that face the emitter kept.
+    #[inline(always)]
+    fn quad(&mut self, corner: Vec3, u: Vec3, v: Vec3, p: Vec3, ab: &[(f32, f32); 8], k: usize) {
+        let n_area = u.cross(v);
+        let area = n_area.length();
+        let normal = n_area / area;
+        let mut cos_l = [0.0f32; SAMPLE_LANES];
         for (i, &(a, b)) in ab.iter().enumerate() {
             let to = [
                 corner.x + a * u.x + b * v.x - p.x,
@@ -279,15 +299,17 @@ impl QuadSamples {
             let d2 = to[0] * to[0] + to[1] * to[1] + to[2] * to[2];
             let d = d2.sqrt();
             let wi = [to[0] / d, to[1] / d, to[2] / d];
-            let cos_l = -(wi[0] * normal.x + wi[1] * normal.y + wi[2] * normal.z);
-            for (lane, w) in s.wi.iter_mut().zip(wi) {
+            cos_l[i] = -(wi[0] * normal.x + wi[1] * normal.y + wi[2] * normal.z);
+            for (lane, w) in self.wi.iter_mut().zip(wi) {
                 lane[i] = w;
             }
-            s.distance[i] = d;
-            s.cos_l[i] = cos_l;
-            s.scale[i] = area * cos_l / d2;
+            self.distance[i] = d;
+            self.scale[i] = area * cos_l[i] / d2;
         }
-        s
+        // Behind the emitter, or at it (NaN cosine): not kept.
+        for (i, &c) in cos_l.iter().enumerate().take(k) {
+            self.kept |= u32::from(c > 0.0) << i;
+        }
     }
 }
 
@@ -366,8 +388,9 @@ mod tests {
 
     proptest::proptest! {
         /// The batched samples are the one-by-one samples, bit for bit, and leave the
-        /// sampler where they leave it, for any quad, point, seed and count (points
-        /// behind the quad included, where every sample is dropped).
+        /// sampler where they leave it, for any quad or sphere, point, seed and count
+        /// (points behind the quad or inside the sphere included, where every sample is
+        /// dropped).
         #[test]
         fn batched_samples_are_the_single_samples(
             c in proptest::array::uniform3(-2.0f32..2.0),
@@ -376,11 +399,17 @@ mod tests {
             p in proptest::array::uniform3(-3.0f32..3.0),
             seed in 0u64..1000,
             n in 0u32..40,
+            sphere in proptest::bool::ANY,
         ) {
             let (u, v) = (Vec3::from(u), Vec3::from(v));
             proptest::prop_assume!(u.cross(v).length() > 1e-3);
+            let emitter = if sphere {
+                Emitter::Sphere { center: Vec3::from(c), radius: u.length() + 0.05 }
+            } else {
+                Emitter::Quad { corner: Vec3::from(c), u, v }
+            };
             let light = AreaLight {
-                emitter: Emitter::Quad { corner: Vec3::from(c), u, v },
+                emitter,
                 radiance: Vec3::new(1.0, 2.0, 3.0),
                 object: 0,
                 polarization: None,
