@@ -202,18 +202,20 @@ impl Scene {
                     (r.origin, r.dir, r.dist * (1.0 - 1e-4))
                 })
             };
-            let rules = std::array::from_fn(|i| rays.get(i).map_or(SelfShadow::OFF, |r| r.rule));
+            // Lane `i`'s near-origin rule (read only where a lane hits something).
+            let rule = |i: usize| rays[i].rule;
+            let ruled = rays.iter().any(|r| r.rule.distance > 0.0);
             let common = common_octant(rays.iter().map(|r| Vec3A::from(r.dir)));
             // SAFETY: `wide` (checked by `packets_for`) is set only when the CPU has AVX2,
             // POPCNT, LZCNT and BMI1.
             return unsafe {
                 match common {
-                    Some(oct) => self.unblocked_packet_avx2::<false>(q, &lanes, oct, &rules),
+                    Some(oct) => self.unblocked_packet_avx2::<false>(q, &lanes, oct, ruled, rule),
                     // Mixed octants (an area light straight above the point): the child
                     // order of the first ray's octant, each lane's own slab planes.
                     None => {
                         let oct = octant_inv4(rays[0].dir.into());
-                        self.unblocked_packet_avx2::<true>(q, &lanes, oct, &rules)
+                        self.unblocked_packet_avx2::<true>(q, &lanes, oct, ruled, rule)
                     }
                 }
             };
@@ -281,8 +283,8 @@ impl Scene {
     }
 
     /// The unblocked lanes of a shadow packet (a bit per lane in use), with each lane's
-    /// near-origin rule: of octant `oct`, or with `MIXED` of any octants, visited in the
-    /// child order of `oct`.
+    /// near-origin rule `rule(i)` (`ruled`: some lane has one): of octant `oct`, or with
+    /// `MIXED` of any octants, visited in the child order of `oct`.
     ///
     /// # Safety
     /// The CPU must support AVX2, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
@@ -293,11 +295,11 @@ impl Scene {
         q: &mut RayQuery,
         lanes: &Lanes,
         oct: u32,
-        rules: &[SelfShadow; LANES],
+        ruled: bool,
+        rule: impl Fn(usize) -> SelfShadow,
     ) -> u32 {
         use std::arch::x86_64::*;
         let used = lanes.used;
-        let ruled = rules.iter().any(|r| r.distance > 0.0);
         let mut blocked = 0u32;
         // SAFETY (all blocks): AVX2 is enabled; loads and stores of 8 floats from and to
         // 32-byte aligned or local arrays.
@@ -313,7 +315,7 @@ impl Scene {
                     _mm256_storeu_ps(ts.as_mut_ptr(), t);
                     for_lanes(m, |i| {
                         let (o, d) = lanes.ray(i);
-                        if self.apply_rule(rules[i], id, o, d, ts[i]) >= lanes.tmax[i] {
+                        if self.apply_rule(rule(i), id, o, d, ts[i]) >= lanes.tmax[i] {
                             m &= !(1 << i);
                         }
                     });
