@@ -572,7 +572,6 @@ fn local_direct<R: Radiance, S: LightSink>(
 /// BRDF plus diffraction pattern, times `cos`, of light from `wi` (at distance `dist`)
 /// leaving towards `wo` (SPEC §8). Kept out of line so that the light-sample loops, which
 /// call it only for direction-dependent BRDFs, stay small enough to inline.
-#[allow(clippy::too_many_arguments)]
 #[inline(never)]
 fn brdf_cos(
     m: &Material,

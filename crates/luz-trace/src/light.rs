@@ -125,47 +125,18 @@ pub struct LightSample {
 }
 
 impl AreaLight {
-    /// Samples a point of the emitter as seen from `p`; `None` if it faces away.
-    /// (Inlined into the sample loops, which then compute the emitter's normal and area
-    /// once per loop.)
-    #[inline(always)]
+    /// Samples a point of the emitter as seen from `p` (a quad: uniform in area, pdf
+    /// `d²/(A cosθ_l)` in solid angle; a sphere: uniform in the cone it subtends); `None`
+    /// if the point faces away, lies on the emitter or inside the sphere. The one-sample
+    /// case of [`AreaLight::for_each_sample`].
+    #[inline]
     pub fn sample(&self, p: Vec3, sampler: &mut Sampler) -> Option<LightSample> {
-        match self.emitter {
-            Emitter::Quad { corner, u, v } => {
-                let (a, b) = sampler.next_2d();
-                let q = corner + a * u + b * v;
-                let n_area = u.cross(v);
-                let area = n_area.length();
-                let n = n_area / area;
-                let to = q - p;
-                let d2 = to.length_squared();
-                let d = d2.sqrt();
-                let wi = to / d;
-                let cos_l = -wi.dot(n);
-                // Behind the emitter, or at it (NaN): no sample.
-                if cos_l.is_nan() || cos_l <= 0.0 {
-                    return None;
-                }
-                // pdf_area = 1/A → pdf_ω = d²/(A cosθ_l).
-                Some(LightSample {
-                    wi,
-                    distance: d,
-                    weight: self.radiance * (area * cos_l / d2),
-                })
-            }
-            Emitter::Sphere { center, radius } => {
-                let (wi, distance, solid_angle) = sphere_sample(center, radius, p, sampler)?;
-                Some(LightSample {
-                    wi,
-                    distance,
-                    weight: self.radiance * solid_angle,
-                })
-            }
-        }
+        let lanes = self.sample_lanes(p, sampler, 1);
+        (lanes.kept & 1 == 1).then(|| lanes.get(0, self.radiance))
     }
 
     /// `n` light samples as seen from `p`, drawn from `sampler` in the order of `n` calls
-    /// to [`AreaLight::sample`] and equal to theirs bit for bit: `f(sample)` for each
+    /// to [`AreaLight::sample`] and equal to theirs: `f(sample)` for each
     /// sample that faces the emitter (and is not at it), in order. They are computed eight
     /// at a time into lanes (structure of arrays), a quad's in one pass that the compiler
     /// turns into vector square roots and divisions, so the sixteen samples of a shading
@@ -184,11 +155,7 @@ impl AreaLight {
             let batch = self.sample_lanes(p, sampler, k);
             for i in 0..k {
                 if batch.kept >> i & 1 == 1 {
-                    f(LightSample {
-                        wi: Vec3::new(batch.wi[0][i], batch.wi[1][i], batch.wi[2][i]),
-                        distance: batch.distance[i],
-                        weight: self.radiance * batch.scale[i],
-                    });
+                    f(batch.get(i, self.radiance));
                 }
             }
             left -= k;
@@ -270,6 +237,16 @@ struct SampleLanes {
 }
 
 impl SampleLanes {
+    /// The sample of lane `i` for an emitter of radiance `radiance`.
+    #[inline(always)]
+    fn get(&self, i: usize, radiance: Vec3) -> LightSample {
+        LightSample {
+            wi: Vec3::new(self.wi[0][i], self.wi[1][i], self.wi[2][i]),
+            distance: self.distance[i],
+            weight: radiance * self.scale[i],
+        }
+    }
+
     /// Lane `i` holds a kept sample.
     #[inline(always)]
     fn set(&mut self, i: usize, wi: [f32; 3], distance: f32, scale: f32) {
@@ -281,11 +258,20 @@ impl SampleLanes {
         self.kept |= 1 << i;
     }
 
-    /// The first `k` of the points `corner + a·u + b·v` for the pairs `ab`, seen from `p`:
-    /// the arithmetic of [`AreaLight::sample`] in the same order per lane, all eight lanes
-    /// computed (the branch-free loop vectorizes), the samples that face the emitter kept.
+    /// The first `k` of the points `corner + a·u + b·v` for the pairs `ab`, seen from `p`
+    /// (pdf_area = 1/A, so pdf_ω = d²/(A cosθ_l) and the weight is `L A cosθ_l / d²`):
+    /// all eight lanes computed (the branch-free loop vectorizes), the samples that face
+    /// the emitter kept.
     #[inline(always)]
-    fn quad(&mut self, corner: Vec3, u: Vec3, v: Vec3, p: Vec3, ab: &[(f32, f32); 8], k: usize) {
+    fn quad(
+        &mut self,
+        corner: Vec3,
+        u: Vec3,
+        v: Vec3,
+        p: Vec3,
+        ab: &[(f32, f32); SAMPLE_LANES],
+        k: usize,
+    ) {
         let n_area = u.cross(v);
         let area = n_area.length();
         let normal = n_area / area;
@@ -387,10 +373,10 @@ mod tests {
     }
 
     proptest::proptest! {
-        /// The batched samples are the one-by-one samples, bit for bit, and leave the
-        /// sampler where they leave it, for any quad or sphere, point, seed and count
-        /// (points behind the quad or inside the sphere included, where every sample is
-        /// dropped).
+        /// Samples taken eight at a time are those taken one by one, bit for bit, in the
+        /// same order, and leave the sampler where they leave it, for any quad or sphere,
+        /// point, seed and count (points behind the quad or inside the sphere included,
+        /// where every sample is dropped).
         #[test]
         fn batched_samples_are_the_single_samples(
             c in proptest::array::uniform3(-2.0f32..2.0),

@@ -1772,12 +1772,23 @@ pub(crate) mod tests {
         let (wide, narrow) = soup(7, 40, 1.0);
         let mut q = RayQuery::default();
         let mut hits = 0;
+        // Shadow rays mix signed zeros and octants.
+        let shadow_dirs = [
+            (-0.0, -1.0, -0.0),
+            (0.0, -1.0, 0.0),
+            (0.3, -1.0, -0.0),
+            (-0.2, -1.0, 0.4),
+        ]
+        .map(|(x, y, z)| -Vec3::new(x, y, z).normalize());
         for scene in [&wide, &narrow] {
-            for prim in &scene.prims {
-                let Prim::Tri { v0, e1, e2, .. } = *prim else {
-                    continue;
-                };
-                let target = Vec3::from(v0 + 0.3 * e1 + 0.3 * e2);
+            // A point inside each triangle.
+            let targets: Vec<Vec3> = (scene.prims.iter())
+                .filter_map(|p| match *p {
+                    Prim::Tri { v0, e1, e2, .. } => Some(Vec3::from(v0 + 0.3 * e1 + 0.3 * e2)),
+                    _ => None,
+                })
+                .collect();
+            for &target in &targets {
                 for d in [
                     Vec3::new(-0.0, -1.0, -0.0),
                     Vec3::new(0.0, -1.0, 0.0),
@@ -1794,15 +1805,9 @@ pub(crate) mod tests {
                     hits += usize::from(hit.is_some());
                 }
             }
-            // Packets of such rays find the same.
-            let targets: Vec<Vec3> = (scene.prims.iter())
-                .filter_map(|p| match *p {
-                    Prim::Tri { v0, e1, e2, .. } => Some(Vec3::from(v0 + 0.3 * e1 + 0.3 * e2)),
-                    _ => None,
-                })
-                .collect();
-            for d in [Vec3::new(-0.0, -1.0, -0.0), Vec3::new(-0.0, 0.0, -1.0)] {
-                for group in targets.chunks(8) {
+            for (k, group) in targets.chunks(8).enumerate() {
+                // Packets of such rays find the same.
+                for d in [Vec3::new(-0.0, -1.0, -0.0), Vec3::new(-0.0, 0.0, -1.0)] {
                     let rays: Vec<Ray> = group.iter().map(|&t| Ray::new(t - 8.0 * d, d)).collect();
                     let mut packet = [None; 8];
                     scene.intersect_packet(&mut q, &rays, &mut packet);
@@ -1812,27 +1817,10 @@ pub(crate) mod tests {
                         assert!(hit.is_some());
                     }
                 }
-            }
-        }
-        // Shadow packets mixing signed zeros and octants answer as their rays alone.
-        let dirs = [
-            (-0.0, -1.0, -0.0),
-            (0.0, -1.0, 0.0),
-            (0.3, -1.0, -0.0),
-            (-0.2, -1.0, 0.4),
-        ]
-        .map(|(x, y, z)| Vec3::new(x, y, z).normalize());
-        for scene in [&wide, &narrow] {
-            let points: Vec<Vec3> = (scene.prims.iter())
-                .filter_map(|p| match *p {
-                    Prim::Tri { v0, e1, e2, .. } => Some(Vec3::from(v0 + 0.3 * e1 + 0.3 * e2)),
-                    _ => None,
-                })
-                .collect();
-            for (k, group) in points.chunks(8).enumerate() {
+                // Shadow packets answer as their rays alone.
                 let rays: Vec<ShadowRay> = (group.iter().enumerate())
                     .map(|(i, &t)| {
-                        let dir = -dirs[(i + k) % 4];
+                        let dir = shadow_dirs[(i + k) % 4];
                         ShadowRay {
                             origin: t - 4.0 * dir,
                             dir,
