@@ -362,9 +362,25 @@ unsafe fn node_hits_avx2(node: &CwBvhNode, ray: &obvhs::ray::Ray, oct_inv4: u32)
         let tmax = _mm256_min_ps(tx1, _mm256_min_ps(ty1, tz1));
         let tmin = _mm256_max_ps(tmin, _mm256_set1_ps(BOX_T_MIN));
         let tmax = _mm256_min_ps(tmax, _mm256_set1_ps(ray.tmax));
-        let hit = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_LE_OQ>(tmin, tmax));
-        // Per child: inner children (offset 24..32) shift 1 to their slot (turned by the
-        // octant), leaves their unary primitive count to their primitive offset.
+        child_mask(node, _mm256_cmp_ps::<_CMP_LE_OQ>(tmin, tmax), oct_inv4)
+    }
+}
+
+/// A CWBVH node's hit mask from the children met (`hit`, all-ones in child `c`'s lane),
+/// in obvhs's layout: inner children (offset 24..32) shift 1 to their slot (turned by the
+/// octant code `oct_inv4`), leaves their unary primitive count to their primitive offset,
+/// OR-reduced over the eight children.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn child_mask(node: &CwBvhNode, hit: std::arch::x86_64::__m256, oct_inv4: u32) -> u32 {
+    use std::arch::x86_64::*;
+    let hit = _mm256_castps_si256(hit);
+    // SAFETY: an 8-byte load of the node's child metadata; AVX2 is enabled.
+    unsafe {
         let meta = _mm256_cvtepu8_epi32(_mm_loadl_epi64(node.child_meta.as_ptr().cast()));
         let bit4 = _mm256_set1_epi32(0x10);
         let inner = _mm256_and_si256(_mm256_and_si256(meta, _mm256_slli_epi32::<1>(meta)), bit4);

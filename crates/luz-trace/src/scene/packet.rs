@@ -1,10 +1,18 @@
 //! Eight coherent rays through the BVH at once (SPEC §8 timings): the samples of one pixel,
 //! and the shadow rays of neighbouring shading points, visit nearly the same nodes, so one
-//! traversal serves all of them. Each CWBVH child box is tested against the eight rays in
-//! the lanes of one AVX2 register, and each leaf triangle likewise; a lane's arithmetic is
-//! that of the single-ray tests ([`super::node_hits_avx2`], [`TriangleLanes::hits8`]), so
-//! every ray finds the same hit as it would alone (Wald et al. 2001, "Interactive rendering
-//! with coherent ray tracing"; Embree's packet kernels).
+//! traversal serves all of them. A node's eight child boxes are first tested once against
+//! interval bounds of the packet's rays, which keep every box that some ray meets (Boulos
+//! et al. 2006); a shadow packet then tests the kept boxes against the eight rays in the
+//! lanes of one AVX2 register, with the single-ray arithmetic ([`super::node_hits_avx2`]).
+//! Each leaf triangle is tested against the eight rays likewise ([`TriangleLanes::hits8`]),
+//! so every ray finds the same hit as it would alone (Wald et al. 2001, "Interactive
+//! rendering with coherent ray tracing"; Embree's packet kernels).
+//!
+//! The per-ray box tests pay for themselves on shadow rays towards an area light, whose
+//! bounds are wide; the samples of one pixel are close enough that the interval test
+//! alone visits few extra nodes. On the bunny at 16 samples per pixel the interval test
+//! took 13 % off the instructions with a point light and with a 16-sample area light
+//! (docs/BENCHMARKS.md).
 //!
 //! A closest-hit packet needs rays of one direction octant (the child order of the CWBVH
 //! depends on it, and with it which of two equally close primitives is found first); the
@@ -51,6 +59,17 @@ pub(crate) struct Lanes {
     tmax: [f32; LANES],
     /// Lanes in use (bit `i`: lane `i`).
     used: u32,
+    /// Bounds of the lanes in use, for the packet's box test ([`node_hits_interval`]).
+    bounds: LaneBounds,
+}
+
+/// Per-axis bounds of a packet's origins and inverse directions over its lanes in use.
+#[derive(Debug, Clone, Copy)]
+struct LaneBounds {
+    o_lo: Vec3A,
+    o_hi: Vec3A,
+    inv_lo: Vec3A,
+    inv_hi: Vec3A,
 }
 
 impl Lanes {
@@ -69,6 +88,12 @@ impl Lanes {
             inv: [[1.0; LANES]; 3],
             tmax: [f32::NEG_INFINITY; LANES],
             used: (1u32 << n) - 1,
+            bounds: LaneBounds {
+                o_lo: Vec3A::ZERO,
+                o_hi: Vec3A::ZERO,
+                inv_lo: Vec3A::ONE,
+                inv_hi: Vec3A::ONE,
+            },
         };
         for i in 0..n {
             let (o, d, tmax) = ray(i);
@@ -94,6 +119,22 @@ impl Lanes {
             }
         }
         debug_assert!((0..n).all(|i| (0..3).all(|a| l.inv[a][i] == safe_inverse(l.d[a][i] + 0.0))));
+        let lane = |v: &[[f32; LANES]; 3], i: usize| Vec3A::new(v[0][i], v[1][i], v[2][i]);
+        let (o, inv) = (lane(&l.o, 0), lane(&l.inv, 0));
+        let mut b = LaneBounds {
+            o_lo: o,
+            o_hi: o,
+            inv_lo: inv,
+            inv_hi: inv,
+        };
+        for i in 1..n {
+            let (o, inv) = (lane(&l.o, i), lane(&l.inv, i));
+            b.o_lo = b.o_lo.min(o);
+            b.o_hi = b.o_hi.max(o);
+            b.inv_lo = b.inv_lo.min(inv);
+            b.inv_hi = b.inv_hi.max(inv);
+        }
+        l.bounds = b;
         l
     }
 
@@ -276,7 +317,7 @@ impl Scene {
                 false
             })
         };
-        unsafe { self.walk_packet::<false>(q, lanes, oct, &mut tmax, leaf) };
+        unsafe { self.walk_packet::<false, false>(q, lanes, oct, &mut tmax, leaf) };
         let mut out = [0.0f32; LANES];
         unsafe { _mm256_storeu_ps(out.as_mut_ptr(), tmax) };
         out
@@ -326,7 +367,7 @@ impl Scene {
                 blocked & used == used
             })
         };
-        unsafe { self.walk_packet::<MIXED>(q, lanes, oct, &mut tmax, leaf) };
+        unsafe { self.walk_packet::<MIXED, true>(q, lanes, oct, &mut tmax, leaf) };
         used & !blocked
     }
 
@@ -335,14 +376,15 @@ impl Scene {
     /// that lane's `tmax`, meets its box; for each node whose leaf children are met,
     /// `leaf(base, bits, node, tmax)` tests primitives `base + k` (set bits `k` of `bits`)
     /// against the lanes, lowering `tmax`, and returns true to stop. With `MIXED` the
-    /// lanes may have any octants ([`node_hits_packet`]).
+    /// lanes may have any octants; with `REFINE` the boxes the interval test keeps are
+    /// tested lane by lane ([`node_hits_packet`]).
     ///
     /// # Safety
     /// The CPU must support AVX2, POPCNT, LZCNT and BMI1.
     #[cfg(target_arch = "x86_64")]
     #[inline]
     #[target_feature(enable = "avx2,popcnt,lzcnt,bmi1")]
-    unsafe fn walk_packet<const MIXED: bool>(
+    unsafe fn walk_packet<const MIXED: bool, const REFINE: bool>(
         &self,
         q: &mut RayQuery,
         lanes: &Lanes,
@@ -376,7 +418,7 @@ impl Scene {
                 let index = (current.0 + relative) as usize;
                 let node = &nodes[index];
                 // SAFETY: AVX2 is enabled.
-                let mask = unsafe { node_hits_packet::<MIXED>(node, lanes, oct, *tmax) };
+                let mask = unsafe { node_hits_packet::<MIXED, REFINE>(node, lanes, oct, *tmax) };
                 current = (
                     node.child_base_idx,
                     (mask & 0xff00_0000) | node.imask as u32,
@@ -535,68 +577,142 @@ unsafe fn lane_mask(bits: u32) -> std::arch::x86_64::__m256 {
     _mm256_castsi256_ps(_mm256_cmpeq_epi32(set, lane_bits))
 }
 
+/// obvhs's lower bound on box entry (its `EPSILON`).
+const BOX_T_MIN: f32 = 1e-4;
+
 /// The hit mask of a CWBVH node's children for a packet (obvhs's layout, as
-/// [`super::node_hits_avx2`] for one ray): a child's bits are set if its box meets the
-/// segment of some lane, up to that lane's `tmax`. The children's quantized bounds are
-/// widened once per node; each child box is then tested against the eight lanes with the
-/// single-ray arithmetic in the same order, so every lane sees the mask it would alone.
-///
-/// The child order, and the entry and exit planes, are those of octant `oct_inv4`; with
-/// `MIXED` the lanes may lie in other octants, and each lane takes per axis the nearer of
-/// the two planes' parameters as entry and the farther as exit: with the same sign of the
-/// inverse direction on both sides of the comparison these are the planes its octant
-/// picks, so the mask is still each lane's own.
+/// [`super::node_hits_avx2`] for one ray): the children that one interval test finds may
+/// meet some lane ([`children_interval`]), and with `REFINE` of those the ones that do
+/// ([`children_lanes`]), so every lane's own mask is contained in the packet's, and with
+/// `REFINE` their union is it.
 ///
 /// # Safety
 /// The CPU must support AVX2.
 #[cfg(target_arch = "x86_64")]
 #[inline]
 #[target_feature(enable = "avx2")]
-unsafe fn node_hits_packet<const MIXED: bool>(
+unsafe fn node_hits_packet<const MIXED: bool, const REFINE: bool>(
     node: &CwBvhNode,
     lanes: &Lanes,
     oct_inv4: u32,
     tmax: std::arch::x86_64::__m256,
 ) -> u32 {
+    use std::arch::x86_64::_mm256_movemask_ps;
+    // SAFETY: AVX2 is enabled.
+    unsafe {
+        let hit = children_interval::<MIXED>(node, &lanes.bounds, oct_inv4, tmax);
+        if !REFINE {
+            return super::child_mask(node, hit, oct_inv4);
+        }
+        let candidates = _mm256_movemask_ps(hit) as u32 & occupied(node);
+        if candidates == 0 {
+            return 0;
+        }
+        let met = children_lanes::<MIXED>(node, lanes, oct_inv4, tmax, candidates);
+        super::child_mask(node, lane_mask(met), oct_inv4)
+    }
+}
+
+/// Child boxes of a CWBVH node (all-ones in child `c`'s lane) that may meet the segment of some
+/// lane, from interval bounds of the lanes (Boulos et al. 2006, "Geometric and arithmetic
+/// culling methods for entire ray packets"): one 8-child test for the packet.
+///
+/// Each slab parameter `t = q·(e·inv) + (p − o)·inv` of the single-ray test is bounded
+/// below and above over the lanes by the same operations on the bounds of `o` and `inv`
+/// (`q ≥ 0`; the product of two intervals by its four corners). Rounding is monotone, so
+/// the bounds hold for the lanes' rounded values too: every child a lane's own test
+/// finds is found. With `MIXED` the inverse directions may change sign inside the packet;
+/// entry and exit are then bounded by the nearer and farther of both planes' bounds.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn children_interval<const MIXED: bool>(
+    node: &CwBvhNode,
+    b: &LaneBounds,
+    oct_inv4: u32,
+    tmax: std::arch::x86_64::__m256,
+) -> std::arch::x86_64::__m256 {
     use std::arch::x86_64::*;
-    /// obvhs's lower bound on box entry (its `EPSILON`).
-    const BOX_T_MIN: f32 = 1e-4;
+    let ext = node.compute_extent();
+    let p = Vec3A::from(node.p);
+    let (adj_lo, adj_hi) = (ext * b.inv_lo, ext * b.inv_hi);
+    let (x_lo, x_hi) = (p - b.o_hi, p - b.o_lo);
+    let (c0, c1, c2, c3) = (
+        x_lo * b.inv_lo,
+        x_lo * b.inv_hi,
+        x_hi * b.inv_lo,
+        x_hi * b.inv_hi,
+    );
+    let org_lo = c0.min(c1).min(c2.min(c3));
+    let org_hi = c0.max(c1).max(c2.max(c3));
+    let near = near_offsets(oct_inv4);
+    // SAFETY: AVX2 is enabled; `widen` reads inside the node.
+    unsafe {
+        let slab = |axis: usize| {
+            let (a_lo, a_hi) = (_mm256_set1_ps(adj_lo[axis]), _mm256_set1_ps(adj_hi[axis]));
+            let (o_lo, o_hi) = (_mm256_set1_ps(org_lo[axis]), _mm256_set1_ps(org_hi[axis]));
+            let lo = |q: __m256| _mm256_add_ps(_mm256_mul_ps(q, a_lo), o_lo);
+            let hi = |q: __m256| _mm256_add_ps(_mm256_mul_ps(q, a_hi), o_hi);
+            let qn = widen(node, 16 * axis + near[axis]);
+            let qf = widen(node, 16 * axis + 8 - near[axis]);
+            if MIXED {
+                (_mm256_min_ps(lo(qn), lo(qf)), _mm256_max_ps(hi(qn), hi(qf)))
+            } else {
+                (lo(qn), hi(qf))
+            }
+        };
+        let (tx0, tx1) = slab(0);
+        let (ty0, ty1) = slab(1);
+        let (tz0, tz1) = slab(2);
+        let t0 = _mm256_max_ps(tx0, _mm256_max_ps(ty0, tz0));
+        let t1 = _mm256_min_ps(tx1, _mm256_min_ps(ty1, tz1));
+        let t0 = _mm256_max_ps(t0, _mm256_set1_ps(BOX_T_MIN));
+        let t1 = _mm256_min_ps(t1, _mm256_set1_ps(hmax(tmax)));
+        _mm256_cmp_ps::<_CMP_LE_OQ>(t0, t1)
+    }
+}
+
+/// Of the children `candidates` of a CWBVH node (bit `c` for child `c`), those whose box
+/// meets the segment of some lane, up to that lane's `tmax`: each child box is tested
+/// against the eight lanes with the single-ray arithmetic of [`super::node_hits_avx2`] in
+/// the same order, so a lane meets the boxes it would meet alone.
+///
+/// With `MIXED` the lanes may lie in other octants than `oct_inv4`, and each lane takes
+/// per axis the nearer of the two planes' parameters as entry and the farther as exit:
+/// with the same sign of the inverse direction on both sides of the comparison these are
+/// the planes its octant picks.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn children_lanes<const MIXED: bool>(
+    node: &CwBvhNode,
+    lanes: &Lanes,
+    oct_inv4: u32,
+    tmax: std::arch::x86_64::__m256,
+    candidates: u32,
+) -> u32 {
+    use std::arch::x86_64::*;
     #[repr(C, align(32))]
     struct Widened([[f32; LANES]; 6]);
     let ext = node.compute_extent();
     let p = Vec3A::from(node.p);
-    // Byte offsets of the near (entry) bounds per axis: the octant code has a bit per
-    // axis set for non-negative directions.
-    let near = [0x04, 0x02, 0x01].map(|b| if MIXED || oct_inv4 & b != 0 { 0 } else { 8 });
-    let bytes: *const u8 = (node as *const CwBvhNode).cast();
+    let near = near_offsets(oct_inv4);
     let mut q = Widened([[0.0; LANES]; 6]);
-    let mut shift = [0u32; LANES];
-    // SAFETY: 8-byte loads inside the node (offsets from `CHILD_BOUNDS`, checked against
-    // its layout in the parent module; `near` is 0 or 8); aligned stores into `q` and
-    // unaligned ones into `shift`; AVX2 is enabled.
+    // SAFETY: aligned stores into `q` and loads of the lanes' arrays; AVX2 is enabled.
     unsafe {
-        let widen = |offset: usize| {
-            let b = _mm_loadl_epi64(bytes.add(CHILD_BOUNDS + offset).cast());
-            _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(b))
-        };
         for (axis, near) in near.into_iter().enumerate() {
-            let n = 16 * axis + near;
-            let f = 16 * axis + 8 - near;
-            _mm256_store_ps(q.0[2 * axis].as_mut_ptr(), widen(n));
-            _mm256_store_ps(q.0[2 * axis + 1].as_mut_ptr(), widen(f));
+            _mm256_store_ps(q.0[2 * axis].as_mut_ptr(), widen(node, 16 * axis + near));
+            _mm256_store_ps(
+                q.0[2 * axis + 1].as_mut_ptr(),
+                widen(node, 16 * axis + 8 - near),
+            );
         }
-        // Per child: the bits it sets in the node's hit mask (see `node_hits_avx2`).
-        let meta = _mm256_cvtepu8_epi32(_mm_loadl_epi64(node.child_meta.as_ptr().cast()));
-        let bit4 = _mm256_set1_epi32(0x10);
-        let inner = _mm256_and_si256(_mm256_and_si256(meta, _mm256_slli_epi32::<1>(meta)), bit4);
-        let inner = _mm256_cmpeq_epi32(inner, bit4);
-        let oct = _mm256_and_si256(_mm256_set1_epi32((oct_inv4 & 0xff) as i32), inner);
-        let bit_index = _mm256_and_si256(_mm256_xor_si256(meta, oct), _mm256_set1_epi32(0x1f));
-        let child_bits = _mm256_and_si256(_mm256_srli_epi32::<5>(meta), _mm256_set1_epi32(7));
-        _mm256_storeu_si256(
-            shift.as_mut_ptr().cast(),
-            _mm256_sllv_epi32(child_bits, bit_index),
-        );
         // Per lane: the ray in the node's quantized frame.
         let ld = |a: &[f32; LANES]| _mm256_load_ps(a.as_ptr());
         let adj = |a: usize, e: f32| _mm256_mul_ps(_mm256_set1_ps(e), ld(&lanes.inv[a]));
@@ -609,11 +725,8 @@ unsafe fn node_hits_packet<const MIXED: bool>(
         let (ax, ay, az) = (adj(0, ext.x), adj(1, ext.y), adj(2, ext.z));
         let (ox, oy, oz) = (org(0, p.x), org(1, p.y), org(2, p.z));
         let lo = _mm256_set1_ps(BOX_T_MIN);
-        let mut mask = 0u32;
-        for (c, &bits) in shift.iter().enumerate() {
-            if bits == 0 {
-                continue;
-            }
+        let mut met = 0u32;
+        for_lanes(candidates, |c| {
             let t = |k: usize, a: __m256, o: __m256| {
                 _mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(q.0[k][c]), a), o)
             };
@@ -632,11 +745,68 @@ unsafe fn node_hits_packet<const MIXED: bool>(
             let t0 = _mm256_max_ps(t0, lo);
             let t1 = _mm256_min_ps(t1, tmax);
             if _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(t0, t1)) != 0 {
-                mask |= bits;
+                met |= 1 << c;
             }
-        }
-        mask
+        });
+        met
     }
+}
+
+/// The children of a CWBVH node that exist (bit `c` for child `c`: its metadata byte is
+/// not zero).
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn occupied(node: &CwBvhNode) -> u32 {
+    use std::arch::x86_64::*;
+    // SAFETY: an 8-byte load of the node's child metadata.
+    let meta = unsafe { _mm_loadl_epi64(node.child_meta.as_ptr().cast()) };
+    !(_mm_movemask_epi8(_mm_cmpeq_epi8(meta, _mm_setzero_si128())) as u32) & 0xff
+}
+
+/// Byte offsets of a node's near (entry) bounds per axis for the octant code `oct_inv4`
+/// (a bit per axis set for non-negative directions); the far ones are the other 8.
+#[inline(always)]
+fn near_offsets(oct_inv4: u32) -> [usize; 3] {
+    [0x04, 0x02, 0x01].map(|b| if oct_inv4 & b != 0 { 0 } else { 8 })
+}
+
+/// The eight children's quantized bounds at byte `offset` of the node's bounds, widened to
+/// floats.
+///
+/// # Safety
+/// The CPU must support AVX2; `offset` ≤ 40.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn widen(node: &CwBvhNode, offset: usize) -> std::arch::x86_64::__m256 {
+    use std::arch::x86_64::*;
+    debug_assert!(offset <= 40);
+    let bytes: *const u8 = (node as *const CwBvhNode).cast();
+    // SAFETY: an 8-byte load inside the node (the bounds' offset `CHILD_BOUNDS` is checked
+    // against its layout in the parent module); AVX2 is enabled.
+    unsafe {
+        let b = _mm_loadl_epi64(bytes.add(CHILD_BOUNDS + offset).cast());
+        _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(b))
+    }
+}
+
+/// The largest of the eight lanes of `v`.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn hmax(v: std::arch::x86_64::__m256) -> f32 {
+    use std::arch::x86_64::*;
+    let x = _mm_max_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
+    let x = _mm_max_ps(x, _mm_movehl_ps(x, x));
+    let x = _mm_max_ss(x, _mm_shuffle_ps::<0b01>(x, x));
+    _mm_cvtss_f32(x)
 }
 
 #[cfg(test)]
@@ -701,6 +871,60 @@ mod tests {
                         &mut q, sr.rule, sr.origin, sr.dir, sr.dist, &mut Vec::new(),
                     );
                     prop_assert_eq!(free >> k & 1 == 1, alone, "shadow ray {}", k);
+                }
+            }
+        }
+    }
+
+    proptest! {
+        /// The interval test of a packet keeps every child box that some lane's own test
+        /// meets, at every node of a BVH, for coherent and scattered packets, in their
+        /// common octant or as mixed octants.
+        #[test]
+        fn interval_tests_keep_every_box_a_lane_meets(
+            seed in 0u64..1_000_000, n in 1u32..120, cone in 0.0f32..1.0, count in 1usize..=8,
+        ) {
+            let (scene, _) = soup_with(seed, n, 2.0, false);
+            if !scene.packets_for(2) {
+                return Ok(());
+            }
+            let mut s = Sampler::new(seed, 5);
+            let mut r = || s.next_f32() * 2.0 - 1.0;
+            for _ in 0..8 {
+                let o = Vec3::new(r(), r(), r()) * 6.0;
+                let aim = (Vec3::new(r(), r(), r()) - o).normalize_or(Vec3::Z);
+                let rays: Vec<(Vec3, Vec3, f32)> = (0..count)
+                    .map(|_| {
+                        let d = (aim + Vec3::new(r(), r(), r()) * cone).normalize_or(aim);
+                        (o + Vec3::new(r(), r(), r()) * cone, d, (r() + 1.5) * 8.0)
+                    })
+                    .collect();
+                // SAFETY: `packets_for` checked the CPU's AVX2.
+                let lanes = unsafe { Lanes::new(count, |i| rays[i]) };
+                let oct = octant_inv4(rays[0].1.into());
+                let common = common_octant(rays.iter().map(|r| Vec3A::from(r.1)));
+                // SAFETY: as above; aligned loads of the lanes' array.
+                let tmax = unsafe {
+                    std::arch::x86_64::_mm256_load_ps(lanes.tmax.as_ptr())
+                };
+                for node in &scene.bvh.nodes {
+                    // SAFETY: as above.
+                    unsafe {
+                        let all = occupied(node);
+                        let lanes_met = children_lanes::<true>(node, &lanes, oct, tmax, all);
+                        let kept = std::arch::x86_64::_mm256_movemask_ps(
+                            children_interval::<true>(node, &lanes.bounds, oct, tmax),
+                        ) as u32;
+                        prop_assert_eq!(lanes_met & !kept, 0, "mixed");
+                        if common.is_some() {
+                            let met = children_lanes::<false>(node, &lanes, oct, tmax, all);
+                            prop_assert_eq!(met, lanes_met);
+                            let kept = std::arch::x86_64::_mm256_movemask_ps(
+                                children_interval::<false>(node, &lanes.bounds, oct, tmax),
+                            ) as u32;
+                            prop_assert_eq!(met & !kept, 0, "one octant");
+                        }
+                    }
                 }
             }
         }
