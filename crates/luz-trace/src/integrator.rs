@@ -11,7 +11,8 @@ use crate::radiance::{Radiance, Specular};
 use crate::ray::{Ray, perpendicular, reflect, refract};
 use crate::sampler::Sampler;
 use crate::scene::{
-    FilterHit, IntegratorKind, Interaction, LANES, RayQuery, Scene, SelfShadow, ShadowRay,
+    FilterHit, IntegratorKind, Interaction, LANES, RayQuery, Scene, SelfShadow, ShadowQueue,
+    ShadowRay,
 };
 use glam::Vec3;
 use num_complex::Complex64;
@@ -29,7 +30,7 @@ pub struct Context {
     /// one segment per recursion level.
     path_filters: Vec<FilterHit>,
     /// Shadow rays of a packet's hits waiting to be traced ([`Deferred`]).
-    pending_rays: Vec<ShadowRay>,
+    pending_rays: ShadowQueue,
     /// Per waiting shadow ray: what it adds, when unblocked, to the direct light of camera
     /// ray `.1` of the packet.
     pending: Vec<(Vec3, u32)>,
@@ -212,13 +213,14 @@ pub fn radiance_packet<R: Radiance>(
         direct[i] = sink.unshadowed;
         deferred |= 1 << i;
     }
-    for (chunk, gains) in ctx
+    ctx.rays += ctx.pending.len() as u64;
+    for (batch, gains) in ctx
         .pending_rays
-        .chunks(LANES)
+        .batches_mut()
+        .iter_mut()
         .zip(ctx.pending.chunks(LANES))
     {
-        ctx.rays += chunk.len() as u64;
-        let free = scene.unblocked_packet(&mut ctx.query, chunk);
+        let free = scene.unblocked_batch(&mut ctx.query, batch);
         for (k, &(value, target)) in gains.iter().enumerate() {
             if free >> k & 1 == 1 {
                 direct[target as usize] += value;

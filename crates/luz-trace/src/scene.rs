@@ -19,6 +19,7 @@ use std::time::Duration;
 
 mod packet;
 
+pub(crate) use packet::ShadowQueue;
 pub use packet::{LANES, ShadowRay};
 
 /// Which integrator renders the scene.

@@ -20,7 +20,7 @@
 //! on the order, so shadow rays of mixed octants go as one packet whose box tests pick each
 //! lane's entry and exit planes by the lane's own direction.
 
-use super::{CHILD_BOUNDS, Prim, RayQuery, STACK, Scene, SelfShadow, octant_inv4};
+use super::{CHILD_BOUNDS, Prim, RayQuery, STACK, Scene, SelfShadow};
 use crate::primitive::{QuadGeometry, T_MIN};
 use crate::ray::Ray;
 use glam::{Vec3, Vec3A};
@@ -45,6 +45,92 @@ pub struct ShadowRay {
     pub rule: SelfShadow,
 }
 
+/// Up to eight shadow segments in lanes, written as they are queued: the lanes of a
+/// packet, with each segment's length and near-origin rule.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ShadowBatch {
+    lanes: Lanes,
+    dist: [f32; LANES],
+    rules: [SelfShadow; LANES],
+    /// Some segment has a near-origin rule.
+    ruled: bool,
+    /// Segments in the batch (lanes `0..len`).
+    len: usize,
+}
+
+impl ShadowBatch {
+    /// No segments.
+    #[inline(always)]
+    fn empty() -> ShadowBatch {
+        ShadowBatch {
+            lanes: Lanes::empty(),
+            dist: [0.0; LANES],
+            rules: [SelfShadow::OFF; LANES],
+            ruled: false,
+            len: 0,
+        }
+    }
+
+    /// Adds segment `r` in the next lane (there must be one); it ends where
+    /// [`Scene::shadow_ray_from`] ends it.
+    #[inline(always)]
+    fn push(&mut self, r: &ShadowRay) {
+        let i = self.len;
+        debug_assert!(i < LANES);
+        self.lanes.set(i, r.origin, r.dir, r.dist * (1.0 - 1e-4));
+        self.dist[i] = r.dist;
+        self.rules[i] = r.rule;
+        self.ruled |= r.rule.distance > 0.0;
+        self.len = i + 1;
+    }
+
+    /// Empties the batch. Lanes past `len` keep old (finite) rays, which end at `-∞`.
+    #[inline(always)]
+    fn clear(&mut self) {
+        self.lanes.tmax = [f32::NEG_INFINITY; LANES];
+        self.lanes.used = 0;
+        self.ruled = false;
+        self.len = 0;
+    }
+}
+
+/// Shadow segments waiting for the packet tracer, eight to a batch in the order queued
+/// (segment `k` is lane `k % 8` of batch `k / 8`). Reused: no allocation once it has
+/// grown to a packet's needs.
+#[derive(Debug, Default)]
+pub(crate) struct ShadowQueue {
+    batches: Vec<ShadowBatch>,
+    len: usize,
+}
+
+impl ShadowQueue {
+    /// Empties the queue.
+    pub(crate) fn clear(&mut self) {
+        self.len = 0;
+    }
+
+    /// Queues segment `r`.
+    #[inline(always)]
+    pub(crate) fn push(&mut self, r: ShadowRay) {
+        let (b, i) = (self.len / LANES, self.len % LANES);
+        if i == 0 {
+            if b == self.batches.len() {
+                self.batches.push(ShadowBatch::empty());
+            } else {
+                self.batches[b].clear();
+            }
+        }
+        self.batches[b].push(&r);
+        self.len += 1;
+    }
+
+    /// The batches in use, the last one possibly partly filled.
+    pub(crate) fn batches_mut(&mut self) -> &mut [ShadowBatch] {
+        let n = self.len.div_ceil(LANES);
+        &mut self.batches[..n]
+    }
+}
+
 /// Up to eight rays in lanes (structure of arrays): origins, directions, their safe inverses
 /// (obvhs's [`safe_inverse`], as in its single-ray test) and the segment ends; unused lanes
 /// end at `-∞`, so no box or primitive ever takes them.
@@ -59,7 +145,7 @@ pub(crate) struct Lanes {
     tmax: [f32; LANES],
     /// Lanes in use (bit `i`: lane `i`).
     used: u32,
-    /// Bounds of the lanes in use, for the packet's box test ([`node_hits_interval`]).
+    /// Bounds of the lanes in use, for the packet's box test ([`children_interval`]).
     bounds: LaneBounds,
 }
 
@@ -73,69 +159,110 @@ struct LaneBounds {
 }
 
 impl Lanes {
-    /// The rays `ray(i) = (origin, direction, tmax)` in lanes `0..n` (`n ≤ 8`).
-    ///
-    /// # Safety
-    /// The CPU must support AVX2.
-    #[cfg(target_arch = "x86_64")]
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    unsafe fn new(n: usize, ray: impl Fn(usize) -> (Vec3, Vec3, f32)) -> Self {
-        use std::arch::x86_64::*;
-        let mut l = Lanes {
+    /// No rays: every lane ends at `-∞`.
+    #[inline(always)]
+    fn empty() -> Lanes {
+        Lanes {
             o: [[0.0; LANES]; 3],
             d: [[1.0; LANES]; 3],
             inv: [[1.0; LANES]; 3],
             tmax: [f32::NEG_INFINITY; LANES],
-            used: (1u32 << n) - 1,
+            used: 0,
             bounds: LaneBounds {
                 o_lo: Vec3A::ZERO,
                 o_hi: Vec3A::ZERO,
                 inv_lo: Vec3A::ONE,
                 inv_hi: Vec3A::ONE,
             },
-        };
+        }
+    }
+
+    /// The rays `ray(i) = (origin, direction, tmax)` in lanes `0..n` (`n ≤ 8`), not yet
+    /// ready ([`Lanes::finish`]).
+    #[inline(always)]
+    fn of(n: usize, ray: impl Fn(usize) -> (Vec3, Vec3, f32)) -> Self {
+        let mut l = Lanes::empty();
         for i in 0..n {
             let (o, d, tmax) = ray(i);
-            (l.o[0][i], l.o[1][i], l.o[2][i]) = (o.x, o.y, o.z);
-            (l.d[0][i], l.d[1][i], l.d[2][i]) = (d.x, d.y, d.z);
-            l.tmax[i] = tmax;
+            l.set(i, o, d, tmax);
         }
+        l
+    }
+
+    /// Puts the ray from `o` along `d` up to `tmax` in lane `i`; the lanes in use must
+    /// stay `0..n`.
+    #[inline(always)]
+    fn set(&mut self, i: usize, o: Vec3, d: Vec3, tmax: f32) {
+        (self.o[0][i], self.o[1][i], self.o[2][i]) = (o.x, o.y, o.z);
+        (self.d[0][i], self.d[1][i], self.d[2][i]) = (d.x, d.y, d.z);
+        self.tmax[i] = tmax;
+        self.used |= 1 << i;
+    }
+
+    /// Readies the lanes set for traversal, and returns their octant: the inverse
+    /// directions and the lanes' bounds ([`children_interval`]).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn finish(&mut self) -> Octant {
+        use std::arch::x86_64::*;
+        let n = self.used.count_ones() as usize;
+        debug_assert_eq!(self.used, (1u32 << n) - 1);
         // obvhs's `safe_inverse` in lanes: ±1/ε for |d| ≤ ε (the sign of d), 1/d
         // elsewhere, of d + 0, whose zeros are +0.0, as the octant counts them (see
-        // `Scene::walk`).
+        // `Scene::walk`). The sign bits of d + 0 give the octant.
         let eps = _mm256_set1_ps(f32::EPSILON);
         let sign = _mm256_set1_ps(-0.0);
-        for a in 0..3 {
+        let mut negative = [0u32; 3];
+        for (a, neg) in negative.iter_mut().enumerate() {
             // SAFETY: aligned 8-float loads and stores of the lanes' arrays.
             unsafe {
-                let d = _mm256_add_ps(_mm256_load_ps(l.d[a].as_ptr()), _mm256_setzero_ps());
+                let d = _mm256_add_ps(_mm256_load_ps(self.d[a].as_ptr()), _mm256_setzero_ps());
                 let abs = _mm256_andnot_ps(sign, d);
                 let unit = _mm256_or_ps(_mm256_and_ps(d, sign), _mm256_set1_ps(1.0));
                 let small = _mm256_cmp_ps::<_CMP_LE_OQ>(abs, eps);
                 let one = _mm256_set1_ps(1.0);
                 let inv = _mm256_blendv_ps(_mm256_div_ps(one, d), _mm256_div_ps(unit, eps), small);
-                _mm256_store_ps(l.inv[a].as_mut_ptr(), inv);
+                _mm256_store_ps(self.inv[a].as_mut_ptr(), inv);
+                *neg = _mm256_movemask_ps(d) as u32 & self.used;
             }
         }
-        debug_assert!((0..n).all(|i| (0..3).all(|a| l.inv[a][i] == safe_inverse(l.d[a][i] + 0.0))));
-        let lane = |v: &[[f32; LANES]; 3], i: usize| Vec3A::new(v[0][i], v[1][i], v[2][i]);
-        let (o, inv) = (lane(&l.o, 0), lane(&l.inv, 0));
-        let mut b = LaneBounds {
-            o_lo: o,
-            o_hi: o,
-            inv_lo: inv,
-            inv_hi: inv,
+        debug_assert!(
+            (0..n).all(|i| (0..3).all(|a| self.inv[a][i] == safe_inverse(self.d[a][i] + 0.0)))
+        );
+        // The bounds over the lanes in use: the others take lane 0's values.
+        // SAFETY: aligned 8-float loads of the lanes' arrays; AVX2 is enabled.
+        let unused = unsafe { lane_mask(!self.used & 0xff) };
+        let bounds = |v: &[[f32; LANES]; 3]| {
+            let (mut lo, mut hi) = ([0.0f32; 3], [0.0f32; 3]);
+            for a in 0..3 {
+                // SAFETY: as above.
+                unsafe {
+                    let x = _mm256_load_ps(v[a].as_ptr());
+                    let x = _mm256_blendv_ps(x, _mm256_set1_ps(v[a][0]), unused);
+                    (lo[a], hi[a]) = (hmin(x), hmax(x));
+                }
+            }
+            (Vec3A::from(lo), Vec3A::from(hi))
         };
-        for i in 1..n {
-            let (o, inv) = (lane(&l.o, i), lane(&l.inv, i));
-            b.o_lo = b.o_lo.min(o);
-            b.o_hi = b.o_hi.max(o);
-            b.inv_lo = b.inv_lo.min(inv);
-            b.inv_hi = b.inv_hi.max(inv);
+        let ((o_lo, o_hi), (inv_lo, inv_hi)) = (bounds(&self.o), bounds(&self.inv));
+        let b = LaneBounds {
+            o_lo,
+            o_hi,
+            inv_lo,
+            inv_hi,
+        };
+        self.bounds = b;
+        // Lane 0's octant code (as `octant_inv4`), common if every axis has one sign.
+        let code = [0x0404_0404, 0x0202_0202, 0x0101_0101];
+        let first = (0..3).fold(0, |c, a| c | if negative[a] & 1 == 0 { code[a] } else { 0 });
+        Octant {
+            code: first,
+            common: negative.iter().all(|&m| m == 0 || m == self.used),
         }
-        l.bounds = b;
-        l
     }
 
     /// Origin and direction of lane `i`.
@@ -148,10 +275,13 @@ impl Lanes {
     }
 }
 
-/// The common octant code of the directions `dirs`, or `None` when they differ.
-fn common_octant(mut dirs: impl Iterator<Item = Vec3A>) -> Option<u32> {
-    let first = octant_inv4(dirs.next()?);
-    dirs.all(|d| octant_inv4(d) == first).then_some(first)
+/// The direction octant of a packet.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Octant {
+    /// The octant code (`octant_inv4`) of lane 0.
+    code: u32,
+    /// True if every lane in use has that octant.
+    common: bool,
 }
 
 /// Calls `f(i)` for the set bits `i` of `bits`, lowest first.
@@ -176,16 +306,14 @@ impl Scene {
         debug_assert!(rays.len() <= LANES && out.len() >= rays.len());
         #[cfg(target_arch = "x86_64")]
         if self.packets_for(rays.len()) {
-            if let Some(oct) = common_octant(rays.iter().map(|r| Vec3A::from(r.dir))) {
-                // SAFETY: `wide` (checked by `packets_for`) is set only when the CPU has
-                // AVX2, POPCNT, LZCNT and BMI1.
-                let lanes = unsafe {
-                    Lanes::new(rays.len(), |i| (rays[i].origin, rays[i].dir, rays[i].tmax))
-                };
+            let mut lanes = Lanes::of(rays.len(), |i| (rays[i].origin, rays[i].dir, rays[i].tmax));
+            // SAFETY: `wide` (checked by `packets_for`) is set only when the CPU has AVX2,
+            // POPCNT, LZCNT and BMI1.
+            let oct = unsafe { lanes.finish() };
+            if oct.common {
                 let mut ids = [u32::MAX; LANES];
-                // SAFETY: `wide` (checked by `packets_for`) is set only when the CPU has
-                // AVX2, POPCNT, LZCNT and BMI1.
-                let t = unsafe { self.closest_packet_avx2(q, &lanes, oct, &mut ids) };
+                // SAFETY: as above.
+                let t = unsafe { self.closest_packet_avx2(q, &lanes, oct.code, &mut ids) };
                 for i in 0..rays.len() {
                     out[i] = (ids[i] != u32::MAX).then_some((ids[i] as usize, t[i]));
                 }
@@ -234,37 +362,40 @@ impl Scene {
     /// If there are more than eight rays.
     pub fn unblocked_packet(&self, q: &mut RayQuery, rays: &[ShadowRay]) -> u32 {
         assert!(rays.len() <= LANES, "at most eight shadow rays");
+        let mut batch = ShadowBatch::empty();
+        for r in rays {
+            batch.push(r);
+        }
+        self.unblocked_batch(q, &mut batch)
+    }
+
+    /// Which segments of `batch` nothing opaque blocks (bit `i` for segment `i`), as
+    /// [`Scene::unblocked_packet`] for its segments.
+    pub(crate) fn unblocked_batch(&self, q: &mut RayQuery, batch: &mut ShadowBatch) -> u32 {
         #[cfg(target_arch = "x86_64")]
-        if !self.has_filters && self.packets_for(rays.len()) {
-            // SAFETY: as below.
-            let lanes = unsafe {
-                Lanes::new(rays.len(), |i| {
-                    let r = &rays[i];
-                    (r.origin, r.dir, r.dist * (1.0 - 1e-4))
-                })
-            };
-            // Lane `i`'s near-origin rule (read only where a lane hits something).
-            let rule = |i: usize| rays[i].rule;
-            let ruled = rays.iter().any(|r| r.rule.distance > 0.0);
-            let common = common_octant(rays.iter().map(|r| Vec3A::from(r.dir)));
+        if !self.has_filters && self.packets_for(batch.len) {
             // SAFETY: `wide` (checked by `packets_for`) is set only when the CPU has AVX2,
             // POPCNT, LZCNT and BMI1.
             return unsafe {
-                match common {
-                    Some(oct) => self.unblocked_packet_avx2::<false>(q, &lanes, oct, ruled, rule),
+                let oct = batch.lanes.finish();
+                let (lanes, ruled) = (&batch.lanes, batch.ruled);
+                // Lane `i`'s near-origin rule (read only where a lane hits something).
+                let rule = |i: usize| batch.rules[i];
+                if oct.common {
+                    self.unblocked_packet_avx2::<false>(q, lanes, oct.code, ruled, rule)
+                } else {
                     // Mixed octants (an area light straight above the point): the child
                     // order of the first ray's octant, each lane's own slab planes.
-                    None => {
-                        let oct = octant_inv4(rays[0].dir.into());
-                        self.unblocked_packet_avx2::<true>(q, &lanes, oct, ruled, rule)
-                    }
+                    self.unblocked_packet_avx2::<true>(q, lanes, oct.code, ruled, rule)
                 }
             };
         }
         let mut filters = Vec::new();
         let mut free = 0;
-        for (i, r) in rays.iter().enumerate() {
-            if self.shadow_ray_from(q, r.rule, r.origin, r.dir, r.dist, &mut filters) {
+        for i in 0..batch.len {
+            let (o, d) = batch.lanes.ray(i);
+            let (rule, dist) = (batch.rules[i], batch.dist[i]);
+            if self.shadow_ray_from(q, rule, o.into(), d.into(), dist, &mut filters) {
                 free |= 1 << i;
             }
         }
@@ -794,6 +925,21 @@ unsafe fn widen(node: &CwBvhNode, offset: usize) -> std::arch::x86_64::__m256 {
     }
 }
 
+/// The smallest of the eight lanes of `v`.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn hmin(v: std::arch::x86_64::__m256) -> f32 {
+    use std::arch::x86_64::*;
+    let x = _mm_min_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
+    let x = _mm_min_ps(x, _mm_movehl_ps(x, x));
+    let x = _mm_min_ss(x, _mm_shuffle_ps::<0b01>(x, x));
+    _mm_cvtss_f32(x)
+}
+
 /// The largest of the eight lanes of `v`.
 ///
 /// # Safety
@@ -813,6 +959,7 @@ unsafe fn hmax(v: std::arch::x86_64::__m256) -> f32 {
 mod tests {
     use super::*;
     use crate::Sampler;
+    use crate::scene::octant_inv4;
     use crate::scene::tests::soup_with;
     use proptest::prelude::*;
 
@@ -900,9 +1047,12 @@ mod tests {
                     })
                     .collect();
                 // SAFETY: `packets_for` checked the CPU's AVX2.
-                let lanes = unsafe { Lanes::new(count, |i| rays[i]) };
+                let mut lanes = Lanes::of(count, |i| rays[i]);
+                let octant = unsafe { lanes.finish() };
                 let oct = octant_inv4(rays[0].1.into());
-                let common = common_octant(rays.iter().map(|r| Vec3A::from(r.1)));
+                prop_assert_eq!(octant.code, oct);
+                let common = rays.iter().all(|r| octant_inv4(r.1.into()) == oct);
+                prop_assert_eq!(octant.common, common);
                 // SAFETY: as above; aligned loads of the lanes' array.
                 let tmax = unsafe {
                     std::arch::x86_64::_mm256_load_ps(lanes.tmax.as_ptr())
@@ -916,7 +1066,7 @@ mod tests {
                             children_interval::<true>(node, &lanes.bounds, oct, tmax),
                         ) as u32;
                         prop_assert_eq!(lanes_met & !kept, 0, "mixed");
-                        if common.is_some() {
+                        if common {
                             let met = children_lanes::<false>(node, &lanes, oct, tmax, all);
                             prop_assert_eq!(met, lanes_met);
                             let kept = std::arch::x86_64::_mm256_movemask_ps(
