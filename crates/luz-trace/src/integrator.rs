@@ -34,6 +34,35 @@ pub struct Context {
     /// Per waiting shadow ray: what it adds, when unblocked, to the direct light of camera
     /// ray `.1` of the packet.
     pending: Vec<(Vec3, u32)>,
+    /// The direct light of each camera ray of the current packet, summed so far.
+    direct: [Vec3; LANES],
+}
+
+/// Shadow rays waiting for packets at most: more are traced first, so the memory a
+/// packet's light samples need does not grow with the number of lights or samples.
+const MAX_PENDING: usize = 1024;
+
+impl Context {
+    /// Traces the waiting shadow rays in packets of eight and adds the light of the
+    /// unblocked ones to their camera rays' direct light, in the order they were queued.
+    fn flush_pending(&mut self, scene: &Scene) {
+        self.rays += self.pending.len() as u64;
+        for (batch, gains) in self
+            .pending_rays
+            .batches_mut()
+            .iter_mut()
+            .zip(self.pending.chunks(LANES))
+        {
+            let free = scene.unblocked_batch(&mut self.query, batch);
+            for (k, &(value, target)) in gains.iter().enumerate() {
+                if free >> k & 1 == 1 {
+                    self.direct[target as usize] += value;
+                }
+            }
+        }
+        self.pending_rays.clear();
+        self.pending.clear();
+    }
 }
 
 /// Where the direct-lighting loops ([`local_direct`], [`whitted_direct`]) send each light
@@ -81,19 +110,19 @@ impl LightSink for Immediate {
 }
 
 /// Light samples of camera ray `target` in a scene without filters: shadow rays wait in
-/// [`Context::pending_rays`] for the packet tracer; samples without shadow rays are summed in
-/// `unshadowed`. Without filters a sample brings its light's intensity, whatever its
-/// polarization.
+/// [`Context::pending_rays`] for the packet tracer (at most [`MAX_PENDING`]), and the light
+/// of the unblocked ones, like that of samples without shadow rays, is summed in
+/// [`Context::direct`]. Without filters a sample brings its light's intensity, whatever
+/// its polarization.
 struct Deferred {
     target: u32,
-    unshadowed: Vec3,
 }
 
 impl LightSink for Deferred {
     #[inline]
     fn add<R: Radiance>(
         &mut self,
-        _scene: &Scene,
+        scene: &Scene,
         rule: SelfShadow,
         p: Vec3,
         wi: Vec3,
@@ -112,8 +141,11 @@ impl LightSink for Deferred {
                 rule,
             });
             ctx.pending.push((value, self.target));
+            if ctx.pending.len() == MAX_PENDING {
+                ctx.flush_pending(scene);
+            }
         } else {
-            self.unshadowed += value;
+            ctx.direct[self.target as usize] += value;
         }
     }
 }
@@ -187,7 +219,7 @@ pub fn radiance_packet<R: Radiance>(
     scene.closest_hits(&mut ctx.query, rays, &mut hits);
     ctx.pending.clear();
     ctx.pending_rays.clear();
-    let mut direct = [Vec3::ZERO; LANES];
+    ctx.direct = [Vec3::ZERO; LANES];
     let mut deferred = 0u32;
     for (i, (ray, hit)) in rays.iter().zip(hits).enumerate() {
         let sampler = &mut samplers[owner[i]];
@@ -205,31 +237,14 @@ pub fn radiance_packet<R: Radiance>(
         }
         let wo = -ray.dir;
         let (ng, ns) = facing(&hit, wo);
-        let mut sink = Deferred {
-            target: i as u32,
-            unshadowed: Vec3::ZERO,
-        };
+        let mut sink = Deferred { target: i as u32 };
         direct_light::<R, _>(scene, m, &hit, ng, ns, wo, sampler, ctx, &mut sink);
-        direct[i] = sink.unshadowed;
         deferred |= 1 << i;
     }
-    ctx.rays += ctx.pending.len() as u64;
-    for (batch, gains) in ctx
-        .pending_rays
-        .batches_mut()
-        .iter_mut()
-        .zip(ctx.pending.chunks(LANES))
-    {
-        let free = scene.unblocked_batch(&mut ctx.query, batch);
-        for (k, &(value, target)) in gains.iter().enumerate() {
-            if free >> k & 1 == 1 {
-                direct[target as usize] += value;
-            }
-        }
-    }
+    ctx.flush_pending(scene);
     for (i, ray) in rays.iter().enumerate() {
         if deferred >> i & 1 == 1 {
-            out[i] = R::unpolarized(direct[i], -ray.dir);
+            out[i] = R::unpolarized(ctx.direct[i], -ray.dir);
         }
     }
 }
@@ -647,5 +662,105 @@ fn whitted_direct<R: Radiance, S: LightSink>(
             let (rule, weight) = (hit.self_shadow, fr * per_sample);
             sink.add(scene, rule, p, ls.wi, ls.distance, true, value, weight, ctx);
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::radiance::Rgb;
+    use std::path::Path;
+
+    /// A sphere on a floor under a point light and a square lamp, `samples` per area light.
+    fn lit_scene(samples: u32) -> Scene {
+        let text = format!(
+            r#"
+[camera]
+position = [0.0, 1.5, 5.0]
+look_at = [0.0, 0.5, 0.0]
+fov = 30.0
+width = 16
+height = 12
+
+[render]
+integrator = "whitted"
+spp = 8
+area_samples = {samples}
+
+[materials.white]
+type = "matte"
+albedo = [0.8, 0.8, 0.8]
+
+[materials.plastic]
+type = "plastic"
+diffuse = [0.6, 0.2, 0.2]
+specular = [0.3, 0.3, 0.3]
+exponent = 40.0
+
+[materials.lamp]
+type = "emissive"
+radiance = [30.0, 30.0, 30.0]
+
+[[shapes]]
+type = "plane"
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 1.0, 0.0]
+size = 8.0
+material = "white"
+
+[[shapes]]
+type = "sphere"
+center = [0.0, 0.6, 0.0]
+radius = 0.6
+material = "plastic"
+
+[[shapes]]
+type = "quad"
+corner = [0.5, 3.0, 0.5]
+u = [0.6, 0.0, 0.0]
+v = [0.0, 0.0, 0.6]
+material = "lamp"
+
+[[lights]]
+type = "point"
+position = [-2.0, 3.0, 2.0]
+intensity = [8.0, 8.0, 8.0]
+"#
+        );
+        crate::scene_file::parse(&text, Path::new(".")).expect("a valid scene")
+    }
+
+    /// The packet tracer gives each camera ray exactly the radiance it gets alone, also
+    /// when a packet's light samples outnumber the shadow rays that wait at once (200
+    /// samples per point: they are traced in several rounds).
+    #[test]
+    fn packets_give_the_radiance_of_single_rays() {
+        for samples in [16, 200] {
+            let scene = lit_scene(samples);
+            // Eight lit points with a shadow ray per sample and one for the point light.
+            let per_packet = LANES * (samples as usize + 1);
+            assert_eq!(per_packet > MAX_PENDING, samples == 200);
+            let cam = &scene.camera;
+            let mut ctx = Context::default();
+            for y in 0..cam.height {
+                for x in 0..cam.width {
+                    let points: Vec<(f32, f32)> = (0..LANES)
+                        .map(|k| (x as f32 + 0.1 * k as f32, y as f32 + 0.5))
+                        .collect();
+                    let mut rays = [Ray::new(cam.position, cam.forward); LANES];
+                    cam.rays(&points, &mut rays);
+                    let seed = u64::from(y * cam.width + x);
+                    let mut packed = [Sampler::new(7, seed)];
+                    let mut out = [Rgb::zero(); LANES];
+                    radiance_packet(&scene, &rays, &mut packed, &[0; LANES], &mut ctx, &mut out);
+                    let mut alone = Sampler::new(7, seed);
+                    for (ray, l) in rays.iter().zip(out) {
+                        let single: Rgb = radiance(&scene, ray, &mut alone, &mut ctx);
+                        assert_eq!(single.intensity(), l.intensity(), "pixel ({x}, {y})");
+                        assert!(l.intensity().is_finite());
+                    }
+                }
+            }
+        }
     }
 }
