@@ -2,8 +2,8 @@
 """luz-trace against Mitsuba 3 on the same scenes: render times and image agreement.
 
     python3 benches/mitsuba_trace.py [--hires data/bunny_hires.obj] [--threads 1 2]
-                                     [--variant llvm_ad_rgb] [--repeats 5] [--only NAME...]
-                                     [--images DIR] [--venv DIR]
+                                     [--variant llvm_ad_rgb] [--repeats 5] [--rounds 1]
+                                     [--only NAME...] [--images DIR] [--venv DIR]
 
 Scenes (benches/tracer/): the 3,674-triangle bunny on a matte floor under a point light
 (`bunny`), the same with a 0.5 x 0.5 area light sampled 16 times per shading point
@@ -37,7 +37,9 @@ need the system's LLVM 19 (Debian: `apt-get install libllvm19`); the script look
 libLLVM-19.so and sets DRJIT_LIBLLVM_PATH. luz renders with `cargo run --release -p
 luz-trace --example trace_scene` (under CARGO_TARGET_DIR if set; torus201 also builds
 luz-cli for `luz`). Each renderer renders once to warm up and then `--repeats` times; the
-minimum is reported. It prints one line per scene and thread count: both times, the ratio
+minimum is reported. With `--rounds N` both are timed N times in turn, the order
+alternating, and each one's fastest round counts, so that slow minutes of a shared
+machine weigh on both. It prints one line per scene and thread count: both times, the ratio
 luz / Mitsuba, both image means and the relative RMS difference of the two images after a
 4 x 4 box filter (the Monte Carlo noise of 16 spp mostly averages out). `--images DIR`
 writes both images of each scene (at the last thread count) as clamped sRGB PNGs,
@@ -269,6 +271,9 @@ def main():
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--variant", default="llvm_ad_rgb")
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--rounds", type=int, default=1,
+                    help="time both renderers this many times in turn (the order alternating) and "
+                         "keep each one's fastest: a shared machine's slow minutes then weigh on both")
     ap.add_argument("--only", nargs="+", metavar="NAME", choices=SCENES,
                     help="run only these scenes (default: all; the bunny_hires ones need --hires)")
     ap.add_argument("--images", metavar="DIR",
@@ -306,8 +311,12 @@ def main():
             for threads in args.threads:
                 lpfm = os.path.join(tmp, f"{name}_{threads}.pfm")
                 e = dict(env, RAYON_NUM_THREADS=str(threads))
-                l = json.loads(subprocess.run([luz_bin, lp, str(args.repeats), lpfm], env=e, check=True,
-                                              capture_output=True, text=True).stdout)
+
+                def run_luz():
+                    return json.loads(subprocess.run([luz_bin, lp, str(args.repeats), lpfm], env=e,
+                                                     check=True, capture_output=True, text=True).stdout)
+
+                l = run_luz()
                 a = read_pfm(lpfm)
                 if samples == 0:
                     ref = read_pfm(os.path.join(tmp, f"bunny_hires_{threads}.pfm"))
@@ -316,9 +325,21 @@ def main():
                           f"vs the re-wound mesh: relative rms {rms:.4f}")
                     continue
                 mnpy = os.path.join(tmp, f"{name}_{threads}.npy")
-                m = json.loads(subprocess.run(
-                    [py, timer, args.variant, str(threads), "16", mp, mnpy, str(args.repeats), str(samples)],
-                    env=e, check=True, capture_output=True, text=True).stdout.strip().splitlines()[-1])
+
+                def run_mitsuba():
+                    return json.loads(subprocess.run(
+                        [py, timer, args.variant, str(threads), "16", mp, mnpy, str(args.repeats), str(samples)],
+                        env=e, check=True, capture_output=True, text=True).stdout.strip().splitlines()[-1])
+
+                m = run_mitsuba()
+                for r in range(1, args.rounds):
+                    runs = [("m", run_mitsuba), ("l", run_luz)]
+                    for who, run in runs if r % 2 else runs[::-1]:
+                        t = run()["min_s"]
+                        if who == "l":
+                            l["min_s"] = min(l["min_s"], t)
+                        else:
+                            m["min_s"] = min(m["min_s"], t)
                 b = np.load(mnpy)
                 if args.images:
                     os.makedirs(args.images, exist_ok=True)
@@ -332,7 +353,8 @@ def main():
                     "scene": name, "threads": threads, "luz_s": round(l["min_s"], 4),
                     "mitsuba_s": round(m["min_s"], 4), "ratio": round(l["min_s"] / m["min_s"], 3),
                     "luz_mean": round(l["mean"], 5), "mitsuba_mean": round(m["mean"], 5),
-                    "rel_rms_4x4": round(rms, 4), "mitsuba_dark_px": round(dark, 4), "variant": args.variant}))
+                    "rel_rms_4x4": round(rms, 4), "mitsuba_dark_px": round(dark, 4), "variant": args.variant,
+                    "rounds": args.rounds}))
 
 
 if __name__ == "__main__":

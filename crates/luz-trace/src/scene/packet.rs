@@ -262,6 +262,9 @@ impl Lanes {
         Octant {
             code: first,
             common: negative.iter().all(|&m| m == 0 || m == self.used),
+            // Finite bounds have a finite sum (scene extents and inverse directions are
+            // far below overflow).
+            finite: (o_lo + o_hi + inv_lo + inv_hi).is_finite_mask().all(),
         }
     }
 
@@ -282,6 +285,10 @@ struct Octant {
     code: u32,
     /// True if every lane in use has that octant.
     common: bool,
+    /// True if the packet's bounds are finite. A lane with an infinite or NaN origin or
+    /// direction makes them infinite or NaN (or drops out of them: the lane's own tests
+    /// then find nothing, as the ray alone finds nothing); such packets go ray by ray.
+    finite: bool,
 }
 
 /// Calls `f(i)` for the set bits `i` of `bits`, lowest first.
@@ -310,7 +317,7 @@ impl Scene {
             // SAFETY: `wide` (checked by `packets_for`) is set only when the CPU has AVX2,
             // POPCNT, LZCNT and BMI1.
             let oct = unsafe { lanes.finish() };
-            if oct.common {
+            if oct.common && oct.finite {
                 let mut ids = [u32::MAX; LANES];
                 // SAFETY: as above.
                 let t = unsafe { self.closest_packet_avx2(q, &lanes, oct.code, &mut ids) };
@@ -376,19 +383,11 @@ impl Scene {
         if !self.has_filters && self.packets_for(batch.len) {
             // SAFETY: `wide` (checked by `packets_for`) is set only when the CPU has AVX2,
             // POPCNT, LZCNT and BMI1.
-            return unsafe {
-                let oct = batch.lanes.finish();
-                let (lanes, ruled) = (&batch.lanes, batch.ruled);
-                // Lane `i`'s near-origin rule (read only where a lane hits something).
-                let rule = |i: usize| batch.rules[i];
-                if oct.common {
-                    self.unblocked_packet_avx2::<false>(q, lanes, oct.code, ruled, rule)
-                } else {
-                    // Mixed octants (an area light straight above the point): the child
-                    // order of the first ray's octant, each lane's own slab planes.
-                    self.unblocked_packet_avx2::<true>(q, lanes, oct.code, ruled, rule)
-                }
-            };
+            let oct = unsafe { batch.lanes.finish() };
+            if oct.finite {
+                // SAFETY: as above.
+                return unsafe { self.unblocked_lanes(q, batch, oct) };
+            }
         }
         let mut filters = Vec::new();
         let mut free = 0;
@@ -400,6 +399,29 @@ impl Scene {
             }
         }
         free
+    }
+
+    /// [`Scene::unblocked_batch`] for a batch ready in lanes ([`Lanes::finish`]), of
+    /// octant `oct`.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
+    #[cfg(target_arch = "x86_64")]
+    #[inline]
+    unsafe fn unblocked_lanes(&self, q: &mut RayQuery, batch: &ShadowBatch, oct: Octant) -> u32 {
+        let (lanes, ruled) = (&batch.lanes, batch.ruled);
+        // Lane `i`'s near-origin rule (read only where a lane hits something).
+        let rule = |i: usize| batch.rules[i];
+        // SAFETY: the caller's guarantee.
+        unsafe {
+            if oct.common {
+                self.unblocked_packet_avx2::<false>(q, lanes, oct.code, ruled, rule)
+            } else {
+                // Mixed octants (an area light straight above the point): the child order
+                // of the first ray's octant, each lane's own slab planes.
+                self.unblocked_packet_avx2::<true>(q, lanes, oct.code, ruled, rule)
+            }
+        }
     }
 
     /// True if `n` rays are worth a packet here: more than one ray, the AVX2 tests, and a
@@ -1075,6 +1097,68 @@ mod tests {
                             prop_assert_eq!(met & !kept, 0, "one octant");
                         }
                     }
+                }
+            }
+        }
+    }
+
+    /// A lane with a non-finite origin or direction would leave the packet's bounds
+    /// meaningless: such packets go ray by ray, and every other ray still finds its hit.
+    #[test]
+    fn non_finite_lanes_leave_the_other_rays_their_hits() {
+        let (scene, _) = soup_with(11, 120, 1.0, false);
+        let mut q = RayQuery::default();
+        for bad in [
+            Vec3::new(f32::NAN, 0.0, 0.0),
+            Vec3::new(0.0, f32::INFINITY, 0.0),
+            Vec3::new(0.0, 0.0, f32::NEG_INFINITY),
+        ] {
+            for (spoil_direction, lane) in [false, true]
+                .into_iter()
+                .flat_map(|s| (0..LANES).map(move |k| (s, k)))
+            {
+                let mut rays: Vec<Ray> = (0..LANES)
+                    .map(|k| {
+                        let o = Vec3::new(0.05 * k as f32, 0.02 * k as f32, 6.0);
+                        Ray::new(o, (Vec3::new(0.1, 0.0, 0.0) - o).normalize())
+                    })
+                    .collect();
+                if spoil_direction {
+                    rays[lane].dir = bad;
+                } else {
+                    rays[lane].origin = bad;
+                }
+                let mut packed = [None; LANES];
+                scene.closest_hits(&mut q, &rays, &mut packed);
+                let alone: Vec<_> = rays
+                    .iter()
+                    .map(|r| scene.closest_hit_any(&mut q, r))
+                    .collect();
+                assert_eq!(packed.to_vec(), alone);
+                assert!(
+                    alone.iter().filter(|h| h.is_some()).count() >= 4,
+                    "the soup is hit"
+                );
+                let shadows: Vec<ShadowRay> = rays
+                    .iter()
+                    .map(|r| ShadowRay {
+                        origin: r.origin,
+                        dir: r.dir,
+                        dist: 12.0,
+                        rule: SelfShadow::OFF,
+                    })
+                    .collect();
+                let free = scene.unblocked_packet(&mut q, &shadows);
+                for (k, sr) in shadows.iter().enumerate() {
+                    let alone = scene.shadow_ray_from(
+                        &mut q,
+                        sr.rule,
+                        sr.origin,
+                        sr.dir,
+                        sr.dist,
+                        &mut Vec::new(),
+                    );
+                    assert_eq!(free >> k & 1 == 1, alone, "shadow ray {k}");
                 }
             }
         }
