@@ -1,6 +1,6 @@
 //! The Rust half of `luz.dask`: one chunk with its halo tracked and given normals
-//! ([`track_chunk`]), and the chunks' quads stitched by vertex key into one surface
-//! ([`stitch`]). The halo makes each chunk see what the whole volume would show near its
+//! ([`_track_chunk`]), and the chunks' quads stitched by vertex key into one surface
+//! ([`_stitch`]). The halo makes each chunk see what the whole volume would show near its
 //! own voxels, so its quads and normals are those of the in-memory run.
 
 use crate::arrays::{VolumeArray, gray_view, segment_view};

@@ -161,6 +161,8 @@ pub fn normals_array<'py>(py: Python<'py>, n: &[DVec3]) -> Bound<'py, PyArray2<f
     PyArray2::from_owned_array(py, Array2::from_shape_fn((n.len(), 3), |(i, k)| n[i][k]))
 }
 
+// The docstring is Python's (numpy style): `name[:ARG]` is option syntax, not a link.
+#[allow(rustdoc::broken_intra_doc_links)]
 /// Vertex normals of `surface` by any method of `luz normals` (SPEC §4).
 ///
 /// Parameters

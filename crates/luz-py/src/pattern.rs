@@ -14,6 +14,8 @@ fn image<'py>(py: Python<'py>, p: &Pattern) -> Bound<'py, PyArray2<f32>> {
     PyArray2::from_owned_array(py, Array2::from_shape_fn((h, w), |(y, x)| v[y * w + x]))
 }
 
+// The docstring is Python's (numpy style): `name[:ARG]` is option syntax, not a link.
+#[allow(rustdoc::broken_intra_doc_links)]
 /// The far-field (Fraunhofer) pattern of an aperture (SPEC §6): zero-padded FFT, intensity,
 /// display form and normalisation, as `luz pattern --json` computes it.
 ///

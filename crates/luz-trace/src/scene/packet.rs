@@ -4,7 +4,7 @@
 //! interval bounds of the packet's rays, which keep every box that some ray meets (Boulos
 //! et al. 2006); a shadow packet then tests the kept boxes against the eight rays in the
 //! lanes of one AVX2 register, with the single-ray arithmetic ([`super::node_hits_avx2`]).
-//! Each leaf triangle is tested against the eight rays likewise ([`TriangleLanes::hits8`]),
+//! Each leaf triangle is tested against the eight rays likewise ([`crate::triangles::TriangleLanes::hits8`]),
 //! so every ray finds the same hit as it would alone (Wald et al. 2001, "Interactive
 //! rendering with coherent ray tracing"; Embree's packet kernels).
 //!
@@ -592,7 +592,7 @@ impl Scene {
 
     /// A node's leaf primitives `base + k` (set bits `k` of `bits`) against the packet, in
     /// the single-ray order (highest `k` first): triangles from the node's lane blocks, one
-    /// triangle against the eight rays ([`TriangleLanes::hit_packet`]), spheres and quads
+    /// triangle against the eight rays ([`crate::triangles::TriangleLanes::hit_packet`]), spheres and quads
     /// lane by lane. `hit(id, lanes hit, their t, tmax)` takes each primitive's hits in
     /// `(T_MIN, tmax)` and returns true to stop.
     ///
