@@ -267,12 +267,25 @@ pub struct FilterHit {
     pub filter: Filter,
 }
 
+/// Where a shadow segment towards a light at distance `dist` ends: just short of the
+/// light, so that the emitter's own surface never blocks it.
+#[inline(always)]
+fn shadow_end(dist: f32) -> f32 {
+    dist * (1.0 - 1e-4)
+}
+
 /// The traversal-order octant code of a direction (obvhs's CWBVH child ordering).
 #[inline(always)]
 fn octant_inv4(d: Vec3A) -> u32 {
-    (if d.x < 0.0 { 0 } else { 0x0404_0404 })
-        | (if d.y < 0.0 { 0 } else { 0x0202_0202 })
-        | (if d.z < 0.0 { 0 } else { 0x0101_0101 })
+    octant_code([d.x < 0.0, d.y < 0.0, d.z < 0.0])
+}
+
+/// The octant code of a direction whose x, y, z components are `negative` or not.
+#[inline(always)]
+fn octant_code(negative: [bool; 3]) -> u32 {
+    (if negative[0] { 0 } else { 0x0404_0404 })
+        | (if negative[1] { 0 } else { 0x0202_0202 })
+        | (if negative[2] { 0 } else { 0x0101_0101 })
 }
 
 /// True if the CPU runs the eight-wide node and triangle tests ([`node_hits_avx2`],
@@ -932,7 +945,7 @@ impl Scene {
         filters: &mut Vec<FilterHit>,
     ) -> bool {
         filters.clear();
-        let tmax = dist * (1.0 - 1e-4);
+        let tmax = shadow_end(dist);
         let (o, d) = (Vec3A::from(p), Vec3A::from(d));
         let free = if self.has_filters {
             self.any_hit(q, o, d, tmax, |id| {
@@ -1088,7 +1101,7 @@ impl Scene {
         if !self.has_filters {
             return;
         }
-        let tmax = dist * (1.0 - 1e-4);
+        let tmax = shadow_end(dist);
         let (o, d) = (Vec3A::from(p), Vec3A::from(d));
         self.any_hit(q, o, d, tmax, |id| {
             if self.prim_filter[id] != u32::MAX {
@@ -1343,19 +1356,22 @@ impl Scene {
                     Some(normals) => {
                         let (idx, kind) = mesh.faces[face as usize];
                         let (b1, b2) = barycentrics(v0.into(), e1.into(), e2.into(), point);
+                        // Corner k's normal (turned to the winding) and envelope heights.
+                        // Arrays are built element by element: `[_; N].map` is not
+                        // always inlined, and costs a call per hit when it is not.
+                        let n = |k: usize| normals[idx[k] as usize] * mesh.orientation;
+                        let h = |k: usize| mesh.heights[idx[k] as usize];
                         let lifted = if kind == 0 {
                             let v0: Vec3 = v0.into();
                             let pos = [v0, v0 + Vec3::from(e1), v0 + Vec3::from(e2)];
-                            let n = [0, 1, 2].map(|k| normals[idx[k] as usize] * mesh.orientation);
-                            let h = [0, 1, 2].map(|k| mesh.heights[idx[k] as usize]);
+                            let (n, h) = ([n(0), n(1), n(2)], [h(0), h(1), h(2)]);
                             let w = [1.0 - b1 - b2, b1, b2];
                             smooth_point(point, ng, -ray.dir, &pos, &n, &h, &w)
                         } else {
                             // Quads as quads: bilinear weights of the four corners.
-                            let pos = [0, 1, 2, 3].map(|k| self.mesh_position(obj, idx[k]));
-                            let n =
-                                [0, 1, 2, 3].map(|k| normals[idx[k] as usize] * mesh.orientation);
-                            let h = [0, 1, 2, 3].map(|k| mesh.heights[idx[k] as usize]);
+                            let p = |k: usize| self.mesh_position(obj, idx[k]);
+                            let pos = [p(0), p(1), p(2), p(3)];
+                            let (n, h) = ([n(0), n(1), n(2), n(3)], [h(0), h(1), h(2), h(3)]);
                             let w = quad_weights(b1, b2, kind == 2);
                             smooth_point(point, ng, -ray.dir, &pos, &n, &h, &w)
                         };
@@ -1733,6 +1749,21 @@ pub(crate) mod tests {
 
     /// A soup of `n` random triangles (some sharing edges: quads of a mesh), a sphere and
     /// a quad, and the same scene with the scalar tests.
+    /// The first of `rays` whose bit in `free` (a packet's answer) is not the answer the
+    /// ray gets alone, if any.
+    pub(super) fn shadow_mismatch(
+        scene: &Scene,
+        q: &mut RayQuery,
+        rays: &[ShadowRay],
+        free: u32,
+    ) -> Option<usize> {
+        (0..rays.len()).find(|&i| {
+            let r = &rays[i];
+            let alone = scene.shadow_ray_from(q, r.rule, r.origin, r.dir, r.dist, &mut Vec::new());
+            (free >> i & 1 == 1) != alone
+        })
+    }
+
     pub(super) fn soup(seed: u64, n: u32, spread: f32) -> (Scene, Scene) {
         soup_with(seed, n, spread, false)
     }
@@ -1847,17 +1878,11 @@ pub(crate) mod tests {
                     })
                     .collect();
                 let free = scene.unblocked_packet(&mut q, &rays);
-                for (i, r) in rays.iter().enumerate() {
-                    let alone = scene.shadow_ray_from(
-                        &mut q,
-                        r.rule,
-                        r.origin,
-                        r.dir,
-                        r.dist,
-                        &mut Vec::new(),
-                    );
-                    assert_eq!(free >> i & 1 == 1, alone, "shadow ray {i} of group {k}");
-                }
+                assert_eq!(
+                    shadow_mismatch(scene, &mut q, &rays, free),
+                    None,
+                    "group {k}"
+                );
             }
         }
         assert!(hits > 100, "{hits} hits");
@@ -1909,7 +1934,7 @@ pub(crate) mod tests {
                         narrow.shadow_ray(&mut q, o, d, dist, &mut Vec::new()),
                     );
                     prop_assert_eq!(a, b);
-                    prop_assert_eq!(a, brute >= dist * (1.0 - 1e-4));
+                    prop_assert_eq!(a, brute >= shadow_end(dist));
                 }
             }
         }

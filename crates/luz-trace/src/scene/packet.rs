@@ -20,7 +20,7 @@
 //! on the order, so shadow rays of mixed octants go as one packet whose box tests pick each
 //! lane's entry and exit planes by the lane's own direction.
 
-use super::{CHILD_BOUNDS, Prim, RayQuery, STACK, Scene, SelfShadow};
+use super::{CHILD_BOUNDS, Prim, RayQuery, STACK, Scene, SelfShadow, octant_code, shadow_end};
 use crate::primitive::{QuadGeometry, T_MIN};
 use crate::ray::Ray;
 use glam::{Vec3, Vec3A};
@@ -72,12 +72,12 @@ impl ShadowBatch {
     }
 
     /// Adds segment `r` in the next lane (there must be one); it ends where
-    /// [`Scene::shadow_ray_from`] ends it.
+    /// [`Scene::shadow_ray_from`] ends it ([`shadow_end`]).
     #[inline(always)]
     fn push(&mut self, r: &ShadowRay) {
         let i = self.len;
         debug_assert!(i < LANES);
-        self.lanes.set(i, r.origin, r.dir, r.dist * (1.0 - 1e-4));
+        self.lanes.set(i, r.origin, r.dir, shadow_end(r.dist));
         self.dist[i] = r.dist;
         self.rules[i] = r.rule;
         self.ruled |= r.rule.distance > 0.0;
@@ -243,24 +243,24 @@ impl Lanes {
                 unsafe {
                     let x = _mm256_load_ps(v[a].as_ptr());
                     let x = _mm256_blendv_ps(x, _mm256_set1_ps(v[a][0]), unused);
-                    (lo[a], hi[a]) = (hmin(x), hmax(x));
+                    (lo[a], hi[a]) = (
+                        reduce(x, |a, b| _mm_min_ps(a, b)),
+                        reduce(x, |a, b| _mm_max_ps(a, b)),
+                    );
                 }
             }
             (Vec3A::from(lo), Vec3A::from(hi))
         };
         let ((o_lo, o_hi), (inv_lo, inv_hi)) = (bounds(&self.o), bounds(&self.inv));
-        let b = LaneBounds {
+        self.bounds = LaneBounds {
             o_lo,
             o_hi,
             inv_lo,
             inv_hi,
         };
-        self.bounds = b;
-        // Lane 0's octant code (as `octant_inv4`), common if every axis has one sign.
-        let code = [0x0404_0404, 0x0202_0202, 0x0101_0101];
-        let first = (0..3).fold(0, |c, a| c | if negative[a] & 1 == 0 { code[a] } else { 0 });
+        // Lane 0's octant, common if every axis has one sign in the lanes in use.
         Octant {
-            code: first,
+            code: octant_code([0, 1, 2].map(|a| negative[a] & 1 == 1)),
             common: negative.iter().all(|&m| m == 0 || m == self.used),
             // Finite bounds have a finite sum (scene extents and inverse directions are
             // far below overflow).
@@ -823,7 +823,7 @@ unsafe fn children_interval<const MIXED: bool>(
         let t0 = _mm256_max_ps(tx0, _mm256_max_ps(ty0, tz0));
         let t1 = _mm256_min_ps(tx1, _mm256_min_ps(ty1, tz1));
         let t0 = _mm256_max_ps(t0, _mm256_set1_ps(BOX_T_MIN));
-        let t1 = _mm256_min_ps(t1, _mm256_set1_ps(hmax(tmax)));
+        let t1 = _mm256_min_ps(t1, _mm256_set1_ps(reduce(tmax, |a, b| _mm_max_ps(a, b))));
         _mm256_cmp_ps::<_CMP_LE_OQ>(t0, t1)
     }
 }
@@ -947,34 +947,22 @@ unsafe fn widen(node: &CwBvhNode, offset: usize) -> std::arch::x86_64::__m256 {
     }
 }
 
-/// The smallest of the eight lanes of `v`.
+/// The eight lanes of `v` reduced by `op` (`_mm_min_ps`: the smallest, `_mm_max_ps`: the
+/// largest).
 ///
 /// # Safety
 /// The CPU must support AVX2.
 #[cfg(target_arch = "x86_64")]
 #[inline]
 #[target_feature(enable = "avx2")]
-unsafe fn hmin(v: std::arch::x86_64::__m256) -> f32 {
+unsafe fn reduce(
+    v: std::arch::x86_64::__m256,
+    op: impl Fn(std::arch::x86_64::__m128, std::arch::x86_64::__m128) -> std::arch::x86_64::__m128,
+) -> f32 {
     use std::arch::x86_64::*;
-    let x = _mm_min_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
-    let x = _mm_min_ps(x, _mm_movehl_ps(x, x));
-    let x = _mm_min_ss(x, _mm_shuffle_ps::<0b01>(x, x));
-    _mm_cvtss_f32(x)
-}
-
-/// The largest of the eight lanes of `v`.
-///
-/// # Safety
-/// The CPU must support AVX2.
-#[cfg(target_arch = "x86_64")]
-#[inline]
-#[target_feature(enable = "avx2")]
-unsafe fn hmax(v: std::arch::x86_64::__m256) -> f32 {
-    use std::arch::x86_64::*;
-    let x = _mm_max_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
-    let x = _mm_max_ps(x, _mm_movehl_ps(x, x));
-    let x = _mm_max_ss(x, _mm_shuffle_ps::<0b01>(x, x));
-    _mm_cvtss_f32(x)
+    let x = op(_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
+    let x = op(x, _mm_movehl_ps(x, x));
+    _mm_cvtss_f32(op(x, _mm_shuffle_ps::<0b01>(x, x)))
 }
 
 #[cfg(test)]
@@ -982,7 +970,7 @@ mod tests {
     use super::*;
     use crate::Sampler;
     use crate::scene::octant_inv4;
-    use crate::scene::tests::soup_with;
+    use crate::scene::tests::{shadow_mismatch, soup_with};
     use proptest::prelude::*;
 
     proptest! {
@@ -1035,12 +1023,7 @@ mod tests {
                     .collect();
                 let free = scene.unblocked_packet(&mut q, &shadows);
                 prop_assert_eq!(free >> count, 0);
-                for (k, sr) in shadows.iter().enumerate() {
-                    let alone = scene.shadow_ray_from(
-                        &mut q, sr.rule, sr.origin, sr.dir, sr.dist, &mut Vec::new(),
-                    );
-                    prop_assert_eq!(free >> k & 1 == 1, alone, "shadow ray {}", k);
-                }
+                prop_assert_eq!(shadow_mismatch(&scene, &mut q, &shadows, free), None);
             }
         }
     }
@@ -1149,17 +1132,7 @@ mod tests {
                     })
                     .collect();
                 let free = scene.unblocked_packet(&mut q, &shadows);
-                for (k, sr) in shadows.iter().enumerate() {
-                    let alone = scene.shadow_ray_from(
-                        &mut q,
-                        sr.rule,
-                        sr.origin,
-                        sr.dir,
-                        sr.dist,
-                        &mut Vec::new(),
-                    );
-                    assert_eq!(free >> k & 1 == 1, alone, "shadow ray {k}");
-                }
+                assert_eq!(shadow_mismatch(&scene, &mut q, &shadows, free), None);
             }
         }
     }
