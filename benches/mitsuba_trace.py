@@ -280,6 +280,8 @@ def main():
                     help="write both renderers' images of each scene (last thread count) as PNG into DIR")
     ap.add_argument("--venv", default=os.path.join(os.path.expanduser("~"), ".cache", "luz-mitsuba-venv"))
     args = ap.parse_args()
+    if args.repeats < 1 or args.rounds < 1:
+        ap.error("--repeats and --rounds must be at least 1")
     only = set(args.only or SCENES)
     if args.only and not args.hires and only & {"bunny_hires", "bunny_hires_inward"}:
         ap.error("bunny_hires and bunny_hires_inward need --hires")
