@@ -5,14 +5,14 @@
 //! Conventions: `wo` points from the surface to the viewer, `wi` to the light; a radiance
 //! value's direction is the direction the light travels.
 
-use crate::light::rotate_about;
+use crate::light::{AreaLight, SampleLanes, rotate_about};
 use crate::material::{Material, PatternPoint, wire_grid_split};
 use crate::radiance::{Radiance, Specular};
 use crate::ray::{Ray, perpendicular, reflect, refract};
 use crate::sampler::Sampler;
 use crate::scene::{
     FilterHit, IntegratorKind, Interaction, LANES, RayQuery, Scene, SelfShadow, ShadowQueue,
-    ShadowRay,
+    ShadowRay, for_lanes,
 };
 use glam::Vec3;
 use num_complex::Complex64;
@@ -43,6 +43,14 @@ pub struct Context {
 const MAX_PENDING: usize = 1024;
 
 impl Context {
+    /// Traces the waiting shadow rays first if `k` more would pass [`MAX_PENDING`].
+    #[inline(always)]
+    fn make_room(&mut self, scene: &Scene, k: usize) {
+        if self.pending.len() + k > MAX_PENDING {
+            self.flush_pending(scene);
+        }
+    }
+
     /// Traces the waiting shadow rays in packets of eight and adds the light of the
     /// unblocked ones to their camera rays' direct light, in the order they were queued.
     fn flush_pending(&mut self, scene: &Scene) {
@@ -84,6 +92,51 @@ trait LightSink {
         weight: Vec3,
         ctx: &mut Context,
     );
+
+    /// The samples of a pass of area light `a` ([`AreaLight::for_each_pass`]) seen from a
+    /// shading point with shadow origin `p` and near-origin rule `rule`: each kept sample
+    /// that the shading normal faces and whose BRDF × cosine is not zero goes to
+    /// [`LightSink::add`] with that weight over `samples`, in lane order.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn add_pass<R: Radiance>(
+        &mut self,
+        scene: &Scene,
+        a: &AreaLight,
+        rule: SelfShadow,
+        p: Vec3,
+        pass: &SampleLanes,
+        brdf: &BrdfCos,
+        samples: u32,
+        ctx: &mut Context,
+    ) {
+        let per_sample = 1.0 / samples as f32;
+        for_lanes(pass.kept, |i| {
+            let ls = pass.get(i, a.radiance);
+            if brdf.n.dot(ls.wi) <= 0.0 {
+                return;
+            }
+            let fr = brdf.eval(ls.wi, ls.distance);
+            if fr == Vec3::ZERO {
+                return;
+            }
+            let value = || match &a.polarization {
+                Some(pol) if R::POLARIZED => R::linear(ls.weight, -ls.wi, pol.field_axis(-ls.wi)),
+                _ => R::unpolarized(ls.weight, -ls.wi),
+            };
+            self.add(
+                scene,
+                rule,
+                p,
+                ls.wi,
+                ls.distance,
+                true,
+                value,
+                fr * per_sample,
+                ctx,
+            );
+        });
+    }
 }
 
 /// Light samples traced one by one as they come, their sum.
@@ -134,6 +187,7 @@ impl LightSink for Deferred {
     ) {
         let value = value().intensity() * weight;
         if occlusion {
+            ctx.make_room(scene, 1);
             ctx.pending_rays.push(ShadowRay {
                 origin: p,
                 dir: wi,
@@ -141,11 +195,73 @@ impl LightSink for Deferred {
                 rule,
             });
             ctx.pending.push((value, self.target));
-            if ctx.pending.len() == MAX_PENDING {
-                ctx.flush_pending(scene);
-            }
         } else {
             ctx.direct[self.target as usize] += value;
+        }
+    }
+
+    /// [`LightSink::add`] for the pass's samples, computed in lanes, with their shadow
+    /// rays written to the queue together ([`ShadowQueue::push_lanes`]): the same rays
+    /// and values as one by one, in the same order.
+    #[inline(always)]
+    fn add_pass<R: Radiance>(
+        &mut self,
+        scene: &Scene,
+        a: &AreaLight,
+        rule: SelfShadow,
+        p: Vec3,
+        pass: &SampleLanes,
+        brdf: &BrdfCos,
+        samples: u32,
+        ctx: &mut Context,
+    ) {
+        let per_sample = 1.0 / samples as f32;
+        let n = brdf.n;
+        // BRDF × cosine per lane, one array per channel, and the lanes it keeps: those the
+        // normal faces (`n · wi ≤ 0` drops a lane, as one by one) with a non-zero product.
+        let mut fr = [[0.0f32; LANES]; 3];
+        let mut keep = pass.kept;
+        match brdf.constant {
+            Some(f) => {
+                // Per lane, whether it is dropped (n · wi, summed as `Vec3::dot` sums it).
+                let mut dropped = [false; LANES];
+                for i in 0..LANES {
+                    let c = n.x * pass.wi[0][i] + n.y * pass.wi[1][i] + n.z * pass.wi[2][i];
+                    let cos = c.max(0.0);
+                    (fr[0][i], fr[1][i], fr[2][i]) = (f.x * cos, f.y * cos, f.z * cos);
+                    let zero = fr[0][i] == 0.0 && fr[1][i] == 0.0 && fr[2][i] == 0.0;
+                    dropped[i] = c <= 0.0 || zero;
+                }
+                for (i, &d) in dropped.iter().enumerate() {
+                    keep &= !(u32::from(d) << i);
+                }
+            }
+            None => for_lanes(pass.kept, |i| {
+                let wi = pass.dir(i);
+                if n.dot(wi) <= 0.0 {
+                    keep &= !(1 << i);
+                    return;
+                }
+                let v = brdf.eval(wi, pass.distance[i]);
+                (fr[0][i], fr[1][i], fr[2][i]) = (v.x, v.y, v.z);
+                if v == Vec3::ZERO {
+                    keep &= !(1 << i);
+                }
+            }),
+        }
+        // The light's intensity, whatever its polarization (no filters), times the weight.
+        let mut gains = [(Vec3::ZERO, self.target); LANES];
+        for (i, (g, _)) in gains.iter_mut().enumerate() {
+            let l = a.radiance * pass.scale[i];
+            *g = l * (Vec3::new(fr[0][i], fr[1][i], fr[2][i]) * per_sample);
+        }
+        ctx.make_room(scene, keep.count_ones() as usize);
+        ctx.pending_rays
+            .push_lanes(p, rule, &pass.wi, &pass.distance, keep);
+        if keep == 0xff {
+            ctx.pending.extend_from_slice(&gains);
+        } else {
+            for_lanes(keep, |i| ctx.pending.push(gains[i]));
         }
     }
 }
@@ -606,6 +722,31 @@ fn brdf_cos(
     (m.brdf(n, wi, wo) + pattern) * cos
 }
 
+/// BRDF × cosine of the light samples of a shading point: `n` its shading normal, `wo` the
+/// direction to the viewer.
+#[derive(Clone, Copy)]
+struct BrdfCos<'a> {
+    m: &'a Material,
+    hit: &'a Interaction,
+    n: Vec3,
+    wo: Vec3,
+    /// The BRDF if it is constant (matte), taken once outside the per-sample calls; the
+    /// same product either way ((f + 0) · cos = f · cos).
+    constant: Option<Vec3>,
+}
+
+impl BrdfCos<'_> {
+    /// The product for light from `wi` at distance `dist`.
+    #[inline(always)]
+    fn eval(&self, wi: Vec3, dist: f32) -> Vec3 {
+        let cos = self.n.dot(wi).max(0.0);
+        match self.constant {
+            Some(fr) => fr * cos,
+            None => brdf_cos(self.m, self.hit, self.n, wi, self.wo, dist, cos),
+        }
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn whitted_direct<R: Radiance, S: LightSink>(
     scene: &Scene,
@@ -618,16 +759,12 @@ fn whitted_direct<R: Radiance, S: LightSink>(
     ctx: &mut Context,
     sink: &mut S,
 ) {
-    // BRDF × cosine of a light sample. A constant BRDF (matte) is taken once, outside
-    // the per-sample call, which the compiler then inlines into the sample loops; the
-    // same product either way ((f + 0) · cos = f · cos).
-    let constant = m.constant_brdf();
-    let f = |wi: Vec3, dist: f32| -> Vec3 {
-        let cos = n.dot(wi).max(0.0);
-        match constant {
-            Some(fr) => fr * cos,
-            None => brdf_cos(m, hit, n, wi, wo, dist, cos),
-        }
+    let f = BrdfCos {
+        m,
+        hit,
+        n,
+        wo,
+        constant: m.constant_brdf(),
     };
     for l in &scene.point_lights {
         let to = l.position - hit.point;
@@ -637,7 +774,7 @@ fn whitted_direct<R: Radiance, S: LightSink>(
         if n.dot(wi) <= 0.0 {
             continue;
         }
-        let fr = f(wi, dist);
+        let fr = f.eval(wi, dist);
         if fr == Vec3::ZERO {
             continue;
         }
@@ -645,22 +782,9 @@ fn whitted_direct<R: Radiance, S: LightSink>(
         sink.add(scene, hit.self_shadow, p, wi, dist, true, value, fr, ctx);
     }
     let n_samples = scene.settings.area_samples.max(1);
-    let per_sample = 1.0 / n_samples as f32;
     for a in &scene.area_lights {
-        a.for_each_sample(p, sampler, n_samples, |ls| {
-            if n.dot(ls.wi) <= 0.0 {
-                return;
-            }
-            let fr = f(ls.wi, ls.distance);
-            if fr == Vec3::ZERO {
-                return;
-            }
-            let value = || match &a.polarization {
-                Some(pol) if R::POLARIZED => R::linear(ls.weight, -ls.wi, pol.field_axis(-ls.wi)),
-                _ => R::unpolarized(ls.weight, -ls.wi),
-            };
-            let (rule, weight) = (hit.self_shadow, fr * per_sample);
-            sink.add(scene, rule, p, ls.wi, ls.distance, true, value, weight, ctx);
+        a.for_each_pass(p, sampler, n_samples, |pass| {
+            sink.add_pass::<R>(scene, a, hit.self_shadow, p, pass, &f, n_samples, ctx);
         });
     }
 }
@@ -730,12 +854,14 @@ intensity = [8.0, 8.0, 8.0]
         crate::scene_file::parse(&text, Path::new(".")).expect("a valid scene")
     }
 
-    /// The packet tracer gives each camera ray exactly the radiance it gets alone, also
-    /// when a packet's light samples outnumber the shadow rays that wait at once (200
-    /// samples per point: they are traced in several rounds).
+    /// The packet tracer gives each camera ray exactly the radiance it gets alone: with
+    /// passes of light samples that fill the queue's batches (16) or not (13, a pass of
+    /// five), and when a packet's light samples outnumber the shadow rays that wait at
+    /// once (200 samples per point: they are traced in several rounds). The floor's
+    /// points under the lamp keep every sample, the sphere's sides some.
     #[test]
     fn packets_give_the_radiance_of_single_rays() {
-        for samples in [16, 200] {
+        for samples in [13, 16, 200] {
             let scene = lit_scene(samples);
             // Eight lit points with a shadow ray per sample and one for the point light.
             let per_packet = LANES * (samples as usize + 1);

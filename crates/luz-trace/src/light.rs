@@ -4,6 +4,7 @@
 use crate::error::{Result, TraceError, colour, direction, finite};
 use crate::ray::perpendicular;
 use crate::sampler::Sampler;
+use crate::scene::for_lanes;
 use glam::Vec3;
 use std::f32::consts::PI;
 
@@ -149,15 +150,26 @@ impl AreaLight {
         n: u32,
         mut f: impl FnMut(LightSample),
     ) {
+        self.for_each_pass(p, sampler, n, |batch| {
+            for_lanes(batch.kept, |i| f(batch.get(i, self.radiance)));
+        });
+    }
+
+    /// The `n` samples of [`AreaLight::for_each_sample`], drawn in the same order, as
+    /// passes of up to eight lanes: `f(pass)` for each, the samples facing the emitter
+    /// set in [`SampleLanes::kept`] (lanes past the pass's samples never are).
+    #[inline]
+    pub(crate) fn for_each_pass(
+        &self,
+        p: Vec3,
+        sampler: &mut Sampler,
+        n: u32,
+        mut f: impl FnMut(&SampleLanes),
+    ) {
         let mut left = n as usize;
         while left > 0 {
             let k = left.min(SAMPLE_LANES);
-            let batch = self.sample_lanes(p, sampler, k);
-            for i in 0..k {
-                if batch.kept >> i & 1 == 1 {
-                    f(batch.get(i, self.radiance));
-                }
-            }
+            f(&self.sample_lanes(p, sampler, k));
             left -= k;
         }
     }
@@ -221,30 +233,36 @@ fn sphere_sample(
 }
 
 /// Samples per pass of [`AreaLight::for_each_sample`].
-const SAMPLE_LANES: usize = 8;
+pub(crate) const SAMPLE_LANES: usize = 8;
 
 /// Up to eight light samples seen from one point, one array per quantity.
-struct SampleLanes {
+pub(crate) struct SampleLanes {
     /// Unit directions to the light points, one array per axis.
-    wi: [[f32; SAMPLE_LANES]; 3],
+    pub(crate) wi: [[f32; SAMPLE_LANES]; 3],
     /// Distances to the light points.
-    distance: [f32; SAMPLE_LANES],
+    pub(crate) distance: [f32; SAMPLE_LANES],
     /// The weight over the radiance (`A cosθ_l / d²` for a quad, the solid angle for a
     /// sphere).
-    scale: [f32; SAMPLE_LANES],
+    pub(crate) scale: [f32; SAMPLE_LANES],
     /// The samples kept (bit `i`: lane `i`).
-    kept: u32,
+    pub(crate) kept: u32,
 }
 
 impl SampleLanes {
     /// The sample of lane `i` for an emitter of radiance `radiance`.
     #[inline(always)]
-    fn get(&self, i: usize, radiance: Vec3) -> LightSample {
+    pub(crate) fn get(&self, i: usize, radiance: Vec3) -> LightSample {
         LightSample {
-            wi: Vec3::new(self.wi[0][i], self.wi[1][i], self.wi[2][i]),
+            wi: self.dir(i),
             distance: self.distance[i],
             weight: radiance * self.scale[i],
         }
+    }
+
+    /// The direction of lane `i`.
+    #[inline(always)]
+    pub(crate) fn dir(&self, i: usize) -> Vec3 {
+        Vec3::new(self.wi[0][i], self.wi[1][i], self.wi[2][i])
     }
 
     /// Lane `i` holds a kept sample.

@@ -19,8 +19,8 @@ use std::time::Duration;
 
 mod packet;
 
-pub(crate) use packet::ShadowQueue;
 pub use packet::{LANES, ShadowRay};
+pub(crate) use packet::{ShadowQueue, for_lanes};
 
 /// Which integrator renders the scene.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

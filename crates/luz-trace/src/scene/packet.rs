@@ -124,6 +124,49 @@ impl ShadowQueue {
         self.len += 1;
     }
 
+    /// Queues the segments from `origin` along lane `i` of `dir` over `dist[i]`, for the
+    /// set bits `i` of `keep` (lowest first), all with the near-origin rule `rule`: as
+    /// many [`ShadowQueue::push`]es, eight of them written as one batch when they fill
+    /// the next one.
+    #[inline(always)]
+    pub(crate) fn push_lanes(
+        &mut self,
+        origin: Vec3,
+        rule: SelfShadow,
+        dir: &[[f32; LANES]; 3],
+        dist: &[f32; LANES],
+        keep: u32,
+    ) {
+        let b = self.len / LANES;
+        if keep == 0xff && self.len % LANES == 0 {
+            if b == self.batches.len() {
+                self.batches.push(ShadowBatch::empty());
+            }
+            let batch = &mut self.batches[b];
+            // Element by element: `[_; N].map` is not always inlined.
+            batch.lanes.o = [[origin.x; LANES], [origin.y; LANES], [origin.z; LANES]];
+            batch.lanes.d = *dir;
+            for (end, &d) in batch.lanes.tmax.iter_mut().zip(dist) {
+                *end = shadow_end(d);
+            }
+            batch.lanes.used = 0xff;
+            batch.dist = *dist;
+            batch.rules = [rule; LANES];
+            batch.ruled = rule.distance > 0.0;
+            batch.len = LANES;
+            self.len += LANES;
+            return;
+        }
+        for_lanes(keep, |i| {
+            self.push(ShadowRay {
+                origin,
+                dir: Vec3::new(dir[0][i], dir[1][i], dir[2][i]),
+                dist: dist[i],
+                rule,
+            })
+        });
+    }
+
     /// The batches in use, the last one possibly partly filled.
     pub(crate) fn batches_mut(&mut self) -> &mut [ShadowBatch] {
         let n = self.len.div_ceil(LANES);
@@ -293,7 +336,7 @@ struct Octant {
 
 /// Calls `f(i)` for the set bits `i` of `bits`, lowest first.
 #[inline(always)]
-fn for_lanes(mut bits: u32, mut f: impl FnMut(usize)) {
+pub(crate) fn for_lanes(mut bits: u32, mut f: impl FnMut(usize)) {
     while bits != 0 {
         f(bits.trailing_zeros() as usize);
         bits &= bits - 1;
