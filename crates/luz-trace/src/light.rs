@@ -185,11 +185,17 @@ impl AreaLight {
         };
         match self.emitter {
             Emitter::Quad { corner, u, v } => {
-                let mut ab = [(0.0f32, 0.0f32); SAMPLE_LANES];
-                for x in &mut ab[..k] {
-                    *x = sampler.next_2d();
+                let (mut a, mut b) = ([0.0f32; SAMPLE_LANES], [0.0f32; SAMPLE_LANES]);
+                for i in 0..k {
+                    (a[i], b[i]) = sampler.next_2d();
                 }
-                s.quad(corner, u, v, p, &ab, k);
+                #[cfg(target_arch = "x86_64")]
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // SAFETY: the CPU has AVX2.
+                    unsafe { s.quad_avx2(corner, u, v, p, &a, &b, k) };
+                    return s;
+                }
+                s.quad(corner, u, v, p, &a, &b, k);
             }
             Emitter::Sphere { center, radius } => {
                 for i in 0..k {
@@ -276,25 +282,48 @@ impl SampleLanes {
         self.kept |= 1 << i;
     }
 
-    /// The first `k` of the points `corner + a·u + b·v` for the pairs `ab`, seen from `p`
-    /// (pdf_area = 1/A, so pdf_ω = d²/(A cosθ_l) and the weight is `L A cosθ_l / d²`):
-    /// all eight lanes computed (the branch-free loop vectorizes), the samples that face
-    /// the emitter kept.
+    /// [`SampleLanes::quad`] compiled for AVX2, in eight-wide vector code: the same
+    /// operations, so the same values.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn quad_avx2(
+        &mut self,
+        corner: Vec3,
+        u: Vec3,
+        v: Vec3,
+        p: Vec3,
+        a: &[f32; SAMPLE_LANES],
+        b: &[f32; SAMPLE_LANES],
+        k: usize,
+    ) {
+        self.quad(corner, u, v, p, a, b, k);
+    }
+
+    /// The first `k` of the points `corner + a·u + b·v` for the pairs `(a[i], b[i])`, seen
+    /// from `p` (pdf_area = 1/A, so pdf_ω = d²/(A cosθ_l) and the weight is
+    /// `L A cosθ_l / d²`): all eight lanes computed (the branch-free loop vectorizes), the
+    /// samples that face the emitter kept.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn quad(
         &mut self,
         corner: Vec3,
         u: Vec3,
         v: Vec3,
         p: Vec3,
-        ab: &[(f32, f32); SAMPLE_LANES],
+        a: &[f32; SAMPLE_LANES],
+        b: &[f32; SAMPLE_LANES],
         k: usize,
     ) {
         let n_area = u.cross(v);
         let area = n_area.length();
         let normal = n_area / area;
         let mut cos_l = [0.0f32; SAMPLE_LANES];
-        for (i, &(a, b)) in ab.iter().enumerate() {
+        for (i, (&a, &b)) in a.iter().zip(b).enumerate() {
             let to = [
                 corner.x + a * u.x + b * v.x - p.x,
                 corner.y + a * u.y + b * v.y - p.y,
@@ -430,6 +459,39 @@ mod tests {
             light.for_each_sample(p, &mut many, n, |ls| batched.push(bits(ls)));
             proptest::prop_assert_eq!(&single, &batched);
             proptest::prop_assert_eq!(one.next_u32(), many.next_u32());
+        }
+
+        /// The AVX2 copy of a quad's lanes gives the baseline code's values bit for bit
+        /// (where the CPU can run it), for any quad, point, pairs and count.
+        #[test]
+        fn quad_lanes_compiled_for_avx2_are_the_baseline_lanes(
+            c in proptest::array::uniform3(-2.0f32..2.0),
+            u in proptest::array::uniform3(-1.0f32..1.0),
+            v in proptest::array::uniform3(-1.0f32..1.0),
+            p in proptest::array::uniform3(-3.0f32..3.0),
+            a in proptest::array::uniform8(0.0f32..1.0),
+            b in proptest::array::uniform8(0.0f32..1.0),
+            k in 0usize..=SAMPLE_LANES,
+        ) {
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") {
+                let [c, u, v, p] = [c, u, v, p].map(Vec3::from);
+                let empty = || SampleLanes {
+                    wi: [[0.0; SAMPLE_LANES]; 3],
+                    distance: [0.0; SAMPLE_LANES],
+                    scale: [0.0; SAMPLE_LANES],
+                    kept: 0,
+                };
+                let (mut base, mut wide) = (empty(), empty());
+                base.quad(c, u, v, p, &a, &b, k);
+                // SAFETY: the CPU has AVX2.
+                unsafe { wide.quad_avx2(c, u, v, p, &a, &b, k) };
+                let bits = |s: &SampleLanes| {
+                    s.wi.iter().chain([&s.distance, &s.scale]).flatten()
+                        .map(|x| x.to_bits()).chain([s.kept]).collect::<Vec<u32>>()
+                };
+                proptest::prop_assert_eq!(bits(&base), bits(&wide));
+            }
         }
     }
 }
