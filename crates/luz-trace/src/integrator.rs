@@ -216,45 +216,28 @@ impl LightSink for Deferred {
         ctx: &mut Context,
     ) {
         let per_sample = 1.0 / samples as f32;
-        let n = brdf.n;
-        // BRDF × cosine per lane, one array per channel, and the lanes it keeps: those the
-        // normal faces (`n · wi ≤ 0` drops a lane, as one by one) with a non-zero product.
-        let mut fr = [[0.0f32; LANES]; 3];
-        let mut keep = pass.kept;
-        match brdf.constant {
-            Some(f) => {
-                // Per lane, whether it is dropped (n · wi, summed as `Vec3::dot` sums it).
-                let mut dropped = [false; LANES];
-                for i in 0..LANES {
-                    let c = n.x * pass.wi[0][i] + n.y * pass.wi[1][i] + n.z * pass.wi[2][i];
-                    let cos = c.max(0.0);
-                    (fr[0][i], fr[1][i], fr[2][i]) = (f.x * cos, f.y * cos, f.z * cos);
-                    let zero = fr[0][i] == 0.0 && fr[1][i] == 0.0 && fr[2][i] == 0.0;
-                    dropped[i] = c <= 0.0 || zero;
-                }
-                for (i, &d) in dropped.iter().enumerate() {
-                    keep &= !(u32::from(d) << i);
-                }
-            }
-            None => for_lanes(pass.kept, |i| {
-                let wi = pass.dir(i);
-                if n.dot(wi) <= 0.0 {
-                    keep &= !(1 << i);
-                    return;
-                }
-                let v = brdf.eval(wi, pass.distance[i]);
-                (fr[0][i], fr[1][i], fr[2][i]) = (v.x, v.y, v.z);
-                if v == Vec3::ZERO {
-                    keep &= !(1 << i);
-                }
-            }),
-        }
-        // The light's intensity, whatever its polarization (no filters), times the weight.
         let mut gains = [(Vec3::ZERO, self.target); LANES];
-        for (i, (g, _)) in gains.iter_mut().enumerate() {
-            let l = a.radiance * pass.scale[i];
-            *g = l * (Vec3::new(fr[0][i], fr[1][i], fr[2][i]) * per_sample);
-        }
+        let keep = match brdf.constant {
+            Some(f) => {
+                pass.kept & !constant_gains(brdf.n, f, pass, a.radiance, per_sample, &mut gains)
+            }
+            None => {
+                let mut keep = pass.kept;
+                for_lanes(pass.kept, |i| {
+                    let wi = pass.dir(i);
+                    let fr = if brdf.n.dot(wi) <= 0.0 {
+                        Vec3::ZERO
+                    } else {
+                        brdf.eval(wi, pass.distance[i])
+                    };
+                    if fr == Vec3::ZERO {
+                        keep &= !(1 << i);
+                    }
+                    gains[i].0 = a.radiance * pass.scale[i] * (fr * per_sample);
+                });
+                keep
+            }
+        };
         ctx.make_room(scene, keep.count_ones() as usize);
         ctx.pending_rays
             .push_lanes(p, rule, &pass.wi, &pass.distance, keep);
@@ -722,6 +705,72 @@ fn brdf_cos(
     (m.brdf(n, wi, wo) + pattern) * cos
 }
 
+/// The gains of the eight lanes of `pass` (whatever [`SampleLanes::kept`] says) for a
+/// constant BRDF `f` at shading normal `n` into `gains` (their first members), each the
+/// light's intensity `radiance × scale` times `f · max(n · wi, 0) × per_sample`, and the
+/// lanes to drop (bit `i`): those the normal does not face (`n · wi ≤ 0`) and those whose
+/// product is zero. The same arithmetic as [`LightSink::add`] one by one (`n · wi`
+/// summed as `Vec3::dot` sums it), in a loop without branches that the compiler
+/// vectorizes; with AVX2 eight lanes wide ([`constant_gains_avx2`]).
+#[inline(always)]
+fn constant_gains(
+    n: Vec3,
+    f: Vec3,
+    pass: &SampleLanes,
+    radiance: Vec3,
+    per_sample: f32,
+    gains: &mut [(Vec3, u32); LANES],
+) -> u32 {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2.
+        return unsafe { constant_gains_avx2(n, f, pass, radiance, per_sample, gains) };
+    }
+    constant_gains_lanes(n, f, pass, radiance, per_sample, gains)
+}
+
+/// [`constant_gains_lanes`] compiled for AVX2: the same operations, so the same values.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn constant_gains_avx2(
+    n: Vec3,
+    f: Vec3,
+    pass: &SampleLanes,
+    radiance: Vec3,
+    per_sample: f32,
+    gains: &mut [(Vec3, u32); LANES],
+) -> u32 {
+    constant_gains_lanes(n, f, pass, radiance, per_sample, gains)
+}
+
+/// The loop of [`constant_gains`].
+#[inline(always)]
+fn constant_gains_lanes(
+    n: Vec3,
+    f: Vec3,
+    pass: &SampleLanes,
+    radiance: Vec3,
+    per_sample: f32,
+    gains: &mut [(Vec3, u32); LANES],
+) -> u32 {
+    let mut dropped = [false; LANES];
+    for i in 0..LANES {
+        let c = n.x * pass.wi[0][i] + n.y * pass.wi[1][i] + n.z * pass.wi[2][i];
+        let cos = c.max(0.0);
+        let fr = Vec3::new(f.x * cos, f.y * cos, f.z * cos);
+        dropped[i] = c <= 0.0 || (fr.x == 0.0 && fr.y == 0.0 && fr.z == 0.0);
+        gains[i].0 = radiance * pass.scale[i] * (fr * per_sample);
+    }
+    let mut bits = 0u32;
+    for (i, &d) in dropped.iter().enumerate() {
+        bits |= u32::from(d) << i;
+    }
+    bits
+}
+
 /// BRDF × cosine of the light samples of a shading point: `n` its shading normal, `wo` the
 /// direction to the viewer.
 #[derive(Clone, Copy)]
@@ -852,6 +901,40 @@ intensity = [8.0, 8.0, 8.0]
 "#
         );
         crate::scene_file::parse(&text, Path::new(".")).expect("a valid scene")
+    }
+
+    proptest::proptest! {
+        /// The AVX2 copy of the constant-BRDF gains gives the baseline loop's gains and
+        /// dropped lanes bit for bit (where the CPU can run it), directions facing away,
+        /// grazing and zero BRDFs included.
+        #[test]
+        fn constant_gains_compiled_for_avx2_are_the_baseline_gains(
+            n in proptest::array::uniform3(-1.0f32..1.0),
+            f in proptest::array::uniform3(0.0f32..1.0),
+            wi in proptest::array::uniform3(proptest::array::uniform8(-1.0f32..1.0)),
+            scale in proptest::array::uniform8(0.0f32..10.0),
+            zero_brdf in proptest::bool::ANY,
+        ) {
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") {
+                let f = if zero_brdf { Vec3::ZERO } else { Vec3::from(f) };
+                let pass = SampleLanes { wi, distance: [1.0; LANES], scale, kept: 0xff };
+                let (n, radiance) = (Vec3::from(n), Vec3::new(1.0, 2.0, 3.0));
+                let (mut base, mut wide) = ([(Vec3::ZERO, 0); LANES], [(Vec3::ZERO, 0); LANES]);
+                let dropped = constant_gains_lanes(n, f, &pass, radiance, 0.0625, &mut base);
+                // SAFETY: the CPU has AVX2.
+                let wide_dropped =
+                    unsafe { constant_gains_avx2(n, f, &pass, radiance, 0.0625, &mut wide) };
+                proptest::prop_assert_eq!(dropped, wide_dropped);
+                let bits = |g: &[(Vec3, u32); LANES]| {
+                    g.iter().flat_map(|(v, _)| v.to_array().map(f32::to_bits)).collect::<Vec<_>>()
+                };
+                proptest::prop_assert_eq!(bits(&base), bits(&wide));
+                if zero_brdf {
+                    proptest::prop_assert_eq!(dropped, 0xff);
+                }
+            }
+        }
     }
 
     /// The packet tracer gives each camera ray exactly the radiance it gets alone: with
