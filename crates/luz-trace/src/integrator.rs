@@ -833,7 +833,8 @@ fn whitted_direct<R: Radiance, S: LightSink>(
     let n_samples = scene.settings.area_samples.max(1);
     for a in &scene.area_lights {
         a.for_each_pass(p, sampler, n_samples, |pass| {
-            sink.add_pass::<R>(scene, a, hit.self_shadow, p, pass, &f, n_samples, ctx);
+            let rule = hit.self_shadow.towards(a.object);
+            sink.add_pass::<R>(scene, a, rule, p, pass, &f, n_samples, ctx);
         });
     }
 }
@@ -846,6 +847,11 @@ mod tests {
 
     /// A sphere on a floor under a point light and a square lamp, `samples` per area light.
     fn lit_scene(samples: u32) -> Scene {
+        lit_scene_with(samples, "")
+    }
+
+    /// [`lit_scene`] with the shapes `extra` (TOML) added.
+    fn lit_scene_with(samples: u32, extra: &str) -> Scene {
         let text = format!(
             r#"
 [camera]
@@ -898,7 +904,7 @@ material = "lamp"
 type = "point"
 position = [-2.0, 3.0, 2.0]
 intensity = [8.0, 8.0, 8.0]
-"#
+{extra}"#
         );
         crate::scene_file::parse(&text, Path::new(".")).expect("a valid scene")
     }
@@ -935,6 +941,71 @@ intensity = [8.0, 8.0, 8.0]
                 }
             }
         }
+    }
+
+    /// The objects exempt from a shadow ray's tests (the quad it leaves, the emitter it
+    /// ends at) never block it: for the light samples of every lit point of a scene with
+    /// a floor quad, a quad lamp and a sphere lamp, the ray is blocked with the exemptions
+    /// exactly when it is blocked without them, in packets and alone.
+    #[test]
+    fn exempt_objects_never_block_their_shadow_rays() {
+        let sphere_lamp = r#"
+[[shapes]]
+type = "sphere"
+center = [-1.5, 2.0, -0.5]
+radius = 0.4
+material = "lamp"
+"#;
+        let scene = lit_scene_with(16, sphere_lamp);
+        assert_eq!(scene.area_lights.len(), 2);
+        let cam = &scene.camera;
+        let (mut q, mut sampler) = (RayQuery::default(), Sampler::new(3, 0));
+        let (mut exempt_seen, mut blocked_seen, mut rays) = (0, 0, Vec::new());
+        for y in 0..cam.height {
+            for x in 0..cam.width {
+                let ray = cam.ray(x as f32 + 0.5, y as f32 + 0.5);
+                let Some(hit) = scene.intersect_with(&mut q, &ray) else {
+                    continue;
+                };
+                if !scene.materials()[hit.material as usize].is_lit_directly() {
+                    continue;
+                }
+                let (ng, _) = facing(&hit, -ray.dir);
+                let p = offset(hit.shadow_point, ng);
+                for a in &scene.area_lights {
+                    let rule = hit.self_shadow.towards(a.object);
+                    a.for_each_sample(p, &mut sampler, 16, |ls| {
+                        rays.push(ShadowRay {
+                            origin: p,
+                            dir: ls.wi,
+                            dist: ls.distance,
+                            rule,
+                        });
+                    });
+                }
+            }
+        }
+        for chunk in rays.chunks(LANES) {
+            let free = scene.unblocked_packet(&mut q, chunk);
+            for (i, r) in chunk.iter().enumerate() {
+                let plain = SelfShadow {
+                    exempt: [u32::MAX; 2],
+                    ..r.rule
+                };
+                let alone =
+                    scene.shadow_ray_from(&mut q, r.rule, r.origin, r.dir, r.dist, &mut Vec::new());
+                let without =
+                    scene.shadow_ray_from(&mut q, plain, r.origin, r.dir, r.dist, &mut Vec::new());
+                assert_eq!(alone, without, "ray {r:?}");
+                assert_eq!(free >> i & 1 == 1, alone, "ray {r:?} in a packet");
+                exempt_seen += usize::from(r.rule.exempt[0] != u32::MAX);
+                blocked_seen += usize::from(!alone);
+            }
+        }
+        assert!(
+            exempt_seen > 100 && blocked_seen > 10,
+            "{exempt_seen} {blocked_seen}"
+        );
     }
 
     /// The packet tracer gives each camera ray exactly the radiance it gets alone: with

@@ -448,6 +448,11 @@ pub struct Interaction {
 /// against the ray). Steps of the staircase that the ray grazes on its way out of that
 /// surface do not cast shadows; other objects, and the same object farther away, always
 /// do. `distance` 0 (every surface without envelope heights) turns the rule off.
+///
+/// Besides, the objects `exempt` never block the rays, and are not tested: the quad that
+/// the rays leave (a plane that a segment starting off it cannot meet again) and the
+/// area light that they end at (the segment ends short of the emitter's surface, which
+/// a line from outside meets there first), `u32::MAX` for none.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SelfShadow {
     /// The object the shadow rays leave.
@@ -456,6 +461,8 @@ pub struct SelfShadow {
     pub distance: f32,
     /// Sign that turns the mesh's vertex normals to the side the rays leave from.
     pub side: f32,
+    /// The quad the rays leave and the emitter they end at (`u32::MAX`: none).
+    pub exempt: [u32; 2],
 }
 
 impl SelfShadow {
@@ -464,7 +471,24 @@ impl SelfShadow {
         object: u32::MAX,
         distance: 0.0,
         side: 1.0,
+        exempt: [u32::MAX; 2],
     };
+
+    /// The same rule for rays that end at the area light of object `light`.
+    #[inline(always)]
+    pub fn towards(self, light: u32) -> SelfShadow {
+        SelfShadow {
+            exempt: [self.exempt[0], light],
+            ..self
+        }
+    }
+
+    /// True if hits must be checked against the rule: it is on, or some object is
+    /// exempt.
+    #[inline(always)]
+    pub fn is_on(&self) -> bool {
+        self.distance > 0.0 || self.exempt != [u32::MAX; 2]
+    }
 }
 
 /// A scene ready to render.
@@ -998,7 +1022,7 @@ impl Scene {
             return true;
         }
         const BLOCKED: f32 = f32::NEG_INFINITY;
-        let end = if rule.distance > 0.0 {
+        let end = if rule.is_on() {
             self.walk::<WIDE>(q, o, d, tmax, |base, bits, node, tmax| {
                 self.leaf_hits::<WIDE>(base, bits, node, o, d, tmax, |id, t| {
                     if self.apply_rule(rule, id, o, d, t) < tmax {
@@ -1016,10 +1040,14 @@ impl Scene {
         end != BLOCKED
     }
 
-    /// `t`, or infinity when the near-origin rule lets the shadow ray through the hit of
-    /// primitive `id` at `t` (it leaves the smooth surface there).
+    /// `t`, or infinity when the rule lets the shadow ray through the hit of primitive
+    /// `id` at `t`: an exempt object, or the near-origin rule (the ray leaves the smooth
+    /// surface there).
     #[inline(always)]
     fn apply_rule(&self, rule: SelfShadow, id: usize, o: Vec3A, d: Vec3A, t: f32) -> f32 {
+        if rule.exempt.contains(&self.prims[id].object()) {
+            return f32::INFINITY;
+        }
         if t >= rule.distance {
             return t;
         }
@@ -1344,6 +1372,7 @@ impl Scene {
             }
             Prim::Quad { quad, .. } => {
                 let n = Vec3::from(self.quads[quad as usize].geometry.n).normalize();
+                self_shadow.exempt[0] = object;
                 (n, n)
             }
             Prim::Tri {
@@ -1381,6 +1410,7 @@ impl Scene {
                                 object,
                                 distance: mesh.skip,
                                 side: lifted.3,
+                                exempt: [u32::MAX; 2],
                             };
                         }
                         lifted.0
@@ -1747,8 +1777,6 @@ pub(crate) mod tests {
         best
     }
 
-    /// A soup of `n` random triangles (some sharing edges: quads of a mesh), a sphere and
-    /// a quad, and the same scene with the scalar tests.
     /// The first of `rays` whose bit in `free` (a packet's answer) is not the answer the
     /// ray gets alone, if any.
     pub(super) fn shadow_mismatch(
@@ -1764,6 +1792,8 @@ pub(crate) mod tests {
         })
     }
 
+    /// A soup of `n` random triangles (some sharing edges: quads of a mesh), a sphere and
+    /// a quad, and the same scene with the scalar tests.
     pub(super) fn soup(seed: u64, n: u32, spread: f32) -> (Scene, Scene) {
         soup_with(seed, n, spread, false)
     }

@@ -52,8 +52,11 @@ pub(crate) struct ShadowBatch {
     lanes: Lanes,
     dist: [f32; LANES],
     rules: [SelfShadow; LANES],
-    /// Some segment has a near-origin rule.
+    /// Some segment has a near-origin rule or exempt objects ([`SelfShadow::is_on`]).
     ruled: bool,
+    /// The objects exempt for every segment ([`SelfShadow::exempt`], member by
+    /// member), whose primitives are not tested.
+    exempt: [u32; 2],
     /// Segments in the batch (lanes `0..len`).
     len: usize,
 }
@@ -67,6 +70,7 @@ impl ShadowBatch {
             dist: [0.0; LANES],
             rules: [SelfShadow::OFF; LANES],
             ruled: false,
+            exempt: [u32::MAX; 2],
             len: 0,
         }
     }
@@ -80,7 +84,15 @@ impl ShadowBatch {
         self.lanes.set(i, r.origin, r.dir, shadow_end(r.dist));
         self.dist[i] = r.dist;
         self.rules[i] = r.rule;
-        self.ruled |= r.rule.distance > 0.0;
+        self.ruled |= r.rule.is_on();
+        if i == 0 {
+            self.exempt = r.rule.exempt;
+        }
+        for (common, &e) in self.exempt.iter_mut().zip(&r.rule.exempt) {
+            if *common != e {
+                *common = u32::MAX;
+            }
+        }
         self.len = i + 1;
     }
 
@@ -152,7 +164,8 @@ impl ShadowQueue {
             batch.lanes.used = 0xff;
             batch.dist = *dist;
             batch.rules = [rule; LANES];
-            batch.ruled = rule.distance > 0.0;
+            batch.ruled = rule.is_on();
+            batch.exempt = rule.exempt;
             batch.len = LANES;
             self.len += LANES;
             return;
@@ -452,17 +465,17 @@ impl Scene {
     #[cfg(target_arch = "x86_64")]
     #[inline]
     unsafe fn unblocked_lanes(&self, q: &mut RayQuery, batch: &ShadowBatch, oct: Octant) -> u32 {
-        let (lanes, ruled) = (&batch.lanes, batch.ruled);
+        let (lanes, ruled, exempt) = (&batch.lanes, batch.ruled, batch.exempt);
         // Lane `i`'s near-origin rule (read only where a lane hits something).
         let rule = |i: usize| batch.rules[i];
         // SAFETY: the caller's guarantee.
         unsafe {
             if oct.common {
-                self.unblocked_packet_avx2::<false>(q, lanes, oct.code, ruled, rule)
+                self.unblocked_packet_avx2::<false>(q, lanes, oct.code, ruled, exempt, rule)
             } else {
                 // Mixed octants (an area light straight above the point): the child order
                 // of the first ray's octant, each lane's own slab planes.
-                self.unblocked_packet_avx2::<true>(q, lanes, oct.code, ruled, rule)
+                self.unblocked_packet_avx2::<true>(q, lanes, oct.code, ruled, exempt, rule)
             }
         }
     }
@@ -504,14 +517,22 @@ impl Scene {
         // 32-byte aligned or local arrays.
         let mut tmax = unsafe { _mm256_load_ps(lanes.tmax.as_ptr()) };
         let leaf = |base, bits, node, tmax: &mut __m256| unsafe {
-            self.leaf_packet(base, bits, node, lanes, tmax, |id, hit, t, tmax| {
-                let m = _mm256_movemask_ps(hit) as u32;
-                if m != 0 {
-                    *tmax = _mm256_blendv_ps(*tmax, t, hit);
-                    for_lanes(m, |i| ids[i] = id as u32);
-                }
-                false
-            })
+            self.leaf_packet(
+                base,
+                bits,
+                node,
+                lanes,
+                [u32::MAX; 2],
+                tmax,
+                |id, hit, t, tmax| {
+                    let m = _mm256_movemask_ps(hit) as u32;
+                    if m != 0 {
+                        *tmax = _mm256_blendv_ps(*tmax, t, hit);
+                        for_lanes(m, |i| ids[i] = id as u32);
+                    }
+                    false
+                },
+            )
         };
         unsafe { self.walk_packet::<false, false>(q, lanes, oct, &mut tmax, leaf) };
         let mut out = [0.0f32; LANES];
@@ -520,8 +541,9 @@ impl Scene {
     }
 
     /// The unblocked lanes of a shadow packet (a bit per lane in use), with each lane's
-    /// near-origin rule `rule(i)` (`ruled`: some lane has one): of octant `oct`, or with
-    /// `MIXED` of any octants, visited in the child order of `oct`.
+    /// near-origin rule `rule(i)` (`ruled`: some lane has one on, [`SelfShadow::is_on`]),
+    /// the primitives of the objects `exempt` for every lane not tested: of octant `oct`,
+    /// or with `MIXED` of any octants, visited in the child order of `oct`.
     ///
     /// # Safety
     /// The CPU must support AVX2, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
@@ -533,6 +555,7 @@ impl Scene {
         lanes: &Lanes,
         oct: u32,
         ruled: bool,
+        exempt: [u32; 2],
         rule: impl Fn(usize) -> SelfShadow,
     ) -> u32 {
         use std::arch::x86_64::*;
@@ -542,7 +565,7 @@ impl Scene {
         // 32-byte aligned or local arrays.
         let mut tmax = unsafe { _mm256_load_ps(lanes.tmax.as_ptr()) };
         let leaf = |base, bits, node, tmax: &mut __m256| unsafe {
-            self.leaf_packet(base, bits, node, lanes, tmax, |id, hit, t, tmax| {
+            self.leaf_packet(base, bits, node, lanes, exempt, tmax, |id, hit, t, tmax| {
                 let mut m = _mm256_movemask_ps(hit) as u32;
                 if m == 0 {
                     return false;
@@ -636,20 +659,23 @@ impl Scene {
     /// A node's leaf primitives `base + k` (set bits `k` of `bits`) against the packet, in
     /// the single-ray order (highest `k` first): triangles from the node's lane blocks, one
     /// triangle against the eight rays ([`crate::triangles::TriangleLanes::hit_packet`]), spheres and quads
-    /// lane by lane. `hit(id, lanes hit, their t, tmax)` takes each primitive's hits in
-    /// `(T_MIN, tmax)` and returns true to stop.
+    /// lane by lane, except the spheres and quads of the objects `skip`. `hit(id, lanes
+    /// hit, their t, tmax)` takes each primitive's hits in `(T_MIN, tmax)` and returns
+    /// true to stop.
     ///
     /// # Safety
     /// The CPU must support AVX2.
     #[cfg(target_arch = "x86_64")]
     #[inline]
     #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments)]
     unsafe fn leaf_packet(
         &self,
         base: u32,
         bits: u32,
         node: u32,
         lanes: &Lanes,
+        skip: [u32; 2],
         tmax: &mut std::arch::x86_64::__m256,
         mut hit: impl FnMut(
             usize,
@@ -679,6 +705,9 @@ impl Scene {
             let k = 31 - rest.leading_zeros();
             rest &= !(1 << k);
             let id = (base + k) as usize;
+            if skip.contains(&self.prims[id].object()) {
+                continue;
+            }
             if let Prim::Quad { quad, .. } = self.prims[id] {
                 let geometry = &self.quads[quad as usize].geometry;
                 // SAFETY: AVX2 is enabled.
@@ -1054,6 +1083,7 @@ mod tests {
                     object: 0,
                     distance: if ruled { 3.0 } else { 0.0 },
                     side: if r() < 0.0 { -1.0 } else { 1.0 },
+                    exempt: [u32::MAX; 2],
                 };
                 let shadows: Vec<ShadowRay> = rays
                     .iter()
