@@ -31,11 +31,20 @@ pub struct Context {
     path_filters: Vec<FilterHit>,
     /// Shadow rays of a packet's hits waiting to be traced ([`Deferred`]).
     pending_rays: ShadowQueue,
-    /// Per waiting shadow ray: what it adds, when unblocked, to the direct light of camera
-    /// ray `.1` of the packet.
-    pending: Vec<(Vec3, u32)>,
+    /// Per waiting shadow ray: what it adds to the direct light of its camera ray when
+    /// unblocked.
+    pending: Vec<Gain>,
     /// The direct light of each camera ray of the current packet, summed so far.
     direct: [Vec3; LANES],
+}
+
+/// What a waiting shadow ray adds, when unblocked, to the direct light of camera ray
+/// `target` of the packet (laid out as four 32-bit words, for [`constant_gains_avx2`]).
+#[derive(Debug, Clone, Copy)]
+#[repr(C)]
+struct Gain {
+    value: Vec3,
+    target: u32,
 }
 
 /// Shadow rays waiting for packets at most: more are traced first, so the memory a
@@ -62,9 +71,9 @@ impl Context {
             .zip(self.pending.chunks(LANES))
         {
             let free = scene.unblocked_batch(&mut self.query, batch);
-            for (k, &(value, target)) in gains.iter().enumerate() {
+            for (k, g) in gains.iter().enumerate() {
                 if free >> k & 1 == 1 {
-                    self.direct[target as usize] += value;
+                    self.direct[g.target as usize] += g.value;
                 }
             }
         }
@@ -194,7 +203,10 @@ impl LightSink for Deferred {
                 dist,
                 rule,
             });
-            ctx.pending.push((value, self.target));
+            ctx.pending.push(Gain {
+                value,
+                target: self.target,
+            });
         } else {
             ctx.direct[self.target as usize] += value;
         }
@@ -216,10 +228,22 @@ impl LightSink for Deferred {
         ctx: &mut Context,
     ) {
         let per_sample = 1.0 / samples as f32;
-        let mut gains = [(Vec3::ZERO, self.target); LANES];
+        let mut gains = [Gain {
+            value: Vec3::ZERO,
+            target: self.target,
+        }; LANES];
         let keep = match brdf.constant {
             Some(f) => {
-                pass.kept & !constant_gains(brdf.n, f, pass, a.radiance, per_sample, &mut gains)
+                pass.kept
+                    & !constant_gains(
+                        brdf.n,
+                        f,
+                        pass,
+                        a.radiance,
+                        per_sample,
+                        self.target,
+                        &mut gains,
+                    )
             }
             None => {
                 let mut keep = pass.kept;
@@ -233,7 +257,7 @@ impl LightSink for Deferred {
                     if fr == Vec3::ZERO {
                         keep &= !(1 << i);
                     }
-                    gains[i].0 = a.radiance * pass.scale[i] * (fr * per_sample);
+                    gains[i].value = a.radiance * pass.scale[i] * (fr * per_sample);
                 });
                 keep
             }
@@ -706,12 +730,12 @@ fn brdf_cos(
 }
 
 /// The gains of the eight lanes of `pass` (whatever [`SampleLanes::kept`] says) for a
-/// constant BRDF `f` at shading normal `n` into `gains` (their first members), each the
-/// light's intensity `radiance × scale` times `f · max(n · wi, 0) × per_sample`, and the
-/// lanes to drop (bit `i`): those the normal does not face (`n · wi ≤ 0`) and those whose
-/// product is zero. The same arithmetic as [`LightSink::add`] one by one (`n · wi`
-/// summed as `Vec3::dot` sums it), in a loop without branches that the compiler
-/// vectorizes; with AVX2 eight lanes wide ([`constant_gains_avx2`]).
+/// constant BRDF `f` at shading normal `n`, for camera ray `target`, into `gains`, each
+/// the light's intensity `radiance × scale` times `f · max(n · wi, 0) ×
+/// per_sample`, and the lanes to drop (bit `i`): those the normal does not face
+/// (`n · wi ≤ 0`) and those whose product is zero. The same arithmetic as
+/// [`LightSink::add`] one by one (`n · wi` summed as `Vec3::dot` sums it); with AVX2 in
+/// eight-wide vector code ([`constant_gains_avx2`]).
 #[inline(always)]
 fn constant_gains(
     n: Vec3,
@@ -719,17 +743,19 @@ fn constant_gains(
     pass: &SampleLanes,
     radiance: Vec3,
     per_sample: f32,
-    gains: &mut [(Vec3, u32); LANES],
+    target: u32,
+    gains: &mut [Gain; LANES],
 ) -> u32 {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2.
-        return unsafe { constant_gains_avx2(n, f, pass, radiance, per_sample, gains) };
+        return unsafe { constant_gains_avx2(n, f, pass, radiance, per_sample, target, gains) };
     }
-    constant_gains_lanes(n, f, pass, radiance, per_sample, gains)
+    constant_gains_lanes(n, f, pass, radiance, per_sample, target, gains)
 }
 
-/// [`constant_gains_lanes`] compiled for AVX2: the same operations, so the same values.
+/// [`constant_gains_lanes`] in AVX2: the same operations in the same order, so the same
+/// values; the gains are transposed into the [`Gain`]s four words at a time.
 ///
 /// # Safety
 /// The CPU must support AVX2.
@@ -741,12 +767,51 @@ unsafe fn constant_gains_avx2(
     pass: &SampleLanes,
     radiance: Vec3,
     per_sample: f32,
-    gains: &mut [(Vec3, u32); LANES],
+    target: u32,
+    gains: &mut [Gain; LANES],
 ) -> u32 {
-    constant_gains_lanes(n, f, pass, radiance, per_sample, gains)
+    use std::arch::x86_64::*;
+    // SAFETY: AVX2 is enabled; unaligned 8-float loads of the pass's arrays; the stores
+    // write the eight 16-byte `Gain`s (`repr(C)`: value x, y, z, then the target).
+    unsafe {
+        let ld = |a: &[f32; LANES]| _mm256_loadu_ps(a.as_ptr());
+        let (w0, w1, w2) = (ld(&pass.wi[0]), ld(&pass.wi[1]), ld(&pass.wi[2]));
+        let mul = |a: f32, b: __m256| _mm256_mul_ps(_mm256_set1_ps(a), b);
+        let c = _mm256_add_ps(_mm256_add_ps(mul(n.x, w0), mul(n.y, w1)), mul(n.z, w2));
+        let zero = _mm256_setzero_ps();
+        // f32::max(c, 0): 0 for a NaN c, as maxps gives its second operand then.
+        let cos = _mm256_max_ps(c, zero);
+        let (fx, fy, fz) = (mul(f.x, cos), mul(f.y, cos), mul(f.z, cos));
+        let is_zero = |v: __m256| _mm256_cmp_ps::<_CMP_EQ_OQ>(v, zero);
+        let all_zero = _mm256_and_ps(_mm256_and_ps(is_zero(fx), is_zero(fy)), is_zero(fz));
+        let dropped = _mm256_or_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(c, zero), all_zero);
+        let scale = ld(&pass.scale);
+        let ps = _mm256_set1_ps(per_sample);
+        let gain = |r: f32, fr: __m256| _mm256_mul_ps(mul(r, scale), _mm256_mul_ps(fr, ps));
+        let (gx, gy, gz) = (
+            gain(radiance.x, fx),
+            gain(radiance.y, fy),
+            gain(radiance.z, fz),
+        );
+        let gt = _mm256_castsi256_ps(_mm256_set1_epi32(target as i32));
+        // 4 × 8 → 8 × 4: rows (x, y, z, target) of lanes 0..3 in the low halves, 4..7 in
+        // the high ones.
+        let (xy_lo, xy_hi) = (_mm256_unpacklo_ps(gx, gy), _mm256_unpackhi_ps(gx, gy));
+        let (zt_lo, zt_hi) = (_mm256_unpacklo_ps(gz, gt), _mm256_unpackhi_ps(gz, gt));
+        let r0 = _mm256_shuffle_ps::<0x44>(xy_lo, zt_lo);
+        let r1 = _mm256_shuffle_ps::<0xee>(xy_lo, zt_lo);
+        let r2 = _mm256_shuffle_ps::<0x44>(xy_hi, zt_hi);
+        let r3 = _mm256_shuffle_ps::<0xee>(xy_hi, zt_hi);
+        let out = gains.as_mut_ptr() as *mut f32;
+        _mm256_storeu_ps(out, _mm256_permute2f128_ps::<0x20>(r0, r1));
+        _mm256_storeu_ps(out.add(8), _mm256_permute2f128_ps::<0x20>(r2, r3));
+        _mm256_storeu_ps(out.add(16), _mm256_permute2f128_ps::<0x31>(r0, r1));
+        _mm256_storeu_ps(out.add(24), _mm256_permute2f128_ps::<0x31>(r2, r3));
+        _mm256_movemask_ps(dropped) as u32
+    }
 }
 
-/// The loop of [`constant_gains`].
+/// The loop of [`constant_gains`] without AVX2.
 #[inline(always)]
 fn constant_gains_lanes(
     n: Vec3,
@@ -754,21 +819,21 @@ fn constant_gains_lanes(
     pass: &SampleLanes,
     radiance: Vec3,
     per_sample: f32,
-    gains: &mut [(Vec3, u32); LANES],
+    target: u32,
+    gains: &mut [Gain; LANES],
 ) -> u32 {
-    let mut dropped = [false; LANES];
-    for i in 0..LANES {
+    let mut dropped = 0u32;
+    for (i, g) in gains.iter_mut().enumerate() {
         let c = n.x * pass.wi[0][i] + n.y * pass.wi[1][i] + n.z * pass.wi[2][i];
         let cos = c.max(0.0);
         let fr = Vec3::new(f.x * cos, f.y * cos, f.z * cos);
-        dropped[i] = c <= 0.0 || (fr.x == 0.0 && fr.y == 0.0 && fr.z == 0.0);
-        gains[i].0 = radiance * pass.scale[i] * (fr * per_sample);
+        if c <= 0.0 || (fr.x == 0.0 && fr.y == 0.0 && fr.z == 0.0) {
+            dropped |= 1 << i;
+        }
+        g.value = radiance * pass.scale[i] * (fr * per_sample);
+        g.target = target;
     }
-    let mut bits = 0u32;
-    for (i, &d) in dropped.iter().enumerate() {
-        bits |= u32::from(d) << i;
-    }
-    bits
+    dropped
 }
 
 /// BRDF × cosine of the light samples of a shading point: `n` its shading normal, `wo` the
@@ -912,7 +977,7 @@ intensity = [8.0, 8.0, 8.0]
     proptest::proptest! {
         /// The AVX2 copy of the constant-BRDF gains gives the baseline loop's gains and
         /// dropped lanes bit for bit (where the CPU can run it), directions facing away,
-        /// grazing and zero BRDFs included.
+        /// NaN directions and zero BRDFs included.
         #[test]
         fn constant_gains_compiled_for_avx2_are_the_baseline_gains(
             n in proptest::array::uniform3(-1.0f32..1.0),
@@ -920,24 +985,35 @@ intensity = [8.0, 8.0, 8.0]
             wi in proptest::array::uniform3(proptest::array::uniform8(-1.0f32..1.0)),
             scale in proptest::array::uniform8(0.0f32..10.0),
             zero_brdf in proptest::bool::ANY,
+            nan_lane in proptest::option::of(0usize..LANES),
         ) {
+            let mut wi = wi;
+            if let Some(i) = nan_lane {
+                wi[1][i] = f32::NAN;
+            }
             #[cfg(target_arch = "x86_64")]
             if std::arch::is_x86_feature_detected!("avx2") {
                 let f = if zero_brdf { Vec3::ZERO } else { Vec3::from(f) };
                 let pass = SampleLanes { wi, distance: [1.0; LANES], scale, kept: 0xff };
                 let (n, radiance) = (Vec3::from(n), Vec3::new(1.0, 2.0, 3.0));
-                let (mut base, mut wide) = ([(Vec3::ZERO, 0); LANES], [(Vec3::ZERO, 0); LANES]);
-                let dropped = constant_gains_lanes(n, f, &pass, radiance, 0.0625, &mut base);
+                let g = Gain { value: Vec3::ZERO, target: 5 };
+                let (mut base, mut wide) = ([g; LANES], [g; LANES]);
+                let dropped = constant_gains_lanes(n, f, &pass, radiance, 0.0625, 3, &mut base);
                 // SAFETY: the CPU has AVX2.
                 let wide_dropped =
-                    unsafe { constant_gains_avx2(n, f, &pass, radiance, 0.0625, &mut wide) };
+                    unsafe { constant_gains_avx2(n, f, &pass, radiance, 0.0625, 3, &mut wide) };
                 proptest::prop_assert_eq!(dropped, wide_dropped);
-                let bits = |g: &[(Vec3, u32); LANES]| {
-                    g.iter().flat_map(|(v, _)| v.to_array().map(f32::to_bits)).collect::<Vec<_>>()
+                let bits = |g: &[Gain; LANES]| {
+                    g.iter()
+                        .flat_map(|g| g.value.to_array().map(f32::to_bits).into_iter().chain([g.target]))
+                        .collect::<Vec<_>>()
                 };
                 proptest::prop_assert_eq!(bits(&base), bits(&wide));
                 if zero_brdf {
                     proptest::prop_assert_eq!(dropped, 0xff);
+                }
+                if let Some(i) = nan_lane {
+                    proptest::prop_assert_eq!(dropped >> i & 1, 1);
                 }
             }
         }
