@@ -52,7 +52,9 @@ pub(crate) struct ShadowBatch {
     lanes: Lanes,
     dist: [f32; LANES],
     rules: [SelfShadow; LANES],
-    /// Some segment has a near-origin rule or exempt objects ([`SelfShadow::is_on`]).
+    /// Some segment's hits must go through its rule ([`Scene::apply_rule`]): it has a
+    /// near-origin rule, or the segments' exempt objects differ (those exempt for all are
+    /// skipped instead, `exempt`).
     ruled: bool,
     /// The objects exempt for every segment ([`SelfShadow::exempt`], member by
     /// member), whose primitives are not tested.
@@ -84,15 +86,18 @@ impl ShadowBatch {
         self.lanes.set(i, r.origin, r.dir, shadow_end(r.dist));
         self.dist[i] = r.dist;
         self.rules[i] = r.rule;
-        self.ruled |= r.rule.is_on();
         if i == 0 {
             self.exempt = r.rule.exempt;
         }
-        for (common, &e) in self.exempt.iter_mut().zip(&r.rule.exempt) {
-            if *common != e {
-                *common = u32::MAX;
+        let mixed = r.rule.exempt != self.exempt;
+        if mixed {
+            for (common, &e) in self.exempt.iter_mut().zip(&r.rule.exempt) {
+                if *common != e {
+                    *common = u32::MAX;
+                }
             }
         }
+        self.ruled |= r.rule.distance > 0.0 || mixed;
         self.len = i + 1;
     }
 
@@ -164,7 +169,7 @@ impl ShadowQueue {
             batch.lanes.used = 0xff;
             batch.dist = *dist;
             batch.rules = [rule; LANES];
-            batch.ruled = rule.is_on();
+            batch.ruled = rule.distance > 0.0;
             batch.exempt = rule.exempt;
             batch.len = LANES;
             self.len += LANES;
@@ -541,8 +546,9 @@ impl Scene {
     }
 
     /// The unblocked lanes of a shadow packet (a bit per lane in use), with each lane's
-    /// near-origin rule `rule(i)` (`ruled`: some lane has one on, [`SelfShadow::is_on`]),
-    /// the primitives of the objects `exempt` for every lane not tested: of octant `oct`,
+    /// rule `rule(i)` applied to its hits when `ruled` (some lane has a near-origin rule,
+    /// or the lanes' exempt objects differ), the primitives of the objects `exempt` for
+    /// every lane not tested: of octant `oct`,
     /// or with `MIXED` of any octants, visited in the child order of `oct`.
     ///
     /// # Safety
@@ -1050,7 +1056,8 @@ mod tests {
         /// (`cone` near 1: mixed octants, whose closest hits are traced one by one and
         /// whose shadow rays go as one packet), find exactly the closest hits
         /// and shadow answers that the rays find alone, with and without the near-origin
-        /// rule of smooth-normal meshes.
+        /// rule of smooth-normal meshes, and with exempt objects shared by the lanes (then
+        /// skipped) or not.
         #[test]
         fn packets_find_what_single_rays_find(
             seed in 0u64..1_000_000, n in 1u32..160, spread in 0.2f32..4.0,
@@ -1085,13 +1092,26 @@ mod tests {
                     side: if r() < 0.0 { -1.0 } else { 1.0 },
                     exempt: [u32::MAX; 2],
                 };
+                // Exempt objects (the sphere, object 1, and the quad, object 2): none, the
+                // same for every lane, or each lane its own.
+                let shared = [if r() < 0.0 { 1 } else { u32::MAX }, if r() < 0.0 { 2 } else { u32::MAX }];
+                let mode = r();
                 let shadows: Vec<ShadowRay> = rays
                     .iter()
-                    .map(|ray| ShadowRay {
-                        origin: ray.origin,
-                        dir: ray.dir,
-                        dist: (r() + 1.0) * 6.0,
-                        rule,
+                    .map(|ray| {
+                        let exempt = if mode < -0.3 {
+                            [u32::MAX; 2]
+                        } else if mode < 0.3 {
+                            shared
+                        } else {
+                            [if r() < 0.0 { 1 } else { u32::MAX }, if r() < 0.0 { 2 } else { u32::MAX }]
+                        };
+                        ShadowRay {
+                            origin: ray.origin,
+                            dir: ray.dir,
+                            dist: (r() + 1.0) * 6.0,
+                            rule: SelfShadow { exempt, ..rule },
+                        }
                     })
                     .collect();
                 let free = scene.unblocked_packet(&mut q, &shadows);
