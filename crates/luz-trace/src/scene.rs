@@ -195,12 +195,14 @@ impl Prim {
     }
 }
 
-/// A quad primitive: its edges and the precomputed intersection data.
+/// A quad primitive: its edges, the precomputed intersection data and its unit normal.
 #[derive(Debug, Clone, Copy)]
 struct Quad {
     u: Vec3A,
     v: Vec3A,
     geometry: QuadGeometry,
+    /// `u × v` normalized, the geometric and shading normal of every hit.
+    normal: Vec3,
 }
 
 /// Depth of the traversal stack (obvhs's: a CWBVH is validated to be shallower).
@@ -659,10 +661,12 @@ impl SceneBuilder {
                         quad: quads.len() as u32,
                         object,
                     });
+                    let geometry = QuadGeometry::new(corner, u, v);
                     quads.push(Quad {
                         u: u.into(),
                         v: v.into(),
-                        geometry: QuadGeometry::new(corner, u, v),
+                        geometry,
+                        normal: Vec3::from(geometry.n).normalize(),
                     });
                     objects.push(Object {
                         material,
@@ -1371,7 +1375,7 @@ impl Scene {
                 (n, n)
             }
             Prim::Quad { quad, .. } => {
-                let n = Vec3::from(self.quads[quad as usize].geometry.n).normalize();
+                let n = self.quads[quad as usize].normal;
                 self_shadow.exempt[0] = object;
                 (n, n)
             }
