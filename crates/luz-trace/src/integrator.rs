@@ -344,9 +344,12 @@ pub fn radiance_packet<R: Radiance>(
     ctx.pending_rays.clear();
     ctx.direct = [Vec3::ZERO; LANES];
     let mut deferred = 0u32;
-    for (i, (ray, hit)) in rays.iter().zip(hits).enumerate() {
+    // By index: a zipped, enumerated iterator keeps more state alive across the loop's
+    // large body (4 % more instructions on the bunny scene).
+    for i in 0..n {
+        let ray = &rays[i];
         let sampler = &mut samplers[owner[i]];
-        let Some((id, t)) = hit else {
+        let Some((id, t)) = hits[i] else {
             out[i] = shade(scene, ray, None, 0, sampler, ctx);
             continue;
         };
