@@ -997,7 +997,7 @@ intensity = [8.0, 8.0, 8.0]
             #[cfg(target_arch = "x86_64")]
             if std::arch::is_x86_feature_detected!("avx2") {
                 let f = if zero_brdf { Vec3::ZERO } else { Vec3::from(f) };
-                let pass = SampleLanes { wi, distance: [1.0; LANES], scale, kept: 0xff };
+                let pass = SampleLanes { wi, scale, kept: 0xff, ..SampleLanes::empty() };
                 let (n, radiance) = (Vec3::from(n), Vec3::new(1.0, 2.0, 3.0));
                 let g = Gain { value: Vec3::ZERO, target: 5 };
                 let (mut base, mut wide) = ([g; LANES], [g; LANES]);
@@ -1007,9 +1007,8 @@ intensity = [8.0, 8.0, 8.0]
                     unsafe { constant_gains_avx2(n, f, &pass, radiance, 0.0625, 3, &mut wide) };
                 proptest::prop_assert_eq!(dropped, wide_dropped);
                 let bits = |g: &[Gain; LANES]| {
-                    g.iter()
-                        .flat_map(|g| g.value.to_array().map(f32::to_bits).into_iter().chain([g.target]))
-                        .collect::<Vec<_>>()
+                    let word = |g: &Gain| g.value.to_array().map(f32::to_bits);
+                    g.iter().flat_map(|g| word(g).into_iter().chain([g.target])).collect::<Vec<_>>()
                 };
                 proptest::prop_assert_eq!(bits(&base), bits(&wide));
                 if zero_brdf {

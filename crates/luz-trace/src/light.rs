@@ -4,7 +4,7 @@
 use crate::error::{Result, TraceError, colour, direction, finite};
 use crate::ray::perpendicular;
 use crate::sampler::Sampler;
-use crate::scene::for_lanes;
+use crate::scene::{LANES, for_lanes};
 use glam::Vec3;
 use std::f32::consts::PI;
 
@@ -177,12 +177,7 @@ impl AreaLight {
     /// `k ≤ 8` samples as seen from `p`: a quad's in lanes, a sphere's one by one.
     #[inline(always)]
     fn sample_lanes(&self, p: Vec3, sampler: &mut Sampler, k: usize) -> SampleLanes {
-        let mut s = SampleLanes {
-            wi: [[0.0; SAMPLE_LANES]; 3],
-            distance: [0.0; SAMPLE_LANES],
-            scale: [0.0; SAMPLE_LANES],
-            kept: 0,
-        };
+        let mut s = SampleLanes::empty();
         match self.emitter {
             Emitter::Quad { corner, u, v } => {
                 let (mut a, mut b) = ([0.0f32; SAMPLE_LANES], [0.0f32; SAMPLE_LANES]);
@@ -238,8 +233,9 @@ fn sphere_sample(
     Some((wi, distance, 2.0 * PI * (1.0 - cos_max)))
 }
 
-/// Samples per pass of [`AreaLight::for_each_sample`].
-pub(crate) const SAMPLE_LANES: usize = 8;
+/// Samples per pass of [`AreaLight::for_each_sample`]: a pass fills one batch of the
+/// packet tracer's shadow rays.
+pub(crate) const SAMPLE_LANES: usize = LANES;
 
 /// Up to eight light samples seen from one point, one array per quantity.
 pub(crate) struct SampleLanes {
@@ -255,6 +251,17 @@ pub(crate) struct SampleLanes {
 }
 
 impl SampleLanes {
+    /// No samples.
+    #[inline(always)]
+    pub(crate) fn empty() -> SampleLanes {
+        SampleLanes {
+            wi: [[0.0; SAMPLE_LANES]; 3],
+            distance: [0.0; SAMPLE_LANES],
+            scale: [0.0; SAMPLE_LANES],
+            kept: 0,
+        }
+    }
+
     /// The sample of lane `i` for an emitter of radiance `radiance`.
     #[inline(always)]
     pub(crate) fn get(&self, i: usize, radiance: Vec3) -> LightSample {
@@ -476,13 +483,7 @@ mod tests {
             #[cfg(target_arch = "x86_64")]
             if std::arch::is_x86_feature_detected!("avx2") {
                 let [c, u, v, p] = [c, u, v, p].map(Vec3::from);
-                let empty = || SampleLanes {
-                    wi: [[0.0; SAMPLE_LANES]; 3],
-                    distance: [0.0; SAMPLE_LANES],
-                    scale: [0.0; SAMPLE_LANES],
-                    kept: 0,
-                };
-                let (mut base, mut wide) = (empty(), empty());
+                let (mut base, mut wide) = (SampleLanes::empty(), SampleLanes::empty());
                 base.quad(c, u, v, p, &a, &b, k);
                 // SAFETY: the CPU has AVX2.
                 unsafe { wide.quad_avx2(c, u, v, p, &a, &b, k) };

@@ -4,8 +4,9 @@
 //! interval bounds of the packet's rays, which keep every box that some ray meets (Boulos
 //! et al. 2006); a shadow packet then tests the kept boxes against the eight rays in the
 //! lanes of one AVX2 register, with the single-ray arithmetic ([`super::node_hits_avx2`]).
-//! Each leaf triangle is tested against the eight rays likewise ([`crate::triangles::TriangleLanes::hits8`]),
-//! so every ray finds the same hit as it would alone (Wald et al. 2001, "Interactive
+//! Each leaf triangle is tested against the eight rays likewise
+//! ([`crate::triangles::TriangleLanes::hits8`]), so every ray finds the same hit as it
+//! would alone (Wald et al. 2001, "Interactive
 //! rendering with coherent ray tracing"; Embree's packet kernels).
 //!
 //! The per-ray box tests pay for themselves on shadow rays towards an area light, whose
@@ -548,8 +549,8 @@ impl Scene {
     /// The unblocked lanes of a shadow packet (a bit per lane in use), with each lane's
     /// rule `rule(i)` applied to its hits when `ruled` (some lane has a near-origin rule,
     /// or the lanes' exempt objects differ), the primitives of the objects `exempt` for
-    /// every lane not tested: of octant `oct`,
-    /// or with `MIXED` of any octants, visited in the child order of `oct`.
+    /// every lane not tested: of octant `oct`, or with `MIXED` of any octants, visited in
+    /// the child order of `oct`.
     ///
     /// # Safety
     /// The CPU must support AVX2, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
@@ -664,10 +665,10 @@ impl Scene {
 
     /// A node's leaf primitives `base + k` (set bits `k` of `bits`) against the packet, in
     /// the single-ray order (highest `k` first): triangles from the node's lane blocks, one
-    /// triangle against the eight rays ([`crate::triangles::TriangleLanes::hit_packet`]), spheres and quads
-    /// lane by lane, except the spheres and quads of the objects `skip`. `hit(id, lanes
-    /// hit, their t, tmax)` takes each primitive's hits in `(T_MIN, tmax)` and returns
-    /// true to stop.
+    /// triangle against the eight rays ([`crate::triangles::TriangleLanes::hit_packet`]),
+    /// spheres and quads lane by lane, except the spheres and quads of the objects `skip`.
+    /// `hit(id, lanes hit, their t, tmax)` takes each primitive's hits in `(T_MIN, tmax)`
+    /// and returns true to stop.
     ///
     /// # Safety
     /// The CPU must support AVX2.
@@ -1092,9 +1093,12 @@ mod tests {
                     side: if r() < 0.0 { -1.0 } else { 1.0 },
                     exempt: [u32::MAX; 2],
                 };
-                // Exempt objects (the sphere, object 1, and the quad, object 2): none, the
-                // same for every lane, or each lane its own.
-                let shared = [if r() < 0.0 { 1 } else { u32::MAX }, if r() < 0.0 { 2 } else { u32::MAX }];
+                // Exempt objects (the sphere, object 1, and the quad, object 2, each with
+                // odds of one half): none, the same for every lane, or each lane its own.
+                let pick = |a: f32, b: f32| {
+                    [if a < 0.0 { 1 } else { u32::MAX }, if b < 0.0 { 2 } else { u32::MAX }]
+                };
+                let shared = pick(r(), r());
                 let mode = r();
                 let shadows: Vec<ShadowRay> = rays
                     .iter()
@@ -1104,7 +1108,7 @@ mod tests {
                         } else if mode < 0.3 {
                             shared
                         } else {
-                            [if r() < 0.0 { 1 } else { u32::MAX }, if r() < 0.0 { 2 } else { u32::MAX }]
+                            pick(r(), r())
                         };
                         ShadowRay {
                             origin: ray.origin,
