@@ -36,6 +36,8 @@ pub struct Context {
     pending: Vec<Gain>,
     /// The direct light of each camera ray of the current packet, summed so far.
     direct: [Vec3; LANES],
+    /// The current packet's shading points whose point lights are taken in lanes.
+    lit: Option<Box<LitLanes>>,
 }
 
 /// What a waiting shadow ray adds, when unblocked, to the direct light of camera ray
@@ -312,8 +314,9 @@ pub fn radiance<R: Radiance>(
 /// [`radiance`] gives it for each, ray `i` drawing its random numbers from
 /// `samplers[owner[i]]`: in scenes without filters the rays are traced as one packet, and
 /// the shadow rays of the hits lit directly (matte, plastic and diffraction surfaces) are
-/// collected and traced in packets of eight too (SPEC §8 timings). Random numbers are
-/// drawn in ray order, so the result does not depend on whether the CPU runs packets.
+/// collected and traced in packets of eight too (SPEC §8 timings); the point lights of
+/// matte points are evaluated for all rays at once, in lanes. Random numbers
+/// are drawn in ray order, so the result does not depend on whether the CPU runs packets.
 ///
 /// # Panics
 /// If there are more than eight rays, fewer owners or places in `out` than rays, or an
@@ -343,6 +346,18 @@ pub fn radiance_packet<R: Radiance>(
     ctx.pending.clear();
     ctx.pending_rays.clear();
     ctx.direct = [Vec3::ZERO; LANES];
+    // Point lights draw no random numbers: those of the shading points with a constant
+    // BRDF are taken after the loop, light by light for all of them in lanes, as the last
+    // samples of each camera ray, where the single-ray path takes them too.
+    let lanes_for_points =
+        scene.settings.integrator == IntegratorKind::Whitted && !scene.point_lights.is_empty();
+    // Reused from packet to packet (a fresh one costs a fill and a copy per packet): lanes
+    // not in use keep finite values of earlier packets, which no result reads.
+    let mut lit = ctx
+        .lit
+        .take()
+        .unwrap_or_else(|| Box::new(LitLanes::empty()));
+    lit.used = 0;
     let mut deferred = 0u32;
     // By index: a zipped, enumerated iterator keeps more state alive across the loop's
     // large body (4 % more instructions on the bunny scene).
@@ -350,7 +365,7 @@ pub fn radiance_packet<R: Radiance>(
         let ray = &rays[i];
         let sampler = &mut samplers[owner[i]];
         let Some((id, t)) = hits[i] else {
-            out[i] = shade(scene, ray, None, 0, sampler, ctx);
+            out[i] = R::unpolarized(scene.settings.background, -ray.dir);
             continue;
         };
         // Built in place and used by reference (a moved copy costs a store-forwarding
@@ -363,15 +378,157 @@ pub fn radiance_packet<R: Radiance>(
         }
         let wo = -ray.dir;
         let (ng, ns) = facing(&hit, wo);
-        let mut sink = Deferred { target: i as u32 };
-        direct_light::<R, _>(scene, m, &hit, ng, ns, wo, sampler, ctx, &mut sink);
+        let p = offset(hit.shadow_point, ng);
+        if scene.settings.integrator == IntegratorKind::Whitted {
+            let f = BrdfCos::new(m, &hit, ns, wo);
+            let mut sink = Deferred { target: i as u32 };
+            whitted_area_lights::<R, _>(scene, &f, &hit, p, sampler, ctx, &mut sink);
+            if let (Some(brdf), true) = (f.constant, lanes_for_points) {
+                lit.set(i, p, ns, &hit, brdf);
+                deferred |= 1 << i;
+                continue;
+            }
+        }
+        if !scene.point_lights.is_empty() {
+            point_lights_deferred::<R>(scene, m, &hit, p, ns, wo, i, ctx);
+        }
         deferred |= 1 << i;
     }
-    ctx.flush_pending(scene);
-    for (i, ray) in rays.iter().enumerate() {
-        if deferred >> i & 1 == 1 {
-            out[i] = R::unpolarized(ctx.direct[i], -ray.dir);
+    if lit.used != 0 {
+        for l in &scene.point_lights {
+            point_light_lanes(scene, l, &lit, ctx);
         }
+    }
+    ctx.lit = Some(lit);
+    ctx.flush_pending(scene);
+    for_lanes(deferred, |i| {
+        out[i] = R::unpolarized(ctx.direct[i], -rays[i].dir)
+    });
+}
+
+/// The point lights' samples of a shading point of camera ray `target` that
+/// [`point_light_lanes`] does not take, one by one into the queue ([`Deferred`]): all of
+/// them under the local integrator, those of BRDFs that are not constant under whitted.
+/// Out of line, which keeps the packet loop of the common case small.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn point_lights_deferred<R: Radiance>(
+    scene: &Scene,
+    m: &Material,
+    hit: &Interaction,
+    p: Vec3,
+    ns: Vec3,
+    wo: Vec3,
+    target: usize,
+    ctx: &mut Context,
+) {
+    let mut sink = Deferred {
+        target: target as u32,
+    };
+    match scene.settings.integrator {
+        IntegratorKind::Local => local_direct::<R, _>(scene, m, hit, p, ns, wo, ctx, &mut sink),
+        IntegratorKind::Whitted => {
+            let f = BrdfCos::new(m, hit, ns, wo);
+            whitted_point_lights::<R, _>(scene, &f, hit, p, ctx, &mut sink)
+        }
+    }
+}
+
+/// The shading points of a packet with a constant BRDF under the whitted integrator, in
+/// lanes (structure of arrays) for their point lights ([`point_light_lanes`]).
+#[derive(Debug)]
+struct LitLanes {
+    /// Hit points.
+    point: [[f32; LANES]; 3],
+    /// Shadow origins.
+    origin: [[f32; LANES]; 3],
+    /// Shading normals on the viewer's side.
+    normal: [[f32; LANES]; 3],
+    /// The constant BRDFs ([`Material::constant_brdf`]).
+    brdf: [[f32; LANES]; 3],
+    /// Near-origin rules.
+    rules: [SelfShadow; LANES],
+    /// Lanes in use (bit `i`: lane `i`).
+    used: u32,
+}
+
+impl LitLanes {
+    /// No lanes.
+    #[inline(always)]
+    fn empty() -> LitLanes {
+        LitLanes {
+            point: [[0.0; LANES]; 3],
+            origin: [[0.0; LANES]; 3],
+            normal: [[0.0; LANES]; 3],
+            brdf: [[0.0; LANES]; 3],
+            rules: [SelfShadow::OFF; LANES],
+            used: 0,
+        }
+    }
+
+    /// Lane `i`: the hit `hit` with shadow origin `p`, shading normal `ns` and constant
+    /// BRDF `brdf`.
+    #[inline(always)]
+    fn set(&mut self, i: usize, p: Vec3, ns: Vec3, hit: &Interaction, brdf: Vec3) {
+        let put = |a: &mut [[f32; LANES]; 3], v: Vec3| {
+            (a[0][i], a[1][i], a[2][i]) = (v.x, v.y, v.z);
+        };
+        put(&mut self.point, hit.point);
+        put(&mut self.origin, p);
+        put(&mut self.normal, ns);
+        put(&mut self.brdf, brdf);
+        self.rules[i] = hit.self_shadow;
+        self.used |= 1 << i;
+    }
+}
+
+/// Point light `l` seen from the shading points of `lit`, in lanes: their shadow rays are
+/// queued and their gains wait with them, as [`whitted_point_lights`] queues them point
+/// by point, with the same arithmetic (sums in [`Vec3::dot`]'s order, no fused
+/// operations), so the same bits. Lanes not in use are computed too, and dropped.
+#[inline(always)]
+fn point_light_lanes(
+    scene: &Scene,
+    l: &crate::light::PointLight,
+    lit: &LitLanes,
+    ctx: &mut Context,
+) {
+    let mut wi = [[0.0f32; LANES]; 3];
+    let mut dist = [0.0f32; LANES];
+    let mut gains = [Gain {
+        value: Vec3::ZERO,
+        target: 0,
+    }; LANES];
+    let mut keep = lit.used;
+    let (q, nv, f) = (&lit.point, &lit.normal, &lit.brdf);
+    for i in 0..LANES {
+        let to = [
+            l.position.x - q[0][i],
+            l.position.y - q[1][i],
+            l.position.z - q[2][i],
+        ];
+        let d2 = to[0] * to[0] + to[1] * to[1] + to[2] * to[2];
+        let d = d2.sqrt();
+        let w = [to[0] / d, to[1] / d, to[2] / d];
+        let c = nv[0][i] * w[0] + nv[1][i] * w[1] + nv[2][i] * w[2];
+        let cos = c.max(0.0);
+        let fr = Vec3::new(f[0][i] * cos, f[1][i] * cos, f[2][i] * cos);
+        if c <= 0.0 || fr == Vec3::ZERO {
+            keep &= !(1 << i);
+        }
+        (wi[0][i], wi[1][i], wi[2][i], dist[i]) = (w[0], w[1], w[2], d);
+        gains[i] = Gain {
+            value: (l.intensity / d2) * fr,
+            target: i as u32,
+        };
+    }
+    ctx.make_room(scene, keep.count_ones() as usize);
+    ctx.pending_rays
+        .push_lanes_each(&lit.origin, &lit.rules, &wi, &dist, keep);
+    if keep == 0xff {
+        ctx.pending.extend_from_slice(&gains);
+    } else {
+        for_lanes(keep, |i| ctx.pending.push(gains[i]));
     }
 }
 
@@ -852,7 +1009,19 @@ struct BrdfCos<'a> {
     constant: Option<Vec3>,
 }
 
-impl BrdfCos<'_> {
+impl<'a> BrdfCos<'a> {
+    /// The product for material `m` at `hit`, shading normal `n`, viewer direction `wo`.
+    #[inline(always)]
+    fn new(m: &'a Material, hit: &'a Interaction, n: Vec3, wo: Vec3) -> Self {
+        BrdfCos {
+            m,
+            hit,
+            n,
+            wo,
+            constant: m.constant_brdf(),
+        }
+    }
+
     /// The product for light from `wi` at distance `dist`.
     #[inline(always)]
     fn eval(&self, wi: Vec3, dist: f32) -> Vec3 {
@@ -876,19 +1045,29 @@ fn whitted_direct<R: Radiance, S: LightSink>(
     ctx: &mut Context,
     sink: &mut S,
 ) {
-    let f = BrdfCos {
-        m,
-        hit,
-        n,
-        wo,
-        constant: m.constant_brdf(),
-    };
+    let f = BrdfCos::new(m, hit, n, wo);
+    // Area lights first: their samples draw random numbers, and the packet path takes
+    // the point lights last (`radiance_packet`), so both sum in one order.
+    whitted_area_lights::<R, S>(scene, &f, hit, p, sampler, ctx, sink);
+    whitted_point_lights::<R, S>(scene, &f, hit, p, ctx, sink);
+}
+
+/// The point lights' samples of [`whitted_direct`] (no random numbers).
+#[inline(always)]
+fn whitted_point_lights<R: Radiance, S: LightSink>(
+    scene: &Scene,
+    f: &BrdfCos,
+    hit: &Interaction,
+    p: Vec3,
+    ctx: &mut Context,
+    sink: &mut S,
+) {
     for l in &scene.point_lights {
         let to = l.position - hit.point;
         let d2 = to.length_squared();
         let dist = d2.sqrt();
         let wi = to / dist;
-        if n.dot(wi) <= 0.0 {
+        if f.n.dot(wi) <= 0.0 {
             continue;
         }
         let fr = f.eval(wi, dist);
@@ -898,11 +1077,24 @@ fn whitted_direct<R: Radiance, S: LightSink>(
         let value = || point_value::<R>(l, wi, d2);
         sink.add(scene, hit.self_shadow, p, wi, dist, true, value, fr, ctx);
     }
+}
+
+/// The area lights' samples of [`whitted_direct`], drawn from `sampler`.
+#[inline(always)]
+fn whitted_area_lights<R: Radiance, S: LightSink>(
+    scene: &Scene,
+    f: &BrdfCos,
+    hit: &Interaction,
+    p: Vec3,
+    sampler: &mut Sampler,
+    ctx: &mut Context,
+    sink: &mut S,
+) {
     let n_samples = scene.settings.area_samples.max(1);
     for a in &scene.area_lights {
         a.for_each_pass(p, sampler, n_samples, |pass| {
             let rule = hit.self_shadow.towards(a.object);
-            sink.add_pass::<R>(scene, a, rule, p, pass, &f, n_samples, ctx);
+            sink.add_pass::<R>(scene, a, rule, p, pass, f, n_samples, ctx);
         });
     }
 }
@@ -1098,25 +1290,61 @@ material = "lamp"
             // Eight lit points with a shadow ray per sample and one for the point light.
             let per_packet = LANES * (samples as usize + 1);
             assert_eq!(per_packet > MAX_PENDING, samples == 200);
-            let cam = &scene.camera;
-            let mut ctx = Context::default();
-            for y in 0..cam.height {
-                for x in 0..cam.width {
-                    let points: Vec<(f32, f32)> = (0..LANES)
-                        .map(|k| (x as f32 + 0.1 * k as f32, y as f32 + 0.5))
-                        .collect();
-                    let mut rays = [Ray::new(cam.position, cam.forward); LANES];
-                    cam.rays(&points, &mut rays);
-                    let seed = u64::from(y * cam.width + x);
-                    let mut packed = [Sampler::new(7, seed)];
-                    let mut out = [Rgb::zero(); LANES];
-                    radiance_packet(&scene, &rays, &mut packed, &[0; LANES], &mut ctx, &mut out);
-                    let mut alone = Sampler::new(7, seed);
-                    for (ray, l) in rays.iter().zip(out) {
-                        let single: Rgb = radiance(&scene, ray, &mut alone, &mut ctx);
-                        assert_eq!(single.intensity(), l.intensity(), "pixel ({x}, {y})");
-                        assert!(l.intensity().is_finite());
-                    }
+            assert_packets_match_single_rays(&scene);
+        }
+    }
+
+    /// The same where a packet's lanes take different paths: a mirror sphere (shaded
+    /// lane by lane, drawing the random numbers of its reflection's light samples), the
+    /// plastic sphere (whose point lights are taken one by one) and the matte floor (in
+    /// lanes), under two point lights; and under the local integrator (no area lights,
+    /// every point light one by one).
+    #[test]
+    fn packets_give_the_radiance_of_single_rays_when_lanes_take_different_paths() {
+        let extra = r#"
+[[lights]]
+type = "point"
+position = [2.0, 2.5, 1.0]
+intensity = [4.0, 5.0, 6.0]
+
+[materials.mirror]
+type = "mirror"
+
+[[shapes]]
+type = "sphere"
+center = [-0.9, 0.35, 0.6]
+radius = 0.35
+material = "mirror"
+"#;
+        let whitted = lit_scene_with(16, extra);
+        assert_eq!(whitted.point_lights.len(), 2);
+        assert_packets_match_single_rays(&whitted);
+        let mut local = whitted.clone();
+        local.settings.integrator = IntegratorKind::Local;
+        assert_packets_match_single_rays(&local);
+    }
+
+    /// For every pixel of `scene`, eight rays traced as a packet get the radiance that
+    /// each gets alone, bit for bit, all eight drawing from one sampler stream.
+    fn assert_packets_match_single_rays(scene: &Scene) {
+        let cam = &scene.camera;
+        let mut ctx = Context::default();
+        for y in 0..cam.height {
+            for x in 0..cam.width {
+                let points: Vec<(f32, f32)> = (0..LANES)
+                    .map(|k| (x as f32 + 0.1 * k as f32, y as f32 + 0.5))
+                    .collect();
+                let mut rays = [Ray::new(cam.position, cam.forward); LANES];
+                cam.rays(&points, &mut rays);
+                let seed = u64::from(y * cam.width + x);
+                let mut packed = [Sampler::new(7, seed)];
+                let mut out = [Rgb::zero(); LANES];
+                radiance_packet(scene, &rays, &mut packed, &[0; LANES], &mut ctx, &mut out);
+                let mut alone = Sampler::new(7, seed);
+                for (ray, l) in rays.iter().zip(out) {
+                    let single: Rgb = radiance(scene, ray, &mut alone, &mut ctx);
+                    assert_eq!(single.intensity(), l.intensity(), "pixel ({x}, {y})");
+                    assert!(l.intensity().is_finite());
                 }
             }
         }

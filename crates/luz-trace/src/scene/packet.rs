@@ -186,6 +186,62 @@ impl ShadowQueue {
         });
     }
 
+    /// Queues the segments of lanes `i` (the set bits of `keep`, lowest first): from lane
+    /// `i` of `origins` along lane `i` of `dir` over `dist[i]`, with the near-origin rule
+    /// `rules[i]`. As many [`ShadowQueue::push`]es, eight of them written as one batch
+    /// when they fill the next one.
+    #[inline(always)]
+    pub(crate) fn push_lanes_each(
+        &mut self,
+        origins: &[[f32; LANES]; 3],
+        rules: &[SelfShadow; LANES],
+        dir: &[[f32; LANES]; 3],
+        dist: &[f32; LANES],
+        keep: u32,
+    ) {
+        let b = self.len / LANES;
+        if keep == 0xff && self.len % LANES == 0 {
+            if b == self.batches.len() {
+                self.batches.push(ShadowBatch::empty());
+            }
+            let batch = &mut self.batches[b];
+            batch.lanes.o = *origins;
+            batch.lanes.d = *dir;
+            for (end, &d) in batch.lanes.tmax.iter_mut().zip(dist) {
+                *end = shadow_end(d);
+            }
+            batch.lanes.used = 0xff;
+            batch.dist = *dist;
+            batch.rules = *rules;
+            // What eight `ShadowBatch::push`es find: the exempt objects common to all
+            // lanes (member by member), and rules to apply if a lane has a near-origin
+            // rule or exempts other objects than lane 0.
+            let first = rules[0].exempt;
+            let (mut exempt, mut ruled) = (first, false);
+            for r in rules {
+                for (common, &e) in exempt.iter_mut().zip(&r.exempt) {
+                    if *common != e {
+                        *common = u32::MAX;
+                    }
+                }
+                ruled |= r.distance > 0.0 || r.exempt != first;
+            }
+            batch.ruled = ruled;
+            batch.exempt = exempt;
+            batch.len = LANES;
+            self.len += LANES;
+            return;
+        }
+        for_lanes(keep, |i| {
+            self.push(ShadowRay {
+                origin: Vec3::new(origins[0][i], origins[1][i], origins[2][i]),
+                dir: Vec3::new(dir[0][i], dir[1][i], dir[2][i]),
+                dist: dist[i],
+                rule: rules[i],
+            })
+        });
+    }
+
     /// The batches in use, the last one possibly partly filled.
     pub(crate) fn batches_mut(&mut self) -> &mut [ShadowBatch] {
         let n = self.len.div_ceil(LANES);
