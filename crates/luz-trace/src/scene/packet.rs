@@ -578,6 +578,8 @@ impl Scene {
         // SAFETY (all blocks): AVX2 is enabled; loads and stores of 8 floats from and to
         // 32-byte aligned or local arrays.
         let mut tmax = unsafe { _mm256_load_ps(lanes.tmax.as_ptr()) };
+        // The lanes' primitives as the bits of eight floats, blended like their `tmax`.
+        let mut found = unsafe { _mm256_loadu_ps(ids.as_ptr().cast()) };
         let leaf = |base, bits, node, tmax: &mut __m256| unsafe {
             self.leaf_packet(
                 base,
@@ -587,18 +589,19 @@ impl Scene {
                 [u32::MAX; 2],
                 tmax,
                 |id, hit, t, tmax| {
-                    let m = _mm256_movemask_ps(hit) as u32;
-                    if m != 0 {
-                        *tmax = _mm256_blendv_ps(*tmax, t, hit);
-                        for_lanes(m, |i| ids[i] = id as u32);
-                    }
+                    *tmax = _mm256_blendv_ps(*tmax, t, hit);
+                    let id = _mm256_castsi256_ps(_mm256_set1_epi32(id as i32));
+                    found = _mm256_blendv_ps(found, id, hit);
                     false
                 },
             )
         };
         unsafe { self.walk_packet::<false, false>(q, lanes, oct, &mut tmax, leaf) };
         let mut out = [0.0f32; LANES];
-        unsafe { _mm256_storeu_ps(out.as_mut_ptr(), tmax) };
+        unsafe {
+            _mm256_storeu_ps(out.as_mut_ptr(), tmax);
+            _mm256_storeu_ps(ids.as_mut_ptr().cast(), found);
+        }
         out
     }
 
