@@ -340,10 +340,13 @@ impl Lanes {
             unsafe {
                 let d = _mm256_add_ps(_mm256_load_ps(self.d[a].as_ptr()), _mm256_setzero_ps());
                 let abs = _mm256_andnot_ps(sign, d);
-                let unit = _mm256_or_ps(_mm256_and_ps(d, sign), _mm256_set1_ps(1.0));
+                // ±1/ε is exact (2²³), so the sign of d on 1/ε is the quotient without a
+                // division.
+                let steep =
+                    _mm256_or_ps(_mm256_and_ps(d, sign), _mm256_set1_ps(1.0 / f32::EPSILON));
                 let small = _mm256_cmp_ps::<_CMP_LE_OQ>(abs, eps);
                 let one = _mm256_set1_ps(1.0);
-                let inv = _mm256_blendv_ps(_mm256_div_ps(one, d), _mm256_div_ps(unit, eps), small);
+                let inv = _mm256_blendv_ps(_mm256_div_ps(one, d), steep, small);
                 _mm256_store_ps(self.inv[a].as_mut_ptr(), inv);
                 *neg = _mm256_movemask_ps(d) as u32 & self.used;
             }
