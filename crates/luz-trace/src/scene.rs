@@ -1206,7 +1206,17 @@ impl Scene {
         // `d + 0` turns -0.0 components into +0.0: the octant counts -0.0 as
         // non-negative, so its inverse must be +1/ε (obvhs's `safe_inverse` takes the sign
         // bit and would give -1/ε, and the ray would enter no box it starts inside).
-        let mut ray = obvhs::ray::Ray::new(o, d + Vec3A::ZERO, 0.0, tmax);
+        // Built field by field: `Ray::new` debug-asserts a finite ray, and a non-finite
+        // one (which meets no box) must not panic in a debug build either.
+        let d = d + Vec3A::ZERO;
+        let inv = |x: f32| obvhs::ray::safe_inverse(x);
+        let mut ray = obvhs::ray::Ray {
+            origin: o,
+            direction: d,
+            inv_direction: Vec3A::new(inv(d.x), inv(d.y), inv(d.z)),
+            tmin: 0.0,
+            tmax,
+        };
         let stack = &mut q.stack;
         let mut sp = 0usize;
         // (first child index, child hit bits in the top byte); the root first.

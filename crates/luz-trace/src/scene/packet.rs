@@ -351,9 +351,10 @@ impl Lanes {
                 *neg = _mm256_movemask_ps(d) as u32 & self.used;
             }
         }
-        debug_assert!(
-            (0..n).all(|i| (0..3).all(|a| self.inv[a][i] == safe_inverse(self.d[a][i] + 0.0)))
-        );
+        debug_assert!((0..n).all(|i| (0..3).all(|a| {
+            let (lane, single) = (self.inv[a][i], safe_inverse(self.d[a][i] + 0.0));
+            lane == single || (lane.is_nan() && single.is_nan())
+        })));
         // The bounds over the lanes in use: the others take lane 0's values.
         // SAFETY: aligned 8-float loads of the lanes' arrays; AVX2 is enabled.
         let unused = unsafe { lane_mask(!self.used & 0xff) };
