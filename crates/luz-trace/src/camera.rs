@@ -104,26 +104,46 @@ impl Camera {
     /// If `out` is shorter than `points`.
     pub fn rays(&self, points: &[(f32, f32)], out: &mut [Ray]) {
         assert!(out.len() >= points.len(), "room for every ray");
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            for (p, o) in points.chunks(8).zip(out.chunks_mut(8)) {
-                // SAFETY: AVX2 was detected.
-                unsafe { self.rays8(p, o) };
+        for (p, o) in points.chunks(8).zip(out.chunks_mut(8)) {
+            let d = self.directions(p);
+            for (k, o) in o.iter_mut().enumerate().take(p.len()) {
+                *o = Ray::new(self.position, Vec3::new(d[0][k], d[1][k], d[2][k]));
             }
-            return;
-        }
-        for (&(px, py), o) in points.iter().zip(out.iter_mut()) {
-            *o = self.ray(px, py);
         }
     }
 
-    /// Up to eight rays of [`Camera::rays`] in lanes.
+    /// The unit directions of the rays through up to eight image positions `points`
+    /// ([`Camera::ray`]'s, bit for bit), one array per axis, lane `k` for `points[k]`; the
+    /// lanes past the points hold the direction through the image's top-left pixel
+    /// centre. In AVX2 lanes where the CPU has them.
+    ///
+    /// # Panics
+    /// If there are more than eight points.
+    pub fn directions(&self, points: &[(f32, f32)]) -> [[f32; 8]; 3] {
+        assert!(points.len() <= 8, "at most eight points");
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: AVX2 was detected.
+            return unsafe { self.directions8(points) };
+        }
+        let mut d = [[0.0f32; 8]; 3];
+        let padded = points.iter().copied().chain(std::iter::repeat((0.5, 0.5)));
+        for (k, (px, py)) in padded.take(8).enumerate() {
+            let dir = self.ray(px, py).dir;
+            for (axis, v) in d.iter_mut().zip(dir.to_array()) {
+                axis[k] = v;
+            }
+        }
+        d
+    }
+
+    /// [`Camera::directions`] in AVX2 lanes.
     ///
     /// # Safety
     /// The CPU must support AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn rays8(&self, points: &[(f32, f32)], out: &mut [Ray]) {
+    unsafe fn directions8(&self, points: &[(f32, f32)]) -> [[f32; 8]; 3] {
         use std::arch::x86_64::*;
         let (mut px, mut py) = ([0.5f32; 8], [0.5f32; 8]);
         for (k, &(x, y)) in points.iter().enumerate() {
@@ -154,9 +174,7 @@ impl Camera {
             _mm256_storeu_ps(d[1].as_mut_ptr(), mul(dy, recip));
             _mm256_storeu_ps(d[2].as_mut_ptr(), mul(dz, recip));
         }
-        for (k, o) in out.iter_mut().enumerate().take(points.len()) {
-            *o = Ray::new(self.position, Vec3::new(d[0][k], d[1][k], d[2][k]));
-        }
+        d
     }
 
     /// Projects a world point to image coordinates in pixels (`None` if behind the camera).
@@ -201,8 +219,8 @@ mod tests {
     }
 
     proptest::proptest! {
-        /// The lane-wise rays are the single rays, bit for bit, for any camera and any
-        /// number of points.
+        /// The lane-wise rays and directions are the single rays', bit for bit, for any
+        /// camera and any number of points.
         #[test]
         fn rays_in_lanes_are_the_single_rays(
             eye in proptest::array::uniform3(-50.0f32..50.0), fov in 1.0f32..170.0,
@@ -219,6 +237,13 @@ mod tests {
             c.rays(&points, &mut out);
             for (&(x, y), r) in points.iter().zip(&out) {
                 proptest::prop_assert_eq!(*r, c.ray(x, y));
+            }
+            // The directions in lanes, the padding lanes through the first pixel's centre.
+            let first = &points[..n.min(8)];
+            let d = c.directions(first);
+            for (k, ((x, y), dx)) in first.iter().copied().chain(std::iter::repeat((0.5, 0.5))).zip(d[0]).enumerate() {
+                let lane = Vec3::new(dx, d[1][k], d[2][k]);
+                proptest::prop_assert_eq!(lane, c.ray(x, y).dir);
             }
         }
     }

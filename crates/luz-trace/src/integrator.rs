@@ -11,7 +11,7 @@ use crate::radiance::{Radiance, Specular};
 use crate::ray::{Ray, perpendicular, reflect, refract};
 use crate::sampler::Sampler;
 use crate::scene::{
-    FilterHit, IntegratorKind, Interaction, LANES, RayQuery, Scene, SelfShadow, ShadowQueue,
+    FilterHit, IntegratorKind, Interaction, LANES, Lanes, RayQuery, Scene, SelfShadow, ShadowQueue,
     ShadowRay, for_lanes,
 };
 use glam::Vec3;
@@ -334,15 +334,54 @@ pub fn radiance_packet<R: Radiance>(
         n <= LANES && out.len() >= n && owner.len() >= n,
         "at most eight rays, an owner and a place for each"
     );
+    radiance_lanes(scene, Lanes::of_rays(rays), n, samplers, owner, ctx, out);
+}
+
+/// [`radiance_packet`] of camera rays: from `origin` along the unit directions of lanes
+/// `0..n` of `dirs` ([`crate::Camera::directions`]), without making [`Ray`]s first.
+///
+/// # Panics
+/// If `n` is above eight, there are fewer owners or places in `out`, or an owner is past
+/// the end of `samplers`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn radiance_from<R: Radiance>(
+    scene: &Scene,
+    origin: Vec3,
+    dirs: &[[f32; LANES]; 3],
+    n: usize,
+    samplers: &mut [Sampler],
+    owner: &[usize],
+    ctx: &mut Context,
+    out: &mut [R],
+) {
+    assert!(
+        n <= LANES && out.len() >= n && owner.len() >= n,
+        "at most eight rays, an owner and a place for each"
+    );
+    let lanes = Lanes::from_origin(origin, dirs, n);
+    radiance_lanes(scene, lanes, n, samplers, owner, ctx, out);
+}
+
+/// [`radiance_packet`] of the rays in lanes `0..n` of `lanes` (not yet ready).
+#[inline(always)]
+fn radiance_lanes<R: Radiance>(
+    scene: &Scene,
+    mut lanes: Lanes,
+    n: usize,
+    samplers: &mut [Sampler],
+    owner: &[usize],
+    ctx: &mut Context,
+    out: &mut [R],
+) {
     if scene.has_filters() {
-        for ((ray, o), &k) in rays.iter().zip(out.iter_mut()).zip(owner) {
-            *o = radiance(scene, ray, &mut samplers[k], ctx);
+        for (i, o) in out.iter_mut().enumerate().take(n) {
+            *o = radiance(scene, &lanes.ray_of(i), &mut samplers[owner[i]], ctx);
         }
         return;
     }
     ctx.rays += n as u64;
     let mut hits = [None; LANES];
-    scene.closest_hits(&mut ctx.query, rays, &mut hits);
+    scene.closest_hits_of(&mut ctx.query, &mut lanes, n, &mut hits);
     ctx.pending.clear();
     ctx.pending_rays.clear();
     ctx.direct = [Vec3::ZERO; LANES];
@@ -362,7 +401,7 @@ pub fn radiance_packet<R: Radiance>(
     // By index: a zipped, enumerated iterator keeps more state alive across the loop's
     // large body (4 % more instructions on the bunny scene).
     for i in 0..n {
-        let ray = &rays[i];
+        let ray = &lanes.ray_of(i);
         let sampler = &mut samplers[owner[i]];
         let Some((id, t)) = hits[i] else {
             out[i] = R::unpolarized(scene.settings.background, -ray.dir);
@@ -402,7 +441,8 @@ pub fn radiance_packet<R: Radiance>(
     ctx.lit = Some(lit);
     ctx.flush_pending(scene);
     for_lanes(deferred, |i| {
-        out[i] = R::unpolarized(ctx.direct[i], -rays[i].dir)
+        let dir = Vec3::new(lanes.d[0][i], lanes.d[1][i], lanes.d[2][i]);
+        out[i] = R::unpolarized(ctx.direct[i], -dir)
     });
 }
 

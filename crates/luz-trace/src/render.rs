@@ -2,10 +2,10 @@
 //! (identical output for identical seeds, whatever the thread schedule).
 
 use crate::film::Image;
-use crate::integrator::{Context, radiance_packet};
+use crate::integrator::{Context, radiance_from};
 use crate::polarized::PolarizedRgb;
 use crate::radiance::{Radiance, Rgb};
-use crate::ray::{Ray, perpendicular};
+use crate::ray::perpendicular;
 use crate::sampler::Sampler;
 use crate::scene::LANES;
 use crate::scene::Scene;
@@ -235,14 +235,14 @@ fn trace_batch<R: Radiance>(
 ) {
     let cam = &scene.camera;
     let m = points.len();
-    let mut rays = [Ray::new(cam.position, cam.forward); LANES];
-    cam.rays(points, &mut rays[..m]);
+    let dirs = cam.directions(points);
     let mut ls = [R::zero(); LANES];
-    radiance_packet(scene, &rays[..m], samplers, owner, ctx, &mut ls);
-    for ((l, ray), &i) in ls[..m].iter().zip(&rays).zip(owner) {
+    radiance_from(scene, cam.position, &dirs, m, samplers, owner, ctx, &mut ls);
+    for (k, (l, &i)) in ls[..m].iter().zip(owner).enumerate() {
         sums[i] += l.intensity();
         if R::POLARIZED {
-            let v = l.stokes_with(|| perpendicular(cam.right, -ray.dir));
+            let dir = Vec3::new(dirs[0][k], dirs[1][k], dirs[2][k]);
+            let v = l.stokes_with(|| perpendicular(cam.right, -dir));
             for c in 0..3 {
                 stokes[i][c] += v[c];
             }

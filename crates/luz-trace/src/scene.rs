@@ -20,7 +20,7 @@ use std::time::Duration;
 mod packet;
 
 pub use packet::{LANES, ShadowRay};
-pub(crate) use packet::{ShadowQueue, for_lanes};
+pub(crate) use packet::{Lanes, ShadowQueue, for_lanes};
 
 /// Which integrator renders the scene.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

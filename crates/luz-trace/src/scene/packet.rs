@@ -307,6 +307,40 @@ impl Lanes {
         l
     }
 
+    /// Unbounded rays from `origin` along the unit directions of lanes `0..n` of `dirs`
+    /// (`n ≤ 8`), not yet ready ([`Lanes::finish`]).
+    #[inline(always)]
+    pub(crate) fn from_origin(origin: Vec3, dirs: &[[f32; LANES]; 3], n: usize) -> Self {
+        debug_assert!(n <= LANES);
+        let mut tmax = [f32::NEG_INFINITY; LANES];
+        for end in &mut tmax[..n] {
+            *end = f32::INFINITY;
+        }
+        Lanes {
+            o: [[origin.x; LANES], [origin.y; LANES], [origin.z; LANES]],
+            d: *dirs,
+            tmax,
+            used: (1u32 << n) - 1,
+            ..Lanes::empty()
+        }
+    }
+
+    /// The rays of lanes `0..n` of `rays`, not yet ready ([`Lanes::finish`]).
+    #[inline(always)]
+    pub(crate) fn of_rays(rays: &[Ray]) -> Self {
+        Lanes::of(rays.len(), |i| (rays[i].origin, rays[i].dir, rays[i].tmax))
+    }
+
+    /// The ray in lane `i`, as it was set.
+    #[inline(always)]
+    pub(crate) fn ray_of(&self, i: usize) -> Ray {
+        Ray {
+            origin: Vec3::new(self.o[0][i], self.o[1][i], self.o[2][i]),
+            dir: Vec3::new(self.d[0][i], self.d[1][i], self.d[2][i]),
+            tmax: self.tmax[i],
+        }
+    }
+
     /// Puts the ray from `o` along `d` up to `tmax` in lane `i`; the lanes in use must
     /// stay `0..n`.
     #[inline(always)]
@@ -433,24 +467,36 @@ impl Scene {
         out: &mut [Option<(usize, f32)>],
     ) {
         debug_assert!(rays.len() <= LANES && out.len() >= rays.len());
+        self.closest_hits_of(q, &mut Lanes::of_rays(rays), rays.len(), out);
+    }
+
+    /// [`Scene::closest_hits`] of the rays in lanes `0..n` of `lanes` (not yet ready;
+    /// [`Lanes::finish`] readies them).
+    pub(crate) fn closest_hits_of(
+        &self,
+        q: &mut RayQuery,
+        lanes: &mut Lanes,
+        n: usize,
+        out: &mut [Option<(usize, f32)>],
+    ) {
+        debug_assert!(n <= LANES && out.len() >= n);
         #[cfg(target_arch = "x86_64")]
-        if self.packets_for(rays.len()) {
-            let mut lanes = Lanes::of(rays.len(), |i| (rays[i].origin, rays[i].dir, rays[i].tmax));
+        if self.packets_for(n) {
             // SAFETY: `wide` (checked by `packets_for`) is set only when the CPU has AVX2,
             // POPCNT, LZCNT and BMI1.
             let oct = unsafe { lanes.finish() };
             if oct.common && oct.finite {
                 let mut ids = [u32::MAX; LANES];
                 // SAFETY: as above.
-                let t = unsafe { self.closest_packet_avx2(q, &lanes, oct.code, &mut ids) };
-                for i in 0..rays.len() {
+                let t = unsafe { self.closest_packet_avx2(q, lanes, oct.code, &mut ids) };
+                for i in 0..n {
                     out[i] = (ids[i] != u32::MAX).then_some((ids[i] as usize, t[i]));
                 }
                 return;
             }
         }
-        for (ray, o) in rays.iter().zip(out.iter_mut()) {
-            *o = self.closest_hit_any(q, ray);
+        for (i, o) in out.iter_mut().enumerate().take(n) {
+            *o = self.closest_hit_any(q, &lanes.ray_of(i));
         }
     }
 
