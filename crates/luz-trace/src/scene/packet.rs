@@ -155,25 +155,12 @@ impl ShadowQueue {
         dist: &[f32; LANES],
         keep: u32,
     ) {
-        let b = self.len / LANES;
-        if keep == 0xff && self.len % LANES == 0 {
-            if b == self.batches.len() {
-                self.batches.push(ShadowBatch::empty());
-            }
-            let batch = &mut self.batches[b];
+        if let Some(batch) = self.full_batch(dir, dist, keep) {
             // Element by element: `[_; N].map` is not always inlined.
             batch.lanes.o = [[origin.x; LANES], [origin.y; LANES], [origin.z; LANES]];
-            batch.lanes.d = *dir;
-            for (end, &d) in batch.lanes.tmax.iter_mut().zip(dist) {
-                *end = shadow_end(d);
-            }
-            batch.lanes.used = 0xff;
-            batch.dist = *dist;
             batch.rules = [rule; LANES];
             batch.ruled = rule.distance > 0.0;
             batch.exempt = rule.exempt;
-            batch.len = LANES;
-            self.len += LANES;
             return;
         }
         for_lanes(keep, |i| {
@@ -199,19 +186,8 @@ impl ShadowQueue {
         dist: &[f32; LANES],
         keep: u32,
     ) {
-        let b = self.len / LANES;
-        if keep == 0xff && self.len % LANES == 0 {
-            if b == self.batches.len() {
-                self.batches.push(ShadowBatch::empty());
-            }
-            let batch = &mut self.batches[b];
+        if let Some(batch) = self.full_batch(dir, dist, keep) {
             batch.lanes.o = *origins;
-            batch.lanes.d = *dir;
-            for (end, &d) in batch.lanes.tmax.iter_mut().zip(dist) {
-                *end = shadow_end(d);
-            }
-            batch.lanes.used = 0xff;
-            batch.dist = *dist;
             batch.rules = *rules;
             // What eight `ShadowBatch::push`es find: the exempt objects common to all
             // lanes (member by member), and rules to apply if a lane has a near-origin
@@ -228,8 +204,6 @@ impl ShadowQueue {
             }
             batch.ruled = ruled;
             batch.exempt = exempt;
-            batch.len = LANES;
-            self.len += LANES;
             return;
         }
         for_lanes(keep, |i| {
@@ -240,6 +214,35 @@ impl ShadowQueue {
                 rule: rules[i],
             })
         });
+    }
+
+    /// The next batch, queued with the eight segments along `dir` over `dist`, if `keep`
+    /// keeps all eight and the queue ends on a batch boundary; the caller writes their
+    /// origins and rules. `None` otherwise (the segments go one by one).
+    #[inline(always)]
+    fn full_batch(
+        &mut self,
+        dir: &[[f32; LANES]; 3],
+        dist: &[f32; LANES],
+        keep: u32,
+    ) -> Option<&mut ShadowBatch> {
+        if keep != 0xff || self.len % LANES != 0 {
+            return None;
+        }
+        let b = self.len / LANES;
+        if b == self.batches.len() {
+            self.batches.push(ShadowBatch::empty());
+        }
+        self.len += LANES;
+        let batch = &mut self.batches[b];
+        batch.lanes.d = *dir;
+        for (end, &d) in batch.lanes.tmax.iter_mut().zip(dist) {
+            *end = shadow_end(d);
+        }
+        batch.lanes.used = 0xff;
+        batch.dist = *dist;
+        batch.len = LANES;
+        Some(batch)
     }
 
     /// The batches in use, the last one possibly partly filled.
