@@ -1365,7 +1365,9 @@ material = "mirror"
     }
 
     /// For every pixel of `scene`, eight rays traced as a packet get the radiance that
-    /// each gets alone, bit for bit, all eight drawing from one sampler stream.
+    /// each gets alone, bit for bit, all eight drawing from one sampler stream; and so do
+    /// the same camera rays handed over as directions in lanes ([`radiance_from`], the
+    /// renderer's path).
     fn assert_packets_match_single_rays(scene: &Scene) {
         let cam = &scene.camera;
         let mut ctx = Context::default();
@@ -1380,10 +1382,30 @@ material = "mirror"
                 let mut packed = [Sampler::new(7, seed)];
                 let mut out = [Rgb::zero(); LANES];
                 radiance_packet(scene, &rays, &mut packed, &[0; LANES], &mut ctx, &mut out);
+                let dirs = cam.directions(&points);
+                let mut from_lanes = [Sampler::new(7, seed)];
+                let mut camera = [Rgb::zero(); LANES];
+                let owner = [0; LANES];
+                let (pos, lanes) = (cam.position, &mut from_lanes);
+                radiance_from(
+                    scene,
+                    pos,
+                    &dirs,
+                    LANES,
+                    lanes,
+                    &owner,
+                    &mut ctx,
+                    &mut camera,
+                );
                 let mut alone = Sampler::new(7, seed);
-                for (ray, l) in rays.iter().zip(out) {
+                for ((ray, l), c) in rays.iter().zip(out).zip(camera) {
                     let single: Rgb = radiance(scene, ray, &mut alone, &mut ctx);
                     assert_eq!(single.intensity(), l.intensity(), "pixel ({x}, {y})");
+                    assert_eq!(
+                        c.intensity(),
+                        l.intensity(),
+                        "pixel ({x}, {y}), camera lanes"
+                    );
                     assert!(l.intensity().is_finite());
                 }
             }

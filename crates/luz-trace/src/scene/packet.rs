@@ -87,19 +87,27 @@ impl ShadowBatch {
         self.lanes.set(i, r.origin, r.dir, shadow_end(r.dist));
         self.dist[i] = r.dist;
         self.rules[i] = r.rule;
+        self.take_rule(i, &r.rule);
+        self.len = i + 1;
+    }
+
+    /// Takes the rule `rule` of the segment in lane `i` into [`ShadowBatch::exempt`] (the
+    /// objects exempt for every segment so far, member by member; lane 0 starts them) and
+    /// [`ShadowBatch::ruled`] (a near-origin rule, or exemptions that differ).
+    #[inline(always)]
+    fn take_rule(&mut self, i: usize, rule: &SelfShadow) {
         if i == 0 {
-            self.exempt = r.rule.exempt;
+            self.exempt = rule.exempt;
         }
-        let mixed = r.rule.exempt != self.exempt;
+        let mixed = rule.exempt != self.exempt;
         if mixed {
-            for (common, &e) in self.exempt.iter_mut().zip(&r.rule.exempt) {
+            for (common, &e) in self.exempt.iter_mut().zip(&rule.exempt) {
                 if *common != e {
                     *common = u32::MAX;
                 }
             }
         }
-        self.ruled |= r.rule.distance > 0.0 || mixed;
-        self.len = i + 1;
+        self.ruled |= rule.distance > 0.0 || mixed;
     }
 
     /// Empties the batch. Lanes past `len` keep old (finite) rays, which end at `-∞`.
@@ -189,21 +197,10 @@ impl ShadowQueue {
         if let Some(batch) = self.full_batch(dir, dist, keep) {
             batch.lanes.o = *origins;
             batch.rules = *rules;
-            // What eight `ShadowBatch::push`es find: the exempt objects common to all
-            // lanes (member by member), and rules to apply if a lane has a near-origin
-            // rule or exempts other objects than lane 0.
-            let first = rules[0].exempt;
-            let (mut exempt, mut ruled) = (first, false);
-            for r in rules {
-                for (common, &e) in exempt.iter_mut().zip(&r.exempt) {
-                    if *common != e {
-                        *common = u32::MAX;
-                    }
-                }
-                ruled |= r.distance > 0.0 || r.exempt != first;
+            batch.ruled = false;
+            for (i, r) in rules.iter().enumerate() {
+                batch.take_rule(i, r);
             }
-            batch.ruled = ruled;
-            batch.exempt = exempt;
             return;
         }
         for_lanes(keep, |i| {
@@ -328,7 +325,8 @@ impl Lanes {
         }
     }
 
-    /// The rays of lanes `0..n` of `rays`, not yet ready ([`Lanes::finish`]).
+    /// The rays `rays` (at most eight) in lanes `0..rays.len()`, not yet ready
+    /// ([`Lanes::finish`]).
     #[inline(always)]
     pub(crate) fn of_rays(rays: &[Ray]) -> Self {
         Lanes::of(rays.len(), |i| (rays[i].origin, rays[i].dir, rays[i].tmax))
@@ -1342,6 +1340,68 @@ mod tests {
                     .collect();
                 let free = scene.unblocked_packet(&mut q, &shadows);
                 assert_eq!(shadow_mismatch(&scene, &mut q, &shadows, free), None);
+            }
+        }
+    }
+
+    proptest! {
+        /// Eight segments queued in lanes at once ([`ShadowQueue::push_lanes_each`], and
+        /// [`ShadowQueue::push_lanes`] with one origin and rule) make the batch that eight
+        /// pushes one by one make: the same lanes, rules, common exempt objects and
+        /// `ruled` flag, whichever rules and exemptions the lanes have; partial passes go
+        /// one by one.
+        #[test]
+        fn segments_in_lanes_make_the_batch_of_single_pushes(
+            picks in proptest::array::uniform8((0u32..3, 0u32..3, proptest::bool::ANY)),
+            keep in 0u32..256, seed in 0u64..1000,
+        ) {
+            let mut s = Sampler::new(seed, 1);
+            let mut r = || s.next_f32() * 2.0 - 1.0;
+            let object = |k: u32| if k == 0 { u32::MAX } else { k };
+            let rules: [SelfShadow; LANES] = picks.map(|(a, b, near)| SelfShadow {
+                object: 0,
+                distance: if near { 0.5 } else { 0.0 },
+                side: 1.0,
+                exempt: [object(a), object(b)],
+            });
+            let mut origins = [[0.0f32; LANES]; 3];
+            let mut dir = [[0.0f32; LANES]; 3];
+            let mut dist = [0.0f32; LANES];
+            for i in 0..LANES {
+                let d = Vec3::new(r(), r(), r() + 3.0).normalize();
+                for a in 0..3 {
+                    (origins[a][i], dir[a][i]) = (r(), d[a]);
+                }
+                dist[i] = 1.0 + r().abs();
+            }
+            let ray = |i: usize, origin: Vec3, rule: SelfShadow| ShadowRay {
+                origin,
+                dir: Vec3::new(dir[0][i], dir[1][i], dir[2][i]),
+                dist: dist[i],
+                rule,
+            };
+            let lane_origin = |i: usize| Vec3::new(origins[0][i], origins[1][i], origins[2][i]);
+            let same = |a: &mut ShadowQueue, b: &mut ShadowQueue| {
+                prop_assert_eq!(a.len, b.len);
+                for (x, y) in a.batches_mut().iter().zip(b.batches_mut().iter()) {
+                    prop_assert_eq!((x.len, x.ruled, x.exempt), (y.len, y.ruled, y.exempt));
+                    prop_assert_eq!(&x.rules[..x.len], &y.rules[..y.len]);
+                    prop_assert_eq!(&x.dist[..x.len], &y.dist[..y.len]);
+                    for i in 0..x.len {
+                        prop_assert_eq!(x.lanes.ray_of(i), y.lanes.ray_of(i));
+                    }
+                }
+                Ok(())
+            };
+            for keep in [0xff, keep] {
+                let (mut each, mut one_by_one) = (ShadowQueue::default(), ShadowQueue::default());
+                each.push_lanes_each(&origins, &rules, &dir, &dist, keep);
+                for_lanes(keep, |i| one_by_one.push(ray(i, lane_origin(i), rules[i])));
+                same(&mut each, &mut one_by_one)?;
+                let (mut shared, mut one_by_one) = (ShadowQueue::default(), ShadowQueue::default());
+                shared.push_lanes(lane_origin(0), rules[0], &dir, &dist, keep);
+                for_lanes(keep, |i| one_by_one.push(ray(i, lane_origin(0), rules[0])));
+                same(&mut shared, &mut one_by_one)?;
             }
         }
     }
