@@ -11,8 +11,8 @@ use crate::radiance::{Radiance, Specular};
 use crate::ray::{Ray, perpendicular, reflect, refract};
 use crate::sampler::Sampler;
 use crate::scene::{
-    FilterHit, IntegratorKind, Interaction, LANES, Lanes, RayQuery, Scene, SelfShadow, ShadowQueue,
-    ShadowRay, for_lanes,
+    FilterHit, HitLanes, IntegratorKind, Interaction, LANES, Lanes, RayQuery, Scene, SelfShadow,
+    ShadowQueue, ShadowRay, for_lanes,
 };
 use glam::Vec3;
 use num_complex::Complex64;
@@ -38,6 +38,8 @@ pub struct Context {
     direct: [Vec3; LANES],
     /// The current packet's shading points whose point lights are taken in lanes.
     lit: Option<Box<LitLanes>>,
+    /// The current packet's hit records.
+    hits: Option<Box<HitLanes>>,
 }
 
 /// What a waiting shadow ray adds, when unblocked, to the direct light of camera ray
@@ -398,38 +400,38 @@ fn radiance_lanes<R: Radiance>(
         .unwrap_or_else(|| Box::new(LitLanes::empty()));
     lit.used = 0;
     let mut deferred = 0u32;
+    let mut surfaces = ctx.hits.take().unwrap_or_default();
+    scene.surfaces_of(&lanes, &hits, &mut surfaces);
     // By index: a zipped, enumerated iterator keeps more state alive across the loop's
     // large body (4 % more instructions on the bunny scene).
     for i in 0..n {
         let ray = &lanes.ray_of(i);
         let sampler = &mut samplers[owner[i]];
-        let Some((id, t)) = hits[i] else {
+        if hits[i].is_none() {
             out[i] = R::unpolarized(scene.settings.background, -ray.dir);
             continue;
-        };
-        // Built in place and used by reference (a moved copy costs a store-forwarding
-        // stall per sample).
-        let hit = scene.surface(ray, id, t);
+        }
+        let hit = &surfaces.records[i];
         let m = &scene.materials()[hit.material as usize];
         if !m.is_lit_directly() {
-            out[i] = shade(scene, ray, Some(hit), 0, sampler, ctx);
+            out[i] = shade(scene, ray, Some(*hit), 0, sampler, ctx);
             continue;
         }
         let wo = -ray.dir;
-        let (ng, ns) = facing(&hit, wo);
+        let (ng, ns) = facing(hit, wo);
         let p = offset(hit.shadow_point, ng);
         if scene.settings.integrator == IntegratorKind::Whitted {
-            let f = BrdfCos::new(m, &hit, ns, wo);
+            let f = BrdfCos::new(m, hit, ns, wo);
             let mut sink = Deferred { target: i as u32 };
-            whitted_area_lights::<R, _>(scene, &f, &hit, p, sampler, ctx, &mut sink);
+            whitted_area_lights::<R, _>(scene, &f, hit, p, sampler, ctx, &mut sink);
             if let (Some(brdf), true) = (f.constant, lanes_for_points) {
-                lit.set(i, p, ns, &hit, brdf);
+                lit.set(i, p, ns, hit, brdf);
                 deferred |= 1 << i;
                 continue;
             }
         }
         if !scene.point_lights.is_empty() {
-            point_lights_deferred::<R>(scene, m, &hit, p, ns, wo, i, ctx);
+            point_lights_deferred::<R>(scene, m, hit, p, ns, wo, i, ctx);
         }
         deferred |= 1 << i;
     }
@@ -439,6 +441,7 @@ fn radiance_lanes<R: Radiance>(
         }
     }
     ctx.lit = Some(lit);
+    ctx.hits = Some(surfaces);
     ctx.flush_pending(scene);
     for_lanes(deferred, |i| {
         let dir = Vec3::new(lanes.d[0][i], lanes.d[1][i], lanes.d[2][i]);

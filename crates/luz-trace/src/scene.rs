@@ -18,9 +18,11 @@ use obvhs::cwbvh::node::CwBvhNode;
 use std::time::Duration;
 
 mod packet;
+mod surfaces;
 
 pub use packet::{LANES, ShadowRay};
 pub(crate) use packet::{Lanes, ShadowQueue, for_lanes};
+pub(crate) use surfaces::HitLanes;
 
 /// Which integrator renders the scene.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -1384,11 +1386,7 @@ impl Scene {
                 let n = (point - Vec3::from(center)).normalize();
                 (n, n)
             }
-            Prim::Quad { quad, .. } => {
-                let n = self.quads[quad as usize].normal;
-                self_shadow.exempt[0] = object;
-                (n, n)
-            }
+            Prim::Quad { quad, .. } => return self.quad_surface(point, t, quad, object),
             Prim::Tri {
                 v0, e1, e2, face, ..
             } => {
@@ -1443,6 +1441,28 @@ impl Scene {
             axis: obj.axis,
             shadow_point,
             self_shadow,
+        }
+    }
+
+    /// The surface point `point`, at ray parameter `t`, of quad `quad` of object `object`:
+    /// the quad's normal, and shadow rays that leave it exempt from it.
+    #[inline(always)]
+    fn quad_surface(&self, point: Vec3, t: f32, quad: u32, object: u32) -> Interaction {
+        let obj = &self.objects[object as usize];
+        let n = self.quads[quad as usize].normal;
+        Interaction {
+            t,
+            point,
+            geometric_normal: n,
+            shading_normal: n,
+            object,
+            material: obj.material,
+            axis: obj.axis,
+            shadow_point: point,
+            self_shadow: SelfShadow {
+                exempt: [object, u32::MAX],
+                ..SelfShadow::OFF
+            },
         }
     }
 
