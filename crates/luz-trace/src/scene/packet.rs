@@ -361,6 +361,36 @@ impl Lanes {
     #[inline]
     #[target_feature(enable = "avx2")]
     unsafe fn finish(&mut self) -> Octant {
+        // SAFETY: AVX2 is enabled.
+        unsafe { self.finish_with::<true>() }
+    }
+
+    /// [`Lanes::finish`] without the lanes' own inverse directions, for packets whose
+    /// boxes are tested with the interval bounds alone (closest hits): when the lanes share
+    /// an octant, the bounds of the inverse directions are the inverses of the directions'
+    /// bounds (the safe inverse is non-increasing on each side of zero, and so is its
+    /// rounding), the same bits as the bounds of the lanes' inverses, for three divisions
+    /// instead of 24. Otherwise the bounds of the inverse directions are not set, and the
+    /// octant says the lanes are mixed.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn finish_bounds(&mut self) -> Octant {
+        // SAFETY: AVX2 is enabled.
+        unsafe { self.finish_with::<false>() }
+    }
+
+    /// [`Lanes::finish`], with the lanes' inverse directions if `LANE_INV`.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn finish_with<const LANE_INV: bool>(&mut self) -> Octant {
         use std::arch::x86_64::*;
         let n = self.used.count_ones() as usize;
         debug_assert_eq!(self.used, (1u32 << n) - 1);
@@ -369,27 +399,35 @@ impl Lanes {
         // `Scene::walk`). The sign bits of d + 0 give the octant.
         let eps = _mm256_set1_ps(f32::EPSILON);
         let sign = _mm256_set1_ps(-0.0);
+        let inverse = |d: __m256| {
+            let abs = _mm256_andnot_ps(sign, d);
+            // ±1/ε is exact (2²³), so the sign of d on 1/ε is the quotient without a
+            // division.
+            let steep = _mm256_or_ps(_mm256_and_ps(d, sign), _mm256_set1_ps(1.0 / f32::EPSILON));
+            let small = _mm256_cmp_ps::<_CMP_LE_OQ>(abs, eps);
+            _mm256_blendv_ps(_mm256_div_ps(_mm256_set1_ps(1.0), d), steep, small)
+        };
         let mut negative = [0u32; 3];
+        let mut dirs = [[0.0f32; LANES]; 3];
         for (a, neg) in negative.iter_mut().enumerate() {
             // SAFETY: aligned 8-float loads and stores of the lanes' arrays.
             unsafe {
                 let d = _mm256_add_ps(_mm256_load_ps(self.d[a].as_ptr()), _mm256_setzero_ps());
-                let abs = _mm256_andnot_ps(sign, d);
-                // ±1/ε is exact (2²³), so the sign of d on 1/ε is the quotient without a
-                // division.
-                let steep =
-                    _mm256_or_ps(_mm256_and_ps(d, sign), _mm256_set1_ps(1.0 / f32::EPSILON));
-                let small = _mm256_cmp_ps::<_CMP_LE_OQ>(abs, eps);
-                let one = _mm256_set1_ps(1.0);
-                let inv = _mm256_blendv_ps(_mm256_div_ps(one, d), steep, small);
-                _mm256_store_ps(self.inv[a].as_mut_ptr(), inv);
+                if LANE_INV {
+                    _mm256_store_ps(self.inv[a].as_mut_ptr(), inverse(d));
+                } else {
+                    _mm256_storeu_ps(dirs[a].as_mut_ptr(), d);
+                }
                 *neg = _mm256_movemask_ps(d) as u32 & self.used;
             }
         }
-        debug_assert!((0..n).all(|i| (0..3).all(|a| {
-            let (lane, single) = (self.inv[a][i], safe_inverse(self.d[a][i] + 0.0));
-            lane == single || (lane.is_nan() && single.is_nan())
-        })));
+        debug_assert!(
+            !LANE_INV
+                || (0..n).all(|i| (0..3).all(|a| {
+                    let (lane, single) = (self.inv[a][i], safe_inverse(self.d[a][i] + 0.0));
+                    lane == single || (lane.is_nan() && single.is_nan())
+                }))
+        );
         // The bounds over the lanes in use: the others take lane 0's values.
         // SAFETY: aligned 8-float loads of the lanes' arrays; AVX2 is enabled.
         let unused = unsafe { lane_mask(!self.used & 0xff) };
@@ -398,7 +436,7 @@ impl Lanes {
             for a in 0..3 {
                 // SAFETY: as above.
                 unsafe {
-                    let x = _mm256_load_ps(v[a].as_ptr());
+                    let x = _mm256_loadu_ps(v[a].as_ptr());
                     let x = _mm256_blendv_ps(x, _mm256_set1_ps(v[a][0]), unused);
                     (lo[a], hi[a]) = (
                         reduce(x, |a, b| _mm_min_ps(a, b)),
@@ -408,7 +446,36 @@ impl Lanes {
             }
             (Vec3A::from(lo), Vec3A::from(hi))
         };
-        let ((o_lo, o_hi), (inv_lo, inv_hi)) = (bounds(&self.o), bounds(&self.inv));
+        let common = negative.iter().all(|&m| m == 0 || m == self.used);
+        let (o_lo, o_hi) = bounds(&self.o);
+        let (inv_lo, inv_hi) = if LANE_INV {
+            bounds(&self.inv)
+        } else if common {
+            // One division for both ends: the inverse of the largest direction is the
+            // smallest inverse.
+            let (d_lo, d_hi) = bounds(&dirs);
+            let ends = _mm256_setr_ps(d_hi.x, d_hi.y, d_hi.z, 1.0, d_lo.x, d_lo.y, d_lo.z, 1.0);
+            let mut inv = [0.0f32; LANES];
+            // SAFETY: an 8-float store into an array.
+            unsafe { _mm256_storeu_ps(inv.as_mut_ptr(), inverse(ends)) };
+            (
+                Vec3A::new(inv[0], inv[1], inv[2]),
+                Vec3A::new(inv[4], inv[5], inv[6]),
+            )
+        } else {
+            (Vec3A::ZERO, Vec3A::ZERO)
+        };
+        debug_assert!(
+            LANE_INV || !common || {
+                let lanes = || (0..n).map(|i| [0, 1, 2].map(|a| safe_inverse(self.d[a][i] + 0.0)));
+                let lo = lanes().fold([f32::INFINITY; 3], |m, v| [0, 1, 2].map(|a| m[a].min(v[a])));
+                let hi = lanes().fold([f32::NEG_INFINITY; 3], |m, v| {
+                    [0, 1, 2].map(|a| m[a].max(v[a]))
+                });
+                let finite = lo.iter().chain(&hi).all(|v| v.is_finite());
+                !finite || (Vec3A::from(lo) == inv_lo && Vec3A::from(hi) == inv_hi)
+            }
+        );
         self.bounds = LaneBounds {
             o_lo,
             o_hi,
@@ -418,7 +485,7 @@ impl Lanes {
         // Lane 0's octant, common if every axis has one sign in the lanes in use.
         Octant {
             code: octant_code([0, 1, 2].map(|a| negative[a] & 1 == 1)),
-            common: negative.iter().all(|&m| m == 0 || m == self.used),
+            common,
             // Finite bounds have a finite sum (scene extents and inverse directions are
             // far below overflow).
             finite: (o_lo + o_hi + inv_lo + inv_hi).is_finite_mask().all(),
@@ -485,7 +552,7 @@ impl Scene {
         if self.packets_for(n) {
             // SAFETY: `wide` (checked by `packets_for`) is set only when the CPU has AVX2,
             // POPCNT, LZCNT and BMI1.
-            let oct = unsafe { lanes.finish() };
+            let oct = unsafe { lanes.finish_bounds() };
             if oct.common && oct.finite {
                 let mut ids = [u32::MAX; LANES];
                 // SAFETY: as above.
@@ -1238,7 +1305,8 @@ mod tests {
     proptest! {
         /// The interval test of a packet keeps every child box that some lane's own test
         /// meets, at every node of a BVH, for coherent and scattered packets, in their
-        /// common octant or as mixed octants.
+        /// common octant or as mixed octants; the closest-hit readying
+        /// (`Lanes::finish_bounds`) gives the same octant and bounds.
         #[test]
         fn interval_tests_keep_every_box_a_lane_meets(
             seed in 0u64..1_000_000, n in 1u32..120, cone in 0.0f32..1.0, count in 1usize..=8,
@@ -1265,6 +1333,16 @@ mod tests {
                 prop_assert_eq!(octant.code, oct);
                 let common = rays.iter().all(|r| octant_inv4(r.1.into()) == oct);
                 prop_assert_eq!(octant.common, common);
+                // The closest-hit form: the same octant and, in one octant, the same
+                // bounds from three divisions.
+                let mut bounded = Lanes::of(count, |i| rays[i]);
+                // SAFETY: as above.
+                prop_assert_eq!(unsafe { bounded.finish_bounds() }, octant);
+                if common {
+                    let (a, b) = (&bounded.bounds, &lanes.bounds);
+                    prop_assert_eq!((a.o_lo, a.o_hi), (b.o_lo, b.o_hi));
+                    prop_assert_eq!((a.inv_lo, a.inv_hi), (b.inv_lo, b.inv_hi));
+                }
                 // SAFETY: as above; aligned loads of the lanes' array.
                 let tmax = unsafe {
                     std::arch::x86_64::_mm256_load_ps(lanes.tmax.as_ptr())
