@@ -421,10 +421,14 @@ fn radiance_lanes<R: Radiance>(
         let (ng, ns) = facing(hit, wo);
         let p = offset(hit.shadow_point, ng);
         if scene.settings.integrator == IntegratorKind::Whitted {
-            let f = BrdfCos::new(m, hit, ns, wo);
-            let mut sink = Deferred { target: i as u32 };
-            whitted_area_lights::<R, _>(scene, &f, hit, p, sampler, ctx, &mut sink);
-            if let (Some(brdf), true) = (f.constant, lanes_for_points) {
+            // The BRDF's product is built only for area lights (without them, building it
+            // cost a stall per sample on writing and reading back the normal).
+            if !scene.area_lights.is_empty() {
+                let f = BrdfCos::new(m, hit, ns, wo);
+                let mut sink = Deferred { target: i as u32 };
+                whitted_area_lights::<R, _>(scene, &f, hit, p, sampler, ctx, &mut sink);
+            }
+            if let (Some(brdf), true) = (m.constant_brdf(), lanes_for_points) {
                 lit.set(i, p, ns, hit, brdf);
                 deferred |= 1 << i;
                 continue;

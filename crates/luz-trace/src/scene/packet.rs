@@ -312,10 +312,15 @@ impl Lanes {
     #[inline(always)]
     pub(crate) fn from_origin(origin: Vec3, dirs: &[[f32; LANES]; 3], n: usize) -> Self {
         debug_assert!(n <= LANES);
-        let mut tmax = [f32::NEG_INFINITY; LANES];
-        for end in &mut tmax[..n] {
-            *end = f32::INFINITY;
-        }
+        // Lane by lane rather than a fill of the first `n`: the compiler makes that a
+        // masked store, which a load of the whole array then waits for.
+        let tmax = std::array::from_fn(|i| {
+            if i < n {
+                f32::INFINITY
+            } else {
+                f32::NEG_INFINITY
+            }
+        });
         Lanes {
             o: [[origin.x; LANES], [origin.y; LANES], [origin.z; LANES]],
             d: *dirs,
