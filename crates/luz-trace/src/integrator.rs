@@ -68,19 +68,16 @@ impl Context {
     /// unblocked ones to their camera rays' direct light, in the order they were queued.
     fn flush_pending(&mut self, scene: &Scene) {
         self.rays += self.pending.len() as u64;
-        for (batch, gains) in self
-            .pending_rays
-            .batches_mut()
-            .iter_mut()
-            .zip(self.pending.chunks(LANES))
-        {
-            let free = scene.unblocked_batch(&mut self.query, batch);
+        let (pending, direct) = (&self.pending, &mut self.direct);
+        let batches = self.pending_rays.batches_mut();
+        scene.unblocked_batches(&mut self.query, batches, |b, free| {
+            let gains = &pending[b * LANES..((b + 1) * LANES).min(pending.len())];
             for (k, g) in gains.iter().enumerate() {
                 if free >> k & 1 == 1 {
-                    self.direct[g.target as usize] += g.value;
+                    direct[g.target as usize] += g.value;
                 }
             }
-        }
+        });
         self.pending_rays.clear();
         self.pending.clear();
     }

@@ -620,16 +620,75 @@ impl Scene {
     /// Which segments of `batch` nothing opaque blocks (bit `i` for segment `i`), as
     /// [`Scene::unblocked_packet`] for its segments.
     pub(crate) fn unblocked_batch(&self, q: &mut RayQuery, batch: &mut ShadowBatch) -> u32 {
+        let mut free = 0;
+        self.unblocked_batches(q, std::slice::from_mut(batch), |_, bits| free = bits);
+        free
+    }
+
+    /// [`Scene::unblocked_batch`] of each of `batches`, given to `free(k, bits)` for batch
+    /// `k`: two consecutive batches of one octant (the sixteen samples of an area light
+    /// from one shading point) walk the BVH once, each child box taking the interval test
+    /// of both and then the lane tests of each ([`Scene::unblocked_pair_avx2`]), with the
+    /// same answers.
+    pub(crate) fn unblocked_batches(
+        &self,
+        q: &mut RayQuery,
+        batches: &mut [ShadowBatch],
+        mut free: impl FnMut(usize, u32),
+    ) {
+        // A batch ready for the packet tracer, waiting for a partner of its octant.
         #[cfg(target_arch = "x86_64")]
-        if !self.has_filters && self.packets_for(batch.len) {
-            // SAFETY: `wide` (checked by `packets_for`) is set only when the CPU has AVX2,
-            // POPCNT, LZCNT and BMI1.
-            let oct = unsafe { batch.lanes.finish() };
-            if oct.finite {
-                // SAFETY: as above.
-                return unsafe { self.unblocked_lanes(q, batch, oct) };
+        let mut held: Option<(usize, Octant)> = None;
+        for k in 0..batches.len() {
+            #[cfg(target_arch = "x86_64")]
+            if self.packets_for_shadows(&batches[k]) {
+                // SAFETY: `wide` (checked by `packets_for`) is set only when the CPU has
+                // AVX2, POPCNT, LZCNT and BMI1.
+                let oct = unsafe { batches[k].lanes.finish() };
+                let partner = held.take();
+                if let Some((h, ho)) = partner {
+                    if oct.finite && oct.common && ho.common && ho.code == oct.code {
+                        let (first, rest) = batches[h..].split_at_mut(k - h);
+                        // SAFETY: as above; both batches are ready, of octant `oct.code`.
+                        let [fh, fk] =
+                            unsafe { self.unblocked_pair_avx2(q, [&first[0], &rest[0]], oct.code) };
+                        free(h, fh);
+                        free(k, fk);
+                        continue;
+                    }
+                    // SAFETY: as above; batch `h` is ready, of octant `ho`.
+                    free(h, unsafe { self.unblocked_lanes(q, &batches[h], ho) });
+                }
+                if oct.finite {
+                    held = Some((k, oct));
+                } else {
+                    free(k, self.unblocked_one_by_one(q, &batches[k]));
+                }
+                continue;
             }
+            #[cfg(target_arch = "x86_64")]
+            if let Some((h, ho)) = held.take() {
+                // SAFETY: as above.
+                free(h, unsafe { self.unblocked_lanes(q, &batches[h], ho) });
+            }
+            free(k, self.unblocked_one_by_one(q, &batches[k]));
         }
+        #[cfg(target_arch = "x86_64")]
+        if let Some((h, ho)) = held {
+            // SAFETY: as above.
+            free(h, unsafe { self.unblocked_lanes(q, &batches[h], ho) });
+        }
+    }
+
+    /// True if the segments of `batch` are worth a packet: no filters to record, and
+    /// [`Scene::packets_for`].
+    #[inline]
+    fn packets_for_shadows(&self, batch: &ShadowBatch) -> bool {
+        !self.has_filters && self.packets_for(batch.len)
+    }
+
+    /// [`Scene::unblocked_batch`] ray by ray.
+    fn unblocked_one_by_one(&self, q: &mut RayQuery, batch: &ShadowBatch) -> u32 {
         let mut filters = Vec::new();
         let mut free = 0;
         for i in 0..batch.len {
@@ -779,6 +838,100 @@ impl Scene {
         used & !blocked
     }
 
+    /// The unblocked lanes of two shadow packets of octant `oct` (ready, each lane with
+    /// its own rule), in one walk: a child box is visited if the interval test of the two
+    /// packets' bounds keeps it and some lane of either meets it (lane by lane, as
+    /// [`node_hits_packet`] with `REFINE`), leaves are tested against the packets not yet
+    /// blocked, and the walk stops when both are. Each lane gets the answer it gets in its
+    /// own packet ([`Scene::unblocked_packet_avx2`]): a hit in its segment blocks it
+    /// whichever walk finds it.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,popcnt,lzcnt,bmi1")]
+    unsafe fn unblocked_pair_avx2(
+        &self,
+        q: &mut RayQuery,
+        pair: [&ShadowBatch; 2],
+        oct: u32,
+    ) -> [u32; 2] {
+        use std::arch::x86_64::*;
+        let used = pair.map(|b| b.lanes.used);
+        let (ba, bb) = (&pair[0].lanes.bounds, &pair[1].lanes.bounds);
+        let bounds = LaneBounds {
+            o_lo: ba.o_lo.min(bb.o_lo),
+            o_hi: ba.o_hi.max(bb.o_hi),
+            inv_lo: ba.inv_lo.min(bb.inv_lo),
+            inv_hi: ba.inv_hi.max(bb.inv_hi),
+        };
+        // SAFETY (all blocks): AVX2 is enabled; aligned loads of the lanes' arrays.
+        let tmax = pair.map(|b| unsafe { _mm256_load_ps(b.lanes.tmax.as_ptr()) });
+        // Per packet: the segment ends (−∞ once blocked) and the blocked lanes.
+        let mut state = (tmax, [0u32; 2]);
+        let hits = |node: &CwBvhNode, s: &([__m256; 2], [u32; 2])| unsafe {
+            let both = _mm256_max_ps(s.0[0], s.0[1]);
+            let kept = children_interval::<false>(node, &bounds, oct, both);
+            let candidates = _mm256_movemask_ps(kept) as u32 & occupied(node);
+            if candidates == 0 {
+                return 0;
+            }
+            let mut met = 0;
+            for j in 0..2 {
+                if s.1[j] & used[j] != used[j] {
+                    met |=
+                        children_lanes::<false, 2>(node, &pair[j].lanes, oct, s.0[j], candidates);
+                }
+            }
+            super::child_mask(node, lane_mask(met), oct)
+        };
+        let leaf = |base, bits, node, s: &mut ([__m256; 2], [u32; 2])| unsafe {
+            for j in 0..2 {
+                let (batch, used) = (pair[j], used[j]);
+                let (tmax, blocked) = (&mut s.0[j], &mut s.1[j]);
+                if *blocked & used == used {
+                    continue;
+                }
+                let lanes = &batch.lanes;
+                self.leaf_packet(
+                    base,
+                    bits,
+                    node,
+                    lanes,
+                    batch.exempt,
+                    tmax,
+                    |id, hit, t, tmax| {
+                        let mut m = _mm256_movemask_ps(hit) as u32;
+                        if m == 0 {
+                            return false;
+                        }
+                        if batch.ruled {
+                            let mut ts = [0.0f32; LANES];
+                            _mm256_storeu_ps(ts.as_mut_ptr(), t);
+                            for_lanes(m, |i| {
+                                let (o, d) = lanes.ray(i);
+                                if self.apply_rule(batch.rules[i], id, o, d, ts[i]) >= lanes.tmax[i]
+                                {
+                                    m &= !(1 << i);
+                                }
+                            });
+                        }
+                        *blocked |= m;
+                        *tmax = _mm256_blendv_ps(
+                            *tmax,
+                            _mm256_set1_ps(f32::NEG_INFINITY),
+                            lane_mask(*blocked),
+                        );
+                        *blocked & used == used
+                    },
+                );
+            }
+            (0..2).all(|j| s.1[j] & used[j] == used[j])
+        };
+        unsafe { self.walk_with(q, oct, &mut state, hits, leaf) };
+        [0, 1].map(|j| used[j] & !state.1[j])
+    }
+
     /// CWBVH traversal of a packet in obvhs's child order for the packet's octant `oct`
     /// (as [`Scene::walk`] for one ray): a child is visited if some lane's segment, up to
     /// that lane's `tmax`, meets its box; for each node whose leaf children are met,
@@ -798,7 +951,34 @@ impl Scene {
         lanes: &Lanes,
         oct: u32,
         tmax: &mut std::arch::x86_64::__m256,
-        mut leaf: impl FnMut(u32, u32, u32, &mut std::arch::x86_64::__m256) -> bool,
+        leaf: impl FnMut(u32, u32, u32, &mut std::arch::x86_64::__m256) -> bool,
+    ) {
+        // SAFETY: AVX2 is enabled.
+        let hits = |node: &CwBvhNode, tmax: &std::arch::x86_64::__m256| unsafe {
+            node_hits_packet::<MIXED, REFINE>(node, lanes, oct, *tmax)
+        };
+        // SAFETY: as above.
+        unsafe { self.walk_with(q, oct, tmax, hits, leaf) }
+    }
+
+    /// CWBVH traversal in obvhs's child order for octant `oct`, of whatever rays the
+    /// state `s` holds: `hits(node, s)` is the hit mask of a node's children
+    /// ([`node_hits_packet`]'s layout), and for each node whose leaf children are met
+    /// `leaf(base, bits, node, s)` tests primitives `base + k` (set bits `k` of `bits`),
+    /// updating `s`, and returns true to stop.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2, POPCNT, LZCNT and BMI1.
+    #[cfg(target_arch = "x86_64")]
+    #[inline]
+    #[target_feature(enable = "avx2,popcnt,lzcnt,bmi1")]
+    unsafe fn walk_with<S>(
+        &self,
+        q: &mut RayQuery,
+        oct: u32,
+        s: &mut S,
+        hits: impl Fn(&CwBvhNode, &S) -> u32,
+        mut leaf: impl FnMut(u32, u32, u32, &mut S) -> bool,
     ) {
         let nodes = &self.bvh.nodes;
         let stack = &mut q.stack;
@@ -808,25 +988,24 @@ impl Scene {
         let mut group = (0u32, 0u32, 0u32);
         loop {
             if group.1 != 0 {
-                if leaf(group.0, group.1, group.2, tmax) {
+                if leaf(group.0, group.1, group.2, s) {
                     return;
                 }
                 group.1 = 0;
             }
             if current.1 & 0xff00_0000 != 0 {
-                let hits = current.1;
-                let offset = 31 - hits.leading_zeros();
+                let bits = current.1;
+                let offset = 31 - bits.leading_zeros();
                 current.1 &= !(1u32 << offset);
                 if current.1 & 0xff00_0000 != 0 {
                     stack[sp] = current;
                     sp = (sp + 1).min(STACK - 1);
                 }
                 let slot = (offset - 24) ^ (oct & 0xff);
-                let relative = (hits & !(u32::MAX << slot)).count_ones();
+                let relative = (bits & !(u32::MAX << slot)).count_ones();
                 let index = (current.0 + relative) as usize;
                 let node = &nodes[index];
-                // SAFETY: AVX2 is enabled.
-                let mask = unsafe { node_hits_packet::<MIXED, REFINE>(node, lanes, oct, *tmax) };
+                let mask = hits(node, s);
                 current = (
                     node.child_base_idx,
                     (mask & 0xff00_0000) | node.imask as u32,
@@ -1022,7 +1201,7 @@ unsafe fn node_hits_packet<const MIXED: bool, const REFINE: bool>(
         if candidates == 0 {
             return 0;
         }
-        let met = children_lanes::<MIXED>(node, lanes, oct_inv4, tmax, candidates);
+        let met = children_lanes::<MIXED, 1>(node, lanes, oct_inv4, tmax, candidates);
         super::child_mask(node, lane_mask(met), oct_inv4)
     }
 }
@@ -1099,12 +1278,17 @@ unsafe fn children_interval<const MIXED: bool>(
 /// with the same sign of the inverse direction on both sides of the comparison these are
 /// the planes its octant picks.
 ///
+/// `CALLER` only tells the copies of its callers apart (1: one packet's walk, 2: two
+/// packets' walk, 0: tests): with one call site each, the compiler inlines both walks'
+/// copies, which it does not do for one function called from two walks (+4 % instructions
+/// on the point-light bunny).
+///
 /// # Safety
 /// The CPU must support AVX2.
 #[cfg(target_arch = "x86_64")]
 #[inline]
 #[target_feature(enable = "avx2")]
-unsafe fn children_lanes<const MIXED: bool>(
+unsafe fn children_lanes<const MIXED: bool, const CALLER: u8>(
     node: &CwBvhNode,
     lanes: &Lanes,
     oct_inv4: u32,
@@ -1356,13 +1540,13 @@ mod tests {
                     // SAFETY: as above.
                     unsafe {
                         let all = occupied(node);
-                        let lanes_met = children_lanes::<true>(node, &lanes, oct, tmax, all);
+                        let lanes_met = children_lanes::<true, 0>(node, &lanes, oct, tmax, all);
                         let kept = std::arch::x86_64::_mm256_movemask_ps(
                             children_interval::<true>(node, &lanes.bounds, oct, tmax),
                         ) as u32;
                         prop_assert_eq!(lanes_met & !kept, 0, "mixed");
                         if common {
-                            let met = children_lanes::<false>(node, &lanes, oct, tmax, all);
+                            let met = children_lanes::<false, 0>(node, &lanes, oct, tmax, all);
                             prop_assert_eq!(met, lanes_met);
                             let kept = std::arch::x86_64::_mm256_movemask_ps(
                                 children_interval::<false>(node, &lanes.bounds, oct, tmax),
@@ -1423,6 +1607,56 @@ mod tests {
                     .collect();
                 let free = scene.unblocked_packet(&mut q, &shadows);
                 assert_eq!(shadow_mismatch(&scene, &mut q, &shadows, free), None);
+            }
+        }
+    }
+
+    proptest! {
+        /// Queued shadow batches traced together ([`Scene::unblocked_batches`]: two
+        /// consecutive batches of one octant walk the BVH once) give every segment the
+        /// answer it gets alone: batches of sixteen segments from one origin towards a
+        /// small square (an area light's samples), with and without the near-origin rule
+        /// and an exempt object, mixed with batches of other origins, octants and lengths.
+        #[test]
+        fn paired_batches_give_the_answers_of_single_rays(
+            seed in 0u64..1_000_000, n in 1u32..160, spread in 0.2f32..4.0,
+            ruled in proptest::bool::ANY, count in 1usize..=40,
+        ) {
+            let (scene, _) = soup_with(seed, n, spread, ruled);
+            let mut s = Sampler::new(seed, 11);
+            let mut r = || s.next_f32() * 2.0 - 1.0;
+            let mut q = RayQuery::default();
+            let mut queue = ShadowQueue::default();
+            let mut rays = Vec::new();
+            for _ in 0..count {
+                let origin = Vec3::new(r(), r(), r()) * spread;
+                let light = Vec3::new(r(), r(), r()) * 6.0;
+                let rule = SelfShadow {
+                    object: 0,
+                    distance: if ruled { 3.0 } else { 0.0 },
+                    side: if r() < 0.0 { -1.0 } else { 1.0 },
+                    exempt: [if r() < 0.0 { 1 } else { u32::MAX }, u32::MAX],
+                };
+                // Sixteen samples of a square around `light`, or a few scattered rays.
+                let k = if r() < 0.5 { 16 } else { 1 + ((r() + 1.0) * 4.0) as usize };
+                for _ in 0..k {
+                    let target = light + Vec3::new(r(), 0.0, r()) * if k == 16 { 0.3 } else { 6.0 };
+                    let to = target - origin;
+                    let ray = ShadowRay {
+                        origin,
+                        dir: to.normalize_or(Vec3::Y),
+                        dist: to.length(),
+                        rule,
+                    };
+                    queue.push(ray);
+                    rays.push(ray);
+                }
+            }
+            let mut answers = vec![0u32; rays.len().div_ceil(LANES)];
+            scene.unblocked_batches(&mut q, queue.batches_mut(), |b, free| answers[b] = free);
+            for (b, chunk) in rays.chunks(LANES).enumerate() {
+                prop_assert_eq!(answers[b] >> chunk.len(), 0);
+                prop_assert_eq!(shadow_mismatch(&scene, &mut q, chunk, answers[b]), None, "batch {}", b);
             }
         }
     }
