@@ -814,24 +814,7 @@ impl Scene {
         let mut tmax = unsafe { _mm256_load_ps(lanes.tmax.as_ptr()) };
         let leaf = |base, bits, node, tmax: &mut __m256| unsafe {
             self.leaf_packet(base, bits, node, lanes, exempt, tmax, |id, hit, t, tmax| {
-                let mut m = _mm256_movemask_ps(hit) as u32;
-                if m == 0 {
-                    return false;
-                }
-                if ruled {
-                    let mut ts = [0.0f32; LANES];
-                    _mm256_storeu_ps(ts.as_mut_ptr(), t);
-                    for_lanes(m, |i| {
-                        let (o, d) = lanes.ray(i);
-                        if self.apply_rule(rule(i), id, o, d, ts[i]) >= lanes.tmax[i] {
-                            m &= !(1 << i);
-                        }
-                    });
-                }
-                blocked |= m;
-                *tmax =
-                    _mm256_blendv_ps(*tmax, _mm256_set1_ps(f32::NEG_INFINITY), lane_mask(blocked));
-                blocked & used == used
+                self.block_lanes(lanes, ruled, &rule, id, hit, t, tmax, &mut blocked)
             })
         };
         unsafe { self.walk_packet::<MIXED, true>(q, lanes, oct, &mut tmax, leaf) };
@@ -893,6 +876,7 @@ impl Scene {
                     continue;
                 }
                 let lanes = &batch.lanes;
+                let rule = |i: usize| batch.rules[i];
                 self.leaf_packet(
                     base,
                     bits,
@@ -901,28 +885,7 @@ impl Scene {
                     batch.exempt,
                     tmax,
                     |id, hit, t, tmax| {
-                        let mut m = _mm256_movemask_ps(hit) as u32;
-                        if m == 0 {
-                            return false;
-                        }
-                        if batch.ruled {
-                            let mut ts = [0.0f32; LANES];
-                            _mm256_storeu_ps(ts.as_mut_ptr(), t);
-                            for_lanes(m, |i| {
-                                let (o, d) = lanes.ray(i);
-                                if self.apply_rule(batch.rules[i], id, o, d, ts[i]) >= lanes.tmax[i]
-                                {
-                                    m &= !(1 << i);
-                                }
-                            });
-                        }
-                        *blocked |= m;
-                        *tmax = _mm256_blendv_ps(
-                            *tmax,
-                            _mm256_set1_ps(f32::NEG_INFINITY),
-                            lane_mask(*blocked),
-                        );
-                        *blocked & used == used
+                        self.block_lanes(lanes, batch.ruled, &rule, id, hit, t, tmax, blocked)
                     },
                 );
             }
@@ -930,6 +893,49 @@ impl Scene {
         };
         unsafe { self.walk_with(q, oct, &mut state, hits, leaf) };
         [0, 1].map(|j| used[j] & !state.1[j])
+    }
+
+    /// Blocks the lanes `hit` (all-ones) of a shadow packet whose segments primitive `id`
+    /// meets at `t`: with `ruled`, each through its rule `rule(i)` ([`Scene::apply_rule`]).
+    /// The blocked lanes join `blocked` and their `tmax` becomes −∞. True when every lane in
+    /// use is blocked.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn block_lanes(
+        &self,
+        lanes: &Lanes,
+        ruled: bool,
+        rule: &impl Fn(usize) -> SelfShadow,
+        id: usize,
+        hit: std::arch::x86_64::__m256,
+        t: std::arch::x86_64::__m256,
+        tmax: &mut std::arch::x86_64::__m256,
+        blocked: &mut u32,
+    ) -> bool {
+        use std::arch::x86_64::*;
+        // SAFETY (all blocks): the caller's AVX2; an 8-float store into a local array.
+        let mut m = unsafe { _mm256_movemask_ps(hit) } as u32;
+        if m == 0 {
+            return false;
+        }
+        if ruled {
+            let mut ts = [0.0f32; LANES];
+            unsafe { _mm256_storeu_ps(ts.as_mut_ptr(), t) };
+            for_lanes(m, |i| {
+                let (o, d) = lanes.ray(i);
+                if self.apply_rule(rule(i), id, o, d, ts[i]) >= lanes.tmax[i] {
+                    m &= !(1 << i);
+                }
+            });
+        }
+        *blocked |= m;
+        let ends = unsafe { lane_mask(*blocked) };
+        *tmax = unsafe { _mm256_blendv_ps(*tmax, _mm256_set1_ps(f32::NEG_INFINITY), ends) };
+        *blocked & lanes.used == lanes.used
     }
 
     /// CWBVH traversal of a packet in obvhs's child order for the packet's octant `oct`
