@@ -1286,8 +1286,8 @@ unsafe fn children_interval<const MIXED: bool>(
 ///
 /// `CALLER` only tells the copies of its callers apart (1: one packet's walk, 2: two
 /// packets' walk, 0: tests): with one call site each, the compiler inlines both walks'
-/// copies, which it does not do for one function called from two walks (+4 % instructions
-/// on the point-light bunny).
+/// copies, which it does not do for one function called from two walks (without it the
+/// point-light bunny took 363.2 M instructions, with it 356.4 M; callgrind, docs/BENCHMARKS.md).
 ///
 /// # Safety
 /// The CPU must support AVX2.
