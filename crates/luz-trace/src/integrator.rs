@@ -11,8 +11,8 @@ use crate::radiance::{Radiance, Specular};
 use crate::ray::{Ray, perpendicular, reflect, refract};
 use crate::sampler::Sampler;
 use crate::scene::{
-    FilterHit, HitLanes, IntegratorKind, Interaction, LANES, Lanes, RayQuery, Scene, SelfShadow,
-    ShadowQueue, ShadowRay, for_lanes,
+    FilterHit, GeometryLanes, HitLanes, IntegratorKind, Interaction, LANES, Lanes, RayQuery, Scene,
+    SelfShadow, ShadowQueue, ShadowRay, V8, for_lanes,
 };
 use glam::Vec3;
 use num_complex::Complex64;
@@ -399,44 +399,52 @@ fn radiance_lanes<R: Radiance>(
     let mut deferred = 0u32;
     let mut surfaces = ctx.hits.take().unwrap_or_default();
     scene.surfaces_of(&lanes, &hits, &mut surfaces);
+    let (normals, origins) = facing_lanes(&surfaces.geometry, &lanes.d);
     // By index: a zipped, enumerated iterator keeps more state alive across the loop's
     // large body (4 % more instructions on the bunny scene).
+    // The viewer's direction, the shading normal and the shadow origin of lane `i`, for
+    // the lanes that take their light samples one by one.
+    let frame = |i: usize| {
+        let wo = -Vec3::new(lanes.d[0][i], lanes.d[1][i], lanes.d[2][i]);
+        (wo, normals.get(i), origins.get(i))
+    };
     for i in 0..n {
-        let ray = &lanes.ray_of(i);
-        let sampler = &mut samplers[owner[i]];
         if hits[i].is_none() {
-            out[i] = R::unpolarized(scene.settings.background, -ray.dir);
+            out[i] = R::unpolarized(scene.settings.background, frame(i).0);
             continue;
         }
         let hit = &surfaces.records[i];
         let m = &scene.materials()[hit.material as usize];
         if !m.is_lit_directly() {
-            out[i] = shade(scene, ray, Some(*hit), 0, sampler, ctx);
+            let sampler = &mut samplers[owner[i]];
+            out[i] = shade(scene, &lanes.ray_of(i), Some(*hit), 0, sampler, ctx);
             continue;
         }
-        let wo = -ray.dir;
-        let (ng, ns) = facing(hit, wo);
-        let p = offset(hit.shadow_point, ng);
         if scene.settings.integrator == IntegratorKind::Whitted {
             // The BRDF's product is built only for area lights (without them, building it
             // cost a stall per sample on writing and reading back the normal).
             if !scene.area_lights.is_empty() {
+                let (wo, ns, p) = frame(i);
                 let f = BrdfCos::new(m, hit, ns, wo);
                 let mut sink = Deferred { target: i as u32 };
+                let sampler = &mut samplers[owner[i]];
                 whitted_area_lights::<R, _>(scene, &f, hit, p, sampler, ctx, &mut sink);
             }
             if let (Some(brdf), true) = (m.constant_brdf(), lanes_for_points) {
-                lit.set(i, p, ns, hit, brdf);
+                lit.set(i, hit, brdf);
                 deferred |= 1 << i;
                 continue;
             }
         }
         if !scene.point_lights.is_empty() {
+            let (wo, ns, p) = frame(i);
             point_lights_deferred::<R>(scene, m, hit, p, ns, wo, i, ctx);
         }
         deferred |= 1 << i;
     }
     if lit.used != 0 {
+        (lit.point, lit.origin) = (surfaces.geometry.point.axes(), origins.axes());
+        lit.normal = normals.axes();
         for l in &scene.point_lights {
             point_light_lanes(scene, l, &lit, ctx);
         }
@@ -510,17 +518,12 @@ impl LitLanes {
         }
     }
 
-    /// Lane `i`: the hit `hit` with shadow origin `p`, shading normal `ns` and constant
-    /// BRDF `brdf`.
+    /// Lane `i` in use: the hit `hit` with constant BRDF `brdf`. Its point, shadow
+    /// origin and shading normal are set for all lanes at once, from the packet's lanes
+    /// ([`facing_lanes`]).
     #[inline(always)]
-    fn set(&mut self, i: usize, p: Vec3, ns: Vec3, hit: &Interaction, brdf: Vec3) {
-        let put = |a: &mut [[f32; LANES]; 3], v: Vec3| {
-            (a[0][i], a[1][i], a[2][i]) = (v.x, v.y, v.z);
-        };
-        put(&mut self.point, hit.point);
-        put(&mut self.origin, p);
-        put(&mut self.normal, ns);
-        put(&mut self.brdf, brdf);
+    fn set(&mut self, i: usize, hit: &Interaction, brdf: Vec3) {
+        (self.brdf[0][i], self.brdf[1][i], self.brdf[2][i]) = (brdf.x, brdf.y, brdf.z);
         self.rules[i] = hit.self_shadow;
         self.used |= 1 << i;
     }
@@ -574,6 +577,30 @@ fn point_light_lanes(
     } else {
         for_lanes(keep, |i| ctx.pending.push(gains[i]));
     }
+}
+
+/// [`facing`] and [`offset`] of the hits of a packet whose geometry is `g`, seen along
+/// the directions `d`, in lanes: the shading normals turned to
+/// the viewer's side and the shadow origins, offset along the turned geometric normals,
+/// with the same arithmetic as one hit at a time, so the same bits.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // lane `i` of seven arrays
+fn facing_lanes(g: &GeometryLanes, d: &[[f32; LANES]; 3]) -> (V8, V8) {
+    let (mut normals, mut origins) = (V8::default(), V8::default());
+    let ng = &g.ng;
+    for i in 0..LANES {
+        let wo = [-d[0][i], -d[1][i], -d[2][i]];
+        let front = ng.x[i] * wo[0] + ng.y[i] * wo[1] + ng.z[i] * wo[2] >= 0.0;
+        let turn = |v: f32| if front { v } else { -v };
+        let (ns, p) = (&g.ns, &g.shadow);
+        (normals.x[i], normals.y[i], normals.z[i]) = (turn(ns.x[i]), turn(ns.y[i]), turn(ns.z[i]));
+        let max = |a: f32, b: f32| if a > b { a } else { b };
+        let reach = 1e-4 * max(p.x[i].abs(), max(p.y[i].abs(), p.z[i].abs())).max(1.0);
+        origins.x[i] = p.x[i] + turn(ng.x[i]) * reach;
+        origins.y[i] = p.y[i] + turn(ng.y[i]) * reach;
+        origins.z[i] = p.z[i] + turn(ng.z[i]) * reach;
+    }
+    (normals, origins)
 }
 
 /// The geometric and shading normals of `hit` turned to the side of `wo` (the viewer's).

@@ -238,15 +238,24 @@ fn trace_batch<R: Radiance>(
     let dirs = cam.directions(points);
     let mut ls = [R::zero(); LANES];
     radiance_from(scene, cam.position, &dirs, m, samplers, owner, ctx, &mut ls);
-    for (k, (l, &i)) in ls[..m].iter().zip(owner).enumerate() {
-        sums[i] += l.intensity();
-        if R::POLARIZED {
-            let dir = Vec3::new(dirs[0][k], dirs[1][k], dirs[2][k]);
-            let v = l.stokes_with(|| perpendicular(cam.right, -dir));
-            for c in 0..3 {
-                stokes[i][c] += v[c];
+    // The pixels' sums in the order of the samples, each run of one pixel's samples added
+    // in a register.
+    let mut k = 0;
+    while k < m {
+        let i = owner[k];
+        let mut sum = sums[i];
+        while k < m && owner[k] == i {
+            sum += ls[k].intensity();
+            if R::POLARIZED {
+                let dir = Vec3::new(dirs[0][k], dirs[1][k], dirs[2][k]);
+                let v = ls[k].stokes_with(|| perpendicular(cam.right, -dir));
+                for c in 0..3 {
+                    stokes[i][c] += v[c];
+                }
             }
+            k += 1;
         }
+        sums[i] = sum;
     }
 }
 

@@ -12,23 +12,68 @@ type F8 = [f32; LANES];
 
 /// Eight 3-vectors, one array per axis.
 #[derive(Debug, Clone, Copy, Default)]
-struct V8 {
-    x: F8,
-    y: F8,
-    z: F8,
+pub(crate) struct V8 {
+    /// First coordinates.
+    pub(crate) x: F8,
+    /// Second coordinates.
+    pub(crate) y: F8,
+    /// Third coordinates.
+    pub(crate) z: F8,
 }
 
 impl V8 {
     /// Lane `i` set to `v`.
     #[inline(always)]
-    fn put(&mut self, i: usize, v: Vec3) {
+    pub(crate) fn put(&mut self, i: usize, v: Vec3) {
         (self.x[i], self.y[i], self.z[i]) = (v.x, v.y, v.z);
     }
 
     /// Lane `i`.
     #[inline(always)]
-    fn get(&self, i: usize) -> Vec3 {
+    pub(crate) fn get(&self, i: usize) -> Vec3 {
         Vec3::new(self.x[i], self.y[i], self.z[i])
+    }
+
+    /// The lanes of `mask` (bit `i`: lane `i`) set to those of `from`, the others kept.
+    #[inline(always)]
+    fn take(&mut self, from: &V8, mask: u32) {
+        for i in 0..LANES {
+            let m = mask & (1 << i) != 0;
+            self.x[i] = if m { from.x[i] } else { self.x[i] };
+            self.y[i] = if m { from.y[i] } else { self.y[i] };
+            self.z[i] = if m { from.z[i] } else { self.z[i] };
+        }
+    }
+
+    /// The axes as an array.
+    #[inline(always)]
+    pub(crate) fn axes(&self) -> [F8; 3] {
+        [self.x, self.y, self.z]
+    }
+}
+
+/// The geometry of a packet's hit records in lanes (structure of arrays), for shading
+/// eight at once: lane `i` holds the fields of record `i`.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct GeometryLanes {
+    /// [`Interaction::point`].
+    pub(crate) point: V8,
+    /// [`Interaction::geometric_normal`].
+    pub(crate) ng: V8,
+    /// [`Interaction::shading_normal`].
+    pub(crate) ns: V8,
+    /// [`Interaction::shadow_point`].
+    pub(crate) shadow: V8,
+}
+
+impl GeometryLanes {
+    /// Lane `i` set to the geometry of `r`.
+    #[inline(always)]
+    fn put(&mut self, i: usize, r: &Interaction) {
+        self.point.put(i, r.point);
+        self.ng.put(i, r.geometric_normal);
+        self.ns.put(i, r.shading_normal);
+        self.shadow.put(i, r.shadow_point);
     }
 }
 
@@ -94,6 +139,8 @@ pub(crate) struct HitLanes {
     t: F8,
     /// The records, one per lane.
     pub(crate) records: [Interaction; LANES],
+    /// Their geometry in lanes.
+    pub(crate) geometry: GeometryLanes,
 }
 
 impl Default for HitLanes {
@@ -103,6 +150,7 @@ impl Default for HitLanes {
             quads: Faces::empty(),
             t: [0.0; LANES],
             records: [Interaction::NONE; LANES],
+            geometry: GeometryLanes::default(),
         }
     }
 }
@@ -124,8 +172,8 @@ impl Interaction {
 
 impl Scene {
     /// The hit records of the hits `hits` of the rays in `lanes` (as set, before
-    /// traversal), into `scratch.records`: record `i` is [`Scene::surface`] of ray `i` for
-    /// each lane that hits, bit for bit. Triangles and quad halves of meshes with vertex
+    /// traversal), into `scratch.records` (and their geometry into `scratch.geometry`):
+    /// record `i` is [`Scene::surface`] of ray `i` for each lane that hits, bit for bit. Triangles and quad halves of meshes with vertex
     /// normals are taken in lanes, quads in line, spheres and faces without normals one
     /// by one. Records of lanes that miss are left as they are.
     pub(crate) fn surfaces_of(
@@ -139,6 +187,7 @@ impl Scene {
             quads,
             t,
             records,
+            geometry,
         } = scratch;
         (tris.mask, quads.mask) = (0, 0);
         for i in 0..LANES {
@@ -148,19 +197,25 @@ impl Scene {
             t[i] = ti;
             match self.prims[id] {
                 Prim::Quad { quad, object } => {
-                    records[i] = self.quad_surface(lanes.ray_of(i).at(ti), ti, quad, object);
+                    let r = self.quad_surface(lanes.ray_of(i).at(ti), ti, quad, object);
+                    geometry.put(i, &r);
+                    records[i] = r;
                 }
                 _ if self.wide && self.gather(i, id, tris, quads) => {}
-                _ => records[i] = self.surface(&lanes.ray_of(i), id, ti),
+                _ => {
+                    let r = self.surface(&lanes.ray_of(i), id, ti);
+                    geometry.put(i, &r);
+                    records[i] = r;
+                }
             }
         }
         #[cfg(target_arch = "x86_64")]
         {
             if tris.mask != 0 {
-                self.write_group(lanes, t, tris, records);
+                self.write_group(lanes, t, tris, records, geometry);
             }
             if quads.mask != 0 {
-                self.write_group(lanes, t, quads, records);
+                self.write_group(lanes, t, quads, records, geometry);
             }
         }
     }
@@ -204,7 +259,7 @@ impl Scene {
         true
     }
 
-    /// The records of a group's lanes into `out`.
+    /// The records of a group's lanes into `out`, their geometry into `geometry`.
     #[cfg(target_arch = "x86_64")]
     fn write_group<const N: usize>(
         &self,
@@ -212,10 +267,15 @@ impl Scene {
         t: &F8,
         faces: &Faces<N>,
         out: &mut [Interaction; LANES],
+        geometry: &mut GeometryLanes,
     ) {
         // SAFETY: faces are gathered only when `wide`, which is set only when the CPU has
         // AVX2.
         let s = unsafe { shade_faces_avx2(lanes, t, faces) };
+        geometry.point.take(&s.point, faces.mask);
+        geometry.ng.take(&s.ng, faces.mask);
+        geometry.ns.take(&s.ns, faces.mask);
+        geometry.shadow.take(&s.lifted, faces.mask);
         super::packet::for_lanes(faces.mask, |i| {
             let object = faces.object[i];
             let obj = &self.objects[object as usize];
@@ -511,6 +571,10 @@ mod tests {
                     hit_lanes += usize::from(scratch.records[i].self_shadow.distance > 0.0);
                     let single = format!("{:?}", scene.surface(ray, id, t));
                     prop_assert_eq!(format!("{:?}", scratch.records[i]), single);
+                    let (g, r) = (&scratch.geometry, &scratch.records[i]);
+                    let lanes = [g.point.get(i), g.ng.get(i), g.ns.get(i), g.shadow.get(i)];
+                    let fields = [r.point, r.geometric_normal, r.shading_normal, r.shadow_point];
+                    prop_assert_eq!(format!("{lanes:?}"), format!("{fields:?}"));
                 }
             }
         }
