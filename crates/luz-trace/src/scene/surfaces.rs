@@ -173,9 +173,10 @@ impl Interaction {
 impl Scene {
     /// The hit records of the hits `hits` of the rays in `lanes` (as set, before
     /// traversal), into `scratch.records` (and their geometry into `scratch.geometry`):
-    /// record `i` is [`Scene::surface`] of ray `i` for each lane that hits, bit for bit. Triangles and quad halves of meshes with vertex
-    /// normals are taken in lanes, quads in line, spheres and faces without normals one
-    /// by one. Records of lanes that miss are left as they are.
+    /// record `i` is [`Scene::surface`] of ray `i` for each lane that hits, bit for bit.
+    /// Triangles and quad halves of meshes with vertex normals are taken in lanes, quads
+    /// in line, spheres and faces without normals one by one. Records of lanes that miss
+    /// are left as they are.
     pub(crate) fn surfaces_of(
         &self,
         lanes: &Lanes,
