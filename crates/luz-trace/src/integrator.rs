@@ -11,7 +11,7 @@ use crate::radiance::{Radiance, Specular};
 use crate::ray::{Ray, perpendicular, reflect, refract};
 use crate::sampler::Sampler;
 use crate::scene::{
-    FilterHit, GeometryLanes, HitLanes, IntegratorKind, Interaction, LANES, Lanes, RayQuery, Scene,
+    FilterHit, HitLanes, IntegratorKind, Interaction, LANES, Lanes, RayQuery, RecordLanes, Scene,
     SelfShadow, ShadowQueue, ShadowRay, V8, for_lanes,
 };
 use glam::Vec3;
@@ -399,52 +399,52 @@ fn radiance_lanes<R: Radiance>(
     let mut deferred = 0u32;
     let mut surfaces = ctx.hits.take().unwrap_or_default();
     scene.surfaces_of(&lanes, &hits, &mut surfaces);
-    let (normals, origins) = facing_lanes(&surfaces.geometry, &lanes.d);
-    // By index: a zipped, enumerated iterator keeps more state alive across the loop's
-    // large body (4 % more instructions on the bunny scene).
+    let records = &surfaces.records;
+    let (normals, origins) = facing_lanes(records, &lanes.d);
     // The viewer's direction, the shading normal and the shadow origin of lane `i`, for
     // the lanes that take their light samples one by one.
     let frame = |i: usize| {
         let wo = -Vec3::new(lanes.d[0][i], lanes.d[1][i], lanes.d[2][i]);
         (wo, normals.get(i), origins.get(i))
     };
+    // By index: a zipped, enumerated iterator keeps more state alive across the loop's
+    // large body (4 % more instructions on the bunny scene).
     for i in 0..n {
         if hits[i].is_none() {
             out[i] = R::unpolarized(scene.settings.background, frame(i).0);
             continue;
         }
-        let hit = &surfaces.records[i];
-        let m = &scene.materials()[hit.material as usize];
+        let m = &scene.materials()[records.material[i] as usize];
         if !m.is_lit_directly() {
-            let sampler = &mut samplers[owner[i]];
-            out[i] = shade(scene, &lanes.ray_of(i), Some(*hit), 0, sampler, ctx);
+            let (sampler, hit) = (&mut samplers[owner[i]], scene.record_of(records, i));
+            out[i] = shade(scene, &lanes.ray_of(i), Some(hit), 0, sampler, ctx);
             continue;
         }
         if scene.settings.integrator == IntegratorKind::Whitted {
             // The BRDF's product is built only for area lights (without them, building it
             // cost a stall per sample on writing and reading back the normal).
             if !scene.area_lights.is_empty() {
-                let (wo, ns, p) = frame(i);
-                let f = BrdfCos::new(m, hit, ns, wo);
+                let ((wo, ns, p), hit) = (frame(i), scene.record_of(records, i));
+                let f = BrdfCos::new(m, &hit, ns, wo);
                 let mut sink = Deferred { target: i as u32 };
                 let sampler = &mut samplers[owner[i]];
-                whitted_area_lights::<R, _>(scene, &f, hit, p, sampler, ctx, &mut sink);
+                whitted_area_lights::<R, _>(scene, &f, &hit, p, sampler, ctx, &mut sink);
             }
             if let (Some(brdf), true) = (m.constant_brdf(), lanes_for_points) {
-                lit.set(i, hit, brdf);
+                lit.set(i, brdf);
                 deferred |= 1 << i;
                 continue;
             }
         }
         if !scene.point_lights.is_empty() {
-            let (wo, ns, p) = frame(i);
-            point_lights_deferred::<R>(scene, m, hit, p, ns, wo, i, ctx);
+            let ((wo, ns, p), hit) = (frame(i), scene.record_of(records, i));
+            point_lights_deferred::<R>(scene, m, &hit, p, ns, wo, i, ctx);
         }
         deferred |= 1 << i;
     }
     if lit.used != 0 {
-        (lit.point, lit.origin) = (surfaces.geometry.point.axes(), origins.axes());
-        lit.normal = normals.axes();
+        (lit.point, lit.origin) = (records.point.axes(), origins.axes());
+        (lit.normal, lit.rules) = (normals.axes(), records.rules);
         for l in &scene.point_lights {
             point_light_lanes(scene, l, &lit, ctx);
         }
@@ -518,13 +518,12 @@ impl LitLanes {
         }
     }
 
-    /// Lane `i` in use: the hit `hit` with constant BRDF `brdf`. Its point, shadow
-    /// origin and shading normal are set for all lanes at once, from the packet's lanes
+    /// Lane `i` in use, with constant BRDF `brdf`. Its point, shadow origin, shading
+    /// normal and rule are set for all lanes at once, from the packet's records
     /// ([`facing_lanes`]).
     #[inline(always)]
-    fn set(&mut self, i: usize, hit: &Interaction, brdf: Vec3) {
+    fn set(&mut self, i: usize, brdf: Vec3) {
         (self.brdf[0][i], self.brdf[1][i], self.brdf[2][i]) = (brdf.x, brdf.y, brdf.z);
-        self.rules[i] = hit.self_shadow;
         self.used |= 1 << i;
     }
 }
@@ -579,13 +578,13 @@ fn point_light_lanes(
     }
 }
 
-/// [`facing`] and [`offset`] of the hits of a packet whose geometry is `g`, seen along
+/// [`facing`] and [`offset`] of the hits of a packet whose records are `g`, seen along
 /// the directions `d`, in lanes: the shading normals turned to
 /// the viewer's side and the shadow origins, offset along the turned geometric normals,
 /// with the same arithmetic as one hit at a time, so the same bits.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // lane `i` of seven arrays
-fn facing_lanes(g: &GeometryLanes, d: &[[f32; LANES]; 3]) -> (V8, V8) {
+fn facing_lanes(g: &RecordLanes, d: &[[f32; LANES]; 3]) -> (V8, V8) {
     let (mut normals, mut origins) = (V8::default(), V8::default());
     let ng = &g.ng;
     for i in 0..LANES {

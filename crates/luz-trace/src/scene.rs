@@ -22,7 +22,7 @@ mod surfaces;
 
 pub use packet::{LANES, ShadowRay};
 pub(crate) use packet::{Lanes, ShadowQueue, for_lanes};
-pub(crate) use surfaces::{GeometryLanes, HitLanes, V8};
+pub(crate) use surfaces::{HitLanes, RecordLanes, V8};
 
 /// Which integrator renders the scene.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -52,10 +52,13 @@ impl V8 {
     }
 }
 
-/// The geometry of a packet's hit records in lanes (structure of arrays), for shading
-/// eight at once: lane `i` holds the fields of record `i`.
-#[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct GeometryLanes {
+/// The hit records of a packet in lanes (structure of arrays), for shading eight at
+/// once: lane `i` holds the fields of record `i` ([`Scene::record_of`] puts them together;
+/// the reference axis is the object's).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct RecordLanes {
+    /// [`Interaction::t`].
+    t: F8,
     /// [`Interaction::point`].
     pub(crate) point: V8,
     /// [`Interaction::geometric_normal`].
@@ -64,16 +67,40 @@ pub(crate) struct GeometryLanes {
     pub(crate) ns: V8,
     /// [`Interaction::shadow_point`].
     pub(crate) shadow: V8,
+    /// [`Interaction::object`].
+    object: [u32; LANES],
+    /// [`Interaction::material`].
+    pub(crate) material: [u32; LANES],
+    /// [`Interaction::self_shadow`].
+    pub(crate) rules: [SelfShadow; LANES],
 }
 
-impl GeometryLanes {
-    /// Lane `i` set to the geometry of `r`.
+impl Default for RecordLanes {
+    fn default() -> Self {
+        RecordLanes {
+            t: [f32::INFINITY; LANES],
+            point: V8::default(),
+            ng: V8::default(),
+            ns: V8::default(),
+            shadow: V8::default(),
+            object: [u32::MAX; LANES],
+            material: [0; LANES],
+            rules: [SelfShadow::OFF; LANES],
+        }
+    }
+}
+
+impl RecordLanes {
+    /// Lane `i` set to the record `r`.
     #[inline(always)]
     fn put(&mut self, i: usize, r: &Interaction) {
+        self.t[i] = r.t;
         self.point.put(i, r.point);
         self.ng.put(i, r.geometric_normal);
         self.ns.put(i, r.shading_normal);
         self.shadow.put(i, r.shadow_point);
+        (self.object[i], self.material[i]) = (r.object, r.material);
+        self.rules[i] = r.self_shadow;
     }
 }
 
@@ -136,11 +163,8 @@ struct Shading {
 pub(crate) struct HitLanes {
     tris: Faces<3>,
     quads: Faces<4>,
-    t: F8,
-    /// The records, one per lane.
-    pub(crate) records: [Interaction; LANES],
-    /// Their geometry in lanes.
-    pub(crate) geometry: GeometryLanes,
+    /// The records.
+    pub(crate) records: RecordLanes,
 }
 
 impl Default for HitLanes {
@@ -148,32 +172,15 @@ impl Default for HitLanes {
         HitLanes {
             tris: Faces::empty(),
             quads: Faces::empty(),
-            t: [0.0; LANES],
-            records: [Interaction::NONE; LANES],
-            geometry: GeometryLanes::default(),
+            records: RecordLanes::default(),
         }
     }
 }
 
-impl Interaction {
-    /// A record for lanes that miss, which no result reads.
-    const NONE: Interaction = Interaction {
-        t: f32::INFINITY,
-        point: Vec3::ZERO,
-        geometric_normal: Vec3::Z,
-        shading_normal: Vec3::Z,
-        object: u32::MAX,
-        material: 0,
-        axis: Vec3::X,
-        shadow_point: Vec3::ZERO,
-        self_shadow: SelfShadow::OFF,
-    };
-}
-
 impl Scene {
     /// The hit records of the hits `hits` of the rays in `lanes` (as set, before
-    /// traversal), into `scratch.records` (and their geometry into `scratch.geometry`):
-    /// record `i` is [`Scene::surface`] of ray `i` for each lane that hits, bit for bit.
+    /// traversal), into `scratch.records`: record `i` ([`Scene::record_of`]) is
+    /// [`Scene::surface`] of ray `i` for each lane that hits, bit for bit.
     /// Triangles and quad halves of meshes with vertex normals are taken in lanes, quads
     /// in line, spheres and faces without normals one by one. Records of lanes that miss
     /// are left as they are.
@@ -186,37 +193,29 @@ impl Scene {
         let HitLanes {
             tris,
             quads,
-            t,
             records,
-            geometry,
         } = scratch;
         (tris.mask, quads.mask) = (0, 0);
-        for i in 0..LANES {
-            let Some((id, ti)) = hits[i] else {
+        for (i, &hit) in hits.iter().enumerate() {
+            let Some((id, ti)) = hit else {
                 continue;
             };
-            t[i] = ti;
             match self.prims[id] {
                 Prim::Quad { quad, object } => {
-                    let r = self.quad_surface(lanes.ray_of(i).at(ti), ti, quad, object);
-                    geometry.put(i, &r);
-                    records[i] = r;
+                    let point = lanes.ray_of(i).at(ti);
+                    records.put(i, &self.quad_surface(point, ti, quad, object));
                 }
-                _ if self.wide && self.gather(i, id, tris, quads) => {}
-                _ => {
-                    let r = self.surface(&lanes.ray_of(i), id, ti);
-                    geometry.put(i, &r);
-                    records[i] = r;
-                }
+                _ if self.wide && self.gather(i, id, tris, quads) => records.t[i] = ti,
+                _ => records.put(i, &self.surface(&lanes.ray_of(i), id, ti)),
             }
         }
         #[cfg(target_arch = "x86_64")]
         {
             if tris.mask != 0 {
-                self.write_group(lanes, t, tris, records, geometry);
+                self.write_group(lanes, tris, records);
             }
             if quads.mask != 0 {
-                self.write_group(lanes, t, quads, records, geometry);
+                self.write_group(lanes, quads, records);
             }
         }
     }
@@ -260,27 +259,21 @@ impl Scene {
         true
     }
 
-    /// The records of a group's lanes into `out`, their geometry into `geometry`.
+    /// The records of a group's lanes (their ray parameters set) into `out`.
     #[cfg(target_arch = "x86_64")]
-    fn write_group<const N: usize>(
-        &self,
-        lanes: &Lanes,
-        t: &F8,
-        faces: &Faces<N>,
-        out: &mut [Interaction; LANES],
-        geometry: &mut GeometryLanes,
-    ) {
+    fn write_group<const N: usize>(&self, lanes: &Lanes, faces: &Faces<N>, out: &mut RecordLanes) {
         // SAFETY: faces are gathered only when `wide`, which is set only when the CPU has
         // AVX2.
-        let s = unsafe { shade_faces_avx2(lanes, t, faces) };
-        geometry.point.take(&s.point, faces.mask);
-        geometry.ng.take(&s.ng, faces.mask);
-        geometry.ns.take(&s.ns, faces.mask);
-        geometry.shadow.take(&s.lifted, faces.mask);
+        let s = unsafe { shade_faces_avx2(lanes, &out.t, faces) };
+        out.point.take(&s.point, faces.mask);
+        out.ng.take(&s.ng, faces.mask);
+        out.ns.take(&s.ns, faces.mask);
+        out.shadow.take(&s.lifted, faces.mask);
         super::packet::for_lanes(faces.mask, |i| {
             let object = faces.object[i];
-            let obj = &self.objects[object as usize];
-            let self_shadow = if s.envelope & (1 << i) != 0 {
+            out.object[i] = object;
+            out.material[i] = self.objects[object as usize].material;
+            out.rules[i] = if s.envelope & (1 << i) != 0 {
                 SelfShadow {
                     object,
                     distance: faces.skip[i],
@@ -290,18 +283,24 @@ impl Scene {
             } else {
                 SelfShadow::OFF
             };
-            out[i] = Interaction {
-                t: t[i],
-                point: s.point.get(i),
-                geometric_normal: s.ng.get(i),
-                shading_normal: s.ns.get(i),
-                object,
-                material: obj.material,
-                axis: obj.axis,
-                shadow_point: s.lifted.get(i),
-                self_shadow,
-            };
         });
+    }
+
+    /// The hit record of lane `i` of `records` ([`Scene::surfaces_of`]; a lane that hits).
+    #[inline(always)]
+    pub(crate) fn record_of(&self, records: &RecordLanes, i: usize) -> Interaction {
+        let object = records.object[i];
+        Interaction {
+            t: records.t[i],
+            point: records.point.get(i),
+            geometric_normal: records.ng.get(i),
+            shading_normal: records.ns.get(i),
+            object,
+            material: records.material[i],
+            axis: self.objects[object as usize].axis,
+            shadow_point: records.shadow.get(i),
+            self_shadow: records.rules[i],
+        }
     }
 }
 
@@ -569,13 +568,10 @@ mod tests {
             scene.surfaces_of(&Lanes::of_rays(&rays), &hits, &mut scratch);
             for (i, ray) in rays.iter().enumerate() {
                 if let Some((id, t)) = hits[i] {
-                    hit_lanes += usize::from(scratch.records[i].self_shadow.distance > 0.0);
+                    let record = scene.record_of(&scratch.records, i);
+                    hit_lanes += usize::from(record.self_shadow.distance > 0.0);
                     let single = format!("{:?}", scene.surface(ray, id, t));
-                    prop_assert_eq!(format!("{:?}", scratch.records[i]), single);
-                    let (g, r) = (&scratch.geometry, &scratch.records[i]);
-                    let lanes = [g.point.get(i), g.ng.get(i), g.ns.get(i), g.shadow.get(i)];
-                    let fields = [r.point, r.geometric_normal, r.shading_normal, r.shadow_point];
-                    prop_assert_eq!(format!("{lanes:?}"), format!("{fields:?}"));
+                    prop_assert_eq!(format!("{record:?}"), single);
                 }
             }
         }
