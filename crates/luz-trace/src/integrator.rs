@@ -379,8 +379,7 @@ fn radiance_lanes<R: Radiance>(
         return;
     }
     ctx.rays += n as u64;
-    let mut hits = [None; LANES];
-    scene.closest_hits_of(&mut ctx.query, &mut lanes, n, &mut hits);
+    let hits = scene.closest_hits_in_lanes(&mut ctx.query, &mut lanes, n);
     ctx.pending.clear();
     ctx.pending_rays.clear();
     ctx.direct = [Vec3::ZERO; LANES];
@@ -410,7 +409,7 @@ fn radiance_lanes<R: Radiance>(
     // By index: a zipped, enumerated iterator keeps more state alive across the loop's
     // large body (4 % more instructions on the bunny scene).
     for i in 0..n {
-        if hits[i].is_none() {
+        if hits.id[i] == u32::MAX {
             out[i] = R::unpolarized(scene.settings.background, frame(i).0);
             continue;
         }

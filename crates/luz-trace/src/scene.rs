@@ -21,7 +21,7 @@ mod packet;
 mod surfaces;
 
 pub use packet::{LANES, ShadowRay};
-pub(crate) use packet::{Lanes, ShadowQueue, for_lanes};
+pub(crate) use packet::{Lanes, PacketHits, ShadowQueue, for_lanes};
 pub(crate) use surfaces::{HitLanes, RecordLanes, V8};
 
 /// Which integrator renders the scene.

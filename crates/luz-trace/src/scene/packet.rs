@@ -529,6 +529,24 @@ pub(crate) fn for_lanes(mut bits: u32, mut f: impl FnMut(usize)) {
     }
 }
 
+/// The closest hits of a packet's lanes: lane `i` meets primitive `id[i]` (`u32::MAX`:
+/// none) at ray parameter `t[i]`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PacketHits {
+    /// Primitives hit (`u32::MAX`: none).
+    pub(crate) id: [u32; LANES],
+    /// Ray parameters of the hits.
+    pub(crate) t: [f32; LANES],
+}
+
+impl PacketHits {
+    /// Lane `i`'s hit: its primitive and ray parameter.
+    #[inline(always)]
+    pub(crate) fn get(&self, i: usize) -> Option<(usize, f32)> {
+        (self.id[i] != u32::MAX).then_some((self.id[i] as usize, self.t[i]))
+    }
+}
+
 impl Scene {
     /// The closest hits of up to eight rays, as [`Scene::intersect_with`] would find them
     /// one by one in a scene without filters: `out[i]` is ray `i`'s primitive and ray
@@ -553,24 +571,43 @@ impl Scene {
         out: &mut [Option<(usize, f32)>],
     ) {
         debug_assert!(n <= LANES && out.len() >= n);
+        let hits = self.closest_hits_in_lanes(q, lanes, n);
+        for (i, o) in out.iter_mut().enumerate().take(n) {
+            *o = hits.get(i);
+        }
+    }
+
+    /// [`Scene::closest_hits_of`] as lanes: the hits of the rays in lanes `0..n`, none in
+    /// the lanes past them.
+    pub(crate) fn closest_hits_in_lanes(
+        &self,
+        q: &mut RayQuery,
+        lanes: &mut Lanes,
+        n: usize,
+    ) -> PacketHits {
+        debug_assert!(n <= LANES);
+        let mut hits = PacketHits {
+            id: [u32::MAX; LANES],
+            t: [f32::INFINITY; LANES],
+        };
         #[cfg(target_arch = "x86_64")]
         if self.packets_for(n) {
             // SAFETY: `wide` (checked by `packets_for`) is set only when the CPU has AVX2,
             // POPCNT, LZCNT and BMI1.
             let oct = unsafe { lanes.finish_bounds() };
             if oct.common && oct.finite {
-                let mut ids = [u32::MAX; LANES];
                 // SAFETY: as above.
-                let t = unsafe { self.closest_packet_avx2(q, lanes, oct.code, &mut ids) };
-                for i in 0..n {
-                    out[i] = (ids[i] != u32::MAX).then_some((ids[i] as usize, t[i]));
-                }
-                return;
+                hits.t = unsafe { self.closest_packet_avx2(q, lanes, oct.code, &mut hits.id) };
+                hits.id[n..].fill(u32::MAX);
+                return hits;
             }
         }
-        for (i, o) in out.iter_mut().enumerate().take(n) {
-            *o = self.closest_hit_any(q, &lanes.ray_of(i));
+        for i in 0..n {
+            if let Some((id, t)) = self.closest_hit_any(q, &lanes.ray_of(i)) {
+                (hits.id[i], hits.t[i]) = (id as u32, t);
+            }
         }
+        hits
     }
 
     /// The closest surface hits of up to eight rays, as [`Scene::intersect_with`] for each

@@ -4,7 +4,7 @@
 //! one a single ray gets, bit for bit.
 
 use super::packet::LANES;
-use super::{Interaction, Lanes, Prim, Scene, SelfShadow};
+use super::{Interaction, Lanes, PacketHits, Prim, Scene, SelfShadow};
 use glam::Vec3;
 
 /// Eight floats, one per lane.
@@ -184,20 +184,15 @@ impl Scene {
     /// Triangles and quad halves of meshes with vertex normals are taken in lanes, quads
     /// in line, spheres and faces without normals one by one. Records of lanes that miss
     /// are left as they are.
-    pub(crate) fn surfaces_of(
-        &self,
-        lanes: &Lanes,
-        hits: &[Option<(usize, f32)>; LANES],
-        scratch: &mut HitLanes,
-    ) {
+    pub(crate) fn surfaces_of(&self, lanes: &Lanes, hits: &PacketHits, scratch: &mut HitLanes) {
         let HitLanes {
             tris,
             quads,
             records,
         } = scratch;
         (tris.mask, quads.mask) = (0, 0);
-        for (i, &hit) in hits.iter().enumerate() {
-            let Some((id, ti)) = hit else {
+        for i in 0..LANES {
+            let Some((id, ti)) = hits.get(i) else {
                 continue;
             };
             match self.prims[id] {
@@ -563,11 +558,11 @@ mod tests {
                     Ray::new(o, aim.normalize_or(Vec3::Z))
                 })
                 .collect();
-            let mut hits = [None; LANES];
-            scene.closest_hits(&mut q, &rays, &mut hits);
-            scene.surfaces_of(&Lanes::of_rays(&rays), &hits, &mut scratch);
+            let mut lanes = Lanes::of_rays(&rays);
+            let hits = scene.closest_hits_in_lanes(&mut q, &mut lanes, rays.len());
+            scene.surfaces_of(&lanes, &hits, &mut scratch);
             for (i, ray) in rays.iter().enumerate() {
-                if let Some((id, t)) = hits[i] {
+                if let Some((id, t)) = hits.get(i) {
                     let record = scene.record_of(&scratch.records, i);
                     hit_lanes += usize::from(record.self_shadow.distance > 0.0);
                     let single = format!("{:?}", scene.surface(ray, id, t));
