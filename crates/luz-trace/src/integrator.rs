@@ -72,10 +72,18 @@ impl Context {
         let batches = self.pending_rays.batches_mut();
         scene.unblocked_batches(&mut self.query, batches, |b, free| {
             let gains = &pending[b * LANES..((b + 1) * LANES).min(pending.len())];
-            for (k, g) in gains.iter().enumerate() {
-                if free >> k & 1 == 1 {
-                    direct[g.target as usize] += g.value;
-                }
+            let free = free & ((1u32 << gains.len()) - 1);
+            let Some(target) = gains.first().map(|g| g.target) else {
+                return;
+            };
+            if gains.iter().all(|g| g.target == target) {
+                // One camera ray's samples (a pass of an area light): summed in a
+                // register, in the same order.
+                let mut sum = direct[target as usize];
+                for_lanes(free, |k| sum += gains[k].value);
+                direct[target as usize] = sum;
+            } else {
+                for_lanes(free, |k| direct[gains[k].target as usize] += gains[k].value);
             }
         });
         self.pending_rays.clear();
