@@ -452,7 +452,23 @@ impl Lanes {
             (Vec3A::from(lo), Vec3A::from(hi))
         };
         let common = negative.iter().all(|&m| m == 0 || m == self.used);
-        let (o_lo, o_hi) = bounds(&self.o);
+        // Lanes that share one origin (a camera packet, an area light's pass) have it as
+        // their bounds, without the reductions.
+        // SAFETY: aligned 8-float loads of the lanes' arrays; AVX2 is enabled.
+        let one_origin = unsafe {
+            let same = |a: usize| {
+                let x = _mm256_loadu_ps(self.o[a].as_ptr());
+                _mm256_cmp_ps::<_CMP_EQ_OQ>(x, _mm256_set1_ps(self.o[a][0]))
+            };
+            let all = _mm256_and_ps(_mm256_and_ps(same(0), same(1)), same(2));
+            _mm256_movemask_ps(_mm256_or_ps(all, unused)) == 0xff
+        };
+        let (o_lo, o_hi) = if one_origin {
+            let o = Vec3A::new(self.o[0][0], self.o[1][0], self.o[2][0]);
+            (o, o)
+        } else {
+            bounds(&self.o)
+        };
         let (inv_lo, inv_hi) = if LANE_INV {
             bounds(&self.inv)
         } else if common {
