@@ -586,9 +586,9 @@ fn point_light_lanes(
 }
 
 /// [`facing`] and [`offset`] of the hits of a packet whose records are `g`, seen along
-/// the directions `d`, in lanes: the shading normals turned to
-/// the viewer's side and the shadow origins, offset along the turned geometric normals,
-/// with the same arithmetic as one hit at a time, so the same bits.
+/// the directions `d`, in lanes: the shading normals turned to the viewer's side and the
+/// shadow origins, offset along the turned geometric normals, with the same arithmetic
+/// as one hit at a time, so the same bits.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // lane `i` of seven arrays
 fn facing_lanes(g: &RecordLanes, d: &[[f32; LANES]; 3]) -> (V8, V8) {
