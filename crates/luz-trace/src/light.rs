@@ -181,9 +181,7 @@ impl AreaLight {
         match self.emitter {
             Emitter::Quad { corner, u, v } => {
                 let (mut a, mut b) = ([0.0f32; SAMPLE_LANES], [0.0f32; SAMPLE_LANES]);
-                for i in 0..k {
-                    (a[i], b[i]) = sampler.next_2d();
-                }
+                sampler.fill_2d(&mut a, &mut b, k);
                 #[cfg(target_arch = "x86_64")]
                 if std::arch::is_x86_feature_detected!("avx2") {
                     // SAFETY: the CPU has AVX2.
