@@ -184,17 +184,26 @@ fn render_row<R: Radiance>(
     let mut points = [(0.0f32, 0.0f32); LANES];
     let mut owner = [0usize; LANES];
     let mut k = 0;
+    let (mut a, mut b) = ([0.5f32; LANES], [0.5f32; LANES]);
     for i in 0..n {
         let x = (x0 + i as u32) as f32;
-        for _ in 0..spp {
-            let (jx, jy) = if spp == 1 {
-                (0.5, 0.5)
-            } else {
-                let cell = cells[i].next().unwrap_or((0, 0));
-                strata.sample(cell, &mut samplers[i])
-            };
-            (points[k], owner[k]) = ((x + jx, y as f32 + jy), i);
-            k += 1;
+        let mut left = spp as usize;
+        while left > 0 {
+            // The samples of pixel `i` that fit in the packet, drawn at once.
+            let m = left.min(LANES - k);
+            if spp > 1 {
+                samplers[i].fill_2d(&mut a, &mut b, m);
+            }
+            for j in 0..m {
+                let (jx, jy) = if spp == 1 {
+                    (0.5, 0.5)
+                } else {
+                    let cell = cells[i].next().unwrap_or((0, 0));
+                    strata.jitter(cell, (a[j], b[j]))
+                };
+                (points[k + j], owner[k + j]) = ((x + jx, y as f32 + jy), i);
+            }
+            (k, left) = (k + m, left - m);
             if k == LANES {
                 trace_batch::<R>(
                     scene,
@@ -285,10 +294,10 @@ impl Strata {
         }
     }
 
-    /// The jittered position of the sample of cell `cell` ([`Strata::cells`]).
+    /// The position of the sample of cell `cell` ([`Strata::cells`]) jittered by the
+    /// uniform pair `(a, b)`.
     #[inline]
-    fn sample(&self, cell: (u32, u32), sampler: &mut Sampler) -> (f32, f32) {
-        let (a, b) = sampler.next_2d();
+    fn jitter(&self, cell: (u32, u32), (a, b): (f32, f32)) -> (f32, f32) {
         ((cell.0 as f32 + a) / self.kf, (cell.1 as f32 + b) / self.kf)
     }
 }
