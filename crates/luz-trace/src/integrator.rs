@@ -587,24 +587,16 @@ fn point_light_lanes(
 
 /// [`facing`] and [`offset`] of the hits of a packet whose records are `g`, seen along
 /// the directions `d`, in lanes: the shading normals turned to the viewer's side and the
-/// shadow origins, offset along the turned geometric normals, with the same arithmetic
-/// as one hit at a time, so the same bits.
+/// shadow origins, offset along the turned geometric normals.
 #[inline(always)]
-#[allow(clippy::needless_range_loop)] // lane `i` of seven arrays
+#[allow(clippy::needless_range_loop)] // lane `i` of several arrays
 fn facing_lanes(g: &RecordLanes, d: &[[f32; LANES]; 3]) -> (V8, V8) {
     let (mut normals, mut origins) = (V8::default(), V8::default());
-    let ng = &g.ng;
     for i in 0..LANES {
-        let wo = [-d[0][i], -d[1][i], -d[2][i]];
-        let front = ng.x[i] * wo[0] + ng.y[i] * wo[1] + ng.z[i] * wo[2] >= 0.0;
-        let turn = |v: f32| if front { v } else { -v };
-        let (ns, p) = (&g.ns, &g.shadow);
-        (normals.x[i], normals.y[i], normals.z[i]) = (turn(ns.x[i]), turn(ns.y[i]), turn(ns.z[i]));
-        let max = |a: f32, b: f32| if a > b { a } else { b };
-        let reach = 1e-4 * max(p.x[i].abs(), max(p.y[i].abs(), p.z[i].abs())).max(1.0);
-        origins.x[i] = p.x[i] + turn(ng.x[i]) * reach;
-        origins.y[i] = p.y[i] + turn(ng.y[i]) * reach;
-        origins.z[i] = p.z[i] + turn(ng.z[i]) * reach;
+        let wo = -Vec3::new(d[0][i], d[1][i], d[2][i]);
+        let (ng, ns) = turned(g.ng.get(i), g.ns.get(i), wo);
+        normals.put(i, ns);
+        origins.put(i, offset(g.shadow.get(i), ng));
     }
     (normals, origins)
 }
@@ -612,10 +604,16 @@ fn facing_lanes(g: &RecordLanes, d: &[[f32; LANES]; 3]) -> (V8, V8) {
 /// The geometric and shading normals of `hit` turned to the side of `wo` (the viewer's).
 #[inline]
 fn facing(hit: &Interaction, wo: Vec3) -> (Vec3, Vec3) {
-    if hit.geometric_normal.dot(wo) >= 0.0 {
-        (hit.geometric_normal, hit.shading_normal)
+    turned(hit.geometric_normal, hit.shading_normal, wo)
+}
+
+/// The geometric and shading normals `ng` and `ns` turned to the side of `wo`.
+#[inline(always)]
+fn turned(ng: Vec3, ns: Vec3, wo: Vec3) -> (Vec3, Vec3) {
+    if ng.dot(wo) >= 0.0 {
+        (ng, ns)
     } else {
-        (-hit.geometric_normal, -hit.shading_normal)
+        (-ng, -ns)
     }
 }
 
