@@ -32,15 +32,16 @@ impl Sampler {
 
     /// A uniform float in `[0, 1)`.
     pub fn next_f32(&mut self) -> f32 {
-        (self.next_u32() >> 8) as f32 * (1.0 / 16_777_216.0)
+        (self.next_u32() >> 8) as f32 * UNIT
     }
 
     /// The next `n ≤ 8` two-dimensional samples into lanes `0..n` of `a` and `b`: lane
     /// `i` holds what the `i`-th call of [`Sampler::next_2d`] returns, bit for bit, and the
-    /// generator ends where those calls leave it (the other lanes hold other draws). With
-    /// AVX2 the sixteen states are taken at once from the current one by PCG's jump-ahead
-    /// (F. B. Brown, "Random number generation with arbitrary strides", 1994): the state
-    /// `k` steps on is `aᵏ·s + (1 + a + … + aᵏ⁻¹)·c`, four 64-bit products to a register.
+    /// generator ends where those calls leave it (what the other lanes hold is not
+    /// specified). With AVX2 the sixteen states are taken at once from the current one by
+    /// PCG's jump-ahead (F. B. Brown, "Random number generation with arbitrary strides",
+    /// 1994): the state `k` steps on is `aᵏ·s + (1 + a + … + aᵏ⁻¹)·c`, four 64-bit
+    /// products to a register.
     ///
     /// # Panics
     /// If `n > 8`.
@@ -115,10 +116,7 @@ impl Sampler {
                 );
                 let ordered =
                     _mm256_permute4x64_epi64::<0b11_01_10_00>(_mm256_castps_si256(packed));
-                _mm256_mul_ps(
-                    _mm256_cvtepi32_ps(ordered),
-                    _mm256_set1_ps(1.0 / 16_777_216.0),
-                )
+                _mm256_mul_ps(_mm256_cvtepi32_ps(ordered), _mm256_set1_ps(UNIT))
             };
             let first = floats(draws([0, 2, 4, 6]), draws([8, 10, 12, 14]));
             let second = floats(draws([1, 3, 5, 7]), draws([9, 11, 13, 15]));
@@ -132,6 +130,9 @@ impl Sampler {
         (self.next_f32(), self.next_f32())
     }
 }
+
+/// The weight of the lowest of 24 random bits in a float of `[0, 1)`: 2⁻²⁴.
+const UNIT: f32 = 1.0 / 16_777_216.0;
 
 /// PCG32's multiplier `a` (O'Neill 2014).
 const MULTIPLIER: u64 = 6_364_136_223_846_793_005;
