@@ -3,20 +3,41 @@
 //!
 //! ```sh
 //! RAYON_NUM_THREADS=2 cargo run --release -p luz-trace --example trace_scene -- \
-//!     scene.toml [REPEATS] [OUT.exr|OUT.png|OUT.pfm]
+//!     scene.toml [REPEATS] [OUT.exr|OUT.png|OUT.pfm] [--polarized]
 //! ```
+//!
+//! `--polarized` renders through the polarized path (Stokes vectors) even where the
+//! scene does not need it, to measure what that path costs.
 
-use luz_trace::{ToneMap, render, scene_file};
+use luz_trace::{PolarizedRgb, ToneMap, render, render_as, scene_file};
 use std::path::Path;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let mut args = std::env::args().skip(1);
-    let scene_path = args
-        .next()
-        .ok_or("usage: trace_scene SCENE.toml [REPEATS] [OUT]")?;
-    let repeats: usize = args.next().map_or(Ok(5), |s| s.parse())?;
-    let out = args.next();
-    let scene = scene_file::load(Path::new(&scene_path))?;
+    let usage = "usage: trace_scene SCENE.toml [REPEATS] [OUT] [--polarized]";
+    let (flags, mut args): (Vec<String>, Vec<String>) =
+        std::env::args().skip(1).partition(|a| a.starts_with("--"));
+    let polarized = match flags.as_slice() {
+        [] => false,
+        [f] if f == "--polarized" => true,
+        _ => return Err(format!("unknown option among {flags:?}; {usage}").into()),
+    };
+    if args.is_empty() || args.len() > 3 {
+        return Err(usage.into());
+    }
+    let out = (args.len() == 3).then(|| args.remove(2));
+    let repeats: usize = args.get(1).map_or(Ok(5), |s| s.parse())?;
+    let scene_path = &args[0];
+    if let Some(out) = &out {
+        luz_io::check_not_input(out, [scene_path])?;
+    }
+    let scene = scene_file::load(Path::new(scene_path))?;
+    let render = |scene: &luz_trace::Scene| {
+        if polarized {
+            render_as::<PolarizedRgb>(scene, &|_, _| {})
+        } else {
+            render(scene)
+        }
+    };
     // One warm-up render, then the timed ones.
     let (mut image, mut stats) = render(&scene);
     let mut times = Vec::with_capacity(repeats);
@@ -47,8 +68,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 }
 
 /// Writes the linear radiance as a little-endian colour PFM (rows bottom to top), a format
-/// numpy reads in two lines.
-fn write_pfm(image: &luz_trace::Image, path: &Path) -> std::io::Result<()> {
+/// numpy reads in two lines, atomically.
+fn write_pfm(image: &luz_trace::Image, path: &Path) -> luz_io::Result<()> {
     let mut out = format!("PF\n{} {}\n-1.0\n", image.width, image.height).into_bytes();
     for y in (0..image.height).rev() {
         for x in 0..image.width {
@@ -57,5 +78,5 @@ fn write_pfm(image: &luz_trace::Image, path: &Path) -> std::io::Result<()> {
             }
         }
     }
-    std::fs::write(path, out)
+    luz_io::write_bytes(path, &out)
 }
