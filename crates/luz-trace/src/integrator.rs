@@ -11,8 +11,8 @@ use crate::radiance::{Radiance, Specular};
 use crate::ray::{Ray, perpendicular, reflect, refract};
 use crate::sampler::Sampler;
 use crate::scene::{
-    FilterHit, HitLanes, IntegratorKind, Interaction, LANES, Lanes, RayQuery, RecordLanes, Scene,
-    SelfShadow, ShadowQueue, ShadowRay, V8, for_lanes,
+    FilterHit, HitLanes, IntegratorKind, Interaction, LANES, Lanes, PacketHits, RayQuery,
+    RecordLanes, Scene, SelfShadow, ShadowQueue, ShadowRay, V8, for_lanes,
 };
 use glam::Vec3;
 use num_complex::Complex64;
@@ -34,8 +34,9 @@ pub struct Context {
     /// Per waiting shadow ray: what it adds to the direct light of its camera ray when
     /// unblocked.
     pending: Vec<Gain>,
-    /// The direct light of each camera ray of the current packet, summed so far.
-    direct: [Vec3; LANES],
+    /// The direct light of each camera ray of the current packet (or two, the second's
+    /// from index 8), summed so far.
+    direct: [Vec3; 2 * LANES],
     /// The current packet's shading points whose point lights are taken in lanes.
     lit: Option<Box<LitLanes>>,
     /// The current packet's hit records.
@@ -56,6 +57,15 @@ struct Gain {
 const MAX_PENDING: usize = 1024;
 
 impl Context {
+    /// Readies the queue and the direct-light sums for the shading of one or two packets
+    /// ([`shade_packets`]).
+    #[inline(always)]
+    fn start_packet(&mut self) {
+        self.pending.clear();
+        self.pending_rays.clear();
+        self.direct = [Vec3::ZERO; 2 * LANES];
+    }
+
     /// Traces the waiting shadow rays first if `k` more would pass [`MAX_PENDING`].
     #[inline(always)]
     fn make_room(&mut self, scene: &Scene, k: usize) {
@@ -345,16 +355,20 @@ pub fn radiance_packet<R: Radiance>(
 }
 
 /// [`radiance_packet`] of camera rays: from `origin` along the unit directions of lanes
-/// `0..n` of `dirs` ([`crate::Camera::directions`]), without making [`Ray`]s first.
+/// `0..n` of `dirs[0]` and then of `dirs[1]` (`n ≤ 16`, eight in the first;
+/// [`crate::Camera::directions`]), without making [`Ray`]s first. The two packets are shaded
+/// one after the other, as [`radiance_packet`] would shade them, but their closest hits
+/// are found in one walk of the BVH when they share an octant
+/// ([`Scene::closest_hits_in_pair`]: a pixel's sixteen samples meet nearly the same boxes).
 ///
 /// # Panics
-/// If `n` is above eight, there are fewer owners or places in `out`, or an owner is past
+/// If `n` is above sixteen, there are fewer owners or places in `out`, or an owner is past
 /// the end of `samplers`.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn radiance_from<R: Radiance>(
     scene: &Scene,
     origin: Vec3,
-    dirs: &[[f32; LANES]; 3],
+    dirs: &[[[f32; LANES]; 3]; 2],
     n: usize,
     samplers: &mut [Sampler],
     owner: &[usize],
@@ -362,11 +376,30 @@ pub(crate) fn radiance_from<R: Radiance>(
     out: &mut [R],
 ) {
     assert!(
-        n <= LANES && out.len() >= n && owner.len() >= n,
-        "at most eight rays, an owner and a place for each"
+        n <= 2 * LANES && out.len() >= n && owner.len() >= n,
+        "at most sixteen rays, an owner and a place for each"
     );
-    let lanes = Lanes::from_origin(origin, dirs, n);
-    radiance_lanes(scene, lanes, n, samplers, owner, ctx, out);
+    let (na, nb) = (n.min(LANES), n.saturating_sub(LANES));
+    let mut a = Lanes::from_origin(origin, &dirs[0], na);
+    if nb == 0 || scene.has_filters() {
+        radiance_lanes(scene, a, na, samplers, owner, ctx, out);
+        if nb > 0 {
+            let b = Lanes::from_origin(origin, &dirs[1], nb);
+            let (owner, out) = (&owner[LANES..], &mut out[LANES..]);
+            radiance_lanes(scene, b, nb, samplers, owner, ctx, out);
+        }
+        return;
+    }
+    let mut b = Lanes::from_origin(origin, &dirs[1], nb);
+    let [ha, hb] = scene.closest_hits_in_pair(&mut ctx.query, [&mut a, &mut b], [na, nb]);
+    shade_packets(
+        scene,
+        [(&a, &ha, na), (&b, &hb, nb)],
+        samplers,
+        owner,
+        ctx,
+        out,
+    );
 }
 
 /// [`radiance_packet`] of the rays in lanes `0..n` of `lanes` (not yet ready).
@@ -386,11 +419,66 @@ fn radiance_lanes<R: Radiance>(
         }
         return;
     }
-    ctx.rays += n as u64;
     let hits = scene.closest_hits_in_lanes(&mut ctx.query, &mut lanes, n);
-    ctx.pending.clear();
-    ctx.pending_rays.clear();
-    ctx.direct = [Vec3::ZERO; LANES];
+    let none = (&lanes, &hits, 0);
+    shade_packets(scene, [(&lanes, &hits, n), none], samplers, owner, ctx, out);
+}
+
+/// The shading of [`radiance_packet`] for one or two packets of rays (`packets[j]`: the
+/// lanes, their closest hits and the rays in use, none for a second packet that is not
+/// there), the second's owners and radiance from index 8 of `owner` and `out`: each packet
+/// shaded as alone ([`shade_lanes`]), then the shadow rays of both traced together (a point
+/// light's two batches walk the BVH as a pair, [`Scene::unblocked_batches`]).
+///
+/// Out of line: one copy for both callers (two copies of the shading inlined into them
+/// made the compiler leave parts of the area-light loop out of line, +3 % instructions).
+#[inline(always)]
+fn shade_packets<R: Radiance>(
+    scene: &Scene,
+    packets: [(&Lanes, &PacketHits, usize); 2],
+    samplers: &mut [Sampler],
+    owner: &[usize],
+    ctx: &mut Context,
+    out: &mut [R],
+) {
+    ctx.start_packet();
+    let [(la, ha, na), (lb, hb, nb)] = packets;
+    let mut lit = [
+        shade_lanes(scene, la, ha, na, samplers, owner, ctx, out, 0),
+        0,
+    ];
+    if nb > 0 {
+        let (owner, out) = (&owner[LANES..], &mut out[LANES..]);
+        lit[1] = shade_lanes(scene, lb, hb, nb, samplers, owner, ctx, out, LANES);
+    }
+    ctx.flush_pending(scene);
+    for (j, &(lanes, _, _)) in packets.iter().enumerate() {
+        for_lanes(lit[j], |i| {
+            let dir = Vec3::new(lanes.d[0][i], lanes.d[1][i], lanes.d[2][i]);
+            out[j * LANES + i] = R::unpolarized(ctx.direct[j * LANES + i], -dir)
+        });
+    }
+}
+
+/// The shading of [`radiance_packet`] for the rays in lanes `0..n` of `lanes` (in a scene
+/// without filters), whose closest hits are `hits`: the radiance of the lanes that need no
+/// shadow rays goes to `out`, and the others' shadow rays are queued, their gains going to
+/// camera rays `first + i` of [`Context::direct`]. Returns those lanes (bit `i`: lane `i`),
+/// whose radiance [`shade_packets`] writes once the queue is flushed.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn shade_lanes<R: Radiance>(
+    scene: &Scene,
+    lanes: &Lanes,
+    hits: &PacketHits,
+    n: usize,
+    samplers: &mut [Sampler],
+    owner: &[usize],
+    ctx: &mut Context,
+    out: &mut [R],
+    first: usize,
+) -> u32 {
+    ctx.rays += n as u64;
     // Point lights draw no random numbers: those of the shading points with a constant
     // BRDF are taken after the loop, light by light for all of them in lanes, as the last
     // samples of each camera ray, where the single-ray path takes them too.
@@ -405,7 +493,7 @@ fn radiance_lanes<R: Radiance>(
     lit.used = 0;
     let mut deferred = 0u32;
     let mut surfaces = ctx.hits.take().unwrap_or_default();
-    scene.surfaces_of(&lanes, &hits, &mut surfaces);
+    scene.surfaces_of(lanes, hits, &mut surfaces);
     let records = &surfaces.records;
     let (normals, origins) = facing_lanes(records, &lanes.d);
     // The viewer's direction, the shading normal and the shadow origin of lane `i`, for
@@ -432,10 +520,8 @@ fn radiance_lanes<R: Radiance>(
             // cost a stall per sample on writing and reading back the normal).
             if !scene.area_lights.is_empty() {
                 let ((wo, ns, p), hit) = (frame(i), scene.record_of(records, i));
-                let f = BrdfCos::new(m, &hit, ns, wo);
-                let mut sink = Deferred { target: i as u32 };
                 let sampler = &mut samplers[owner[i]];
-                whitted_area_lights::<R, _>(scene, &f, &hit, p, sampler, ctx, &mut sink);
+                area_lights_deferred::<R>(scene, m, &hit, p, ns, wo, sampler, first + i, ctx);
             }
             if let (Some(brdf), true) = (m.constant_brdf(), lanes_for_points) {
                 lit.set(i, brdf);
@@ -445,7 +531,7 @@ fn radiance_lanes<R: Radiance>(
         }
         if !scene.point_lights.is_empty() {
             let ((wo, ns, p), hit) = (frame(i), scene.record_of(records, i));
-            point_lights_deferred::<R>(scene, m, &hit, p, ns, wo, i, ctx);
+            point_lights_deferred::<R>(scene, m, &hit, p, ns, wo, first + i, ctx);
         }
         deferred |= 1 << i;
     }
@@ -453,16 +539,35 @@ fn radiance_lanes<R: Radiance>(
         (lit.point, lit.origin) = (records.point.axes(), origins.axes());
         (lit.normal, lit.rules) = (normals.axes(), records.rules);
         for l in &scene.point_lights {
-            point_light_lanes(scene, l, &lit, ctx);
+            point_light_lanes(scene, l, &lit, first as u32, ctx);
         }
     }
     ctx.lit = Some(lit);
     ctx.hits = Some(surfaces);
-    ctx.flush_pending(scene);
-    for_lanes(deferred, |i| {
-        let dir = Vec3::new(lanes.d[0][i], lanes.d[1][i], lanes.d[2][i]);
-        out[i] = R::unpolarized(ctx.direct[i], -dir)
-    });
+    deferred
+}
+
+/// The area lights' samples of a shading point of camera ray `target` under whitted, drawn
+/// from `sampler` into the queue ([`Deferred`]). Out of line, so that the sample loops
+/// are compiled once, whichever of [`shade_packets`]'s calls reaches them.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn area_lights_deferred<R: Radiance>(
+    scene: &Scene,
+    m: &Material,
+    hit: &Interaction,
+    p: Vec3,
+    ns: Vec3,
+    wo: Vec3,
+    sampler: &mut Sampler,
+    target: usize,
+    ctx: &mut Context,
+) {
+    let f = BrdfCos::new(m, hit, ns, wo);
+    let mut sink = Deferred {
+        target: target as u32,
+    };
+    whitted_area_lights::<R, _>(scene, &f, hit, p, sampler, ctx, &mut sink);
 }
 
 /// The point lights' samples of a shading point of camera ray `target` that
@@ -544,6 +649,7 @@ fn point_light_lanes(
     scene: &Scene,
     l: &crate::light::PointLight,
     lit: &LitLanes,
+    first: u32,
     ctx: &mut Context,
 ) {
     let mut wi = [[0.0f32; LANES]; 3];
@@ -572,7 +678,7 @@ fn point_light_lanes(
         (wi[0][i], wi[1][i], wi[2][i], dist[i]) = (w[0], w[1], w[2], d);
         gains[i] = Gain {
             value: (l.intensity / d2) * fr,
-            target: i as u32,
+            target: first + i as u32,
         };
     }
     ctx.make_room(scene, keep.count_ones() as usize);
@@ -1401,47 +1507,61 @@ material = "mirror"
 
     /// For every pixel of `scene`, eight rays traced as a packet get the radiance that
     /// each gets alone, bit for bit, all eight drawing from one sampler stream; and so do
-    /// the same camera rays handed over as directions in lanes ([`radiance_from`], the
-    /// renderer's path).
+    /// sixteen camera rays handed over as directions in two packets of lanes
+    /// ([`radiance_from`], the renderer's path, which finds both packets' hits in one walk
+    /// and traces their shadow rays together), and the first eight alone that way.
     fn assert_packets_match_single_rays(scene: &Scene) {
         let cam = &scene.camera;
         let mut ctx = Context::default();
         for y in 0..cam.height {
             for x in 0..cam.width {
-                let points: Vec<(f32, f32)> = (0..LANES)
-                    .map(|k| (x as f32 + 0.1 * k as f32, y as f32 + 0.5))
+                let points: Vec<(f32, f32)> = (0..2 * LANES)
+                    .map(|k| (x as f32 + 0.06 * k as f32, y as f32 + 0.3 + 0.02 * k as f32))
                     .collect();
-                let mut rays = [Ray::new(cam.position, cam.forward); LANES];
-                cam.rays(&points, &mut rays);
+                let mut rays = [Ray::new(cam.position, cam.forward); 2 * LANES];
+                cam.rays(&points[..LANES], &mut rays[..LANES]);
+                cam.rays(&points[LANES..], &mut rays[LANES..]);
                 let seed = u64::from(y * cam.width + x);
                 let mut packed = [Sampler::new(7, seed)];
-                let mut out = [Rgb::zero(); LANES];
-                radiance_packet(scene, &rays, &mut packed, &[0; LANES], &mut ctx, &mut out);
-                let dirs = cam.directions(&points);
+                let mut out = [Rgb::zero(); 2 * LANES];
+                let owner = [0; 2 * LANES];
+                let (first, second) = out.split_at_mut(LANES);
+                radiance_packet(scene, &rays[..LANES], &mut packed, &owner, &mut ctx, first);
+                radiance_packet(scene, &rays[LANES..], &mut packed, &owner, &mut ctx, second);
+                let dirs = [
+                    cam.directions(&points[..LANES]),
+                    cam.directions(&points[LANES..]),
+                ];
+                let pos = cam.position;
                 let mut from_lanes = [Sampler::new(7, seed)];
-                let mut camera = [Rgb::zero(); LANES];
-                let owner = [0; LANES];
-                let (pos, lanes) = (cam.position, &mut from_lanes);
+                let mut camera = [Rgb::zero(); 2 * LANES];
+                let lanes = &mut from_lanes;
                 radiance_from(
                     scene,
                     pos,
                     &dirs,
-                    LANES,
+                    2 * LANES,
                     lanes,
                     &owner,
                     &mut ctx,
                     &mut camera,
                 );
+                let mut from_one = [Sampler::new(7, seed)];
+                let mut one = [Rgb::zero(); LANES];
+                let lanes = &mut from_one;
+                radiance_from(scene, pos, &dirs, LANES, lanes, &owner, &mut ctx, &mut one);
                 let mut alone = Sampler::new(7, seed);
-                for ((ray, l), c) in rays.iter().zip(out).zip(camera) {
+                for (k, ray) in rays.iter().enumerate() {
                     let single: Rgb = radiance(scene, ray, &mut alone, &mut ctx);
-                    assert_eq!(single.intensity(), l.intensity(), "pixel ({x}, {y})");
-                    assert_eq!(
-                        c.intensity(),
-                        l.intensity(),
-                        "pixel ({x}, {y}), camera lanes"
-                    );
-                    assert!(l.intensity().is_finite());
+                    let l = out[k].intensity();
+                    assert_eq!(single.intensity(), l, "pixel ({x}, {y}), ray {k}");
+                    let c = camera[k].intensity();
+                    assert_eq!(c, l, "pixel ({x}, {y}), ray {k}, camera lanes");
+                    if k < LANES {
+                        let c = one[k].intensity();
+                        assert_eq!(c, l, "pixel ({x}, {y}), ray {k}, one packet");
+                    }
+                    assert!(l.is_finite());
                 }
             }
         }

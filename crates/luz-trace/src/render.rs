@@ -159,9 +159,10 @@ pub fn render_as<R: Radiance>(
     (image, stats)
 }
 
-/// One tile row starting at pixel `start`: its pixels' samples in order, eight at a time
-/// as one packet (samples of one pixel, or of several when there are fewer than eight per
-/// pixel), each pixel drawing from its own sampler stream. Writes the row's radiance (and
+/// One tile row starting at pixel `start`: its pixels' samples in order, sixteen at a time
+/// as two packets of eight (samples of one pixel, or of several when there are fewer than
+/// sixteen per pixel), each pixel drawing from its own sampler stream: first its camera
+/// samples of the two packets, then what their shading draws. Writes the row's radiance (and
 /// Stokes vectors into `stokes` when polarized).
 fn render_row<R: Radiance>(
     scene: &Scene,
@@ -181,8 +182,8 @@ fn render_row<R: Radiance>(
     let mut cells = [strata.cells(); T];
     let mut sums = [Vec3::ZERO; T];
     let mut st = [[Vec4::ZERO; 3]; T];
-    let mut points = [(0.0f32, 0.0f32); LANES];
-    let mut owner = [0usize; LANES];
+    let mut points = [(0.0f32, 0.0f32); PAIR];
+    let mut owner = [0usize; PAIR];
     let mut k = 0;
     let (mut a, mut b) = ([0.5f32; LANES], [0.5f32; LANES]);
     for i in 0..n {
@@ -190,7 +191,7 @@ fn render_row<R: Radiance>(
         let mut left = spp as usize;
         while left > 0 {
             // The samples of pixel `i` that fit in the packet, drawn at once.
-            let m = left.min(LANES - k);
+            let m = left.min(LANES - k % LANES);
             if spp > 1 {
                 samplers[i].fill_2d(&mut a, &mut b, m);
             }
@@ -204,7 +205,7 @@ fn render_row<R: Radiance>(
                 (points[k + j], owner[k + j]) = ((x + jx, y as f32 + jy), i);
             }
             (k, left) = (k + m, left - m);
-            if k == LANES {
+            if k == PAIR {
                 trace_batch::<R>(
                     scene,
                     &points,
@@ -230,9 +231,12 @@ fn render_row<R: Radiance>(
     }
 }
 
-/// Traces the camera rays through the image `points` (pixel `owner[k]` of the row for
-/// point `k`) as one packet and adds their radiance (and Stokes vectors) to their pixels'
-/// sums.
+/// Camera rays traced at a time: two packets ([`radiance_from`]).
+const PAIR: usize = 2 * LANES;
+
+/// Traces the camera rays through the image `points` (at most sixteen; pixel `owner[k]` of
+/// the row for point `k`) as two packets and adds their radiance (and Stokes vectors) to
+/// their pixels' sums.
 fn trace_batch<R: Radiance>(
     scene: &Scene,
     points: &[(f32, f32)],
@@ -244,8 +248,9 @@ fn trace_batch<R: Radiance>(
 ) {
     let cam = &scene.camera;
     let m = points.len();
-    let dirs = cam.directions(points);
-    let mut ls = [R::zero(); LANES];
+    let (first, second) = points.split_at(m.min(LANES));
+    let dirs = [cam.directions(first), cam.directions(second)];
+    let mut ls = [R::zero(); PAIR];
     radiance_from(scene, cam.position, &dirs, m, samplers, owner, ctx, &mut ls);
     // The pixels' sums in the order of the samples, each run of one pixel's samples added
     // in a register.
@@ -256,7 +261,8 @@ fn trace_batch<R: Radiance>(
         while k < m && owner[k] == i {
             sum += ls[k].intensity();
             if R::POLARIZED {
-                let dir = Vec3::new(dirs[0][k], dirs[1][k], dirs[2][k]);
+                let (d, l) = (&dirs[k / LANES], k % LANES);
+                let dir = Vec3::new(d[0][l], d[1][l], d[2][l]);
                 let v = ls[k].stokes_with(|| perpendicular(cam.right, -dir));
                 for c in 0..3 {
                     stokes[i][c] += v[c];

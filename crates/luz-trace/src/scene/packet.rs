@@ -611,12 +611,7 @@ impl Scene {
             // SAFETY: `wide` (checked by `packets_for`) is set only when the CPU has AVX2,
             // POPCNT, LZCNT and BMI1.
             let oct = unsafe { lanes.finish_bounds() };
-            if oct.common && oct.finite {
-                // SAFETY: as above.
-                hits.t = unsafe { self.closest_packet_avx2(q, lanes, oct.code, &mut hits.id) };
-                hits.id[n..].fill(u32::MAX);
-                return hits;
-            }
+            return self.hits_of_ready(q, lanes, oct, n);
         }
         for i in 0..n {
             if let Some((id, t)) = self.closest_hit_any(q, &lanes.ray_of(i)) {
@@ -624,6 +619,72 @@ impl Scene {
             }
         }
         hits
+    }
+
+    /// [`Scene::closest_hits_in_lanes`] of lanes readied by [`Lanes::finish_bounds`] (on
+    /// a CPU with the wide tests, [`Scene::packets_for`]) with octant `oct`: as one packet
+    /// if their octant is common and their bounds finite, else ray by ray.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn hits_of_ready(&self, q: &mut RayQuery, lanes: &Lanes, oct: Octant, n: usize) -> PacketHits {
+        let mut hits = PacketHits {
+            id: [u32::MAX; LANES],
+            t: [f32::INFINITY; LANES],
+        };
+        if oct.common && oct.finite {
+            // SAFETY: `wide` is set (the caller's `packets_for`) only when the CPU has
+            // AVX2, POPCNT, LZCNT and BMI1.
+            hits.t = unsafe { self.closest_packet_avx2(q, lanes, oct.code, &mut hits.id) };
+            hits.id[n..].fill(u32::MAX);
+            return hits;
+        }
+        for i in 0..n {
+            if let Some((id, t)) = self.closest_hit_any(q, &lanes.ray_of(i)) {
+                (hits.id[i], hits.t[i]) = (id as u32, t);
+            }
+        }
+        hits
+    }
+
+    /// [`Scene::closest_hits_in_lanes`] of two packets, `pair[j]` with its rays in lanes
+    /// `0..n[j]`: when both are packets of one direction octant (the sixteen camera rays of
+    /// a pixel), they walk the BVH once ([`Scene::closest_pair_avx2`]), with the same
+    /// hits.
+    pub(crate) fn closest_hits_in_pair(
+        &self,
+        q: &mut RayQuery,
+        pair: [&mut Lanes; 2],
+        n: [usize; 2],
+    ) -> [PacketHits; 2] {
+        let [a, b] = pair;
+        #[cfg(target_arch = "x86_64")]
+        if self.packets_for(n[0]) && self.packets_for(n[1]) {
+            // SAFETY: `wide` (checked by `packets_for`) is set only when the CPU has AVX2,
+            // POPCNT, LZCNT and BMI1.
+            let (oa, ob) = unsafe { (a.finish_bounds(), b.finish_bounds()) };
+            let ready = |o: Octant| o.common && o.finite;
+            if ready(oa) && ready(ob) && oa.code == ob.code {
+                let mut ids = [[u32::MAX; LANES]; 2];
+                // SAFETY: as above; both packets are ready, of octant `oa.code`.
+                let t = unsafe { self.closest_pair_avx2(q, [a, b], oa.code, &mut ids) };
+                let mut hits = [0, 1].map(|j| PacketHits {
+                    id: ids[j],
+                    t: t[j],
+                });
+                for j in 0..2 {
+                    hits[j].id[n[j]..].fill(u32::MAX);
+                }
+                return hits;
+            }
+            return [
+                self.hits_of_ready(q, a, oa, n[0]),
+                self.hits_of_ready(q, b, ob, n[1]),
+            ];
+        }
+        [
+            self.closest_hits_in_lanes(q, a, n[0]),
+            self.closest_hits_in_lanes(q, b, n[1]),
+        ]
     }
 
     /// The closest surface hits of up to eight rays, as [`Scene::intersect_with`] for each
@@ -836,6 +897,77 @@ impl Scene {
         unsafe {
             _mm256_storeu_ps(out.as_mut_ptr(), tmax);
             _mm256_storeu_ps(ids.as_mut_ptr().cast(), found);
+        }
+        out
+    }
+
+    /// Closest hits of two packets of octant `oct` in one walk (as
+    /// [`Scene::closest_packet_avx2`] for each, and with the same hits): a child box is
+    /// visited if the interval test of the union of both packets' bounds keeps it, and its
+    /// leaves are tested against both packets, each lowering its own `tmax`. Two packets
+    /// from one origin whose rays are close (a pixel's sixteen camera rays) visit nearly
+    /// the same boxes, which one walk then visits once.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,popcnt,lzcnt,bmi1")]
+    unsafe fn closest_pair_avx2(
+        &self,
+        q: &mut RayQuery,
+        pair: [&Lanes; 2],
+        oct: u32,
+        ids: &mut [[u32; LANES]; 2],
+    ) -> [[f32; LANES]; 2] {
+        use std::arch::x86_64::*;
+        let (ba, bb) = (&pair[0].bounds, &pair[1].bounds);
+        let bounds = LaneBounds {
+            o_lo: ba.o_lo.min(bb.o_lo),
+            o_hi: ba.o_hi.max(bb.o_hi),
+            inv_lo: ba.inv_lo.min(bb.inv_lo),
+            inv_hi: ba.inv_hi.max(bb.inv_hi),
+        };
+        // Per packet: the segment ends and the primitives found (as the bits of floats,
+        // blended like the ends).
+        // SAFETY (all blocks): AVX2 is enabled; loads and stores of 8 floats from and to
+        // 32-byte aligned or local arrays.
+        let mut state: [(__m256, __m256); 2] = unsafe {
+            [0, 1].map(|j| {
+                let tmax = _mm256_load_ps(pair[j].tmax.as_ptr());
+                (tmax, _mm256_loadu_ps(ids[j].as_ptr().cast()))
+            })
+        };
+        let hits = |node: &CwBvhNode, s: &[(__m256, __m256); 2]| unsafe {
+            let both = _mm256_max_ps(s[0].0, s[1].0);
+            let kept = children_interval::<false>(node, &bounds, oct, both);
+            super::child_mask(node, kept, oct)
+        };
+        let leaf = |base, bits, node, s: &mut [(__m256, __m256); 2]| unsafe {
+            for (lanes, (tmax, found)) in pair.iter().zip(s.iter_mut()) {
+                self.leaf_packet(
+                    base,
+                    bits,
+                    node,
+                    lanes,
+                    [u32::MAX; 2],
+                    tmax,
+                    |id, hit, t, tmax| {
+                        *tmax = _mm256_blendv_ps(*tmax, t, hit);
+                        let id = _mm256_castsi256_ps(_mm256_set1_epi32(id as i32));
+                        *found = _mm256_blendv_ps(*found, id, hit);
+                        false
+                    },
+                );
+            }
+            false
+        };
+        unsafe { self.walk_with(q, oct, &mut state, hits, leaf) };
+        let mut out = [[0.0f32; LANES]; 2];
+        for ((t, id), (tmax, found)) in out.iter_mut().zip(ids.iter_mut()).zip(state) {
+            unsafe {
+                _mm256_storeu_ps(t.as_mut_ptr(), tmax);
+                _mm256_storeu_ps(id.as_mut_ptr().cast(), found);
+            }
         }
         out
     }
@@ -1666,6 +1798,47 @@ mod tests {
                     .collect();
                 let free = scene.unblocked_packet(&mut q, &shadows);
                 assert_eq!(shadow_mismatch(&scene, &mut q, &shadows, free), None);
+            }
+        }
+    }
+
+    proptest! {
+        /// Two packets traced together ([`Scene::closest_hits_in_pair`]: one walk when they
+        /// share an octant) give every ray the closest hit it finds alone: a pixel's
+        /// sixteen camera rays (one origin, a narrow cone), wider cones whose packets may
+        /// differ in octant or mix octants, and a second packet of fewer rays or none.
+        #[test]
+        fn paired_packets_find_what_single_rays_find(
+            seed in 0u64..1_000_000, n in 1u32..160, spread in 0.2f32..4.0,
+            cone in 0.0f32..1.0, counts in (1usize..=8, 0usize..=8),
+        ) {
+            let (scene, _) = soup_with(seed, n, spread, false);
+            let mut s = Sampler::new(seed, 5);
+            let mut r = || s.next_f32() * 2.0 - 1.0;
+            let mut q = RayQuery::default();
+            for _ in 0..30 {
+                let o = Vec3::new(r(), r(), r()) * 6.0;
+                let aim = (Vec3::new(r(), r(), r()) * spread - o).normalize_or(Vec3::Z);
+                let mut packet = |count: usize| -> Vec<Ray> {
+                    (0..count)
+                        .map(|_| {
+                            let d = aim + Vec3::new(r(), r(), r()) * cone * cone * 0.5;
+                            Ray::new(o, d.normalize_or(aim))
+                        })
+                        .collect()
+                };
+                let rays = [packet(counts.0), packet(counts.1)];
+                let mut lanes = [Lanes::of_rays(&rays[0]), Lanes::of_rays(&rays[1])];
+                let [a, b] = &mut lanes;
+                let hits = scene.closest_hits_in_pair(&mut q, [a, b], [counts.0, counts.1]);
+                for j in 0..2 {
+                    for (i, ray) in rays[j].iter().enumerate() {
+                        prop_assert_eq!(hits[j].get(i), scene.closest_hit_any(&mut q, ray));
+                    }
+                    for i in rays[j].len()..LANES {
+                        prop_assert_eq!(hits[j].id[i], u32::MAX);
+                    }
+                }
             }
         }
     }
