@@ -83,6 +83,10 @@ impl Context {
         scene.unblocked_batches(&mut self.query, batches, |b, free| {
             let gains = &pending[b * LANES..((b + 1) * LANES).min(pending.len())];
             let free = free & ((1u32 << gains.len()) - 1);
+            if let Ok(full) = <&[Gain; LANES]>::try_from(gains) {
+                add_gains(full, free, direct);
+                return;
+            }
             let Some(target) = gains.first().map(|g| g.target) else {
                 return;
             };
@@ -98,6 +102,32 @@ impl Context {
         });
         self.pending_rays.clear();
         self.pending.clear();
+    }
+}
+
+/// Adds the gains of a full batch's unblocked segments (bit `k` of `free` for `gains[k]`) to
+/// their camera rays' direct light, in lane order, as one `+=` per set bit would, but
+/// without a branch on the bits (whose pattern the branch predictor cannot learn): each
+/// sum is taken and kept where the bit is set. A batch whose gains all go to one camera
+/// ray (a pass of an area light) is summed in a register.
+#[inline(always)]
+fn add_gains(gains: &[Gain; LANES], free: u32, direct: &mut [Vec3; 2 * LANES]) {
+    let keep = |k: usize| glam::BVec3::splat(free >> k & 1 == 1);
+    let target = gains[0].target;
+    if gains
+        .iter()
+        .fold(true, |same, g| same & (g.target == target))
+    {
+        let mut sum = direct[target as usize];
+        for (k, g) in gains.iter().enumerate() {
+            sum = Vec3::select(keep(k), sum + g.value, sum);
+        }
+        direct[target as usize] = sum;
+    } else {
+        for (k, g) in gains.iter().enumerate() {
+            let d = &mut direct[g.target as usize];
+            *d = Vec3::select(keep(k), *d + g.value, *d);
+        }
     }
 }
 

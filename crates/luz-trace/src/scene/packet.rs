@@ -1044,11 +1044,13 @@ impl Scene {
             if candidates == 0 {
                 return 0;
             }
-            let mut met = 0;
+            // A child that a lane of the first packet meets is visited whatever the second
+            // packet's lanes do: the second tests only the rest.
+            let (mut met, mut left) = (0, candidates);
             for j in 0..2 {
-                if s.1[j] & used[j] != used[j] {
-                    met |=
-                        children_lanes::<false, 2>(node, &pair[j].lanes, oct, s.0[j], candidates);
+                if left != 0 && s.1[j] & used[j] != used[j] {
+                    met |= children_lanes::<false, 2>(node, &pair[j].lanes, oct, s.0[j], left);
+                    left = candidates & !met;
                 }
             }
             super::child_mask(node, lane_mask(met), oct)
