@@ -31,6 +31,9 @@ use obvhs::ray::safe_inverse;
 /// Rays per packet.
 pub const LANES: usize = 8;
 
+/// Shadow packets that walk the BVH together at most ([`Scene::unblocked_batches`]).
+const GROUP: usize = 4;
+
 /// A shadow segment: from `origin` along unit `dir`, blocked by opaque surfaces closer than
 /// `dist` (pass-through filters never block), leaving its surface with the near-origin
 /// rule `rule`.
@@ -740,57 +743,103 @@ impl Scene {
     }
 
     /// [`Scene::unblocked_batch`] of each of `batches`, given to `free(k, bits)` for batch
-    /// `k`: two consecutive batches of one octant (the sixteen samples of an area light
-    /// from one shading point) walk the BVH once, each child box taking the interval test
-    /// of both and then the lane tests of each ([`Scene::unblocked_pair_avx2`]), with the
-    /// same answers.
+    /// `k`: runs of up to four consecutive batches of one octant (the sixteen samples of an
+    /// area light from one shading point, two batches, and those of the next shading point,
+    /// whose origin is close) walk the BVH once, each child box taking the interval test of
+    /// their union and then the lane tests of each ([`Scene::unblocked_group_avx2`]), with
+    /// the same answers.
     pub(crate) fn unblocked_batches(
         &self,
         q: &mut RayQuery,
         batches: &mut [ShadowBatch],
         mut free: impl FnMut(usize, u32),
     ) {
-        // A batch ready for the packet tracer, waiting for a partner of its octant.
+        // Batches ready for the packet tracer, of one common octant, waiting for the rest
+        // of their run.
         #[cfg(target_arch = "x86_64")]
-        let mut held: Option<(usize, Octant)> = None;
+        let (mut held, mut n_held) = ([0usize; GROUP], 0usize);
+        #[cfg(target_arch = "x86_64")]
+        let mut held_oct = 0u32;
         for k in 0..batches.len() {
             #[cfg(target_arch = "x86_64")]
             if self.packets_for_shadows(&batches[k]) {
                 // SAFETY: `wide` (checked by `packets_for`) is set only when the CPU has
                 // AVX2, POPCNT, LZCNT and BMI1.
                 let oct = unsafe { batches[k].lanes.finish() };
-                let partner = held.take();
-                if let Some((h, ho)) = partner {
-                    if oct.finite && oct.common && ho.common && ho.code == oct.code {
-                        let (first, rest) = batches[h..].split_at_mut(k - h);
-                        // SAFETY: as above; both batches are ready, of octant `oct.code`.
-                        let [fh, fk] =
-                            unsafe { self.unblocked_pair_avx2(q, [&first[0], &rest[0]], oct.code) };
-                        free(h, fh);
-                        free(k, fk);
-                        continue;
-                    }
-                    // SAFETY: as above; batch `h` is ready, of octant `ho`.
-                    free(h, unsafe { self.unblocked_lanes(q, &batches[h], ho) });
+                let joins = oct.finite && oct.common && (n_held == 0 || held_oct == oct.code);
+                if !joins || n_held == GROUP {
+                    // SAFETY: as above; the held batches are ready, of octant `held_oct`.
+                    unsafe { self.unblocked_run(q, batches, &held[..n_held], held_oct, &mut free) };
+                    n_held = 0;
                 }
-                if oct.finite {
-                    held = Some((k, oct));
+                if oct.finite && oct.common {
+                    (held[n_held], held_oct) = (k, oct.code);
+                    n_held += 1;
+                } else if oct.finite {
+                    // SAFETY: as above; batch `k` is ready, of mixed octants.
+                    free(k, unsafe { self.unblocked_lanes(q, &batches[k], oct) });
                 } else {
                     free(k, self.unblocked_one_by_one(q, &batches[k]));
                 }
                 continue;
             }
             #[cfg(target_arch = "x86_64")]
-            if let Some((h, ho)) = held.take() {
+            {
                 // SAFETY: as above.
-                free(h, unsafe { self.unblocked_lanes(q, &batches[h], ho) });
+                unsafe { self.unblocked_run(q, batches, &held[..n_held], held_oct, &mut free) };
+                n_held = 0;
             }
             free(k, self.unblocked_one_by_one(q, &batches[k]));
         }
         #[cfg(target_arch = "x86_64")]
-        if let Some((h, ho)) = held {
-            // SAFETY: as above.
-            free(h, unsafe { self.unblocked_lanes(q, &batches[h], ho) });
+        // SAFETY: as above.
+        unsafe {
+            self.unblocked_run(q, batches, &held[..n_held], held_oct, &mut free)
+        };
+    }
+
+    /// The batches `run` of `batches` (ready, of the common octant `oct`, at most
+    /// [`GROUP`]), each answer given to `free(k, bits)` for batch `k`: one alone, more in
+    /// one walk ([`Scene::unblocked_group_avx2`]; three with an empty fourth).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
+    #[cfg(target_arch = "x86_64")]
+    #[inline]
+    unsafe fn unblocked_run(
+        &self,
+        q: &mut RayQuery,
+        batches: &[ShadowBatch],
+        run: &[usize],
+        oct: u32,
+        free: &mut impl FnMut(usize, u32),
+    ) {
+        let empty = ShadowBatch::empty();
+        // SAFETY (all blocks): the caller's guarantees.
+        match *run {
+            [] => {}
+            [k] => {
+                let octant = Octant {
+                    code: oct,
+                    common: true,
+                    finite: true,
+                };
+                free(k, unsafe { self.unblocked_lanes(q, &batches[k], octant) });
+            }
+            [a, b] => {
+                let group = [&batches[a], &batches[b]];
+                let answers = unsafe { self.unblocked_group_avx2::<2, 2>(q, group, oct) };
+                free(a, answers[0]);
+                free(b, answers[1]);
+            }
+            _ => {
+                let group: [&ShadowBatch; GROUP] =
+                    std::array::from_fn(|j| run.get(j).map_or(&empty, |&k| &batches[k]));
+                let answers = unsafe { self.unblocked_group_avx2::<GROUP, 3>(q, group, oct) };
+                for (&k, &bits) in run.iter().zip(&answers) {
+                    free(k, bits);
+                }
+            }
         }
     }
 
@@ -1006,58 +1055,64 @@ impl Scene {
         used & !blocked
     }
 
-    /// The unblocked lanes of two shadow packets of octant `oct` (ready, each lane with
-    /// its own rule), in one walk: a child box is visited if the interval test of the two
-    /// packets' bounds keeps it and some lane of either meets it (lane by lane, as
-    /// [`node_hits_packet`] with `REFINE`), leaves are tested against the packets not yet
-    /// blocked, and the walk stops when both are. Each lane gets the answer it gets in its
-    /// own packet ([`Scene::unblocked_packet_avx2`]): a hit in its segment blocks it
-    /// whichever walk finds it.
+    /// The unblocked lanes of `K` shadow packets of octant `oct` (ready, each lane with its
+    /// own rule; a packet with no lanes in use is skipped), in one walk: a child box is
+    /// visited if the interval test of the union of the packets' bounds keeps it and some
+    /// lane of one of them meets it (lane by lane, as [`node_hits_packet`] with `REFINE`),
+    /// leaves are tested against the packets not yet blocked, and the walk stops when all
+    /// are. Each lane gets the answer it gets in its own packet
+    /// ([`Scene::unblocked_packet_avx2`]): a hit in its segment blocks it whichever walk
+    /// finds it.
     ///
     /// # Safety
     /// The CPU must support AVX2, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,popcnt,lzcnt,bmi1")]
-    unsafe fn unblocked_pair_avx2(
+    unsafe fn unblocked_group_avx2<const K: usize, const CALLER: u8>(
         &self,
         q: &mut RayQuery,
-        pair: [&ShadowBatch; 2],
+        group: [&ShadowBatch; K],
         oct: u32,
-    ) -> [u32; 2] {
+    ) -> [u32; K] {
         use std::arch::x86_64::*;
-        let used = pair.map(|b| b.lanes.used);
-        let (ba, bb) = (&pair[0].lanes.bounds, &pair[1].lanes.bounds);
-        let bounds = LaneBounds {
-            o_lo: ba.o_lo.min(bb.o_lo),
-            o_hi: ba.o_hi.max(bb.o_hi),
-            inv_lo: ba.inv_lo.min(bb.inv_lo),
-            inv_hi: ba.inv_hi.max(bb.inv_hi),
-        };
+        let used = group.map(|b| b.lanes.used);
+        let bounds = group
+            .iter()
+            .filter(|b| b.lanes.used != 0)
+            .map(|b| b.lanes.bounds)
+            .reduce(|a, b| LaneBounds {
+                o_lo: a.o_lo.min(b.o_lo),
+                o_hi: a.o_hi.max(b.o_hi),
+                inv_lo: a.inv_lo.min(b.inv_lo),
+                inv_hi: a.inv_hi.max(b.inv_hi),
+            })
+            .unwrap_or(group[0].lanes.bounds);
         // SAFETY (all blocks): AVX2 is enabled; aligned loads of the lanes' arrays.
-        let tmax = pair.map(|b| unsafe { _mm256_load_ps(b.lanes.tmax.as_ptr()) });
+        let tmax = group.map(|b| unsafe { _mm256_load_ps(b.lanes.tmax.as_ptr()) });
         // Per packet: the segment ends (−∞ once blocked) and the blocked lanes.
-        let mut state = (tmax, [0u32; 2]);
-        let hits = |node: &CwBvhNode, s: &([__m256; 2], [u32; 2])| unsafe {
-            let both = _mm256_max_ps(s.0[0], s.0[1]);
-            let kept = children_interval::<false>(node, &bounds, oct, both);
+        let mut state = (tmax, [0u32; K]);
+        let hits = |node: &CwBvhNode, s: &([__m256; K], [u32; K])| unsafe {
+            let all = s.0[1..].iter().fold(s.0[0], |m, &t| _mm256_max_ps(m, t));
+            let kept = children_interval::<false>(node, &bounds, oct, all);
             let candidates = _mm256_movemask_ps(kept) as u32 & occupied(node);
             if candidates == 0 {
                 return 0;
             }
-            // A child that a lane of the first packet meets is visited whatever the second
-            // packet's lanes do: the second tests only the rest.
+            // A child that a lane of an earlier packet meets is visited whatever the later
+            // packets' lanes do: each tests only the rest.
             let (mut met, mut left) = (0, candidates);
-            for j in 0..2 {
+            for j in 0..K {
                 if left != 0 && s.1[j] & used[j] != used[j] {
-                    met |= children_lanes::<false, 2>(node, &pair[j].lanes, oct, s.0[j], left);
+                    met |=
+                        children_lanes::<false, CALLER>(node, &group[j].lanes, oct, s.0[j], left);
                     left = candidates & !met;
                 }
             }
             super::child_mask(node, lane_mask(met), oct)
         };
-        let leaf = |base, bits, node, s: &mut ([__m256; 2], [u32; 2])| unsafe {
-            for j in 0..2 {
-                let (batch, used) = (pair[j], used[j]);
+        let leaf = |base, bits, node, s: &mut ([__m256; K], [u32; K])| unsafe {
+            for j in 0..K {
+                let (batch, used) = (group[j], used[j]);
                 let (tmax, blocked) = (&mut s.0[j], &mut s.1[j]);
                 if *blocked & used == used {
                     continue;
@@ -1076,10 +1131,10 @@ impl Scene {
                     },
                 );
             }
-            (0..2).all(|j| s.1[j] & used[j] == used[j])
+            (0..K).all(|j| s.1[j] & used[j] == used[j])
         };
         unsafe { self.walk_with(q, oct, &mut state, hits, leaf) };
-        [0, 1].map(|j| used[j] & !state.1[j])
+        std::array::from_fn(|j| used[j] & !state.1[j])
     }
 
     /// Blocks the lanes `hit` (all-ones) of a shadow packet whose segments primitive `id`
@@ -1846,11 +1901,13 @@ mod tests {
     }
 
     proptest! {
-        /// Queued shadow batches traced together ([`Scene::unblocked_batches`]: two
-        /// consecutive batches of one octant walk the BVH once) give every segment the
-        /// answer it gets alone: batches of sixteen segments from one origin towards a
-        /// small square (an area light's samples), with and without the near-origin rule
-        /// and an exempt object, mixed with batches of other origins, octants and lengths.
+        /// Queued shadow batches traced together ([`Scene::unblocked_batches`]: runs of up
+        /// to four consecutive batches of one octant walk the BVH once) give every segment
+        /// the answer it gets alone: sixteen segments from one origin towards a small
+        /// square (an area light's samples), and those of one to three more origins close
+        /// by (the next shading points: runs of two to eight batches), with and without
+        /// the near-origin rule and an exempt object, mixed with batches of other origins,
+        /// octants and lengths.
         #[test]
         fn paired_batches_give_the_answers_of_single_rays(
             seed in 0u64..1_000_000, n in 1u32..160, spread in 0.2f32..4.0,
@@ -1871,13 +1928,20 @@ mod tests {
                     side: if r() < 0.0 { -1.0 } else { 1.0 },
                     exempt: [if r() < 0.0 { 1 } else { u32::MAX }, u32::MAX],
                 };
-                // Sixteen samples of a square around `light`, or a few scattered rays.
-                let k = if r() < 0.5 { 16 } else { 1 + ((r() + 1.0) * 4.0) as usize };
-                for _ in 0..k {
-                    let target = light + Vec3::new(r(), 0.0, r()) * if k == 16 { 0.3 } else { 6.0 };
-                    let to = target - origin;
+                // Sixteen samples of a square around `light` from each of one to four
+                // nearby origins, or a few scattered rays.
+                let points = 1 + ((r() + 1.0) * 2.0) as usize;
+                let area = r() < 0.5;
+                let k = if area { 16 * points } else { 1 + ((r() + 1.0) * 4.0) as usize };
+                let mut from = origin;
+                for i in 0..k {
+                    if area && i > 0 && i % 16 == 0 {
+                        from = origin + Vec3::new(r(), r(), r()) * 0.05;
+                    }
+                    let target = light + Vec3::new(r(), 0.0, r()) * if area { 0.3 } else { 6.0 };
+                    let to = target - from;
                     let ray = ShadowRay {
-                        origin,
+                        origin: from,
                         dir: to.normalize_or(Vec3::Y),
                         dist: to.length(),
                         rule,
