@@ -31,8 +31,10 @@ use obvhs::ray::safe_inverse;
 /// Rays per packet.
 pub const LANES: usize = 8;
 
-/// Shadow packets that walk the BVH together at most ([`Scene::unblocked_batches`]).
-const GROUP: usize = 4;
+/// Shadow packets that walk the BVH together at most ([`Scene::unblocked_batches`]): the
+/// area-light samples of four shading points. Groups of four packets took the 16-sample
+/// area light 3 % longer, of sixteen no shorter (docs/BENCHMARKS.md).
+const GROUP: usize = 8;
 
 /// A shadow segment: from `origin` along unit `dir`, blocked by opaque surfaces closer than
 /// `dist` (pass-through filters never block), leaving its surface with the near-origin
@@ -743,11 +745,11 @@ impl Scene {
     }
 
     /// [`Scene::unblocked_batch`] of each of `batches`, given to `free(k, bits)` for batch
-    /// `k`: runs of up to four consecutive batches of one octant (the sixteen samples of an
-    /// area light from one shading point, two batches, and those of the next shading point,
-    /// whose origin is close) walk the BVH once, each child box taking the interval test of
-    /// their union and then the lane tests of each ([`Scene::unblocked_group_avx2`]), with
-    /// the same answers.
+    /// `k`: runs of up to [`GROUP`] consecutive batches of one octant (the sixteen samples
+    /// of an area light from one shading point, two batches, and those of the next shading
+    /// points of the pixel, whose origins are close) walk the BVH once, each child box
+    /// taking the interval test of their union and then the lane tests of each
+    /// ([`Scene::unblocked_group_avx2`]), with the same answers.
     pub(crate) fn unblocked_batches(
         &self,
         q: &mut RayQuery,
@@ -800,7 +802,8 @@ impl Scene {
 
     /// The batches `run` of `batches` (ready, of the common octant `oct`, at most
     /// [`GROUP`]), each answer given to `free(k, bits)` for batch `k`: one alone, more in
-    /// one walk ([`Scene::unblocked_group_avx2`]; three with an empty fourth).
+    /// one walk ([`Scene::unblocked_group_avx2`]; two as two, more padded with empty
+    /// batches to [`GROUP`]).
     ///
     /// # Safety
     /// The CPU must support AVX2, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
@@ -814,7 +817,6 @@ impl Scene {
         oct: u32,
         free: &mut impl FnMut(usize, u32),
     ) {
-        let empty = ShadowBatch::empty();
         // SAFETY (all blocks): the caller's guarantees.
         match *run {
             [] => {}
@@ -833,6 +835,7 @@ impl Scene {
                 free(b, answers[1]);
             }
             _ => {
+                let empty = ShadowBatch::empty();
                 let group: [&ShadowBatch; GROUP] =
                     std::array::from_fn(|j| run.get(j).map_or(&empty, |&k| &batches[k]));
                 let answers = unsafe { self.unblocked_group_avx2::<GROUP, 3>(q, group, oct) };
@@ -1902,12 +1905,12 @@ mod tests {
 
     proptest! {
         /// Queued shadow batches traced together ([`Scene::unblocked_batches`]: runs of up
-        /// to four consecutive batches of one octant walk the BVH once) give every segment
+        /// to eight consecutive batches of one octant walk the BVH once) give every segment
         /// the answer it gets alone: sixteen segments from one origin towards a small
-        /// square (an area light's samples), and those of one to three more origins close
-        /// by (the next shading points: runs of two to eight batches), with and without
-        /// the near-origin rule and an exempt object, mixed with batches of other origins,
-        /// octants and lengths.
+        /// square (an area light's samples), and those of up to four more origins close by
+        /// (the next shading points: runs of two to ten batches, longer runs split), with
+        /// and without the near-origin rule and an exempt object, mixed with batches of
+        /// other origins, octants and lengths.
         #[test]
         fn paired_batches_give_the_answers_of_single_rays(
             seed in 0u64..1_000_000, n in 1u32..160, spread in 0.2f32..4.0,
@@ -1928,9 +1931,9 @@ mod tests {
                     side: if r() < 0.0 { -1.0 } else { 1.0 },
                     exempt: [if r() < 0.0 { 1 } else { u32::MAX }, u32::MAX],
                 };
-                // Sixteen samples of a square around `light` from each of one to four
+                // Sixteen samples of a square around `light` from each of one to five
                 // nearby origins, or a few scattered rays.
-                let points = 1 + ((r() + 1.0) * 2.0) as usize;
+                let points = 1 + ((r() + 1.0) * 2.5) as usize;
                 let area = r() < 0.5;
                 let k = if area { 16 * points } else { 1 + ((r() + 1.0) * 4.0) as usize };
                 let mut from = origin;
