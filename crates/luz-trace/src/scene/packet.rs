@@ -786,18 +786,19 @@ impl Scene {
                 continue;
             }
             #[cfg(target_arch = "x86_64")]
-            {
-                // SAFETY: as above.
+            if n_held > 0 {
+                // SAFETY: batches are held only where `packets_for_shadows` found `wide`
+                // set, which it is only when the CPU has AVX2, POPCNT, LZCNT and BMI1.
                 unsafe { self.unblocked_run(q, batches, &held[..n_held], held_oct, &mut free) };
                 n_held = 0;
             }
             free(k, self.unblocked_one_by_one(q, &batches[k]));
         }
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: as above.
-        unsafe {
-            self.unblocked_run(q, batches, &held[..n_held], held_oct, &mut free)
-        };
+        if n_held > 0 {
+            // SAFETY: as above.
+            unsafe { self.unblocked_run(q, batches, &held[..n_held], held_oct, &mut free) };
+        }
     }
 
     /// The batches `run` of `batches` (ready, of the common octant `oct`, at most
@@ -1061,9 +1062,9 @@ impl Scene {
     /// The unblocked lanes of `K` shadow packets of octant `oct` (ready, each lane with its
     /// own rule; a packet with no lanes in use is skipped), in one walk: a child box is
     /// visited if the interval test of the union of the packets' bounds keeps it and some
-    /// lane of one of them meets it (lane by lane, as [`node_hits_packet`] with `REFINE`),
-    /// leaves are tested against the packets not yet blocked, and the walk stops when all
-    /// are. Each lane gets the answer it gets in its own packet
+    /// lane of one of them meets it (lane by lane, as [`node_hits_packet`] with `REFINE`,
+    /// each packet testing only the boxes no earlier packet's lanes meet), leaves are
+    /// tested against the packets not yet blocked, and the walk stops when all are. Each lane gets the answer it gets in its own packet
     /// ([`Scene::unblocked_packet_avx2`]): a hit in its segment blocks it whichever walk
     /// finds it.
     ///
@@ -1529,9 +1530,10 @@ unsafe fn children_interval<const MIXED: bool>(
 /// with the same sign of the inverse direction on both sides of the comparison these are
 /// the planes its octant picks.
 ///
-/// `CALLER` only tells the copies of its callers apart (1: one packet's walk, 2: two
-/// packets' walk, 0: tests): with one call site each, the compiler inlines both walks'
-/// copies, which it does not do for one function called from two walks (without it the
+/// `CALLER` only tells the copies of its callers apart (1: one packet's walk, 2 and 3: the
+/// walks of two and of [`GROUP`] shadow packets, 0: tests): with one call site each, the
+/// compiler inlines every walk's copy, which it does not do for one function called from
+/// two walks (without it the
 /// point-light bunny took 363.2 M instructions, with it 356.4 M; callgrind, docs/BENCHMARKS.md).
 ///
 /// # Safety
