@@ -930,20 +930,8 @@ impl Scene {
         // The lanes' primitives as the bits of eight floats, blended like their `tmax`.
         let mut found = unsafe { _mm256_loadu_ps(ids.as_ptr().cast()) };
         let leaf = |base, bits, node, tmax: &mut __m256| unsafe {
-            self.leaf_packet(
-                base,
-                bits,
-                node,
-                lanes,
-                [u32::MAX; 2],
-                tmax,
-                |id, hit, t, tmax| {
-                    *tmax = _mm256_blendv_ps(*tmax, t, hit);
-                    let id = _mm256_castsi256_ps(_mm256_set1_epi32(id as i32));
-                    found = _mm256_blendv_ps(found, id, hit);
-                    false
-                },
-            )
+            self.leaf_closest(base, bits, node, lanes, tmax, &mut found);
+            false
         };
         unsafe { self.walk_packet::<false, false>(q, lanes, oct, &mut tmax, leaf) };
         let mut out = [0.0f32; LANES];
@@ -997,20 +985,7 @@ impl Scene {
         };
         let leaf = |base, bits, node, s: &mut [(__m256, __m256); 2]| unsafe {
             for (lanes, (tmax, found)) in pair.iter().zip(s.iter_mut()) {
-                self.leaf_packet(
-                    base,
-                    bits,
-                    node,
-                    lanes,
-                    [u32::MAX; 2],
-                    tmax,
-                    |id, hit, t, tmax| {
-                        *tmax = _mm256_blendv_ps(*tmax, t, hit);
-                        let id = _mm256_castsi256_ps(_mm256_set1_epi32(id as i32));
-                        *found = _mm256_blendv_ps(*found, id, hit);
-                        false
-                    },
-                );
+                self.leaf_closest(base, bits, node, lanes, tmax, found);
             }
             false
         };
@@ -1023,6 +998,38 @@ impl Scene {
             }
         }
         out
+    }
+
+    /// A node's leaf primitives `base + k` (set bits `k` of `bits`) against a closest-hit
+    /// packet ([`Scene::leaf_packet`]): each primitive's hits lower their lanes' `tmax` to
+    /// the hits' ray parameters and put the primitive in their lanes of `found` (as the
+    /// bits of floats).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn leaf_closest(
+        &self,
+        base: u32,
+        bits: u32,
+        node: u32,
+        lanes: &Lanes,
+        tmax: &mut std::arch::x86_64::__m256,
+        found: &mut std::arch::x86_64::__m256,
+    ) {
+        use std::arch::x86_64::*;
+        let closer = |id: usize, hit, t, tmax: &mut __m256| {
+            // SAFETY: the caller's AVX2.
+            unsafe {
+                *tmax = _mm256_blendv_ps(*tmax, t, hit);
+                let id = _mm256_castsi256_ps(_mm256_set1_epi32(id as i32));
+                *found = _mm256_blendv_ps(*found, id, hit);
+            }
+            false
+        };
+        // SAFETY: the caller's AVX2.
+        unsafe { self.leaf_packet(base, bits, node, lanes, [u32::MAX; 2], tmax, closer) };
     }
 
     /// The unblocked lanes of a shadow packet (a bit per lane in use), with each lane's
