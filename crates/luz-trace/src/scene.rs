@@ -293,13 +293,14 @@ fn octant_code(negative: [bool; 3]) -> u32 {
 }
 
 /// True if the CPU runs the eight-wide node and triangle tests ([`node_hits_avx2`],
-/// [`TriangleLanes::hits8`]; AVX2, and the bit-count instructions of the same CPU
-/// generations for the traversal's masks); `LUZ_TRACE_NARROW` set in the environment
+/// [`TriangleLanes::hits8`]; AVX2 and FMA, and the bit-count instructions of the same
+/// CPU generations for the traversal's masks); `LUZ_TRACE_NARROW` set in the environment
 /// forces obvhs's 4-wide node test and one triangle at a time (to compare the two).
 fn wide_node_test() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("fma")
             && std::arch::is_x86_feature_detected!("popcnt")
             && std::arch::is_x86_feature_detected!("lzcnt")
             && std::arch::is_x86_feature_detected!("bmi1")
@@ -312,8 +313,11 @@ fn wide_node_test() -> bool {
 }
 
 /// The hit mask of a CWBVH node's children for `ray` (obvhs's layout): the 4-wide SSE
-/// test of obvhs, or (`WIDE`, inside functions compiled for AVX2) all eight children at
-/// once with the same arithmetic in the same order, so both give identical masks.
+/// test of obvhs, or (`WIDE`, inside functions compiled for AVX2 and FMA) all eight
+/// children at once with the same slab parameters, each a fused multiply-add where obvhs
+/// rounds the product first: the masks can differ only for a ray that grazes a child's
+/// box within a rounding of its planes, and a box bounds its primitives with its
+/// quantization's margin, so the hits do not.
 #[inline(always)]
 fn node_hits<const WIDE: bool>(node: &CwBvhNode, ray: &obvhs::ray::Ray, oct_inv4: u32) -> u32 {
     #[cfg(target_arch = "x86_64")]
@@ -339,14 +343,15 @@ const _: () = assert!(
 /// widened from bytes with one instruction per axis and side (the near and far side of
 /// each axis picked by the ray's direction signs, without branches), slabs in 8 lanes,
 /// and the hit mask (obvhs's `get_child_and_index_bits` and per-child shifts) built in
-/// the same 8 lanes and OR-reduced. Same arithmetic as obvhs's 4-wide test, so the same
-/// masks.
+/// the same 8 lanes and OR-reduced. The slab parameters `q·(e·inv) + (p − o)·inv` of
+/// obvhs's 4-wide test, each one fused multiply-add (one rounding instead of two, half
+/// the instructions on the slabs).
 ///
 /// # Safety
-/// The CPU must support AVX2.
+/// The CPU must support AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
 #[inline]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 unsafe fn node_hits_avx2(node: &CwBvhNode, ray: &obvhs::ray::Ray, oct_inv4: u32) -> u32 {
     use std::arch::x86_64::*;
     /// obvhs's lower bound on box entry (its `EPSILON`).
@@ -369,8 +374,8 @@ unsafe fn node_hits_avx2(node: &CwBvhNode, ray: &obvhs::ray::Ray, oct_inv4: u32)
             let n = 16 * axis + near[axis];
             let f = 16 * axis + 8 - near[axis];
             (
-                _mm256_add_ps(_mm256_mul_ps(widen(n), i), o),
-                _mm256_add_ps(_mm256_mul_ps(widen(f), i), o),
+                _mm256_fmadd_ps(widen(n), i, o),
+                _mm256_fmadd_ps(widen(f), i, o),
             )
         };
         let (tx0, tx1) = slab(0, inv.x, org.x);
@@ -883,9 +888,9 @@ impl Scene {
     /// [`Scene::closest_hit`] compiled for AVX2.
     ///
     /// # Safety
-    /// The CPU must support AVX2, POPCNT, LZCNT and BMI1 ([`wide_node_test`]).
+    /// The CPU must support AVX2, FMA, POPCNT, LZCNT and BMI1 ([`wide_node_test`]).
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,popcnt,lzcnt,bmi1")]
+    #[target_feature(enable = "avx2,fma,popcnt,lzcnt,bmi1")]
     unsafe fn closest_hit_avx2(&self, q: &mut RayQuery, ray: &Ray) -> Option<(usize, f32)> {
         self.closest_hit::<true>(q, ray)
     }
@@ -999,9 +1004,9 @@ impl Scene {
     /// [`Scene::unblocked`] compiled for AVX2 (true if nothing blocks the segment).
     ///
     /// # Safety
-    /// The CPU must support AVX2, POPCNT, LZCNT and BMI1 ([`wide_node_test`]).
+    /// The CPU must support AVX2, FMA, POPCNT, LZCNT and BMI1 ([`wide_node_test`]).
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,popcnt,lzcnt,bmi1")]
+    #[target_feature(enable = "avx2,fma,popcnt,lzcnt,bmi1")]
     unsafe fn occluded_avx2(
         &self,
         q: &mut RayQuery,

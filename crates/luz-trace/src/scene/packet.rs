@@ -638,7 +638,7 @@ impl Scene {
         };
         if oct.common && oct.finite {
             // SAFETY: `wide` is set (the caller's `packets_for`) only when the CPU has
-            // AVX2, POPCNT, LZCNT and BMI1.
+            // AVX2, FMA, POPCNT, LZCNT and BMI1.
             hits.t = unsafe { self.closest_packet_avx2(q, lanes, oct.code, &mut hits.id) };
             hits.id[n..].fill(u32::MAX);
             return hits;
@@ -766,7 +766,7 @@ impl Scene {
             #[cfg(target_arch = "x86_64")]
             if self.packets_for_shadows(&batches[k]) {
                 // SAFETY: `wide` (checked by `packets_for`) is set only when the CPU has
-                // AVX2, POPCNT, LZCNT and BMI1.
+                // AVX2, FMA, POPCNT, LZCNT and BMI1.
                 let oct = unsafe { batches[k].lanes.finish() };
                 let joins = oct.finite && oct.common && (n_held == 0 || held_oct == oct.code);
                 if !joins || n_held == GROUP {
@@ -788,7 +788,7 @@ impl Scene {
             #[cfg(target_arch = "x86_64")]
             if n_held > 0 {
                 // SAFETY: batches are held only where `packets_for_shadows` found `wide`
-                // set, which it is only when the CPU has AVX2, POPCNT, LZCNT and BMI1.
+                // set, which it is only when the CPU has AVX2, FMA, POPCNT, LZCNT and BMI1.
                 unsafe { self.unblocked_run(q, batches, &held[..n_held], held_oct, &mut free) };
                 n_held = 0;
             }
@@ -807,7 +807,7 @@ impl Scene {
     /// batches to [`GROUP`]).
     ///
     /// # Safety
-    /// The CPU must support AVX2, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
+    /// The CPU must support AVX2, FMA, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
     #[cfg(target_arch = "x86_64")]
     #[inline]
     unsafe fn unblocked_run(
@@ -872,7 +872,7 @@ impl Scene {
     /// octant `oct`.
     ///
     /// # Safety
-    /// The CPU must support AVX2, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
+    /// The CPU must support AVX2, FMA, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
     #[cfg(target_arch = "x86_64")]
     #[inline]
     unsafe fn unblocked_lanes(&self, q: &mut RayQuery, batch: &ShadowBatch, oct: Octant) -> u32 {
@@ -903,7 +903,7 @@ impl Scene {
     fn closest_hit_any(&self, q: &mut RayQuery, ray: &Ray) -> Option<(usize, f32)> {
         #[cfg(target_arch = "x86_64")]
         if self.wide {
-            // SAFETY: `wide` is set only when the CPU has AVX2, POPCNT, LZCNT and BMI1.
+            // SAFETY: `wide` is set only when the CPU has AVX2, FMA, POPCNT, LZCNT and BMI1.
             return unsafe { self.closest_hit_avx2(q, ray) };
         }
         self.closest_hit::<false>(q, ray)
@@ -913,9 +913,9 @@ impl Scene {
     /// for none) and the ray parameter (returned).
     ///
     /// # Safety
-    /// The CPU must support AVX2, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
+    /// The CPU must support AVX2, FMA, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,popcnt,lzcnt,bmi1")]
+    #[target_feature(enable = "avx2,fma,popcnt,lzcnt,bmi1")]
     unsafe fn closest_packet_avx2(
         &self,
         q: &mut RayQuery,
@@ -950,9 +950,9 @@ impl Scene {
     /// the same boxes, which one walk then visits once.
     ///
     /// # Safety
-    /// The CPU must support AVX2, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
+    /// The CPU must support AVX2, FMA, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,popcnt,lzcnt,bmi1")]
+    #[target_feature(enable = "avx2,fma,popcnt,lzcnt,bmi1")]
     unsafe fn closest_pair_avx2(
         &self,
         q: &mut RayQuery,
@@ -1039,9 +1039,9 @@ impl Scene {
     /// the child order of `oct`.
     ///
     /// # Safety
-    /// The CPU must support AVX2, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
+    /// The CPU must support AVX2, FMA, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,popcnt,lzcnt,bmi1")]
+    #[target_feature(enable = "avx2,fma,popcnt,lzcnt,bmi1")]
     unsafe fn unblocked_packet_avx2<const MIXED: bool>(
         &self,
         q: &mut RayQuery,
@@ -1076,9 +1076,9 @@ impl Scene {
     /// finds it.
     ///
     /// # Safety
-    /// The CPU must support AVX2, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
+    /// The CPU must support AVX2, FMA, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,popcnt,lzcnt,bmi1")]
+    #[target_feature(enable = "avx2,fma,popcnt,lzcnt,bmi1")]
     unsafe fn unblocked_group_avx2<const K: usize, const CALLER: u8>(
         &self,
         q: &mut RayQuery,
@@ -1200,10 +1200,10 @@ impl Scene {
     /// tested lane by lane ([`node_hits_packet`]).
     ///
     /// # Safety
-    /// The CPU must support AVX2, POPCNT, LZCNT and BMI1.
+    /// The CPU must support AVX2, FMA, POPCNT, LZCNT and BMI1.
     #[cfg(target_arch = "x86_64")]
     #[inline]
-    #[target_feature(enable = "avx2,popcnt,lzcnt,bmi1")]
+    #[target_feature(enable = "avx2,fma,popcnt,lzcnt,bmi1")]
     unsafe fn walk_packet<const MIXED: bool, const REFINE: bool>(
         &self,
         q: &mut RayQuery,
@@ -1227,10 +1227,10 @@ impl Scene {
     /// updating `s`, and returns true to stop.
     ///
     /// # Safety
-    /// The CPU must support AVX2, POPCNT, LZCNT and BMI1.
+    /// The CPU must support AVX2, FMA, POPCNT, LZCNT and BMI1.
     #[cfg(target_arch = "x86_64")]
     #[inline]
-    #[target_feature(enable = "avx2,popcnt,lzcnt,bmi1")]
+    #[target_feature(enable = "avx2,fma,popcnt,lzcnt,bmi1")]
     unsafe fn walk_with<S>(
         &self,
         q: &mut RayQuery,
@@ -1439,10 +1439,10 @@ const BOX_T_MIN: f32 = 1e-4;
 /// `REFINE` their union is it.
 ///
 /// # Safety
-/// The CPU must support AVX2.
+/// The CPU must support AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
 #[inline]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 unsafe fn node_hits_packet<const MIXED: bool, const REFINE: bool>(
     node: &CwBvhNode,
     lanes: &Lanes,
@@ -1471,16 +1471,17 @@ unsafe fn node_hits_packet<const MIXED: bool, const REFINE: bool>(
 ///
 /// Each slab parameter `t = q·(e·inv) + (p − o)·inv` of the single-ray test is bounded
 /// below and above over the lanes by the same operations on the bounds of `o` and `inv`
-/// (`q ≥ 0`; the product of two intervals by its four corners). Rounding is monotone, so
+/// (`q ≥ 0`; the product of two intervals by its four corners), each a fused
+/// multiply-add as in the lanes' test. Rounding is monotone, so
 /// the bounds hold for the lanes' rounded values too: every child a lane's own test
 /// finds is found. With `MIXED` the inverse directions may change sign inside the packet;
 /// entry and exit are then bounded by the nearer and farther of both planes' bounds.
 ///
 /// # Safety
-/// The CPU must support AVX2.
+/// The CPU must support AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
 #[inline]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 unsafe fn children_interval<const MIXED: bool>(
     node: &CwBvhNode,
     b: &LaneBounds,
@@ -1506,8 +1507,8 @@ unsafe fn children_interval<const MIXED: bool>(
         let slab = |axis: usize| {
             let (a_lo, a_hi) = (_mm256_set1_ps(adj_lo[axis]), _mm256_set1_ps(adj_hi[axis]));
             let (o_lo, o_hi) = (_mm256_set1_ps(org_lo[axis]), _mm256_set1_ps(org_hi[axis]));
-            let lo = |q: __m256| _mm256_add_ps(_mm256_mul_ps(q, a_lo), o_lo);
-            let hi = |q: __m256| _mm256_add_ps(_mm256_mul_ps(q, a_hi), o_hi);
+            let lo = |q: __m256| _mm256_fmadd_ps(q, a_lo, o_lo);
+            let hi = |q: __m256| _mm256_fmadd_ps(q, a_hi, o_hi);
             let qn = widen(node, 16 * axis + near[axis]);
             let qf = widen(node, 16 * axis + 8 - near[axis]);
             if MIXED {
@@ -1544,10 +1545,10 @@ unsafe fn children_interval<const MIXED: bool>(
 /// point-light bunny took 363.2 M instructions, with it 356.4 M; callgrind, docs/BENCHMARKS.md).
 ///
 /// # Safety
-/// The CPU must support AVX2.
+/// The CPU must support AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
 #[inline]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 unsafe fn children_lanes<const MIXED: bool, const CALLER: u8>(
     node: &CwBvhNode,
     lanes: &Lanes,
@@ -1585,9 +1586,8 @@ unsafe fn children_lanes<const MIXED: bool, const CALLER: u8>(
         let lo = _mm256_set1_ps(BOX_T_MIN);
         let mut met = 0u32;
         for_lanes(candidates, |c| {
-            let t = |k: usize, a: __m256, o: __m256| {
-                _mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(q.0[k][c]), a), o)
-            };
+            let t =
+                |k: usize, a: __m256, o: __m256| _mm256_fmadd_ps(_mm256_set1_ps(q.0[k][c]), a, o);
             let slab = |a: __m256, b: __m256| {
                 if MIXED {
                     (_mm256_min_ps(a, b), _mm256_max_ps(a, b))
