@@ -85,17 +85,26 @@ impl Sampler {
                 let cross = _mm256_add_epi64(_mm256_mul_epu32(x_hi, y), _mm256_mul_epu32(x, y_hi));
                 _mm256_add_epi64(_mm256_mul_epu32(x, y), _mm256_slli_epi64::<32>(cross))
             };
-            // The states of draws `ks` and their outputs' top 24 bits (PCG32 XSH-RR).
-            let draws = |ks: [usize; 4]| {
+            // The states of draws 0, 2, 4, 6 by their jumps from `s`; each later register
+            // `k` draws on from one before it, `aᵏ·x + (1 + … + aᵏ⁻¹)·c` with one product
+            // per lane (five products instead of eight).
+            let even = {
                 let ld = |f: fn(usize) -> u64| {
-                    _mm256_setr_epi64x(
-                        f(ks[0]) as i64,
-                        f(ks[1]) as i64,
-                        f(ks[2]) as i64,
-                        f(ks[3]) as i64,
-                    )
+                    _mm256_setr_epi64x(f(0) as i64, f(2) as i64, f(4) as i64, f(6) as i64)
                 };
-                let old = _mm256_add_epi64(mul(s, ld(|k| JUMP[k].0)), mul(c, ld(|k| JUMP[k].1)));
+                _mm256_add_epi64(mul(s, ld(|k| JUMP[k].0)), mul(c, ld(|k| JUMP[k].1)))
+            };
+            let on = |x: __m256i, k: usize| {
+                let (ak, gk) = JUMP[k];
+                _mm256_add_epi64(
+                    mul(x, _mm256_set1_epi64x(ak as i64)),
+                    _mm256_set1_epi64x(gk.wrapping_mul(self.inc) as i64),
+                )
+            };
+            let (even_hi, odd) = (on(even, 8), on(even, 1));
+            let odd_hi = on(even_hi, 1);
+            // A state's output's top 24 bits (PCG32 XSH-RR).
+            let draws = |old: __m256i| {
                 let low = _mm256_set1_epi64x(0xffff_ffff);
                 let x = _mm256_and_si256(
                     _mm256_srli_epi64::<27>(_mm256_xor_si256(_mm256_srli_epi64::<18>(old), old)),
@@ -118,8 +127,8 @@ impl Sampler {
                     _mm256_permute4x64_epi64::<0b11_01_10_00>(_mm256_castps_si256(packed));
                 _mm256_mul_ps(_mm256_cvtepi32_ps(ordered), _mm256_set1_ps(UNIT))
             };
-            let first = floats(draws([0, 2, 4, 6]), draws([8, 10, 12, 14]));
-            let second = floats(draws([1, 3, 5, 7]), draws([9, 11, 13, 15]));
+            let first = floats(draws(even), draws(even_hi));
+            let second = floats(draws(odd), draws(odd_hi));
             _mm256_storeu_ps(a.as_mut_ptr(), first);
             _mm256_storeu_ps(b.as_mut_ptr(), second);
         }
