@@ -168,23 +168,56 @@ impl TriangleLanes {
         d: &[[f32; 8]; 3],
         tmax: std::arch::x86_64::__m256,
     ) -> (std::arch::x86_64::__m256, std::arch::x86_64::__m256) {
-        use std::arch::x86_64::*;
-        let c = &self.blocks[block].0;
-        let tri = std::array::from_fn(|k| _mm256_set1_ps(c[k][lane]));
-        // SAFETY: 8-lane loads of the rays' 32-byte aligned arrays; AVX2 is enabled.
-        let ray = unsafe {
-            let ld = |a: &[f32; 8]| _mm256_load_ps(a.as_ptr());
-            [
-                ld(&o[0]),
-                ld(&o[1]),
-                ld(&o[2]),
-                ld(&d[0]),
-                ld(&d[1]),
-                ld(&d[2]),
-            ]
-        };
-        moller_trumbore8(&tri, &ray, tmax)
+        // SAFETY: AVX2 is enabled.
+        unsafe { hit_rays(&self.triangle(block, lane), o, d, tmax) }
     }
+
+    /// The triangle in lane `lane` of block `block` in every lane (`v0`, `e1`, `e2`, as
+    /// [`moller_trumbore8`] takes it), to test against several packets ([`hit_rays`]).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(crate) unsafe fn triangle(
+        &self,
+        block: usize,
+        lane: usize,
+    ) -> [std::arch::x86_64::__m256; 9] {
+        let c = &self.blocks[block].0;
+        std::array::from_fn(|k| std::arch::x86_64::_mm256_set1_ps(c[k][lane]))
+    }
+}
+
+/// Triangle `tri` ([`TriangleLanes::triangle`]) against eight rays, as
+/// [`TriangleLanes::hit_packet`].
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx2")]
+pub(crate) unsafe fn hit_rays(
+    tri: &[std::arch::x86_64::__m256; 9],
+    o: &[[f32; 8]; 3],
+    d: &[[f32; 8]; 3],
+    tmax: std::arch::x86_64::__m256,
+) -> (std::arch::x86_64::__m256, std::arch::x86_64::__m256) {
+    use std::arch::x86_64::*;
+    // SAFETY: 8-lane loads of the rays' 32-byte aligned arrays; AVX2 is enabled.
+    let ray = unsafe {
+        let ld = |a: &[f32; 8]| _mm256_load_ps(a.as_ptr());
+        [
+            ld(&o[0]),
+            ld(&o[1]),
+            ld(&o[2]),
+            ld(&d[0]),
+            ld(&d[1]),
+            ld(&d[2]),
+        ]
+    };
+    moller_trumbore8(tri, &ray, tmax)
 }
 
 /// Möller–Trumbore in eight lanes ([`crate::primitive::intersect_triangle`], the same

@@ -1121,28 +1121,59 @@ impl Scene {
             }
             super::child_mask(node, lane_mask(met), oct)
         };
-        let leaf = |base, bits, node, s: &mut ([__m256; K], [u32; K])| unsafe {
-            for j in 0..K {
-                let (batch, used) = (group[j], used[j]);
-                let (tmax, blocked) = (&mut s.0[j], &mut s.1[j]);
-                if *blocked & used == used {
-                    continue;
+        // A leaf's triangles one by one, each against the packets not yet blocked (one
+        // triangle's lanes for all of them), then its other primitives packet by packet.
+        let leaf = |base, bits, node: u32, s: &mut ([__m256; K], [u32; K])| unsafe {
+            let done = |s: &([__m256; K], [u32; K])| (0..K).all(|j| s.1[j] & used[j] == used[j]);
+            let others = self.lanes.others(base, bits);
+            let mut tris = bits & !others;
+            if tris != 0 {
+                let block = self.lanes.node_block(node as usize);
+                while tris != 0 {
+                    let k = 31 - tris.leading_zeros();
+                    tris &= !(1 << k);
+                    let tri = self
+                        .lanes
+                        .triangle((block + k / 8) as usize, (k % 8) as usize);
+                    for j in 0..K {
+                        let (batch, used) = (group[j], used[j]);
+                        let (tmax, blocked) = (&mut s.0[j], &mut s.1[j]);
+                        if *blocked & used == used {
+                            continue;
+                        }
+                        let lanes = &batch.lanes;
+                        let (m, t) = crate::triangles::hit_rays(&tri, &lanes.o, &lanes.d, *tmax);
+                        let rule = |i: usize| batch.rules[i];
+                        let id = (base + k) as usize;
+                        self.block_lanes(lanes, batch.ruled, &rule, id, m, t, tmax, blocked);
+                    }
+                    if done(s) {
+                        return true;
+                    }
                 }
-                let lanes = &batch.lanes;
-                let rule = |i: usize| batch.rules[i];
-                self.leaf_packet(
-                    base,
-                    bits,
-                    node,
-                    lanes,
-                    batch.exempt,
-                    tmax,
-                    |id, hit, t, tmax| {
-                        self.block_lanes(lanes, batch.ruled, &rule, id, hit, t, tmax, blocked)
-                    },
-                );
             }
-            (0..K).all(|j| s.1[j] & used[j] == used[j])
+            if others != 0 {
+                for j in 0..K {
+                    let (batch, used) = (group[j], used[j]);
+                    let (tmax, blocked) = (&mut s.0[j], &mut s.1[j]);
+                    if *blocked & used == used {
+                        continue;
+                    }
+                    let lanes = &batch.lanes;
+                    let rule = |i: usize| batch.rules[i];
+                    self.leaf_others(
+                        base,
+                        others,
+                        lanes,
+                        batch.exempt,
+                        tmax,
+                        |id, hit, t, tmax| {
+                            self.block_lanes(lanes, batch.ruled, &rule, id, hit, t, tmax, blocked)
+                        },
+                    );
+                }
+            }
+            done(s)
         };
         unsafe { self.walk_with(q, oct, &mut state, hits, leaf) };
         std::array::from_fn(|j| used[j] & !state.1[j])
@@ -1311,7 +1342,6 @@ impl Scene {
             &mut std::arch::x86_64::__m256,
         ) -> bool,
     ) -> bool {
-        use std::arch::x86_64::*;
         let others = self.lanes.others(base, bits);
         let mut tris = bits & !others;
         if tris != 0 {
@@ -1327,6 +1357,35 @@ impl Scene {
                 }
             }
         }
+        // SAFETY: AVX2 is enabled.
+        unsafe { self.leaf_others(base, others, lanes, skip, tmax, hit) }
+    }
+
+    /// The spheres and quads `base + k` (set bits `k` of `others`) of a node's leaves
+    /// against the packet, highest `k` first, as [`Scene::leaf_packet`] tests them after
+    /// the triangles (`skip`, `hit` and the answer as there).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn leaf_others(
+        &self,
+        base: u32,
+        others: u32,
+        lanes: &Lanes,
+        skip: [u32; 2],
+        tmax: &mut std::arch::x86_64::__m256,
+        mut hit: impl FnMut(
+            usize,
+            std::arch::x86_64::__m256,
+            std::arch::x86_64::__m256,
+            &mut std::arch::x86_64::__m256,
+        ) -> bool,
+    ) -> bool {
+        use std::arch::x86_64::*;
         let mut rest = others;
         while rest != 0 {
             let k = 31 - rest.leading_zeros();
