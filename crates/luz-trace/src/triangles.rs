@@ -150,28 +150,6 @@ impl TriangleLanes {
         }
     }
 
-    /// The triangle in lane `lane` of block `block` against eight rays (origins `o` and
-    /// directions `d` in lanes, per-lane segment ends `tmax`): the lanes hit in
-    /// `(T_MIN, tmax)` (all-ones lanes) and their ray parameters, each lane computed as
-    /// [`TriangleLanes::hit`] computes it for its ray.
-    ///
-    /// # Safety
-    /// The CPU must support AVX2.
-    #[cfg(target_arch = "x86_64")]
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    pub(crate) unsafe fn hit_packet(
-        &self,
-        block: usize,
-        lane: usize,
-        o: &[[f32; 8]; 3],
-        d: &[[f32; 8]; 3],
-        tmax: std::arch::x86_64::__m256,
-    ) -> (std::arch::x86_64::__m256, std::arch::x86_64::__m256) {
-        // SAFETY: AVX2 is enabled.
-        unsafe { hit_rays(&self.triangle(block, lane), o, d, tmax) }
-    }
-
     /// The triangle in lane `lane` of block `block` in every lane (`v0`, `e1`, `e2`, as
     /// [`moller_trumbore8`] takes it), to test against several packets ([`hit_rays`]).
     ///
@@ -190,8 +168,10 @@ impl TriangleLanes {
     }
 }
 
-/// Triangle `tri` ([`TriangleLanes::triangle`]) against eight rays, as
-/// [`TriangleLanes::hit_packet`].
+/// Triangle `tri` ([`TriangleLanes::triangle`]) against eight rays (origins `o` and
+/// directions `d` in lanes, per-lane segment ends `tmax`): the lanes hit in
+/// `(T_MIN, tmax)` (all-ones lanes) and their ray parameters, each lane computed as
+/// [`TriangleLanes::hit`] computes it for its ray.
 ///
 /// # Safety
 /// The CPU must support AVX2.

@@ -930,7 +930,9 @@ impl Scene {
         // The lanes' primitives as the bits of eight floats, blended like their `tmax`.
         let mut found = unsafe { _mm256_loadu_ps(ids.as_ptr().cast()) };
         let leaf = |base, bits, node, tmax: &mut __m256| unsafe {
-            self.leaf_closest(base, bits, node, lanes, tmax, &mut found);
+            let mut state = [(*tmax, found)];
+            self.leaf_closest(base, bits, node, [lanes], &mut state);
+            (*tmax, found) = state[0];
             false
         };
         unsafe { self.walk_packet::<false, false>(q, lanes, oct, &mut tmax, leaf) };
@@ -984,9 +986,7 @@ impl Scene {
             super::child_mask(node, kept, oct)
         };
         let leaf = |base, bits, node, s: &mut [(__m256, __m256); 2]| unsafe {
-            for (lanes, (tmax, found)) in pair.iter().zip(s.iter_mut()) {
-                self.leaf_closest(base, bits, node, lanes, tmax, found);
-            }
+            self.leaf_closest(base, bits, node, pair, s);
             false
         };
         unsafe { self.walk_with(q, oct, &mut state, hits, leaf) };
@@ -1000,36 +1000,26 @@ impl Scene {
         out
     }
 
-    /// A node's leaf primitives `base + k` (set bits `k` of `bits`) against a closest-hit
-    /// packet ([`Scene::leaf_packet`]): each primitive's hits lower their lanes' `tmax` to
+    /// A node's leaf primitives `base + k` (set bits `k` of `bits`) against `N` closest-hit
+    /// packets ([`Scene::leaf_packets`]): each primitive's hits lower their lanes' `tmax` to
     /// the hits' ray parameters and put the primitive in their lanes of `found` (as the
-    /// bits of floats).
+    /// bits of floats); `state[j]` is packet `j`'s `(tmax, found)`.
     ///
     /// # Safety
     /// The CPU must support AVX2.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    unsafe fn leaf_closest(
+    unsafe fn leaf_closest<const N: usize>(
         &self,
         base: u32,
         bits: u32,
         node: u32,
-        lanes: &Lanes,
-        tmax: &mut std::arch::x86_64::__m256,
-        found: &mut std::arch::x86_64::__m256,
+        packets: [&Lanes; N],
+        state: &mut [(std::arch::x86_64::__m256, std::arch::x86_64::__m256); N],
     ) {
-        use std::arch::x86_64::*;
-        let closer = |id: usize, hit, t, tmax: &mut __m256| {
-            // SAFETY: the caller's AVX2.
-            unsafe {
-                *tmax = _mm256_blendv_ps(*tmax, t, hit);
-                let id = _mm256_castsi256_ps(_mm256_set1_epi32(id as i32));
-                *found = _mm256_blendv_ps(*found, id, hit);
-            }
-            false
-        };
+        let packets = packets.map(|lanes| (lanes, [u32::MAX; 2]));
         // SAFETY: the caller's AVX2.
-        unsafe { self.leaf_packet(base, bits, node, lanes, [u32::MAX; 2], tmax, closer) };
+        unsafe { self.leaf_packets(base, bits, node, packets, &mut ClosestHits(state)) };
     }
 
     /// The unblocked lanes of a shadow packet (a bit per lane in use), with each lane's
@@ -1058,9 +1048,14 @@ impl Scene {
         // 32-byte aligned or local arrays.
         let mut tmax = unsafe { _mm256_load_ps(lanes.tmax.as_ptr()) };
         let leaf = |base, bits, node, tmax: &mut __m256| unsafe {
-            self.leaf_packet(base, bits, node, lanes, exempt, tmax, |id, hit, t, tmax| {
-                self.block_lanes(lanes, ruled, &rule, id, hit, t, tmax, &mut blocked)
-            })
+            let mut hits = ShadowHits {
+                lanes,
+                ruled,
+                rule: &rule,
+                tmax,
+                blocked: &mut blocked,
+            };
+            self.leaf_packets(base, bits, node, [(lanes, exempt)], &mut hits)
         };
         unsafe { self.walk_packet::<MIXED, true>(q, lanes, oct, &mut tmax, leaf) };
         used & !blocked
@@ -1121,59 +1116,10 @@ impl Scene {
             }
             super::child_mask(node, lane_mask(met), oct)
         };
-        // A leaf's triangles one by one, each against the packets not yet blocked (one
-        // triangle's lanes for all of them), then its other primitives packet by packet.
-        let leaf = |base, bits, node: u32, s: &mut ([__m256; K], [u32; K])| unsafe {
-            let done = |s: &([__m256; K], [u32; K])| (0..K).all(|j| s.1[j] & used[j] == used[j]);
-            let others = self.lanes.others(base, bits);
-            let mut tris = bits & !others;
-            if tris != 0 {
-                let block = self.lanes.node_block(node as usize);
-                while tris != 0 {
-                    let k = 31 - tris.leading_zeros();
-                    tris &= !(1 << k);
-                    let tri = self
-                        .lanes
-                        .triangle((block + k / 8) as usize, (k % 8) as usize);
-                    for j in 0..K {
-                        let (batch, used) = (group[j], used[j]);
-                        let (tmax, blocked) = (&mut s.0[j], &mut s.1[j]);
-                        if *blocked & used == used {
-                            continue;
-                        }
-                        let lanes = &batch.lanes;
-                        let (m, t) = crate::triangles::hit_rays(&tri, &lanes.o, &lanes.d, *tmax);
-                        let rule = |i: usize| batch.rules[i];
-                        let id = (base + k) as usize;
-                        self.block_lanes(lanes, batch.ruled, &rule, id, m, t, tmax, blocked);
-                    }
-                    if done(s) {
-                        return true;
-                    }
-                }
-            }
-            if others != 0 {
-                for j in 0..K {
-                    let (batch, used) = (group[j], used[j]);
-                    let (tmax, blocked) = (&mut s.0[j], &mut s.1[j]);
-                    if *blocked & used == used {
-                        continue;
-                    }
-                    let lanes = &batch.lanes;
-                    let rule = |i: usize| batch.rules[i];
-                    self.leaf_others(
-                        base,
-                        others,
-                        lanes,
-                        batch.exempt,
-                        tmax,
-                        |id, hit, t, tmax| {
-                            self.block_lanes(lanes, batch.ruled, &rule, id, hit, t, tmax, blocked)
-                        },
-                    );
-                }
-            }
-            done(s)
+        let packets = group.map(|b| (&b.lanes, b.exempt));
+        let leaf = |base, bits, node, state: &mut ([__m256; K], [u32; K])| unsafe {
+            let mut hits = GroupHits { group, used, state };
+            self.leaf_packets(base, bits, node, packets, &mut hits)
         };
         unsafe { self.walk_with(q, oct, &mut state, hits, leaf) };
         std::array::from_fn(|j| used[j] & !state.1[j])
@@ -1314,34 +1260,27 @@ impl Scene {
         }
     }
 
-    /// A node's leaf primitives `base + k` (set bits `k` of `bits`) against the packet, in
-    /// the single-ray order (highest `k` first): triangles from the node's lane blocks, one
-    /// triangle against the eight rays ([`crate::triangles::TriangleLanes::hit_packet`]),
-    /// spheres and quads lane by lane, except the spheres and quads of the objects `skip`.
-    /// `hit(id, lanes hit, their t, tmax)` takes each primitive's hits in `(T_MIN, tmax)`
-    /// and returns true to stop.
+    /// A node's leaf primitives `base + k` (set bits `k` of `bits`) against `N` packets,
+    /// each in the single-ray order (highest `k` first): the triangles from the node's lane
+    /// blocks one at a time, each spread over the lanes once and tested against every
+    /// packet still open ([`crate::triangles::hit_rays`]), then the spheres and quads
+    /// packet by packet, lane by lane, except those of the objects `packets[j].1`.
+    /// `hits` holds the packets' segment ends and takes each primitive's hits in
+    /// `(T_MIN, end)` ([`LeafHits`]); the leaf (and the walk) stops when it says so.
     ///
     /// # Safety
     /// The CPU must support AVX2.
     #[cfg(target_arch = "x86_64")]
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    #[allow(clippy::too_many_arguments)]
-    unsafe fn leaf_packet(
+    #[inline(always)]
+    unsafe fn leaf_packets<const N: usize>(
         &self,
         base: u32,
         bits: u32,
         node: u32,
-        lanes: &Lanes,
-        skip: [u32; 2],
-        tmax: &mut std::arch::x86_64::__m256,
-        mut hit: impl FnMut(
-            usize,
-            std::arch::x86_64::__m256,
-            std::arch::x86_64::__m256,
-            &mut std::arch::x86_64::__m256,
-        ) -> bool,
+        packets: [(&Lanes, [u32; 2]); N],
+        hits: &mut impl LeafHits,
     ) -> bool {
+        use std::arch::x86_64::*;
         let others = self.lanes.others(base, bits);
         let mut tris = bits & !others;
         if tris != 0 {
@@ -1349,77 +1288,188 @@ impl Scene {
             while tris != 0 {
                 let k = 31 - tris.leading_zeros();
                 tris &= !(1 << k);
-                let (b, lane) = ((block + k / 8) as usize, (k % 8) as usize);
-                // SAFETY: AVX2 is enabled.
-                let (m, t) = unsafe { self.lanes.hit_packet(b, lane, &lanes.o, &lanes.d, *tmax) };
-                if hit((base + k) as usize, m, t, tmax) {
-                    return true;
+                // SAFETY (all blocks): the caller's AVX2.
+                let tri = unsafe {
+                    self.lanes
+                        .triangle((block + k / 8) as usize, (k % 8) as usize)
+                };
+                for (j, (lanes, _)) in packets.iter().enumerate() {
+                    let Some(tmax) = hits.end(j) else {
+                        continue;
+                    };
+                    let (m, t) =
+                        unsafe { crate::triangles::hit_rays(&tri, &lanes.o, &lanes.d, tmax) };
+                    if unsafe { hits.take(self, j, (base + k) as usize, m, t) } {
+                        return true;
+                    }
                 }
             }
         }
-        // SAFETY: AVX2 is enabled.
-        unsafe { self.leaf_others(base, others, lanes, skip, tmax, hit) }
-    }
-
-    /// The spheres and quads `base + k` (set bits `k` of `others`) of a node's leaves
-    /// against the packet, highest `k` first, as [`Scene::leaf_packet`] tests them after
-    /// the triangles (`skip`, `hit` and the answer as there).
-    ///
-    /// # Safety
-    /// The CPU must support AVX2.
-    #[cfg(target_arch = "x86_64")]
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    #[allow(clippy::too_many_arguments)]
-    unsafe fn leaf_others(
-        &self,
-        base: u32,
-        others: u32,
-        lanes: &Lanes,
-        skip: [u32; 2],
-        tmax: &mut std::arch::x86_64::__m256,
-        mut hit: impl FnMut(
-            usize,
-            std::arch::x86_64::__m256,
-            std::arch::x86_64::__m256,
-            &mut std::arch::x86_64::__m256,
-        ) -> bool,
-    ) -> bool {
-        use std::arch::x86_64::*;
-        let mut rest = others;
-        while rest != 0 {
-            let k = 31 - rest.leading_zeros();
-            rest &= !(1 << k);
-            let id = (base + k) as usize;
-            if skip.contains(&self.prims[id].object()) {
-                continue;
-            }
-            if let Prim::Quad { quad, .. } = self.prims[id] {
-                let geometry = &self.quads[quad as usize].geometry;
-                // SAFETY: AVX2 is enabled.
-                let (met, t) = unsafe { quad_packet(geometry, lanes, *tmax) };
-                if hit(id, met, t, tmax) {
+        for (j, (lanes, skip)) in packets.iter().enumerate() {
+            let mut rest = others;
+            while rest != 0 {
+                let k = 31 - rest.leading_zeros();
+                rest &= !(1 << k);
+                let id = (base + k) as usize;
+                if skip.contains(&self.prims[id].object()) {
+                    continue;
+                }
+                let Some(tmax) = hits.end(j) else {
+                    break;
+                };
+                let (met, t) = if let Prim::Quad { quad, .. } = self.prims[id] {
+                    let geometry = &self.quads[quad as usize].geometry;
+                    unsafe { quad_packet(geometry, lanes, tmax) }
+                } else {
+                    let mut ends = [0.0f32; LANES];
+                    // SAFETY: 8-float stores and loads of local arrays.
+                    unsafe { _mm256_storeu_ps(ends.as_mut_ptr(), tmax) };
+                    let mut ts = [f32::INFINITY; LANES];
+                    for i in 0..LANES {
+                        if ends[i] > f32::NEG_INFINITY {
+                            let (o, d) = lanes.ray(i);
+                            ts[i] = self.prims[id].intersect(&self.quads, o, d, ends[i]);
+                        }
+                    }
+                    let t = unsafe { _mm256_loadu_ps(ts.as_ptr()) };
+                    (unsafe { _mm256_cmp_ps::<_CMP_LT_OQ>(t, tmax) }, t)
+                };
+                if unsafe { hits.take(self, j, id, met, t) } {
                     return true;
                 }
-                continue;
-            }
-            let mut ends = [0.0f32; LANES];
-            // SAFETY: 8-float stores and loads of local arrays.
-            unsafe { _mm256_storeu_ps(ends.as_mut_ptr(), *tmax) };
-            let mut ts = [f32::INFINITY; LANES];
-            for i in 0..LANES {
-                if ends[i] > f32::NEG_INFINITY {
-                    let (o, d) = lanes.ray(i);
-                    ts[i] = self.prims[id].intersect(&self.quads, o, d, ends[i]);
-                }
-            }
-            let t = unsafe { _mm256_loadu_ps(ts.as_ptr()) };
-            let met = _mm256_cmp_ps::<_CMP_LT_OQ>(t, *tmax);
-            if hit(id, met, t, tmax) {
-                return true;
             }
         }
         false
+    }
+}
+
+/// What the hits of a leaf's primitives do to the packets tested against them
+/// ([`Scene::leaf_packets`]): closest hits lower their lanes' segment ends
+/// ([`ClosestHits`]), shadow hits block their lanes ([`ShadowHits`], [`GroupHits`]).
+/// The methods are always inlined, at both of the leaf loop's call sites.
+#[cfg(target_arch = "x86_64")]
+trait LeafHits {
+    /// Packet `j`'s segment ends, `None` once it is done (every lane blocked).
+    fn end(&self, j: usize) -> Option<std::arch::x86_64::__m256>;
+
+    /// Takes the hits of primitive `id` in the lanes `hit` (all-ones) of packet `j` at
+    /// the ray parameters `t`; true stops the leaf and the walk.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    unsafe fn take(
+        &mut self,
+        scene: &Scene,
+        j: usize,
+        id: usize,
+        hit: std::arch::x86_64::__m256,
+        t: std::arch::x86_64::__m256,
+    ) -> bool;
+}
+
+/// Closest-hit packets: per packet its segment ends and the primitives found (as the bits
+/// of floats), lowered and replaced where a primitive is hit.
+#[cfg(target_arch = "x86_64")]
+struct ClosestHits<'a, const N: usize>(
+    &'a mut [(std::arch::x86_64::__m256, std::arch::x86_64::__m256); N],
+);
+
+#[cfg(target_arch = "x86_64")]
+impl<const N: usize> LeafHits for ClosestHits<'_, N> {
+    #[inline(always)]
+    fn end(&self, j: usize) -> Option<std::arch::x86_64::__m256> {
+        Some(self.0[j].0)
+    }
+
+    #[inline(always)]
+    unsafe fn take(
+        &mut self,
+        _: &Scene,
+        j: usize,
+        id: usize,
+        hit: std::arch::x86_64::__m256,
+        t: std::arch::x86_64::__m256,
+    ) -> bool {
+        use std::arch::x86_64::*;
+        let (tmax, found) = &mut self.0[j];
+        // SAFETY: the caller's AVX2.
+        unsafe {
+            *tmax = _mm256_blendv_ps(*tmax, t, hit);
+            let id = _mm256_castsi256_ps(_mm256_set1_epi32(id as i32));
+            *found = _mm256_blendv_ps(*found, id, hit);
+        }
+        false
+    }
+}
+
+/// One shadow packet: its lanes, rules ([`Scene::block_lanes`]), segment ends and
+/// blocked lanes. The leaf stops when every lane is blocked.
+#[cfg(target_arch = "x86_64")]
+struct ShadowHits<'a, F> {
+    lanes: &'a Lanes,
+    ruled: bool,
+    rule: &'a F,
+    tmax: &'a mut std::arch::x86_64::__m256,
+    blocked: &'a mut u32,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl<F: Fn(usize) -> SelfShadow> LeafHits for ShadowHits<'_, F> {
+    #[inline(always)]
+    fn end(&self, _: usize) -> Option<std::arch::x86_64::__m256> {
+        // A packet whose lanes are all blocked has stopped its leaf: it is open here.
+        Some(*self.tmax)
+    }
+
+    #[inline(always)]
+    unsafe fn take(
+        &mut self,
+        scene: &Scene,
+        _: usize,
+        id: usize,
+        hit: std::arch::x86_64::__m256,
+        t: std::arch::x86_64::__m256,
+    ) -> bool {
+        let (lanes, ruled, rule) = (self.lanes, self.ruled, self.rule);
+        // SAFETY: the caller's AVX2.
+        unsafe { scene.block_lanes(lanes, ruled, rule, id, hit, t, self.tmax, self.blocked) }
+    }
+}
+
+/// `K` shadow packets walking together ([`Scene::unblocked_group_avx2`]): per packet
+/// its segment ends and blocked lanes (`state`). The leaf stops when every packet is
+/// blocked.
+#[cfg(target_arch = "x86_64")]
+struct GroupHits<'a, const K: usize> {
+    group: [&'a ShadowBatch; K],
+    used: [u32; K],
+    state: &'a mut ([std::arch::x86_64::__m256; K], [u32; K]),
+}
+
+#[cfg(target_arch = "x86_64")]
+impl<const K: usize> LeafHits for GroupHits<'_, K> {
+    #[inline(always)]
+    fn end(&self, j: usize) -> Option<std::arch::x86_64::__m256> {
+        (self.state.1[j] & self.used[j] != self.used[j]).then_some(self.state.0[j])
+    }
+
+    #[inline(always)]
+    unsafe fn take(
+        &mut self,
+        scene: &Scene,
+        j: usize,
+        id: usize,
+        hit: std::arch::x86_64::__m256,
+        t: std::arch::x86_64::__m256,
+    ) -> bool {
+        let batch = self.group[j];
+        let rule = |i: usize| batch.rules[i];
+        let (tmax, blocked) = (&mut self.state.0[j], &mut self.state.1[j]);
+        // SAFETY: the caller's AVX2.
+        let all = unsafe {
+            scene.block_lanes(&batch.lanes, batch.ruled, &rule, id, hit, t, tmax, blocked)
+        };
+        all && (0..K).all(|j| self.state.1[j] & self.used[j] == self.used[j])
     }
 }
 
