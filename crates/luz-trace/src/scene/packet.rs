@@ -57,7 +57,11 @@ pub struct ShadowRay {
 pub(crate) struct ShadowBatch {
     lanes: Lanes,
     dist: [f32; LANES],
+    /// The segments' near-origin rules ([`ShadowBatch::rule`]: all of them `rules[0]` when
+    /// `one_rule`).
     rules: [SelfShadow; LANES],
+    /// Every segment has the rule `rules[0]` (a batch of one shading point's samples).
+    one_rule: bool,
     /// Some segment's hits must go through its rule ([`Scene::apply_rule`]): it has a
     /// near-origin rule, or the segments' exempt objects differ (those exempt for all are
     /// skipped instead, `exempt`).
@@ -77,6 +81,7 @@ impl ShadowBatch {
             lanes: Lanes::empty(),
             dist: [0.0; LANES],
             rules: [SelfShadow::OFF; LANES],
+            one_rule: false,
             ruled: false,
             exempt: [u32::MAX; 2],
             len: 0,
@@ -94,6 +99,12 @@ impl ShadowBatch {
         self.rules[i] = r.rule;
         self.take_rule(i, &r.rule);
         self.len = i + 1;
+    }
+
+    /// The near-origin rule of the segment in lane `i`.
+    #[inline(always)]
+    fn rule(&self, i: usize) -> SelfShadow {
+        self.rules[if self.one_rule { 0 } else { i }]
     }
 
     /// Takes the rule `rule` of the segment in lane `i` into [`ShadowBatch::exempt`] (the
@@ -120,6 +131,7 @@ impl ShadowBatch {
     fn clear(&mut self) {
         self.lanes.tmax = [f32::NEG_INFINITY; LANES];
         self.lanes.used = 0;
+        self.one_rule = false;
         self.ruled = false;
         self.len = 0;
     }
@@ -171,7 +183,7 @@ impl ShadowQueue {
         if let Some(batch) = self.full_batch(dir, dist, keep) {
             // Element by element: `[_; N].map` is not always inlined.
             batch.lanes.o = [[origin.x; LANES], [origin.y; LANES], [origin.z; LANES]];
-            batch.rules = [rule; LANES];
+            (batch.rules[0], batch.one_rule) = (rule, true);
             batch.ruled = rule.distance > 0.0;
             batch.exempt = rule.exempt;
             return;
@@ -201,7 +213,7 @@ impl ShadowQueue {
     ) {
         if let Some(batch) = self.full_batch(dir, dist, keep) {
             batch.lanes.o = *origins;
-            batch.rules = *rules;
+            (batch.rules, batch.one_rule) = (*rules, false);
             batch.ruled = false;
             for (i, r) in rules.iter().enumerate() {
                 batch.take_rule(i, r);
@@ -860,7 +872,7 @@ impl Scene {
         let mut free = 0;
         for i in 0..batch.len {
             let (o, d) = batch.lanes.ray(i);
-            let (rule, dist) = (batch.rules[i], batch.dist[i]);
+            let (rule, dist) = (batch.rule(i), batch.dist[i]);
             if self.shadow_ray_from(q, rule, o.into(), d.into(), dist, &mut filters) {
                 free |= 1 << i;
             }
@@ -878,7 +890,7 @@ impl Scene {
     unsafe fn unblocked_lanes(&self, q: &mut RayQuery, batch: &ShadowBatch, oct: Octant) -> u32 {
         let (lanes, ruled, exempt) = (&batch.lanes, batch.ruled, batch.exempt);
         // Lane `i`'s near-origin rule (read only where a lane hits something).
-        let rule = |i: usize| batch.rules[i];
+        let rule = |i: usize| batch.rule(i);
         // SAFETY: the caller's guarantee.
         unsafe {
             if oct.common {
@@ -1463,7 +1475,7 @@ impl<const K: usize> LeafHits for GroupHits<'_, K> {
         t: std::arch::x86_64::__m256,
     ) -> bool {
         let batch = self.group[j];
-        let rule = |i: usize| batch.rules[i];
+        let rule = |i: usize| batch.rule(i);
         let (tmax, blocked) = (&mut self.state.0[j], &mut self.state.1[j]);
         // SAFETY: the caller's AVX2.
         let all = unsafe {
@@ -2121,7 +2133,9 @@ mod tests {
                 prop_assert_eq!(a.len, b.len);
                 for (x, y) in a.batches_mut().iter().zip(b.batches_mut().iter()) {
                     prop_assert_eq!((x.len, x.ruled, x.exempt), (y.len, y.ruled, y.exempt));
-                    prop_assert_eq!(&x.rules[..x.len], &y.rules[..y.len]);
+                    for i in 0..x.len {
+                        prop_assert_eq!(x.rule(i), y.rule(i));
+                    }
                     prop_assert_eq!(&x.dist[..x.len], &y.dist[..y.len]);
                     for i in 0..x.len {
                         prop_assert_eq!(x.lanes.ray_of(i), y.lanes.ray_of(i));
