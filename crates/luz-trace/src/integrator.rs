@@ -460,8 +460,9 @@ fn radiance_lanes<R: Radiance>(
 /// shaded as alone ([`shade_lanes`]), then the shadow rays of both traced together (a point
 /// light's two batches walk the BVH as a pair, [`Scene::unblocked_batches`]).
 ///
-/// Out of line: one copy for both callers (two copies of the shading inlined into them
-/// made the compiler leave parts of the area-light loop out of line, +3 % instructions).
+/// Always inlined, into its two callers ([`radiance_from`] and [`radiance_packet`]); the
+/// light loops it reaches that are not shared by every packet stay out of line
+/// ([`area_lights_deferred`], [`point_lights_deferred`]).
 #[inline(always)]
 fn shade_packets<R: Radiance>(
     scene: &Scene,
