@@ -202,6 +202,7 @@ fn benches(c: &mut Criterion) {
             use rayon::prelude::*;
             let hits: usize = (0..cam.height)
                 .into_par_iter()
+                .with_max_len(1)
                 .map(|y| {
                     (0..cam.width)
                         .filter(|&x| {

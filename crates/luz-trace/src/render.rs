@@ -117,6 +117,12 @@ pub fn render_as<R: Radiance>(
     );
     let rays: u64 = targets
         .into_par_iter()
+        // One tile per job, so that a thread out of work can take any tile not yet
+        // started. Left to itself, rayon stops splitting after a few halvings and runs
+        // the last pieces (a quarter of the image at 2 threads) as serial loops no other
+        // thread can share; tiles differ in cost (sky, lit floor, penumbra), so one
+        // thread then ends alone: 8 % of the area light's time at 2 threads.
+        .with_max_len(1)
         .map(|target| {
             let TileTarget {
                 index: tile,
