@@ -132,7 +132,7 @@ impl AreaLight {
     /// case of [`AreaLight::for_each_sample`].
     #[inline]
     pub fn sample(&self, p: Vec3, sampler: &mut Sampler) -> Option<LightSample> {
-        let lanes = self.sample_lanes(p, sampler, 1);
+        let lanes = Sampling::of(&self.emitter).lanes(p, sampler, 1);
         (lanes.kept & 1 == 1).then(|| lanes.get(0, self.radiance))
     }
 
@@ -166,31 +166,53 @@ impl AreaLight {
         n: u32,
         mut f: impl FnMut(&SampleLanes),
     ) {
+        let shape = Sampling::of(&self.emitter);
         let mut left = n as usize;
         while left > 0 {
             let k = left.min(SAMPLE_LANES);
-            f(&self.sample_lanes(p, sampler, k));
+            f(&shape.lanes(p, sampler, k));
             left -= k;
+        }
+    }
+}
+
+/// An emitter as its samples need it, set up once per shading point
+/// ([`AreaLight::for_each_pass`]): a quad with its unit normal and area.
+#[derive(Debug, Clone, Copy)]
+enum Sampling {
+    /// A parallelogram emitter ([`QuadPatch`]).
+    Quad(QuadPatch),
+    /// A sphere emitter: centre and radius.
+    Sphere(Vec3, f32),
+}
+
+impl Sampling {
+    /// The set-up of `emitter`.
+    #[inline(always)]
+    fn of(emitter: &Emitter) -> Sampling {
+        match *emitter {
+            Emitter::Quad { corner, u, v } => Sampling::Quad(QuadPatch::new(corner, u, v)),
+            Emitter::Sphere { center, radius } => Sampling::Sphere(center, radius),
         }
     }
 
     /// `k ≤ 8` samples as seen from `p`: a quad's in lanes, a sphere's one by one.
     #[inline(always)]
-    fn sample_lanes(&self, p: Vec3, sampler: &mut Sampler, k: usize) -> SampleLanes {
+    fn lanes(&self, p: Vec3, sampler: &mut Sampler, k: usize) -> SampleLanes {
         let mut s = SampleLanes::empty();
-        match self.emitter {
-            Emitter::Quad { corner, u, v } => {
+        match *self {
+            Sampling::Quad(ref quad) => {
                 let (mut a, mut b) = ([0.0f32; SAMPLE_LANES], [0.0f32; SAMPLE_LANES]);
                 sampler.fill_2d(&mut a, &mut b, k);
                 #[cfg(target_arch = "x86_64")]
                 if std::arch::is_x86_feature_detected!("avx2") {
                     // SAFETY: the CPU has AVX2.
-                    unsafe { s.quad_avx2(corner, u, v, p, &a, &b, k) };
+                    unsafe { s.quad_avx2(quad, p, &a, &b, k) };
                     return s;
                 }
-                s.quad(corner, u, v, p, &a, &b, k);
+                s.quad(quad, p, &a, &b, k);
             }
-            Emitter::Sphere { center, radius } => {
+            Sampling::Sphere(center, radius) => {
                 for i in 0..k {
                     if let Some((wi, d, solid_angle)) = sphere_sample(center, radius, p, sampler) {
                         s.set(i, wi.to_array(), d, solid_angle);
@@ -199,6 +221,33 @@ impl AreaLight {
             }
         }
         s
+    }
+}
+
+/// A quad emitter `corner + a·u + b·v` with its unit normal `u × v / |u × v|` and area
+/// `|u × v|`, the same for every sample of a shading point.
+#[derive(Debug, Clone, Copy)]
+struct QuadPatch {
+    corner: Vec3,
+    u: Vec3,
+    v: Vec3,
+    normal: Vec3,
+    area: f32,
+}
+
+impl QuadPatch {
+    /// The patch of corner `corner` and edges `u`, `v`.
+    #[inline(always)]
+    fn new(corner: Vec3, u: Vec3, v: Vec3) -> QuadPatch {
+        let n_area = u.cross(v);
+        let area = n_area.length();
+        QuadPatch {
+            corner,
+            u,
+            v,
+            normal: n_area / area,
+            area,
+        }
     }
 }
 
@@ -288,45 +337,68 @@ impl SampleLanes {
     }
 
     /// [`SampleLanes::quad`] compiled for AVX2, in eight-wide vector code: the same
-    /// operations, so the same values.
+    /// operations, so the same values, and the facing samples found by one vector
+    /// comparison.
     ///
     /// # Safety
     /// The CPU must support AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    #[allow(clippy::too_many_arguments)]
     unsafe fn quad_avx2(
         &mut self,
-        corner: Vec3,
-        u: Vec3,
-        v: Vec3,
+        quad: &QuadPatch,
         p: Vec3,
         a: &[f32; SAMPLE_LANES],
         b: &[f32; SAMPLE_LANES],
         k: usize,
     ) {
-        self.quad(corner, u, v, p, a, b, k);
+        use std::arch::x86_64::*;
+        let cos_l = self.quad_lanes(quad, p, a, b);
+        // SAFETY: an 8-float load of a local array; AVX2 is enabled.
+        let facing = unsafe {
+            let c = _mm256_loadu_ps(cos_l.as_ptr());
+            _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(c, _mm256_setzero_ps())) as u32
+        };
+        self.kept |= facing & !(u32::MAX << k);
     }
 
     /// The first `k` of the points `corner + a·u + b·v` for the pairs `(a[i], b[i])`, seen
     /// from `p` (pdf_area = 1/A, so pdf_ω = d²/(A cosθ_l) and the weight is
-    /// `L A cosθ_l / d²`): all eight lanes computed (the branch-free loop vectorizes), the
+    /// `L A cosθ_l / d²`): all eight lanes computed ([`SampleLanes::quad_lanes`]), the
     /// samples that face the emitter kept.
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
     fn quad(
         &mut self,
-        corner: Vec3,
-        u: Vec3,
-        v: Vec3,
+        quad: &QuadPatch,
         p: Vec3,
         a: &[f32; SAMPLE_LANES],
         b: &[f32; SAMPLE_LANES],
         k: usize,
     ) {
-        let n_area = u.cross(v);
-        let area = n_area.length();
-        let normal = n_area / area;
+        let cos_l = self.quad_lanes(quad, p, a, b);
+        // Behind the emitter, or at it (NaN cosine): not kept.
+        for (i, &c) in cos_l.iter().enumerate().take(k) {
+            self.kept |= u32::from(c > 0.0) << i;
+        }
+    }
+
+    /// The eight lanes of [`SampleLanes::quad`] (the branch-free loop vectorizes): their
+    /// directions, distances and weights set, their emitter cosines `cosθ_l` returned.
+    #[inline(always)]
+    fn quad_lanes(
+        &mut self,
+        quad: &QuadPatch,
+        p: Vec3,
+        a: &[f32; SAMPLE_LANES],
+        b: &[f32; SAMPLE_LANES],
+    ) -> [f32; SAMPLE_LANES] {
+        let QuadPatch {
+            corner,
+            u,
+            v,
+            normal,
+            area,
+        } = *quad;
         let mut cos_l = [0.0f32; SAMPLE_LANES];
         for (i, (&a, &b)) in a.iter().zip(b).enumerate() {
             let to = [
@@ -344,10 +416,7 @@ impl SampleLanes {
             self.distance[i] = d;
             self.scale[i] = area * cos_l[i] / d2;
         }
-        // Behind the emitter, or at it (NaN cosine): not kept.
-        for (i, &c) in cos_l.iter().enumerate().take(k) {
-            self.kept |= u32::from(c > 0.0) << i;
-        }
+        cos_l
     }
 }
 
@@ -482,9 +551,10 @@ mod tests {
             if std::arch::is_x86_feature_detected!("avx2") {
                 let [c, u, v, p] = [c, u, v, p].map(Vec3::from);
                 let (mut base, mut wide) = (SampleLanes::empty(), SampleLanes::empty());
-                base.quad(c, u, v, p, &a, &b, k);
+                let quad = QuadPatch::new(c, u, v);
+                base.quad(&quad, p, &a, &b, k);
                 // SAFETY: the CPU has AVX2.
-                unsafe { wide.quad_avx2(c, u, v, p, &a, &b, k) };
+                unsafe { wide.quad_avx2(&quad, p, &a, &b, k) };
                 let bits = |s: &SampleLanes| {
                     s.wi.iter().chain([&s.distance, &s.scale]).flatten()
                         .map(|x| x.to_bits()).chain([s.kept]).collect::<Vec<u32>>()
