@@ -888,17 +888,14 @@ impl Scene {
     #[cfg(target_arch = "x86_64")]
     #[inline]
     unsafe fn unblocked_lanes(&self, q: &mut RayQuery, batch: &ShadowBatch, oct: Octant) -> u32 {
-        let (lanes, ruled, exempt) = (&batch.lanes, batch.ruled, batch.exempt);
-        // Lane `i`'s near-origin rule (read only where a lane hits something).
-        let rule = |i: usize| batch.rule(i);
         // SAFETY: the caller's guarantee.
         unsafe {
             if oct.common {
-                self.unblocked_packet_avx2::<false>(q, lanes, oct.code, ruled, exempt, rule)
+                self.unblocked_packet_avx2::<false>(q, batch, oct.code)
             } else {
                 // Mixed octants (an area light straight above the point): the child order
                 // of the first ray's octant, each lane's own slab planes.
-                self.unblocked_packet_avx2::<true>(q, lanes, oct.code, ruled, exempt, rule)
+                self.unblocked_packet_avx2::<true>(q, batch, oct.code)
             }
         }
     }
@@ -1034,11 +1031,11 @@ impl Scene {
         unsafe { self.leaf_packets(base, bits, node, packets, &mut ClosestHits(state)) };
     }
 
-    /// The unblocked lanes of a shadow packet (a bit per lane in use), with each lane's
-    /// rule `rule(i)` applied to its hits when `ruled` (some lane has a near-origin rule,
-    /// or the lanes' exempt objects differ), the primitives of the objects `exempt` for
-    /// every lane not tested: of octant `oct`, or with `MIXED` of any octants, visited in
-    /// the child order of `oct`.
+    /// The unblocked lanes of a shadow batch's packet (a bit per lane in use), with each
+    /// lane's rule ([`ShadowBatch::rule`]) applied to its hits when the batch is `ruled`
+    /// (some lane has a near-origin rule, or the lanes' exempt objects differ), the
+    /// primitives of the objects exempt for every lane not tested: of octant `oct`, or
+    /// with `MIXED` of any octants, visited in the child order of `oct`.
     ///
     /// # Safety
     /// The CPU must support AVX2, FMA, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
@@ -1047,13 +1044,11 @@ impl Scene {
     unsafe fn unblocked_packet_avx2<const MIXED: bool>(
         &self,
         q: &mut RayQuery,
-        lanes: &Lanes,
+        batch: &ShadowBatch,
         oct: u32,
-        ruled: bool,
-        exempt: [u32; 2],
-        rule: impl Fn(usize) -> SelfShadow,
     ) -> u32 {
         use std::arch::x86_64::*;
+        let lanes = &batch.lanes;
         let used = lanes.used;
         let mut blocked = 0u32;
         // SAFETY (all blocks): AVX2 is enabled; loads and stores of 8 floats from and to
@@ -1061,13 +1056,12 @@ impl Scene {
         let mut tmax = unsafe { _mm256_load_ps(lanes.tmax.as_ptr()) };
         let leaf = |base, bits, node, tmax: &mut __m256| unsafe {
             let mut hits = ShadowHits {
-                lanes,
-                ruled,
-                rule: &rule,
-                tmax,
-                blocked: &mut blocked,
+                group: [batch],
+                used: [used],
+                tmax: std::array::from_mut(tmax),
+                blocked: std::array::from_mut(&mut blocked),
             };
-            self.leaf_packets(base, bits, node, [(lanes, exempt)], &mut hits)
+            self.leaf_packets(base, bits, node, [(lanes, batch.exempt)], &mut hits)
         };
         unsafe { self.walk_packet::<MIXED, true>(q, lanes, oct, &mut tmax, leaf) };
         used & !blocked
@@ -1130,7 +1124,13 @@ impl Scene {
         };
         let packets = group.map(|b| (&b.lanes, b.exempt));
         let leaf = |base, bits, node, state: &mut ([__m256; K], [u32; K])| unsafe {
-            let mut hits = GroupHits { group, used, state };
+            let (tmax, blocked) = (&mut state.0, &mut state.1);
+            let mut hits = ShadowHits {
+                group,
+                used,
+                tmax,
+                blocked,
+            };
             self.leaf_packets(base, bits, node, packets, &mut hits)
         };
         unsafe { self.walk_with(q, oct, &mut state, hits, leaf) };
@@ -1357,7 +1357,7 @@ impl Scene {
 
 /// What the hits of a leaf's primitives do to the packets tested against them
 /// ([`Scene::leaf_packets`]): closest hits lower their lanes' segment ends
-/// ([`ClosestHits`]), shadow hits block their lanes ([`ShadowHits`], [`GroupHits`]).
+/// ([`ClosestHits`]), shadow hits block their lanes ([`ShadowHits`]).
 /// The methods are always inlined, at both of the leaf loop's call sites.
 #[cfg(target_arch = "x86_64")]
 trait LeafHits {
@@ -1414,55 +1414,22 @@ impl<const N: usize> LeafHits for ClosestHits<'_, N> {
     }
 }
 
-/// One shadow packet: its lanes, rules ([`Scene::block_lanes`]), segment ends and
-/// blocked lanes. The leaf stops when every lane is blocked.
+/// `K` shadow batches' packets walking together (one, [`Scene::unblocked_packet_avx2`],
+/// or a group, [`Scene::unblocked_group_avx2`]): per packet its lanes in use, segment
+/// ends (−∞ once blocked) and blocked lanes. The leaf stops when every packet is blocked.
 #[cfg(target_arch = "x86_64")]
-struct ShadowHits<'a, F> {
-    lanes: &'a Lanes,
-    ruled: bool,
-    rule: &'a F,
-    tmax: &'a mut std::arch::x86_64::__m256,
-    blocked: &'a mut u32,
-}
-
-#[cfg(target_arch = "x86_64")]
-impl<F: Fn(usize) -> SelfShadow> LeafHits for ShadowHits<'_, F> {
-    #[inline(always)]
-    fn end(&self, _: usize) -> Option<std::arch::x86_64::__m256> {
-        // A packet whose lanes are all blocked has stopped its leaf: it is open here.
-        Some(*self.tmax)
-    }
-
-    #[inline(always)]
-    unsafe fn take(
-        &mut self,
-        scene: &Scene,
-        _: usize,
-        id: usize,
-        hit: std::arch::x86_64::__m256,
-        t: std::arch::x86_64::__m256,
-    ) -> bool {
-        let (lanes, ruled, rule) = (self.lanes, self.ruled, self.rule);
-        // SAFETY: the caller's AVX2.
-        unsafe { scene.block_lanes(lanes, ruled, rule, id, hit, t, self.tmax, self.blocked) }
-    }
-}
-
-/// `K` shadow packets walking together ([`Scene::unblocked_group_avx2`]): per packet
-/// its segment ends and blocked lanes (`state`). The leaf stops when every packet is
-/// blocked.
-#[cfg(target_arch = "x86_64")]
-struct GroupHits<'a, const K: usize> {
+struct ShadowHits<'a, const K: usize> {
     group: [&'a ShadowBatch; K],
     used: [u32; K],
-    state: &'a mut ([std::arch::x86_64::__m256; K], [u32; K]),
+    tmax: &'a mut [std::arch::x86_64::__m256; K],
+    blocked: &'a mut [u32; K],
 }
 
 #[cfg(target_arch = "x86_64")]
-impl<const K: usize> LeafHits for GroupHits<'_, K> {
+impl<const K: usize> LeafHits for ShadowHits<'_, K> {
     #[inline(always)]
     fn end(&self, j: usize) -> Option<std::arch::x86_64::__m256> {
-        (self.state.1[j] & self.used[j] != self.used[j]).then_some(self.state.0[j])
+        (self.blocked[j] & self.used[j] != self.used[j]).then_some(self.tmax[j])
     }
 
     #[inline(always)]
@@ -1476,12 +1443,12 @@ impl<const K: usize> LeafHits for GroupHits<'_, K> {
     ) -> bool {
         let batch = self.group[j];
         let rule = |i: usize| batch.rule(i);
-        let (tmax, blocked) = (&mut self.state.0[j], &mut self.state.1[j]);
+        let (tmax, blocked) = (&mut self.tmax[j], &mut self.blocked[j]);
         // SAFETY: the caller's AVX2.
         let all = unsafe {
             scene.block_lanes(&batch.lanes, batch.ruled, &rule, id, hit, t, tmax, blocked)
         };
-        all && (0..K).all(|j| self.state.1[j] & self.used[j] == self.used[j])
+        all && (0..K).all(|j| self.blocked[j] & self.used[j] == self.used[j])
     }
 }
 
