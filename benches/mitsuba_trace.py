@@ -4,6 +4,7 @@
     python3 benches/mitsuba_trace.py [--hires data/bunny_hires.obj] [--threads 1 2]
                                      [--variant llvm_ad_rgb] [--repeats 5] [--rounds 1]
                                      [--only NAME...] [--images DIR] [--venv DIR]
+                                     [--size WIDTH HEIGHT] [--scenes DIR]
 
 Scenes (benches/tracer/): the 3,674-triangle bunny on a matte floor under a point light
 (`bunny`), the same with a 0.5 x 0.5 area light sampled 16 times per shading point
@@ -44,6 +45,13 @@ luz / Mitsuba, both image means and the relative RMS difference of the two image
 4 x 4 box filter (the Monte Carlo noise of 16 spp mostly averages out). `--images DIR`
 writes both images of each scene (at the last thread count) as clamped sRGB PNGs,
 NAME_luz.png and NAME_mitsuba.png.
+
+`--size WIDTH HEIGHT` renders every scene at that size (1..16384 each) instead of
+640 x 420. `--scenes DIR` writes the selected scenes' files into DIR and stops, without
+timing or Mitsuba: NAME.toml for luz and NAME.xml for Mitsuba, with the meshes they load
+that the script makes (the re-wound scan, the torus). The instruction counts of
+docs/BENCHMARKS.md are measured on `--scenes DIR --only bunny bunny_area --size 160 105`.
+Every file is written through a temporary file and a rename, and never over an input.
 """
 import argparse
 import glob
@@ -52,11 +60,38 @@ import os
 import struct
 import subprocess
 import sys
+import io
 import tempfile
 import zlib
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TRACER = os.path.join(ROOT, "benches", "tracer")
+BUNNY = os.path.join(ROOT, "data", "bunny.obj")
+# The files the script reads (the scene templates, the meshes): never written over.
+INPUTS = {os.path.realpath(p) for p in
+          [os.path.join(TRACER, "bunny_luz.toml"), os.path.join(TRACER, "bunny_mitsuba.xml"), BUNNY]}
+MAX_SIZE = 16384
+
+
+def write_atomic(path, data):
+    """Writes `data` (str or bytes) to `path` through a temporary file in the same
+    directory and a rename, so that a reader never sees a partial file; refuses to write
+    over one of the script's inputs (`INPUTS`)."""
+    if os.path.realpath(path) in INPUTS:
+        sys.exit(f"{path}: is an input of this script; choose another directory")
+    d = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(dir=d, prefix="." + os.path.basename(path) + ".", suffix=".tmp")
+    umask = os.umask(0)
+    os.umask(umask)
+    try:
+        os.chmod(tmp, 0o666 & ~umask)  # as open() would create it, not mkstemp's 0600
+        with os.fdopen(fd, "wb") as f:
+            f.write(data.encode() if isinstance(data, str) else data)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
 
 # The Mitsuba half: runs inside the virtual environment.
 MITSUBA_TIMER = r"""
@@ -132,20 +167,21 @@ def write_png(path, rgb):
     def chunk(tag, data):
         return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF)
 
-    with open(path, "wb") as f:
-        f.write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
-                + chunk(b"IDAT", zlib.compress(raw.tobytes(), 6)) + chunk(b"IEND", b""))
+    write_atomic(path, b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
+                 + chunk(b"IDAT", zlib.compress(raw.tobytes(), 6)) + chunk(b"IEND", b""))
 
 
 def rewind_obj(src, dst):
     """Copies an OBJ file with every face's vertex order reversed."""
-    with open(src) as f, open(dst, "w") as g:
+    out = []
+    with open(src) as f:
         for line in f:
             if line.startswith("f "):
                 parts = line.split()
-                g.write("f " + " ".join(reversed(parts[1:])) + "\n")
+                out.append("f " + " ".join(reversed(parts[1:])) + "\n")
             else:
-                g.write(line)
+                out.append(line)
+    write_atomic(dst, "".join(out))
 
 
 def read_luz_ply(path):
@@ -194,22 +230,35 @@ def torus_mesh(luz, tmp):
     n /= np.linalg.norm(n, axis=1, keepdims=True)
     tris = np.concatenate([q[:, [0, 1, 2]], q[:, [0, 2, 3]]]) + 1
     obj = os.path.join(tmp, "torus201_gman.obj")
-    with open(obj, "w") as f:
-        f.write(f"# tracked D = 201 torus, GMAN normals: {len(p)} vertices, {len(tris)} triangles\n")
-        np.savetxt(f, p.astype(np.float32), fmt="v %.9g %.9g %.9g")
-        np.savetxt(f, n.astype(np.float32), fmt="vn %.9g %.9g %.9g")
-        np.savetxt(f, np.repeat(tris, 2, axis=1), fmt="f %d//%d %d//%d %d//%d")
+    f = io.StringIO()
+    f.write(f"# tracked D = 201 torus, GMAN normals: {len(p)} vertices, {len(tris)} triangles\n")
+    np.savetxt(f, p.astype(np.float32), fmt="v %.9g %.9g %.9g")
+    np.savetxt(f, n.astype(np.float32), fmt="vn %.9g %.9g %.9g")
+    np.savetxt(f, np.repeat(tris, 2, axis=1), fmt="f %d//%d %d//%d %d//%d")
+    write_atomic(obj, f.getvalue())
     return obj, stats, len(tris)
 
 
 SCENES = ["bunny", "bunny_area", "bunny_hires", "bunny_hires_inward", "torus201"]
 
 
-def scenes(tmp, hires, only, luz_bin):
-    """(name, luz scene file, Mitsuba scene file, emitter samples) of the scenes in `only`."""
-    luz = open(os.path.join(TRACER, "bunny_luz.toml")).read()
-    mit = open(os.path.join(TRACER, "bunny_mitsuba.xml")).read()
-    bunny = os.path.join(ROOT, "data", "bunny.obj")
+def edit(text, old, new, what):
+    """`text` with its one `old` replaced by `new` (an error if the template lacks it)."""
+    if text.count(old) != 1:
+        sys.exit(f"the {what} template no longer holds {old!r} once; update this script")
+    return text.replace(old, new)
+
+
+def scenes(tmp, hires, only, luz_bin, size):
+    """(name, luz scene file, Mitsuba scene file, emitter samples) of the scenes in `only`,
+    written into `tmp` at `size` = (width, height)."""
+    w, h = size
+    luz = edit(open(os.path.join(TRACER, "bunny_luz.toml")).read(), "width = 640\nheight = 420",
+               f"width = {w}\nheight = {h}", "luz")
+    mit = edit(open(os.path.join(TRACER, "bunny_mitsuba.xml")).read(),
+               '<integer name="width" value="640"/><integer name="height" value="420"/>',
+               f'<integer name="width" value="{w}"/><integer name="height" value="{h}"/>', "Mitsuba")
+    bunny = BUNNY
     luz = luz.replace('file = "../../data/bunny.obj"', f'file = "{bunny}"')
     mit = mit.replace('value="../../data/bunny.obj"', f'value="{bunny}"')
     out = []
@@ -218,8 +267,8 @@ def scenes(tmp, hires, only, luz_bin):
         if name not in only:
             return
         lp, mp = os.path.join(tmp, name + ".toml"), os.path.join(tmp, name + ".xml")
-        open(lp, "w").write(l)
-        open(mp, "w").write(m)
+        write_atomic(lp, l)
+        write_atomic(mp, m)
         out.append((name, lp, mp, samples))
 
     write("bunny", luz, mit, 1)
@@ -279,20 +328,40 @@ def main():
     ap.add_argument("--images", metavar="DIR",
                     help="write both renderers' images of each scene (last thread count) as PNG into DIR")
     ap.add_argument("--venv", default=os.path.join(os.path.expanduser("~"), ".cache", "luz-mitsuba-venv"))
+    ap.add_argument("--size", type=int, nargs=2, metavar=("WIDTH", "HEIGHT"), default=[640, 420],
+                    help=f"image size of every scene, 1..{MAX_SIZE} each (default 640 420)")
+    ap.add_argument("--scenes", metavar="DIR",
+                    help="write the selected scenes' files (luz NAME.toml, Mitsuba NAME.xml, the meshes "
+                         "the script makes) into DIR and stop, without timing")
     args = ap.parse_args()
     if args.repeats < 1 or args.rounds < 1:
         ap.error("--repeats and --rounds must be at least 1")
+    if not all(1 <= v <= MAX_SIZE for v in args.size):
+        ap.error(f"--size {args.size[0]} {args.size[1]}: each side must be in 1..{MAX_SIZE}")
+    if args.hires:
+        INPUTS.add(os.path.realpath(args.hires))
     only = set(args.only or SCENES)
     if args.only and not args.hires and only & {"bunny_hires", "bunny_hires_inward"}:
         ap.error("bunny_hires and bunny_hires_inward need --hires")
     if "bunny_hires_inward" in only:
         only.add("bunny_hires")  # the inward mesh is compared with the re-wound one
-
-    py = venv_python(args.venv)
-    try:
-        import numpy as np  # the comparison needs numpy here too
-    except ImportError:  # run the whole script with the environment's Python, which has it
-        os.execv(py, [py, os.path.abspath(__file__)] + sys.argv[1:])
+    target = os.environ.get("CARGO_TARGET_DIR", os.path.join(ROOT, "target"))
+    luz_cli = os.path.join(target, "release", "luz")
+    # The comparison needs numpy, and so does the torus mesh; without it here, the whole
+    # script runs again with the environment's Python, which has it.
+    if not args.scenes or "torus201" in only:
+        py = venv_python(args.venv)
+        try:
+            import numpy as np
+        except ImportError:
+            os.execv(py, [py, os.path.abspath(__file__)] + sys.argv[1:])
+    if args.scenes:
+        os.makedirs(args.scenes, exist_ok=True)
+        if "torus201" in only:
+            subprocess.run(["cargo", "build", "--release", "-q", "-p", "luz-cli"], cwd=ROOT, check=True)
+        for name, lp, mp, _ in scenes(args.scenes, args.hires, only, luz_cli, args.size):
+            print(f"{name}: {lp} {mp}")
+        return
     env = dict(os.environ)
     if args.variant.startswith("llvm"):
         llvm = find_llvm()
@@ -301,15 +370,13 @@ def main():
         env["DRJIT_LIBLLVM_PATH"] = llvm
     subprocess.run(["cargo", "build", "--release", "-q", "-p", "luz-trace", "--example", "trace_scene"],
                    cwd=ROOT, check=True)
-    target = os.environ.get("CARGO_TARGET_DIR", os.path.join(ROOT, "target"))
     luz_bin = os.path.join(target, "release", "examples", "trace_scene")
-    luz_cli = os.path.join(target, "release", "luz")
     if "torus201" in only:
         subprocess.run(["cargo", "build", "--release", "-q", "-p", "luz-cli"], cwd=ROOT, check=True)
     with tempfile.TemporaryDirectory() as tmp:
         timer = os.path.join(tmp, "mitsuba_timer.py")
-        open(timer, "w").write(MITSUBA_TIMER)
-        for name, lp, mp, samples in scenes(tmp, args.hires, only, luz_cli):
+        write_atomic(timer, MITSUBA_TIMER)
+        for name, lp, mp, samples in scenes(tmp, args.hires, only, luz_cli, args.size):
             for threads in args.threads:
                 lpfm = os.path.join(tmp, f"{name}_{threads}.pfm")
                 e = dict(env, RAYON_NUM_THREADS=str(threads))
