@@ -1,7 +1,7 @@
 //! The input options that several commands share: a phantom or a volume file, and the one
 //! threshold rule (`luz_surface::segment`).
 
-use luz_pipeline::Dataset;
+use luz_pipeline::{Dataset, SurfaceKind};
 use luz_surface::{Phantom, PhantomKind};
 use std::path::PathBuf;
 
@@ -79,6 +79,20 @@ impl InputArgs {
             _ => anyhow::bail!("give --phantom ball|torus [--size D] or --volume FILE"),
         }
     }
+}
+
+/// `--surface voxel|smooth`, for the commands that make a surface.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SurfaceArg {
+    /// Surface: `voxel` (the tracked quads, vertices at voxel corners) or `smooth` (each
+    /// vertex moved inside its cell onto the level set of the voxels' blob expansion,
+    /// corrected for curvature, with that field's normal there; same quads and topology).
+    #[arg(long, default_value = "voxel", value_parser = surface_kind)]
+    pub surface: SurfaceKind,
+}
+
+fn surface_kind(s: &str) -> Result<SurfaceKind, String> {
+    SurfaceKind::parse(s, "--surface").map_err(|e| e.to_string())
 }
 
 /// A clap value parser: a finite number (NaN and ±inf are refused, naming the option).

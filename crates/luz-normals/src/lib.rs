@@ -15,6 +15,9 @@
 //!   one SMAN uses too.
 //! * Gradient methods end in one shared step, [`normals_from_gradients`]; fixed linear
 //!   gradient estimates at voxel corners are a [`VertexKernel`].
+//! * [`SubVoxel`] — moves each vertex from its voxel corner onto the curvature-corrected
+//!   level set of a blob expansion of the voxels ([`BlobField`]), inside its cell, with
+//!   that field's normal there: the smooth surface.
 //! * [`ErrorStats`] — ms and rms of SPEC eq 3.5 and angle statistics against a
 //!   [`AnalyticShape`](luz_surface::AnalyticShape)'s analytic normals.
 //!
@@ -38,10 +41,12 @@ mod error;
 mod estimator;
 mod expansion;
 mod face_average;
+mod field;
 mod gman;
 mod gradient;
 pub mod kernel;
 mod metrics;
+mod placement;
 pub mod sman;
 mod sobel;
 mod source;
@@ -51,10 +56,12 @@ pub use error::NormalsError;
 pub use estimator::{Fallback, NormalEstimator, VertexNormals, check_mesh};
 pub use expansion::{expansion_normals, gradient_bound};
 pub use face_average::FaceAverage;
+pub use field::{BlobField, Sample};
 pub use gman::{GMAN_ORDER, Gman, THESIS_A, THESIS_ALPHA};
 pub use gradient::normals_from_gradients;
 pub use kernel::VertexKernel;
 pub use metrics::{ErrorStats, analytic_normals};
+pub use placement::{BINARY_A, BINARY_ALPHA, HeldBack, Placement, SubVoxel, field_normals};
 pub use sman::Sman;
 pub use sobel::{Interpolation, Sobel, sobel_weight};
 pub use source::{Field, Source};

@@ -117,7 +117,12 @@ impl Dataset {
                 why: "no object voxel".into(),
             });
         }
-        Ok(Tracked { mesh, seconds })
+        Ok(Tracked {
+            mesh,
+            seconds,
+            surface_seconds: 0.0,
+            placement: None,
+        })
     }
 
     /// Runs `estimator` on `mesh` `repeat` times (the best time is kept) and, for a
@@ -159,12 +164,16 @@ impl Dataset {
     }
 }
 
-/// A tracked surface and the seconds tracking took.
+/// A tracked surface, the seconds tracking took and, for a smooth surface, its placement.
 pub struct Tracked {
     /// The quad mesh (vertices in world coordinates, corners in voxel coordinates).
     pub mesh: QuadMesh,
     /// Seconds spent tracking.
     pub seconds: f64,
+    /// Seconds spent placing the vertices (0 for the voxel surface).
+    pub surface_seconds: f64,
+    /// The sub-voxel placement of a smooth surface: positions, normals, what was held back.
+    pub placement: Option<luz_normals::Placement>,
 }
 
 /// One measured run of an estimator.

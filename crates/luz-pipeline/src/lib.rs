@@ -10,6 +10,8 @@
 //! * SMAN (SPEC §4) from those coefficients ([`sman_for`]), or as a
 //!   [`NormalEstimator`](luz_normals::NormalEstimator) wherever a method is named:
 //!   [`SmanFromVoxels`] fits first, [`SmanFromFile`] reads `luz art --out` files.
+//! * [`SurfaceKind`]: the voxel surface or the smooth one ([`Dataset::surface`]), and
+//!   the normals a method gives on it ([`Dataset::normals`]).
 //! * [`Method`]: every normal method by name (`gman`, `ii:5`, `sman:c.nrrd`, …).
 //! * [`VolumeShape`]: a tracked, normal-assigned voxel surface as a ray-tracer object, and
 //!   the `type = "volume"` shapes of scene files ([`load_scene`]).
@@ -39,6 +41,7 @@ pub mod fit;
 mod method;
 mod scene;
 pub mod sman;
+mod surface;
 
 pub use dataset::{Dataset, Estimate, Tracked, cpu_seconds};
 pub use error::PipelineError;
@@ -46,3 +49,4 @@ pub use fit::{Fit, FitSettings, FitSource, Solver, fit, fit_projections};
 pub use method::{METHODS, Method, MethodOptions};
 pub use scene::{VolumeShape, VolumeShapes, load_scene, parse_scene};
 pub use sman::{SmanFromFile, SmanFromVoxels, sman_for};
+pub use surface::{SURFACES, SurfaceKind};

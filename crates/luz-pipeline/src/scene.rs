@@ -8,6 +8,7 @@
 //! file = "tooth.raw"        # any volume luz reads; or: phantom = { kind = "torus", size = 61 }
 //! threshold = 120.0         # object iff value >= threshold (files; default mid-range)
 //! normals = "gman"          # any method of `luz normals --method`
+//! surface = "smooth"        # or "voxel" (default): vertices moved onto the smooth surface
 //! material = "bone"
 //! scale = 0.01              # and rotate / translate; center = true centres the volume
 //! ```
@@ -19,28 +20,31 @@ use crate::dataset::Dataset;
 use crate::error::{PipelineError, Result};
 use crate::method::Method;
 use crate::sman::SmanFromVoxels;
+use crate::surface::SurfaceKind;
 use luz_surface::{Phantom, PhantomKind};
 use luz_trace::scene_file::{self, ShapeExtension};
 use luz_trace::{Mesh, Scene, TraceError};
 use serde::Deserialize;
 use std::path::Path;
 
-/// A voxel surface to render: the data, and the normal method its vertices get.
+/// A voxel surface to render: the data, the surface and the normal method its vertices
+/// get.
 pub struct VolumeShape {
     /// The segmented volume or phantom.
     pub data: Dataset,
     /// The normal method.
     pub method: Method,
+    /// The voxel surface or the smooth one.
+    pub surface: SurfaceKind,
 }
 
 impl VolumeShape {
-    /// Tracks the surface and assigns its normals: the tracer's mesh (world coordinates,
-    /// one normal per vertex).
+    /// Tracks the surface, places its vertices for a smooth surface and assigns its
+    /// normals: the tracer's mesh (world coordinates, one normal per vertex).
     pub fn mesh(&self) -> Result<Mesh> {
-        let surface = self.data.track()?;
-        let estimator = self.method.estimator()?;
-        let normals = estimator.estimate(&self.data.source()?, &surface.mesh)?;
-        crate::comparison::trace_mesh(&surface.mesh, &normals.normals)
+        let surface = self.data.surface(self.surface)?;
+        let normals = self.data.normals(&self.method, &surface)?;
+        crate::comparison::trace_mesh(&surface.mesh, &normals.normals.normals)
     }
 }
 
@@ -73,6 +77,7 @@ struct VolumeDesc {
     phantom: Option<PhantomDesc>,
     threshold: Option<f64>,
     normals: Option<String>,
+    surface: Option<String>,
     sman: Option<SmanDesc>,
 }
 
@@ -147,7 +152,16 @@ impl VolumeShapes {
         if let Method::SmanFile(path) = &mut method {
             *path = base.join(&*path);
         }
-        VolumeShape { data, method }.mesh()
+        let surface = match &d.surface {
+            Some(s) => SurfaceKind::parse(s, &format!("{field}.surface"))?,
+            None => SurfaceKind::default(),
+        };
+        VolumeShape {
+            data,
+            method,
+            surface,
+        }
+        .mesh()
     }
 }
 

@@ -138,10 +138,33 @@ impl QuadMesh {
         self.quads.len()
     }
 
-    /// Voxel coordinates (half-integers) of vertex `i`.
+    /// Voxel coordinates of vertex `i`: its corner `k − ½` (half-integers) on a tracked
+    /// mesh, and where the vertex now is once it was moved off its corner (sub-voxel
+    /// placement). A position within 10⁻⁹ voxel of the corner is the corner exactly.
     pub fn vertex_voxel(&self, i: usize) -> DVec3 {
         let [x, y, z] = self.corners[i];
-        DVec3::new(x as f64, y as f64, z as f64) - DVec3::splat(0.5)
+        let corner = DVec3::new(x as f64, y as f64, z as f64) - DVec3::splat(0.5);
+        let at = (self.vertices[i] - self.origin) / self.spacing;
+        if (at - corner).abs().max_element() <= 1e-9 {
+            corner
+        } else {
+            at
+        }
+    }
+
+    /// The largest distance, on any axis and in voxels, of a vertex from its corner: 0 on
+    /// the tracked voxel surface, at most ½ on a surface whose vertices stayed in their
+    /// cells.
+    pub fn max_corner_offset(&self) -> f64 {
+        (0..self.vertices.len())
+            .map(|i| {
+                let [x, y, z] = self.corners[i];
+                let corner = DVec3::new(x as f64, y as f64, z as f64) - DVec3::splat(0.5);
+                ((self.vertices[i] - self.origin) / self.spacing - corner)
+                    .abs()
+                    .max_element()
+            })
+            .fold(0.0, f64::max)
     }
 
     /// Outward unit normal of quad `q` (the axis vector from inside to outside voxel).

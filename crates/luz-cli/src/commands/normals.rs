@@ -1,7 +1,7 @@
 //! `luz normals`: vertex normals of a tracked surface by any method of luz-normals, and
 //! their error against the analytic normals of phantoms (SPEC §4, eq 3.5).
 
-use crate::input::InputArgs;
+use crate::input::{InputArgs, SurfaceArg};
 use anyhow::Context;
 use luz_pipeline::{Method, MethodOptions};
 use std::path::PathBuf;
@@ -11,6 +11,8 @@ use std::path::PathBuf;
 pub struct Args {
     #[command(flatten)]
     pub input: InputArgs,
+    #[command(flatten)]
+    pub surface: SurfaceArg,
     /// Method: face-average, sobel-trilinear, sobel-tricubic, sobel-bspline, gman[:ALPHA],
     /// ii[:R], covariance-blob[:A], sman[:FILE].
     #[arg(long, default_value = "gman")]
@@ -48,10 +50,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             luz_io::check_not_input(out, [c])?;
         }
     }
-    let estimator = method.estimator()?;
+    method.estimator()?;
     let data = args.input.dataset()?;
-    let surface = data.track()?;
-    let r = data.estimate(estimator.as_ref(), &surface.mesh, 1)?;
+    let surface = data.surface(args.surface.surface)?;
+    let r = data.normals(&method, &surface)?;
     if let Some(out) = &args.out {
         luz_surface::write_mesh(out, &surface.mesh, Some(&r.normals.normals))
             .with_context(|| format!("writing {}", out.display()))?;
@@ -65,8 +67,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "seconds": r.seconds,
             "cpu_seconds": r.cpu_seconds,
             "track_seconds": surface.seconds,
+            "surface": args.surface.surface.name(),
+            "surface_seconds": surface.surface_seconds,
+            "total_seconds": surface.seconds + surface.surface_seconds + r.seconds,
             "source": if data.gray.is_some() { "gray" } else { "binary" },
         });
+        if let Some(p) = &surface.placement {
+            let o = j.as_object_mut().context("json object")?;
+            o.insert("held_off_level".into(), p.held.off_level.into());
+            o.insert("held_folds".into(), p.held.folds.into());
+        }
         if let Some(s) = r.stats {
             let o = j.as_object_mut().context("json object")?;
             for (k, v) in s.fields() {
@@ -76,13 +86,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         println!("{j}");
     } else {
         println!(
-            "{}: {} vertices, {} fallbacks, {:.4} s (tracking {:.3} s)",
+            "{}: {} vertices, {} fallbacks, {:.4} s (tracking {:.3} s, {} surface {:.3} s)",
             r.method,
             mesh.vertices.len(),
             r.normals.fallbacks,
             r.seconds,
-            surface.seconds
+            surface.seconds,
+            args.surface.surface.name(),
+            surface.surface_seconds
         );
+        if let Some(p) = &surface.placement {
+            println!(
+                "placement: {} vertices held back ({} off level, {} against folds)",
+                p.held.total(),
+                p.held.off_level,
+                p.held.folds
+            );
+        }
         if let Some(s) = r.stats {
             println!(
                 "ms {:.6e}  rms {:.6e}  angle mean {:.4}° p50 {:.4}° p95 {:.4}° p99 {:.4}° max {:.4}°",

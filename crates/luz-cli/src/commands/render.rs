@@ -28,6 +28,9 @@ pub struct Args {
     /// lighting (Phong without ambient, one light near the camera).
     #[command(flatten)]
     pub input: InputArgs,
+    /// Surface for --volume/--phantom.
+    #[command(flatten)]
+    pub surface: crate::input::SurfaceArg,
     /// Normal method(s) for --volume/--phantom: one method, or several separated by commas
     /// for a labelled side-by-side panel (e.g. face-average,gman,sman).
     #[arg(long, default_value = "gman")]
@@ -169,14 +172,14 @@ fn render_volume(args: &Args) -> anyhow::Result<()> {
         .map(Method::estimator)
         .collect::<Result<Vec<_>, _>>()?;
     let data = args.input.dataset()?;
-    let surface = data.track()?;
+    let surface = data.surface(args.surface.surface)?;
     let mut runs = Vec::with_capacity(estimators.len());
-    for e in &estimators {
+    for (m, e) in methods.iter().zip(&estimators) {
         if !args.json {
             eprintln!("luz render: {} normals …", e.name());
         }
         runs.push(
-            data.estimate(e.as_ref(), &surface.mesh, 1)
+            data.normals(m, &surface)
                 .with_context(|| format!("{} normals", e.name()))?,
         );
     }
@@ -217,6 +220,8 @@ fn render_volume(args: &Args) -> anyhow::Result<()> {
                 "quads": surface.mesh.quads.len(),
                 "threshold": data.threshold,
                 "track_seconds": surface.seconds,
+                "surface": args.surface.surface.name(),
+                "surface_seconds": surface.surface_seconds,
                 "render_seconds": render_seconds,
                 "methods": methods,
             })

@@ -1,8 +1,10 @@
 //! `luz surface`: Artzy surface tracking of a phantom or a volume file (SPEC §1), with
 //! mesh output and a JSON summary.
 
-use crate::input::InputArgs;
+use crate::input::{InputArgs, SurfaceArg};
 use anyhow::Context as _;
+use luz_normals::{HeldBack, Source, SubVoxel};
+use luz_pipeline::{Dataset, SurfaceKind};
 use luz_surface::{BinaryVolume, Connectivity, QuadMesh, track};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -12,6 +14,8 @@ use std::time::Instant;
 pub struct Args {
     #[command(flatten)]
     pub input: InputArgs,
+    #[command(flatten)]
+    pub surface: SurfaceArg,
     /// Object connectivity: 6 (faces) or 18 (faces and edges).
     #[arg(long, default_value_t = 6)]
     pub connectivity: u32,
@@ -38,6 +42,16 @@ pub struct Summary {
     pub euler: i64,
     /// Seconds spent tracking (not voxelising, reading or writing).
     pub seconds: f64,
+    /// `voxel` or `smooth`.
+    pub surface: &'static str,
+    /// Seconds spent placing the vertices of a smooth surface (0 for the voxel surface).
+    pub surface_seconds: f64,
+    /// Vertices the placement held back (smooth surfaces).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub held_off_level: Option<usize>,
+    /// Vertices the placement pulled back against folds (smooth surfaces).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub held_folds: Option<usize>,
 }
 
 impl Summary {
@@ -50,17 +64,46 @@ impl Summary {
             components: mesh.components.len(),
             euler: mesh.euler(),
             seconds,
+            surface: "voxel",
+            surface_seconds: 0.0,
+            held_off_level: None,
+            held_folds: None,
+        }
+    }
+
+    /// The same counts for a smooth surface placed in `seconds` with `held` held back.
+    pub fn smooth(self, seconds: f64, held: HeldBack) -> Self {
+        Summary {
+            surface: "smooth",
+            surface_seconds: seconds,
+            held_off_level: Some(held.off_level),
+            held_folds: Some(held.folds),
+            ..self
         }
     }
 }
 
-/// The binary volume `luz surface` tracks: the phantom (its partial-volume levels
-/// thresholded at 0.5 with `--gray`), or the file segmented by the threshold rule.
-pub fn binary_volume(input: &InputArgs) -> anyhow::Result<BinaryVolume> {
-    match (input.phantom()?, &input.volume) {
-        (Some(p), None) if input.gray => Ok(luz_surface::segment(&p.gray()?, Some(0.5))?.0),
-        _ => Ok(input.dataset()?.binary),
+/// The data `luz surface` tracks: the phantom (its partial-volume levels thresholded at
+/// 0.5 with `--gray`), or the file segmented by the threshold rule.
+pub fn surface_data(input: &InputArgs) -> anyhow::Result<Dataset> {
+    let mut data = input.dataset()?;
+    if let (Some(g), true) = (&data.gray, input.phantom.is_some()) {
+        data.binary = luz_surface::segment(g, Some(0.5))?.0;
     }
+    Ok(data)
+}
+
+/// Moves `mesh`'s vertices onto the smooth surface of `data` (theory §4.6): seconds taken
+/// and what was held back.
+pub fn place(data: &Dataset, mesh: &mut QuadMesh) -> anyhow::Result<(f64, HeldBack)> {
+    let t = Instant::now();
+    let source = match &data.gray {
+        Some(g) => Source::with_gray(&data.binary, g)?,
+        None => Source::binary(&data.binary),
+    };
+    let placement = SubVoxel::for_source(&source)?.place(&source, mesh, data.normalised_level())?;
+    placement.apply(mesh)?;
+    Ok((t.elapsed().as_secs_f64(), placement.held))
 }
 
 /// Tracks `volume`, timed.
@@ -76,13 +119,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(out) = &args.out {
         args.input.check_output(out)?;
     }
-    let volume = binary_volume(&args.input)?;
-    let (mesh, seconds) = timed_track(&volume, conn)?;
+    let data = surface_data(&args.input)?;
+    let (mut mesh, seconds) = timed_track(&data.binary, conn)?;
+    let placed = match args.surface.surface {
+        SurfaceKind::Smooth => Some(place(&data, &mut mesh)?),
+        SurfaceKind::Voxel => None,
+    };
     if let Some(out) = &args.out {
         luz_surface::write_mesh(out, &mesh, None)
             .with_context(|| format!("writing {}", out.display()))?;
     }
-    let s = Summary::of(&mesh, seconds);
+    let mut s = Summary::of(&mesh, seconds);
+    if let Some((t, held)) = placed {
+        s = s.smooth(t, held);
+    }
     if args.json {
         println!("{}", serde_json::to_string(&s)?);
     } else {
@@ -90,6 +140,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "{} vertices, {} quads, {} edges, {} component(s), Euler characteristic {}, tracked in {:.3} s",
             s.vertices, s.faces, s.edges, s.components, s.euler, s.seconds
         );
+        if let (Some(off), Some(folds)) = (s.held_off_level, s.held_folds) {
+            println!(
+                "smooth surface placed in {:.3} s ({off} vertices off level, {folds} held against folds)",
+                s.surface_seconds
+            );
+        }
         if let Some(out) = &args.out {
             println!("wrote {}", out.display());
         }

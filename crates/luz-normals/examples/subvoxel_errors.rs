@@ -1,0 +1,58 @@
+//! Position and normal errors of the sub-voxel placement on a phantom, against its
+//! analytic solid: `cargo run --release -p luz-normals --example subvoxel_errors -- torus 101 gray`.
+
+use luz_normals::{ErrorStats, Gman, NormalEstimator, Source, SubVoxel};
+use luz_surface::{AnalyticShape, Connectivity, Phantom, PhantomKind, track};
+use std::time::Instant;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let kind: PhantomKind = args.first().map_or("torus", String::as_str).parse()?;
+    let size: usize = args.get(1).map_or(Ok(61), |s| s.parse())?;
+    let gray = args.get(2).is_some_and(|s| s == "gray");
+    let phantom = Phantom::new(kind, size)?;
+    let binary = phantom.binary()?;
+    let levels = phantom.gray()?;
+    let shape = phantom.shape()?;
+    let t = Instant::now();
+    let mut mesh = track(&binary, Connectivity::Six)?;
+    let track_s = t.elapsed().as_secs_f64();
+    let source = if gray {
+        Source::with_gray(&binary, &levels)?
+    } else {
+        Source::binary(&binary)
+    };
+    let t = Instant::now();
+    let corner = Gman::thesis()?.estimate(&source, &mesh)?;
+    let gman_s = t.elapsed().as_secs_f64();
+    let e = ErrorStats::against_shape(&corner.normals, &mesh, &shape)?;
+    report("voxel", &mesh, &shape, &e);
+    let t = Instant::now();
+    let placement = SubVoxel::for_source(&source)?.place(&source, &mesh, 0.5)?;
+    let place_s = t.elapsed().as_secs_f64();
+    placement.apply(&mut mesh)?;
+    let e = ErrorStats::against_shape(&placement.normals.normals, &mesh, &shape)?;
+    report("smooth", &mesh, &shape, &e);
+    println!(
+        "{} vertices; track {track_s:.3} s, gman {gman_s:.3} s, placement {place_s:.3} s; held {:?}, max offset {:.3}, fallbacks {}",
+        mesh.vertices.len(),
+        placement.held,
+        placement.max_offset,
+        placement.normals.fallbacks
+    );
+    Ok(())
+}
+
+fn report(name: &str, mesh: &luz_surface::QuadMesh, shape: &dyn AnalyticShape, e: &ErrorStats) {
+    let d: Vec<f64> = mesh
+        .vertices
+        .iter()
+        .map(|&p| shape.signed_distance(p).abs())
+        .collect();
+    let mean = d.iter().sum::<f64>() / d.len() as f64;
+    let max = d.iter().copied().fold(0.0, f64::max);
+    println!(
+        "{name:>7}: position mean {mean:.4} max {max:.4}; normal mean {:.3} p95 {:.3} max {:.2} deg",
+        e.mean_deg, e.p95_deg, e.max_deg
+    );
+}

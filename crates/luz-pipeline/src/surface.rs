@@ -1,0 +1,148 @@
+//! Which surface a pipeline hands on (theory §4.6): the tracked voxel surface, or the
+//! smooth one whose vertices [`SubVoxel`] moved onto the level set of the voxels' blob
+//! expansion, and the normals a method gives on either.
+
+use crate::dataset::{Dataset, Estimate, Tracked, cpu_seconds};
+use crate::error::{PipelineError, Result};
+use crate::method::Method;
+use luz_normals::{BlobField, ErrorStats, Gman, SubVoxel, field_normals};
+use luz_surface::AnalyticShape;
+use std::time::Instant;
+
+/// The names [`SurfaceKind`] parses, for help and error messages.
+pub const SURFACES: &str = "voxel (the tracked quads at voxel corners, the thesis's mesh) or \
+     smooth (each vertex moved inside its cell onto the smooth surface its normal describes)";
+
+/// The tracked voxel surface or the smooth surface (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum SurfaceKind {
+    /// Vertices at voxel corners, as tracked.
+    #[default]
+    Voxel,
+    /// Vertices placed on the level set of the blob expansion, inside their cells.
+    Smooth,
+}
+
+impl SurfaceKind {
+    /// `voxel` or `smooth`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SurfaceKind::Voxel => "voxel",
+            SurfaceKind::Smooth => "smooth",
+        }
+    }
+
+    /// Parses `voxel` or `smooth`; `option` names the option or field in errors.
+    pub fn parse(s: &str, option: &str) -> Result<Self> {
+        match s.trim() {
+            "voxel" => Ok(SurfaceKind::Voxel),
+            "smooth" => Ok(SurfaceKind::Smooth),
+            _ => Err(PipelineError::invalid(
+                option,
+                s,
+                format!("expected {SURFACES}"),
+            )),
+        }
+    }
+}
+
+impl std::str::FromStr for SurfaceKind {
+    type Err = PipelineError;
+    fn from_str(s: &str) -> Result<Self> {
+        SurfaceKind::parse(s, "surface")
+    }
+}
+
+impl Dataset {
+    /// The normalised level of the threshold: where the source's values in [0, 1] cross
+    /// it (½ for phantoms and binary sources).
+    pub fn normalised_level(&self) -> f64 {
+        match (&self.gray, self.phantom) {
+            (Some(g), None) => {
+                let (lo, hi) = g.min_max();
+                if hi > lo {
+                    ((self.threshold - lo) / (hi - lo)).clamp(1e-6, 1.0 - 1e-6)
+                } else {
+                    0.5
+                }
+            }
+            _ => 0.5,
+        }
+    }
+
+    /// Tracks the surface and, for [`SurfaceKind::Smooth`], places its vertices with the
+    /// placement luz uses for this source ([`SubVoxel::for_source`]). The placement's time
+    /// is [`Tracked::surface_seconds`].
+    pub fn surface(&self, kind: SurfaceKind) -> Result<Tracked> {
+        let mut tracked = self.track()?;
+        if kind == SurfaceKind::Smooth {
+            let source = self.source()?;
+            let t = Instant::now();
+            let placement = SubVoxel::for_source(&source)?.place(
+                &source,
+                &tracked.mesh,
+                self.normalised_level(),
+            )?;
+            placement.apply(&mut tracked.mesh)?;
+            tracked.surface_seconds = t.elapsed().as_secs_f64();
+            tracked.placement = Some(placement);
+        }
+        Ok(tracked)
+    }
+
+    /// The normals `method` gives on `surface`, with their error for a phantom. On a
+    /// smooth surface, `gman` (the thesis blob) is the placement's own field at the placed
+    /// vertices, `gman:ALPHA` its expansion there; the other methods read the mesh as
+    /// [`Dataset::estimate`] does (kernels fixed at the voxel corners: Sobel, II,
+    /// covariance, face average; SMAN evaluates its expansion at the placed vertices).
+    pub fn normals(&self, method: &Method, surface: &Tracked) -> Result<Estimate> {
+        let Some(placement) = &surface.placement else {
+            return self.estimate(method.estimator()?.as_ref(), &surface.mesh, 1);
+        };
+        let (name, normals, seconds, cpu) = match method {
+            Method::Gman(None) => {
+                let name = format!(
+                    "gman at placed vertices, {}",
+                    SubVoxel::for_source(&self.source()?)?.name()
+                );
+                (name, placement.normals.clone(), 0.0, Some(0.0))
+            }
+            Method::Gman(Some(alpha)) => {
+                let gman = Gman::with_alpha(*alpha)?;
+                let source = self.source()?;
+                let c0 = cpu_seconds();
+                let t = Instant::now();
+                let field = BlobField::new(&source, *gman.blob())?;
+                let n = field_normals(&field, &surface.mesh, &placement.positions)?;
+                let cpu = c0.zip(cpu_seconds()).map(|(a, b)| b - a);
+                (
+                    format!("{} at placed vertices", gman_name(&gman)),
+                    n,
+                    t.elapsed().as_secs_f64(),
+                    cpu,
+                )
+            }
+            _ => return self.estimate(method.estimator()?.as_ref(), &surface.mesh, 1),
+        };
+        let stats = match self.shape()? {
+            Some(s) => Some(ErrorStats::against_shape(
+                &normals.normals,
+                &surface.mesh,
+                &s as &dyn AnalyticShape,
+            )?),
+            None => None,
+        };
+        Ok(Estimate {
+            method: name,
+            normals,
+            stats,
+            seconds,
+            cpu_seconds: cpu,
+        })
+    }
+}
+
+fn gman_name(g: &Gman) -> String {
+    use luz_normals::NormalEstimator;
+    g.name()
+}
