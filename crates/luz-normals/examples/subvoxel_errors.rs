@@ -28,7 +28,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let e = ErrorStats::against_shape(&corner.normals, &mesh, &shape)?;
     report("voxel", &mesh, &shape, &e);
     let t = Instant::now();
-    let placement = SubVoxel::for_source(&source)?.place(&source, &mesh, 0.5)?;
+    let mut subvoxel = SubVoxel::for_source(&source)?;
+    if let Some(alpha) = args.get(3) {
+        let alpha: f64 = alpha.parse()?;
+        let a = args.get(4).map_or_else(
+            || luz_blob::params::a_for(luz_blob::Grid::Cubic, 1.0, alpha, 2),
+            |a| Ok(a.parse::<f64>().unwrap_or(f64::NAN)),
+        )?;
+        subvoxel = subvoxel.with_blob(luz_blob::Blob::new(2, alpha, a)?);
+    }
+    let kernel = luz_normals::JetKernel::new(subvoxel.blob())?;
+    let kernel_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let jets = kernel.jets(source.field(), source.dims(), &mesh);
+    println!(
+        "jet kernel {kernel_s:.4} s ({} pairs), jets {:.4} s for {}",
+        kernel.pairs(),
+        t.elapsed().as_secs_f64(),
+        jets.len()
+    );
+    let t = Instant::now();
+    let placement = subvoxel.place(&source, &mesh, 0.5)?;
     let place_s = t.elapsed().as_secs_f64();
     placement.apply(&mut mesh)?;
     let e = ErrorStats::against_shape(&placement.normals.normals, &mesh, &shape)?;

@@ -12,7 +12,9 @@
 //! * Hessian `g(t) · I + 2 g′(t) · o oᵀ` (the derivative of `g(t) o` with `dt/do = 2o`).
 //!
 //! The table holds b, g and g′ at 4,096 nodes over [0, a²] and interpolates linearly; its
-//! largest error is measured when it is built ([`BlobField::table_error`]).
+//! largest error is measured when it is built ([`BlobField::table_error`]). Value and
+//! gradient read a single-precision copy of b and g (32 KiB, so it stays in the first-level
+//! cache; relative error below 10⁻⁶), summed in double precision.
 
 use crate::error::NormalsError;
 use crate::source::{Field, Source};
@@ -44,6 +46,9 @@ pub struct BlobField<'a> {
     inv_h: f64,
     /// Per node: b, g, g′.
     table: Vec<[f64; 3]>,
+    /// Per node: b and g in single precision, for the value-and-gradient sums (a table
+    /// that fits the first-level cache).
+    narrow: Vec<[f32; 2]>,
     table_error: f64,
 }
 
@@ -68,6 +73,7 @@ impl<'a> BlobField<'a> {
             [blob.value_r2(t), blob.derivative_over_r(t), slope]
         };
         let table: Vec<[f64; 3]> = (0..=INTERVALS).map(|i| node(i as f64 * h)).collect();
+        let narrow = table.iter().map(|n| [n[0] as f32, n[1] as f32]).collect();
         let mut field = BlobField {
             field: source.field(),
             dims: source.dims(),
@@ -75,6 +81,7 @@ impl<'a> BlobField<'a> {
             a2,
             inv_h: 1.0 / h,
             table,
+            narrow,
             table_error: 0.0,
         };
         field.table_error = (0..INTERVALS)
@@ -109,16 +116,24 @@ impl<'a> BlobField<'a> {
     /// The per-axis second moment of the blob, `σ² = ∫ r² b / (3 ∫ b)`: how far it spreads
     /// a step, the factor of the curvature shift of its level sets.
     pub fn spread(&self) -> f64 {
-        let n = 2048;
-        let a = self.blob.a();
-        let (mut m0, mut m2) = (0.0, 0.0);
-        for i in 0..n {
-            let r = (i as f64 + 0.5) * a / n as f64;
-            let b = self.blob.value(r) * r * r;
-            m0 += b;
-            m2 += b * r * r;
+        spread(&self.blob)
+    }
+
+    /// `(b, g)` at squared distance `t` from the single-precision table (linear; zero
+    /// past a²).
+    #[inline(always)]
+    fn radial_narrow(&self, t: f64) -> (f64, f64) {
+        if t >= self.a2 {
+            return (0.0, 0.0);
         }
-        m2 / (3.0 * m0)
+        let s = t * self.inv_h;
+        let i = s as usize;
+        let f = (s - i as f64) as f32;
+        let (p, q) = (self.narrow[i], self.narrow[i + 1]);
+        (
+            f64::from(p[0] + f * (q[0] - p[0])),
+            f64::from(p[1] + f * (q[1] - p[1])),
+        )
     }
 
     /// `(b, g, g′)` at squared distance `t` (linear in the table; zero past a²).
@@ -190,15 +205,20 @@ impl<'a> BlobField<'a> {
                         continue;
                     }
                     let ox = x.x - i as f64;
-                    let (b, gr, gp) = self.radial(ox * ox + tyz);
-                    sb += c * b;
-                    sg += c * gr;
-                    sgx += c * gr * ox;
                     if HESSIAN {
+                        let (b, gr, gp) = self.radial(ox * ox + tyz);
+                        sb += c * b;
+                        sg += c * gr;
+                        sgx += c * gr * ox;
                         let p = c * gp;
                         sp += p;
                         spx += p * ox;
                         spxx += p * ox * ox;
+                    } else {
+                        let (b, gr) = self.radial_narrow(ox * ox + tyz);
+                        sb += c * b;
+                        sg += c * gr;
+                        sgx += c * gr * ox;
                     }
                 }
                 v += sb;
@@ -238,6 +258,21 @@ impl<'a> BlobField<'a> {
             Field::Gray { data, lo, scale } => f64::from((data[i] - lo) * scale),
         }
     }
+}
+
+/// The per-axis second moment `σ² = ∫ r² b / (3 ∫ b)` of `blob` (theory §4.6): how far
+/// it spreads a step.
+pub fn spread(blob: &Blob) -> f64 {
+    let n = 2048;
+    let a = blob.a();
+    let (mut m0, mut m2) = (0.0, 0.0);
+    for i in 0..n {
+        let r = (i as f64 + 0.5) * a / n as f64;
+        let b = blob.value(r) * r * r;
+        m0 += b;
+        m2 += b * r * r;
+    }
+    m2 / (3.0 * m0)
 }
 
 #[cfg(test)]
@@ -305,8 +340,10 @@ mod tests {
         let source = Source::binary(&volume);
         let field = BlobField::new(&source, Blob::new(2, 30.2523, 4.9416).unwrap()).unwrap();
         let s = field.value_gradient(DVec3::new(11.3, 12.1, 11.7));
-        assert!((s.value / field.unit_level() - 1.0).abs() < 1e-6);
-        assert!(s.gradient.length() < 1e-6);
+        // The value sum reads the single-precision table: a few parts in 10⁷ per term.
+        let relative = s.value / field.unit_level() - 1.0;
+        assert!(relative.abs() < 1e-5, "{relative}");
+        assert!(s.gradient.length() < 1e-5 * field.unit_level(), "{}", s.gradient);
         let spread = field.spread();
         assert!((0.6..0.8).contains(&spread), "{spread}");
     }

@@ -247,7 +247,9 @@ impl VertexKernel {
                 if data.len() != n {
                     return Err(length_error(dims, data.len()));
                 }
-                Ok(self.apply_all(&BoolField(data), dims, &mesh.corners, 1.0))
+                Ok(in_slab_order(&mesh.corners, dims, |c| {
+                    self.apply_all(&BoolField(data), dims, c, 1.0)
+                }))
             }
             Field::Gray { data, lo, scale } => {
                 if data.len() != n {
@@ -257,7 +259,9 @@ impl VertexKernel {
                     data,
                     lo: f64::from(lo),
                 };
-                Ok(self.apply_all(&f, dims, &mesh.corners, f64::from(scale)))
+                Ok(in_slab_order(&mesh.corners, dims, |c| {
+                    self.apply_all(&f, dims, c, f64::from(scale))
+                }))
             }
         }
     }
@@ -523,6 +527,24 @@ fn load8_clipped(bytes: &[u8], start: isize) -> u64 {
 #[inline(always)]
 fn pack_bits(word: u64) -> u8 {
     ((word & 0x0101_0101_0101_0101).wrapping_mul(0x0102_0408_1020_4080) >> 56) as u8
+}
+
+/// `apply` run over the corners in (z, y) order, its results put back in the corners'
+/// order: neighbouring corners then read the same voxel rows while they are in the cache
+/// (tracking order jumps across the volume). Each result depends on its corner alone, so
+/// the order changes no value.
+fn in_slab_order(
+    corners: &[[i32; 3]],
+    dims: [usize; 3],
+    apply: impl FnOnce(&[[i32; 3]]) -> Vec<DVec3>,
+) -> Vec<DVec3> {
+    let order = crate::jet::slab_order(corners, dims);
+    let sorted: Vec<[i32; 3]> = order.iter().map(|&i| corners[i as usize]).collect();
+    let mut out = vec![DVec3::ZERO; corners.len()];
+    for (&i, g) in order.iter().zip(apply(&sorted)) {
+        out[i as usize] = g;
+    }
+    out
 }
 
 fn length_error(dims: [usize; 3], found: usize) -> NormalsError {

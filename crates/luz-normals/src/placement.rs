@@ -3,10 +3,12 @@
 //! cell, and gets the normal of that same field there.
 //!
 //! **The field.** `v(x) = Σ_j c_j b(|x − p_j|)` ([`BlobField`]): GMAN's expansion with one
-//! blob per voxel centre. For gray levels the blob is GMAN's own (thesis α = 30.2523,
-//! a = 4.9416); for a binary indicator it is a wider blob ([`BINARY_ALPHA`],
-//! [`BINARY_A`]), because the 0/1 staircase needs more smoothing than partial-volume gray
-//! levels before its level sets lose their terraces.
+//! blob per voxel centre. For gray levels the blob is GMAN's with α = [`GRAY_ALPHA`] = 35
+//! (radius 5.65 from the cubic relation), a little wider than the thesis's α = 30.25: on
+//! the D = 101 torus its normals at the placed vertices have a p95 error of 1.2° against
+//! 1.5°, for 1.5 times the work (docs/surface.md). For a binary indicator it is a wider
+//! blob still ([`BINARY_ALPHA`], [`BINARY_A`]), because the 0/1 staircase needs more
+//! smoothing than partial-volume gray levels before its level sets lose their terraces.
 //!
 //! **The level.** A threshold `t` on the normalised values is the level `t · ∫b` of the
 //! expansion (a constant field of 1 expands to ∫b). Smoothing moves level sets towards
@@ -18,12 +20,20 @@
 //! the level `t ∫b + σ² Δ_T v / 2` instead. σ² is the blob's own spread plus 1/12 for gray
 //! partial-volume levels (the box average over one voxel that made them).
 //!
-//! **The search.** From the corner, Newton steps along the gradient, `x ← x + (L − v) ∇v /
-//! |∇v|²`, clamped to the vertex's cell: the cube `[k − 1, k]³` spanned by the eight voxel
+//! **The model.** Value, gradient and Hessian of v at the corner ([`JetKernel`], a fixed
+//! kernel like GMAN's) give its quadratic Taylor model
+//! `v(k + δ) ≈ v + ∇v·δ + ½ δᵀHδ` with gradient `∇v + Hδ`; over the half voxel a vertex
+//! moves it matches the expansion to about a hundredth of a voxel in position and a few
+//! hundredths of a degree in direction (tests/placement.rs compares it with the exact sum
+//! of [`BlobField`]), at the cost of one kernel pass.
+//!
+//! **The search.** From the corner, Newton steps on the model along its gradient,
+//! `x ← x + (L − v) ∇v / |∇v|²`, clamped to the vertex's cell: the cube `[k − 1, k]³` spanned by the eight voxel
 //! centres around corner k. A gradient component that would push the point further out of
 //! a face it already touches is dropped (an active set), so the search slides along the
-//! face. The curvature-corrected level is found in a second search from the first one's
-//! point, with the Hessian taken there.
+//! face. The curvature of the level set is taken once, from the Hessian at the corner
+//! (it changes little over half a voxel); the level it corrects is re-evaluated with the
+//! gradient at every step.
 //!
 //! **What is held back.**
 //! * *off level*: the level set does not meet the cell along the search (a structure
@@ -39,15 +49,19 @@
 
 use crate::error::NormalsError;
 use crate::estimator::{VertexNormals, check_mesh};
-use crate::field::{BlobField, Sample};
-use crate::gman::{GMAN_ORDER, THESIS_A, THESIS_ALPHA};
+use crate::field::BlobField;
+use crate::gman::GMAN_ORDER;
 use crate::gradient::normals_from_gradients;
+use crate::jet::{Jet, JetKernel};
 use crate::source::Source;
 use glam::DVec3;
-use luz_blob::Blob;
+use luz_blob::{Blob, Grid, params};
 use luz_surface::QuadMesh;
 use rayon::prelude::*;
 
+/// Taper α of the blob that places the vertices of a gray-level volume; its radius comes
+/// from the cubic relation (theory eq 2.4): a = 5.6458.
+pub const GRAY_ALPHA: f64 = 35.0;
 /// Taper α of the blob that places the vertices of a binary volume.
 pub const BINARY_ALPHA: f64 = 6.0;
 /// Radius a (voxels) of the blob that places the vertices of a binary volume.
@@ -56,7 +70,7 @@ pub const BINARY_A: f64 = 6.0;
 /// Most Newton steps of one search.
 const MAX_STEPS: usize = 12;
 /// A search stops once its step is shorter than this (voxels).
-const STEP_TOLERANCE: f64 = 1e-5;
+const STEP_TOLERANCE: f64 = 1e-4;
 /// A placed vertex is *off level* when its field value is further than this (voxels,
 /// through the gradient) from the level.
 const LEVEL_TOLERANCE: f64 = 1e-3;
@@ -132,7 +146,8 @@ impl SubVoxel {
     /// binary blob on an indicator (module docs).
     pub fn for_source(source: &Source<'_>) -> Result<Self, NormalsError> {
         Ok(if source.is_gray() {
-            SubVoxel::new(Blob::new(GMAN_ORDER, THESIS_ALPHA, THESIS_A)?, true)
+            let a = params::a_for(Grid::Cubic, 1.0, GRAY_ALPHA, GMAN_ORDER)?;
+            SubVoxel::new(Blob::new(GMAN_ORDER, GRAY_ALPHA, a)?, true)
         } else {
             SubVoxel::new(Blob::new(GMAN_ORDER, BINARY_ALPHA, BINARY_A)?, false)
         })
@@ -175,21 +190,20 @@ impl SubVoxel {
                 rule: "the normalised iso-level must lie strictly between 0 and 1",
             });
         }
-        let field = BlobField::new(source, self.blob)?;
-        let unit = field.unit_level();
-        let spread = field.spread() + if self.partial_volume { 1.0 / 12.0 } else { 0.0 };
-        let placed: Vec<(DVec3, DVec3, bool)> = (0..mesh.vertices.len())
-            .into_par_iter()
-            .with_min_len(64)
-            .map(|i| {
-                let corner = corner_position(mesh, i);
-                place_one(&field, corner, level * unit, spread)
-            })
+        let unit = self.blob.integral();
+        let spread =
+            crate::field::spread(&self.blob) + if self.partial_volume { 1.0 / 12.0 } else { 0.0 };
+        let jets = JetKernel::new(&self.blob)?.jets(source.field(), source.dims(), mesh);
+        let placed: Vec<(DVec3, DVec3, bool)> = jets
+            .par_iter()
+            .enumerate()
+            .with_min_len(256)
+            .map(|(i, jet)| place_one(jet, corner_position(mesh, i), level * unit, spread))
             .collect();
         let mut positions: Vec<DVec3> = placed.iter().map(|p| p.0).collect();
         let mut gradients: Vec<DVec3> = placed.iter().map(|p| p.1).collect();
         let off_level = placed.iter().filter(|p| p.2).count();
-        let folds = unfold(mesh, &mut positions, &mut gradients, &field);
+        let folds = unfold(mesh, &mut positions, &mut gradients, &jets);
         let normals = normals_from_gradients(mesh, &gradients, 1e-9 * unit)?;
         let max_offset = positions
             .iter()
@@ -211,71 +225,65 @@ fn corner_position(mesh: &QuadMesh, i: usize) -> DVec3 {
     DVec3::new(f64::from(x), f64::from(y), f64::from(z)) - DVec3::splat(0.5)
 }
 
-/// One vertex: the search for the plain level, then for the curvature-corrected one
-/// (module docs). Returns the position, the gradient there and whether it is off level.
-fn place_one(
-    field: &BlobField<'_>,
-    corner: DVec3,
-    level: f64,
-    spread: f64,
-) -> (DVec3, DVec3, bool) {
-    let (lo, hi) = (corner - DVec3::splat(0.5), corner + DVec3::splat(0.5));
-    let (p, s) = search(field, corner, lo, hi, level);
-    let h = field.value_gradient_hessian(p);
-    let g = h.gradient.length();
-    let corrected = if g > 0.0 && g.is_finite() {
-        let n = h.gradient / g;
-        let tangential =
-            h.hessian.col(0).x + h.hessian.col(1).y + h.hessian.col(2).z - n.dot(h.hessian * n);
-        // The shift is a small correction: never more than a quarter of the level range.
-        level + (0.5 * spread * tangential).clamp(-0.25 * level, 0.25 * level)
-    } else {
-        level
-    };
-    let (p, s) = if corrected != level {
-        search(field, p, lo, hi, corrected)
-    } else {
-        (p, s)
-    };
-    let g = s.gradient.length();
-    let off = !(g > 0.0 && ((s.value - corrected) / g).abs() <= LEVEL_TOLERANCE);
-    let p = if p.is_finite() { p } else { corner };
-    (p, s.gradient, off)
+/// The quadratic model of the field around a corner, from its jet: value and gradient at
+/// the offset `d` from the corner.
+fn model(jet: &Jet, d: DVec3) -> (f64, DVec3) {
+    let hd = jet.hessian * d;
+    (
+        jet.value + jet.gradient.dot(d) + 0.5 * d.dot(hd),
+        jet.gradient + hd,
+    )
 }
 
-/// Newton steps towards `v = level` from `start`, clamped to the box `[lo, hi]` with the
-/// active-set rule of the module docs.
-fn search(
-    field: &BlobField<'_>,
-    start: DVec3,
-    lo: DVec3,
-    hi: DVec3,
-    level: f64,
-) -> (DVec3, Sample) {
-    let mut p = start;
-    let mut s = field.value_gradient(p);
+/// One vertex (module docs): the curvature κ₁ + κ₂ of the level set through the corner,
+/// from the Hessian there, then Newton steps on the corner's quadratic model to the
+/// corrected level `L − σ² (κ₁ + κ₂) |∇v| / 2`, with |∇v| taken afresh at every step.
+/// Returns the position, the gradient there and whether it is off level.
+fn place_one(jet: &Jet, corner: DVec3, level: f64, spread: f64) -> (DVec3, DVec3, bool) {
+    let (lo, hi) = (corner - DVec3::splat(0.5), corner + DVec3::splat(0.5));
+    let g = jet.gradient.length();
+    let curvature = if g > 0.0 && g.is_finite() {
+        let n = jet.gradient / g;
+        let h = jet.hessian;
+        // Δ_T v = tr H − n̂ᵀHn̂ = −|∇v| (κ₁ + κ₂).
+        -(h.col(0).x + h.col(1).y + h.col(2).z - n.dot(h * n)) / g
+    } else {
+        0.0
+    };
+    // The shift is a small correction: never more than a quarter of the level.
+    let target = |gradient: DVec3| {
+        level - (0.5 * spread * curvature * gradient.length()).clamp(-0.25 * level, 0.25 * level)
+    };
+    let mut p = corner;
+    let (mut v, mut grad) = (jet.value, jet.gradient);
     for _ in 0..MAX_STEPS {
-        let r = level - s.value;
-        let mut g = s.gradient;
+        let r = target(grad) - v;
+        let mut step = grad;
         for a in 0..3 {
-            let push = r * g[a];
+            let push = r * step[a];
             if (p[a] <= lo[a] && push < 0.0) || (p[a] >= hi[a] && push > 0.0) {
-                g[a] = 0.0;
+                step[a] = 0.0;
             }
         }
-        let g2 = g.length_squared();
+        let g2 = step.length_squared();
         if !(g2 > 0.0 && g2.is_finite()) {
             break;
         }
-        let next = (p + g * (r / g2)).clamp(lo, hi);
+        let next = (p + step * (r / g2)).clamp(lo, hi);
         let moved = (next - p).length();
         p = next;
-        s = field.value_gradient(p);
+        (v, grad) = model(jet, p - corner);
         if moved < STEP_TOLERANCE {
             break;
         }
     }
-    (p, s)
+    let g = grad.length();
+    let off = !(g > 0.0 && ((v - target(grad)) / g).abs() <= LEVEL_TOLERANCE);
+    if p.is_finite() && grad.is_finite() {
+        (p, grad, off)
+    } else {
+        (corner, jet.gradient, true)
+    }
 }
 
 /// Pulls back the vertices of quads that the placement turned over (module docs) and
@@ -284,7 +292,7 @@ fn unfold(
     mesh: &QuadMesh,
     positions: &mut [DVec3],
     gradients: &mut [DVec3],
-    field: &BlobField<'_>,
+    jets: &[Jet],
 ) -> usize {
     let mut pulled = vec![false; positions.len()];
     for round in 0..=FOLD_HALVINGS {
@@ -311,7 +319,7 @@ fn unfold(
                 } else {
                     corner + 0.5 * (positions[i] - corner)
                 };
-                gradients[i] = field.value_gradient(positions[i]).gradient;
+                gradients[i] = model(&jets[i], positions[i] - corner).1;
                 pulled[i] = true;
             }
         }
