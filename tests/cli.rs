@@ -528,3 +528,127 @@ fn a_write_past_the_file_size_limit_keeps_the_previous_file() {
     assert_eq!(left.len(), 1, "no temporary left: {left:?}");
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// Writes a raw uint8 label map with its JSON sidecar: label 1 is the lower half of a
+/// ball, label 2 the upper half (they share a flat boundary), label 7 a separate block.
+fn label_map(dir: &Path) -> PathBuf {
+    let n = 28usize;
+    let mut v = vec![0u8; n * n * n];
+    for z in 0..n {
+        for y in 0..n {
+            for x in 0..n {
+                let p = [x as f64 - 11.3, y as f64 - 12.1, z as f64 - 12.6];
+                let inside = p.iter().map(|c| c * c).sum::<f64>() < 81.0;
+                let i = x + n * (y + n * z);
+                if inside {
+                    v[i] = if z < 12 { 1 } else { 2 };
+                } else if x >= 23 && y >= 22 && (3..8).contains(&z) {
+                    v[i] = 7;
+                }
+            }
+        }
+    }
+    let raw = dir.join("labels.raw");
+    std::fs::write(&raw, &v).unwrap();
+    std::fs::write(
+        dir.join("labels.json"),
+        format!(r#"{{"dims": [{n}, {n}, {n}], "dtype": "uint8"}}"#),
+    )
+    .unwrap();
+    raw
+}
+
+#[test]
+fn smooth_surfaces_keep_the_topology_and_report_their_step() {
+    for gray in [true, false] {
+        let mut args = vec!["surface", "--phantom", "torus", "--size", "31"];
+        if gray {
+            args.push("--gray");
+        }
+        let voxel = json(&luz(&[args.as_slice(), &["--json"]].concat()));
+        let smooth = json(&luz(
+            &[args.as_slice(), &["--surface", "smooth", "--json"]].concat()
+        ));
+        for k in ["vertices", "faces", "edges", "components", "euler"] {
+            assert_eq!(voxel[k], smooth[k], "{k}");
+        }
+        assert_eq!(smooth["surface"], "smooth");
+        assert!(smooth["surface_seconds"].as_f64().unwrap() > 0.0);
+        assert!(smooth["held_off_level"].is_u64());
+        assert_eq!(voxel["surface_seconds"], 0.0);
+    }
+    let j = json(&luz(&[
+        "normals",
+        "--phantom",
+        "torus",
+        "--size",
+        "41",
+        "--gray",
+        "--surface",
+        "smooth",
+        "--json",
+    ]));
+    assert!(j["mean_deg"].as_f64().unwrap() < 0.6, "{j}");
+    assert!(j["total_seconds"].as_f64().unwrap() >= j["surface_seconds"].as_f64().unwrap());
+    assert!(j["reasons"].is_object());
+    let out = luz(&["surface", "--phantom", "ball", "--surface", "smoothed"]);
+    assert!(!out.status.success());
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("--surface") && e.contains("smooth"), "{e}");
+}
+
+#[test]
+fn label_maps_give_one_surface_per_label() {
+    let dir = scratch("labels");
+    let raw = label_map(&dir);
+    let raw = raw.to_str().unwrap();
+    let one = json(&luz(&[
+        "surface", "--volume", raw, "--label", "2", "--json",
+    ]));
+    assert_eq!(one["label"], serde_json::Value::Null);
+    assert_eq!(one["threshold"], 2.0);
+    assert_eq!(one["euler"], 2);
+    let out = dir.join("labels.ply");
+    let all = json(&luz(&[
+        "normals",
+        "--volume",
+        raw,
+        "--label",
+        "all",
+        "--surface",
+        "smooth",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]));
+    let labels = all["labels"].as_array().unwrap();
+    let names: Vec<i64> = labels
+        .iter()
+        .map(|l| l["label"].as_i64().unwrap())
+        .collect();
+    assert_eq!(names, [1, 2, 7]);
+    for l in labels {
+        assert_eq!(l["source"], "binary");
+        let f = dir.join(format!("labels_label{}.ply", l["label"]));
+        assert!(f.is_file(), "{}", f.display());
+    }
+    let out = luz(&["surface", "--volume", raw, "--label", "3"]);
+    assert!(!out.status.success());
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("label 3") && e.contains("1, 2, 7"), "{e}");
+    let out = luz(&[
+        "surface",
+        "--volume",
+        raw,
+        "--label",
+        "2",
+        "--threshold",
+        "1",
+    ]);
+    assert!(!out.status.success());
+    let out = luz(&[
+        "render", "--volume", raw, "--label", "all", "--out", "x.png",
+    ]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--label N"));
+}

@@ -41,6 +41,31 @@ pub struct InputArgs {
     pub volume: Option<PathBuf>,
     #[arg(long, help = THRESHOLD_HELP, requires = "volume", value_parser = finite)]
     pub threshold: Option<f64>,
+    /// Label map input: the surface of the voxels equal to N (`--label 3`), or of every
+    /// label other than 0, each as its own surface (`--label all`: `luz surface` and `luz
+    /// normals`; outputs get `_labelN` before the extension). Estimators read the label's
+    /// 0/1 indicator. Shared boundaries are meshed once per label, on the same faces.
+    #[arg(long, requires = "volume", conflicts_with = "threshold", value_parser = label_choice)]
+    pub label: Option<LabelChoice>,
+}
+
+/// `--label N` or `--label all`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LabelChoice {
+    /// One label.
+    One(i64),
+    /// Every label other than 0.
+    All,
+}
+
+fn label_choice(s: &str) -> Result<LabelChoice, String> {
+    match s.trim() {
+        "all" => Ok(LabelChoice::All),
+        t => t
+            .parse::<i64>()
+            .map(LabelChoice::One)
+            .map_err(|_| format!("{s:?} is neither a whole number nor `all`")),
+    }
 }
 
 impl InputArgs {
@@ -73,10 +98,64 @@ impl InputArgs {
     /// The dataset: the phantom (gray levels with `--gray`) or the volume file segmented
     /// by the threshold rule.
     pub fn dataset(&self) -> anyhow::Result<Dataset> {
-        match (self.phantom()?, &self.volume) {
-            (Some(p), None) => Ok(Dataset::phantom(&p, self.gray)?),
-            (None, Some(path)) => Ok(Dataset::read(path, self.threshold)?),
+        match (self.phantom()?, &self.volume, self.label) {
+            (Some(p), None, _) => Ok(Dataset::phantom(&p, self.gray)?),
+            (None, Some(path), None) => Ok(Dataset::read(path, self.threshold)?),
+            (None, Some(path), Some(LabelChoice::One(l))) => {
+                let v = luz_surface::read_volume(path)?;
+                Ok(Dataset::label(&path.display().to_string(), &v, l)?)
+            }
+            (None, Some(_), Some(LabelChoice::All)) => anyhow::bail!(
+                "--label all makes one surface per label; this command takes one surface: give --label N"
+            ),
             _ => anyhow::bail!("give --phantom ball|torus [--size D] or --volume FILE"),
+        }
+    }
+
+    /// Every dataset these options describe, each with its label (`None` unless
+    /// `--label all`): one per label of a label map, else the one [`Self::dataset`].
+    /// Calls `each` in label order, building one dataset at a time.
+    pub fn each_dataset(
+        &self,
+        mut each: impl FnMut(Option<i64>, Dataset) -> anyhow::Result<()>,
+    ) -> anyhow::Result<()> {
+        match (&self.volume, self.label) {
+            (Some(path), Some(LabelChoice::All)) => {
+                let v = luz_surface::read_volume(path)?;
+                let labels = luz_surface::labels(&v)?;
+                anyhow::ensure!(
+                    !labels.is_empty(),
+                    "--label all: {} has no voxel with a label other than 0",
+                    path.display()
+                );
+                for l in labels {
+                    each(
+                        Some(l.value),
+                        Dataset::label(&path.display().to_string(), &v, l.value)?,
+                    )?;
+                }
+                Ok(())
+            }
+            _ => each(None, self.dataset()?),
+        }
+    }
+}
+
+/// `out` with `_labelN` before its extension (`mesh.ply` → `mesh_label3.ply`), or `out`
+/// itself for `None`.
+pub fn labelled_path(out: &std::path::Path, label: Option<i64>) -> PathBuf {
+    match label {
+        None => out.to_path_buf(),
+        Some(l) => {
+            let stem = out
+                .file_stem()
+                .map(|s| s.to_string_lossy())
+                .unwrap_or_default();
+            let name = match out.extension() {
+                Some(e) => format!("{stem}_label{l}.{}", e.to_string_lossy()),
+                None => format!("{stem}_label{l}"),
+            };
+            out.with_file_name(name)
         }
     }
 }

@@ -47,16 +47,55 @@ pub enum Fallback {
     FaceAverage,
 }
 
+/// Why an estimator's own assumptions broke at a vertex.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Reason {
+    /// The field's gradient vanished or was not finite (Sobel, GMAN, SMAN).
+    ZeroGradient,
+    /// The covariance had no single smallest direction (II, covariance blob).
+    DegenerateCovariance,
+    /// The kernel ball reached the far side of a part thinner than the ball (II,
+    /// covariance blob): the object is on both sides of the vertex's tangent plane.
+    ThinPart,
+}
+
+impl Reason {
+    /// A short name for reports and JSON: `zero_gradient`, `degenerate_covariance`,
+    /// `thin_part`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Reason::ZeroGradient => "zero_gradient",
+            Reason::DegenerateCovariance => "degenerate_covariance",
+            Reason::ThinPart => "thin_part",
+        }
+    }
+}
+
 /// One outward unit normal per mesh vertex, with the count of vertices that got the
-/// fallback.
+/// fallback and, by reason, the vertices where the method's assumptions broke.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VertexNormals {
     /// `normals[i]` is the unit normal of `mesh.vertices[i]`, in world coordinates.
     pub normals: Vec<DVec3>,
-    /// Number of vertices where the method had no direction and [`Self::fallback`] was used.
+    /// Number of vertices where the method had no direction, or had one it could not
+    /// trust, and [`Self::fallback`] was used.
     pub fallbacks: usize,
     /// The fallback rule of the method.
     pub fallback: Fallback,
+    /// Vertices where the method's assumptions broke, by reason (each vertex counted once,
+    /// under its first reason); the counts add up to at least [`Self::fallbacks`].
+    pub reasons: Vec<(Reason, usize)>,
+}
+
+impl VertexNormals {
+    /// The count for `reason` (0 if it never occurred).
+    pub fn count(&self, reason: Reason) -> usize {
+        self.reasons
+            .iter()
+            .filter(|(r, _)| *r == reason)
+            .map(|(_, n)| n)
+            .sum()
+    }
 }
 
 /// Fails with [`NormalsError::MeshOutsideVolume`] unless every vertex corner of `mesh` lies

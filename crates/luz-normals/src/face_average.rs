@@ -28,6 +28,7 @@ impl NormalEstimator for FaceAverage {
             normals: mesh.face_average_normals(),
             fallbacks: 0,
             fallback: Fallback::None,
+            reasons: Vec::new(),
         })
     }
 }

@@ -343,7 +343,11 @@ mod tests {
         // The value sum reads the single-precision table: a few parts in 10⁷ per term.
         let relative = s.value / field.unit_level() - 1.0;
         assert!(relative.abs() < 1e-5, "{relative}");
-        assert!(s.gradient.length() < 1e-5 * field.unit_level(), "{}", s.gradient);
+        assert!(
+            s.gradient.length() < 1e-5 * field.unit_level(),
+            "{}",
+            s.gradient
+        );
         let spread = field.spread();
         assert!((0.6..0.8).contains(&spread), "{spread}");
     }

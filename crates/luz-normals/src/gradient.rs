@@ -4,7 +4,7 @@
 //! GMAN, SMAN and Sobel differ only in how they get ∇v at the vertices; they all end here.
 
 use crate::error::NormalsError;
-use crate::estimator::{Fallback, VertexNormals};
+use crate::estimator::{Fallback, Reason, VertexNormals};
 use glam::DVec3;
 use luz_surface::QuadMesh;
 use rayon::prelude::*;
@@ -55,5 +55,10 @@ pub fn normals_from_gradients(
         normals,
         fallbacks,
         fallback: Fallback::FaceAverage,
+        reasons: if fallbacks > 0 {
+            vec![(Reason::ZeroGradient, fallbacks)]
+        } else {
+            Vec::new()
+        },
     })
 }

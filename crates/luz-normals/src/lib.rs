@@ -54,7 +54,7 @@ mod source;
 
 pub use covariance::{CovarianceBlob, IntegralInvariant};
 pub use error::NormalsError;
-pub use estimator::{Fallback, NormalEstimator, VertexNormals, check_mesh};
+pub use estimator::{Fallback, NormalEstimator, Reason, VertexNormals, check_mesh};
 pub use expansion::{expansion_normals, gradient_bound};
 pub use face_average::FaceAverage;
 pub use field::{BlobField, Sample};

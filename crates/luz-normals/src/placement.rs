@@ -23,9 +23,9 @@
 //! **The model.** Value, gradient and Hessian of v at the corner ([`JetKernel`], a fixed
 //! kernel like GMAN's) give its quadratic Taylor model
 //! `v(k + δ) ≈ v + ∇v·δ + ½ δᵀHδ` with gradient `∇v + Hδ`; over the half voxel a vertex
-//! moves it matches the expansion to about a hundredth of a voxel in position and a few
-//! hundredths of a degree in direction (tests/placement.rs compares it with the exact sum
-//! of [`BlobField`]), at the cost of one kernel pass.
+//! moves, its gradient points within 0.06° of the exact expansion's on average (0.33° at
+//! the 95th percentile on a D = 41 torus; tests/placement.rs compares it with the exact
+//! sum of [`BlobField`]), at the cost of one kernel pass instead of a sum per Newton step.
 //!
 //! **The search.** From the corner, Newton steps on the model along its gradient,
 //! `x ← x + (L − v) ∇v / |∇v|²`, clamped to the vertex's cell: the cube `[k − 1, k]³` spanned by the eight voxel

@@ -58,6 +58,20 @@ impl Dataset {
         })
     }
 
+    /// Label `value` of a label map (theory §1): its indicator is the binary volume, and the
+    /// estimators read that indicator (a label map has no gray levels to read).
+    /// [`Dataset::threshold`] records the label.
+    pub fn label(label: &str, volume: &AnyVolume, value: i64) -> Result<Self> {
+        let binary = luz_surface::label_mask(volume, value)?;
+        Ok(Dataset {
+            label: format!("{label} (label {value})"),
+            binary,
+            gray: None,
+            threshold: value as f64,
+            phantom: None,
+        })
+    }
+
     /// Reads a volume file in any format luz reads and segments it (see [`Dataset::volume`]).
     pub fn read(path: &Path, threshold: Option<f64>) -> Result<Self> {
         let v = luz_surface::read_volume(path)?;

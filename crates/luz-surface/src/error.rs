@@ -90,6 +90,14 @@ pub enum SurfaceError {
         /// What is wrong.
         reason: String,
     },
+    /// No voxel of a label map has the label asked for.
+    #[error("label {label}: no voxel has this label (the labels present: {present})")]
+    NoLabel {
+        /// The label asked for.
+        label: i64,
+        /// The labels the volume has (the first few).
+        present: String,
+    },
     /// A parameter outside its valid range.
     #[error("bad parameter {name} = {value}: {rule}")]
     BadParameter {

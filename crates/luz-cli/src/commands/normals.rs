@@ -1,7 +1,7 @@
 //! `luz normals`: vertex normals of a tracked surface by any method of luz-normals, and
 //! their error against the analytic normals of phantoms (SPEC §4, eq 3.5).
 
-use crate::input::{InputArgs, SurfaceArg};
+use crate::input::{InputArgs, SurfaceArg, labelled_path};
 use anyhow::Context;
 use luz_pipeline::{Method, MethodOptions};
 use std::path::PathBuf;
@@ -51,64 +51,113 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
     method.estimator()?;
-    let data = args.input.dataset()?;
+    let mut objects = Vec::new();
+    args.input.each_dataset(|label, data| {
+        let out = args.out.as_ref().map(|o| labelled_path(o, label));
+        if let Some(out) = &out {
+            args.input.check_output(out)?;
+        }
+        let j = one_surface(&args, &method, &data, label, out.as_deref())?;
+        objects.push(j);
+        Ok(())
+    })?;
+    if args.json {
+        match objects.as_slice() {
+            [j] if j.get("label").is_none() => println!("{j}"),
+            all => println!("{}", serde_json::json!({ "labels": all })),
+        }
+    }
+    Ok(())
+}
+
+/// One surface of `luz normals`: tracked, placed for `--surface smooth`, given `method`'s
+/// normals, written to `out`; prints the text summary (without `--json`) and returns the
+/// JSON object.
+fn one_surface(
+    args: &Args,
+    method: &Method,
+    data: &luz_pipeline::Dataset,
+    label: Option<i64>,
+    out: Option<&std::path::Path>,
+) -> anyhow::Result<serde_json::Value> {
     let surface = data.surface(args.surface.surface)?;
-    let r = data.normals(&method, &surface)?;
-    if let Some(out) = &args.out {
+    let r = data.normals(method, &surface)?;
+    if let Some(out) = out {
         luz_surface::write_mesh(out, &surface.mesh, Some(&r.normals.normals))
             .with_context(|| format!("writing {}", out.display()))?;
     }
     let mesh = &surface.mesh;
-    if args.json {
-        let mut j = serde_json::json!({
-            "method": r.method,
-            "vertices": mesh.vertices.len(),
-            "fallbacks": r.normals.fallbacks,
-            "seconds": r.seconds,
-            "cpu_seconds": r.cpu_seconds,
-            "track_seconds": surface.seconds,
-            "surface": args.surface.surface.name(),
-            "surface_seconds": surface.surface_seconds,
-            "total_seconds": surface.seconds + surface.surface_seconds + r.seconds,
-            "source": if data.gray.is_some() { "gray" } else { "binary" },
-        });
-        if let Some(p) = &surface.placement {
-            let o = j.as_object_mut().context("json object")?;
-            o.insert("held_off_level".into(), p.held.off_level.into());
-            o.insert("held_folds".into(), p.held.folds.into());
-        }
-        if let Some(s) = r.stats {
-            let o = j.as_object_mut().context("json object")?;
-            for (k, v) in s.fields() {
-                o.insert(k.into(), serde_json::json!(v));
-            }
-        }
-        println!("{j}");
-    } else {
-        println!(
-            "{}: {} vertices, {} fallbacks, {:.4} s (tracking {:.3} s, {} surface {:.3} s)",
-            r.method,
-            mesh.vertices.len(),
-            r.normals.fallbacks,
-            r.seconds,
-            surface.seconds,
-            args.surface.surface.name(),
-            surface.surface_seconds
-        );
-        if let Some(p) = &surface.placement {
-            println!(
-                "placement: {} vertices held back ({} off level, {} against folds)",
-                p.held.total(),
-                p.held.off_level,
-                p.held.folds
-            );
-        }
-        if let Some(s) = r.stats {
-            println!(
-                "ms {:.6e}  rms {:.6e}  angle mean {:.4}° p50 {:.4}° p95 {:.4}° p99 {:.4}° max {:.4}°",
-                s.ms, s.rms, s.mean_deg, s.p50_deg, s.p95_deg, s.p99_deg, s.max_deg
-            );
+    let mut j = serde_json::json!({
+        "method": r.method,
+        "vertices": mesh.vertices.len(),
+        "fallbacks": r.normals.fallbacks,
+        "seconds": r.seconds,
+        "cpu_seconds": r.cpu_seconds,
+        "track_seconds": surface.seconds,
+        "surface": args.surface.surface.name(),
+        "surface_seconds": surface.surface_seconds,
+        "total_seconds": surface.seconds + surface.surface_seconds + r.seconds,
+        "threshold": data.threshold,
+        "source": if data.gray.is_some() { "gray" } else { "binary" },
+    });
+    let reasons: serde_json::Map<String, serde_json::Value> = r
+        .normals
+        .reasons
+        .iter()
+        .map(|(reason, n)| (reason.name().to_string(), (*n).into()))
+        .collect();
+    j["reasons"] = reasons.into();
+    if let Some(l) = label {
+        j["label"] = l.into();
+    }
+    if let Some(p) = &surface.placement {
+        j["held_off_level"] = p.held.off_level.into();
+        j["held_folds"] = p.held.folds.into();
+    }
+    if let Some(s) = &r.stats {
+        let o = j.as_object_mut().context("json object")?;
+        for (k, v) in s.fields() {
+            o.insert(k.into(), serde_json::json!(v));
         }
     }
-    Ok(())
+    if args.json {
+        return Ok(j);
+    }
+    if let Some(l) = label {
+        print!("label {l}: ");
+    }
+    println!(
+        "{}: {} vertices, {} fallbacks, {:.4} s (tracking {:.3} s, {} surface {:.3} s)",
+        r.method,
+        mesh.vertices.len(),
+        r.normals.fallbacks,
+        r.seconds,
+        surface.seconds,
+        args.surface.surface.name(),
+        surface.surface_seconds
+    );
+    for (reason, n) in &r.normals.reasons {
+        println!(
+            "{n} vertices where the method's assumptions broke: {}",
+            reason.name()
+        );
+    }
+    if let Some(p) = &surface.placement {
+        println!(
+            "placement: {} vertices held back ({} off level, {} against folds)",
+            p.held.total(),
+            p.held.off_level,
+            p.held.folds
+        );
+    }
+    if let Some(s) = &r.stats {
+        println!(
+            "ms {:.6e}  rms {:.6e}  angle mean {:.4}° p50 {:.4}° p95 {:.4}° p99 {:.4}° max {:.4}°",
+            s.ms, s.rms, s.mean_deg, s.p50_deg, s.p95_deg, s.p99_deg, s.max_deg
+        );
+    }
+    if let Some(out) = out {
+        println!("wrote {}", out.display());
+    }
+    Ok(j)
 }

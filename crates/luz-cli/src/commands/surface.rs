@@ -1,7 +1,7 @@
 //! `luz surface`: Artzy surface tracking of a phantom or a volume file (SPEC §1), with
 //! mesh output and a JSON summary.
 
-use crate::input::{InputArgs, SurfaceArg};
+use crate::input::{InputArgs, SurfaceArg, labelled_path};
 use anyhow::Context as _;
 use luz_normals::{HeldBack, Source, SubVoxel};
 use luz_pipeline::{Dataset, SurfaceKind};
@@ -30,6 +30,12 @@ pub struct Args {
 /// Counts of a tracked surface and the time it took.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Summary {
+    /// The label of a label map (`--label`), if the surface is one label's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub label: Option<i64>,
+    /// The threshold that segmented the volume (the label value for a label map, 0.5 for
+    /// phantoms).
+    pub threshold: f64,
     /// Number of vertices.
     pub vertices: usize,
     /// Number of quads.
@@ -58,6 +64,8 @@ impl Summary {
     /// The counts of `mesh`, tracked in `seconds`.
     pub fn of(mesh: &QuadMesh, seconds: f64) -> Self {
         Summary {
+            label: None,
+            threshold: 0.5,
             vertices: mesh.vertices.len(),
             faces: mesh.quads.len(),
             edges: mesh.edge_count(),
@@ -83,10 +91,9 @@ impl Summary {
     }
 }
 
-/// The data `luz surface` tracks: the phantom (its partial-volume levels thresholded at
-/// 0.5 with `--gray`), or the file segmented by the threshold rule.
-pub fn surface_data(input: &InputArgs) -> anyhow::Result<Dataset> {
-    let mut data = input.dataset()?;
+/// The data `luz surface` tracks: `data` as the input options give it, except that a
+/// gray phantom (`--gray`) is its partial-volume levels thresholded at 0.5.
+pub fn surface_data(input: &InputArgs, mut data: Dataset) -> anyhow::Result<Dataset> {
     if let (Some(g), true) = (&data.gray, input.phantom.is_some()) {
         data.binary = luz_surface::segment(g, Some(0.5))?.0;
     }
@@ -119,36 +126,57 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(out) = &args.out {
         args.input.check_output(out)?;
     }
-    let data = surface_data(&args.input)?;
-    let (mut mesh, seconds) = timed_track(&data.binary, conn)?;
-    let placed = match args.surface.surface {
-        SurfaceKind::Smooth => Some(place(&data, &mut mesh)?),
-        SurfaceKind::Voxel => None,
-    };
-    if let Some(out) = &args.out {
-        luz_surface::write_mesh(out, &mesh, None)
-            .with_context(|| format!("writing {}", out.display()))?;
-    }
-    let mut s = Summary::of(&mesh, seconds);
-    if let Some((t, held)) = placed {
-        s = s.smooth(t, held);
-    }
-    if args.json {
-        println!("{}", serde_json::to_string(&s)?);
-    } else {
-        println!(
-            "{} vertices, {} quads, {} edges, {} component(s), Euler characteristic {}, tracked in {:.3} s",
-            s.vertices, s.faces, s.edges, s.components, s.euler, s.seconds
-        );
-        if let (Some(off), Some(folds)) = (s.held_off_level, s.held_folds) {
-            println!(
-                "smooth surface placed in {:.3} s ({off} vertices off level, {folds} held against folds)",
-                s.surface_seconds
-            );
+    let mut summaries = Vec::new();
+    args.input.each_dataset(|label, data| {
+        let data = surface_data(&args.input, data)?;
+        let (mut mesh, seconds) = timed_track(&data.binary, conn)?;
+        let placed = match args.surface.surface {
+            SurfaceKind::Smooth => Some(place(&data, &mut mesh)?),
+            SurfaceKind::Voxel => None,
+        };
+        let out = args.out.as_ref().map(|o| labelled_path(o, label));
+        if let Some(out) = &out {
+            args.input.check_output(out)?;
+            luz_surface::write_mesh(out, &mesh, None)
+                .with_context(|| format!("writing {}", out.display()))?;
         }
-        if let Some(out) = &args.out {
-            println!("wrote {}", out.display());
+        let mut s = Summary::of(&mesh, seconds);
+        s.label = label;
+        s.threshold = data.threshold;
+        if let Some((t, held)) = placed {
+            s = s.smooth(t, held);
+        }
+        if !args.json {
+            print_summary(&s, out.as_deref());
+        }
+        summaries.push(s);
+        Ok(())
+    })?;
+    if args.json {
+        match summaries.as_slice() {
+            [s] if s.label.is_none() => println!("{}", serde_json::to_string(s)?),
+            all => println!("{}", serde_json::json!({ "labels": all })),
         }
     }
     Ok(())
+}
+
+/// The text summary of one surface.
+fn print_summary(s: &Summary, out: Option<&std::path::Path>) {
+    if let Some(l) = s.label {
+        print!("label {l}: ");
+    }
+    println!(
+        "{} vertices, {} quads, {} edges, {} component(s), Euler characteristic {}, tracked in {:.3} s",
+        s.vertices, s.faces, s.edges, s.components, s.euler, s.seconds
+    );
+    if let (Some(off), Some(folds)) = (s.held_off_level, s.held_folds) {
+        println!(
+            "smooth surface placed in {:.3} s ({off} vertices off level, {folds} held against folds)",
+            s.surface_seconds
+        );
+    }
+    if let Some(out) = out {
+        println!("wrote {}", out.display());
+    }
 }

@@ -52,7 +52,7 @@ pub use kernel::{MAX_REACH, Moments, RowKernel};
 pub use runs::RowRuns;
 
 use crate::error::NormalsError;
-use crate::estimator::{Fallback, NormalEstimator, VertexNormals, check_mesh};
+use crate::estimator::{Fallback, NormalEstimator, Reason, VertexNormals, check_mesh};
 use crate::source::Source;
 use glam::DVec3;
 use luz_blob::Blob;
@@ -311,6 +311,11 @@ pub fn covariance_normals(
         normals,
         fallbacks,
         fallback: Fallback::FaceAverage,
+        reasons: if fallbacks > 0 {
+            vec![(Reason::DegenerateCovariance, fallbacks)]
+        } else {
+            Vec::new()
+        },
     })
 }
 
