@@ -102,7 +102,7 @@ impl InputArgs {
             (Some(p), None, _) => Ok(Dataset::phantom(&p, self.gray)?),
             (None, Some(path), None) => Ok(Dataset::read(path, self.threshold)?),
             (None, Some(path), Some(LabelChoice::One(l))) => {
-                let v = luz_surface::read_volume(path)?;
+                let v = std::sync::Arc::new(luz_surface::read_volume(path)?);
                 Ok(Dataset::label(&path.display().to_string(), &v, l)?)
             }
             (None, Some(_), Some(LabelChoice::All)) => anyhow::bail!(
@@ -121,7 +121,7 @@ impl InputArgs {
     ) -> anyhow::Result<()> {
         match (&self.volume, self.label) {
             (Some(path), Some(LabelChoice::All)) => {
-                let v = luz_surface::read_volume(path)?;
+                let v = std::sync::Arc::new(luz_surface::read_volume(path)?);
                 let labels = luz_surface::labels(&v)?;
                 anyhow::ensure!(
                     !labels.is_empty(),

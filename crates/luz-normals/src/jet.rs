@@ -149,12 +149,17 @@ impl JetKernel {
     /// CPUs with AVX2 and FMA each chunk of corners runs in a copy of the loop compiled for
     /// them (the release build targets baseline x86-64, which has neither).
     pub fn jets(&self, field: Field<'_>, dims: [usize; 3], mesh: &QuadMesh) -> Vec<Jet> {
+        self.jets_at(field, dims, &mesh.corners)
+    }
+
+    /// [`Self::jets`] at the given corners (each in `0..=dims` on every axis).
+    pub fn jets_at(&self, field: Field<'_>, dims: [usize; 3], corners: &[[i32; 3]]) -> Vec<Jet> {
         #[cfg(target_arch = "x86_64")]
         let wide = std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma");
         // Corners in (z, y) order, so that the voxel rows neighbouring corners read stay in
         // the cache; tracking order jumps across the volume.
-        let order = slab_order(&mesh.corners, dims);
-        let sorted: Vec<[i32; 3]> = order.iter().map(|&i| mesh.corners[i as usize]).collect();
+        let order = slab_order(corners, dims);
+        let sorted: Vec<[i32; 3]> = order.iter().map(|&i| corners[i as usize]).collect();
         let chunks: Vec<Vec<Jet>> = sorted
             .par_chunks(256)
             .map(|corners| {

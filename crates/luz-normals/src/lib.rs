@@ -63,7 +63,9 @@ pub use gradient::normals_from_gradients;
 pub use jet::{Jet, JetKernel};
 pub use kernel::VertexKernel;
 pub use metrics::{ErrorStats, analytic_normals};
-pub use placement::{BINARY_A, BINARY_ALPHA, HeldBack, Placement, SubVoxel, field_normals};
+pub use placement::{
+    BINARY_A, BINARY_ALPHA, Competitor, GRAY_ALPHA, HeldBack, Placement, SubVoxel, field_normals,
+};
 pub use sman::Sman;
 pub use sobel::{Interpolation, Sobel, sobel_weight};
 pub use source::{Field, Source};

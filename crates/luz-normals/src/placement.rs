@@ -190,15 +190,81 @@ impl SubVoxel {
                 rule: "the normalised iso-level must lie strictly between 0 and 1",
             });
         }
+        let jets = JetKernel::new(&self.blob)?.jets(source.field(), source.dims(), mesh);
+        self.place_on(mesh, jets, level * self.blob.integral())
+    }
+
+    /// Places the vertices of one label's surface between that label and the labels it
+    /// meets, so that a boundary two labels share is placed alike from both sides
+    /// (module docs, "Label maps"). `inside` is the label's indicator; each competitor is
+    /// the indicator of what lies outside at a list of vertices (another label, or the
+    /// union of all labels standing for the background as `C − v`); vertices on no list
+    /// face the background of a plain object (the complement of `inside`).
+    pub fn place_between(
+        &self,
+        inside: &Source<'_>,
+        competitors: &[Competitor<'_>],
+        mesh: &QuadMesh,
+    ) -> Result<Placement, NormalsError> {
+        check_mesh(mesh, inside.dims())?;
+        let kernel = JetKernel::new(&self.blob)?;
+        let unit = self.blob.integral();
+        // f = v_in − v_out, with v_out = C − v_in where nothing else is said.
+        let mut jets: Vec<Jet> = kernel
+            .jets(inside.field(), inside.dims(), mesh)
+            .into_iter()
+            .map(|j| Jet {
+                value: 2.0 * j.value - unit,
+                gradient: 2.0 * j.gradient,
+                hessian: 2.0 * j.hessian,
+            })
+            .collect();
+        for c in competitors {
+            check_mesh(mesh, c.source.dims())?;
+            let corners: Vec<[i32; 3]> = c
+                .vertices
+                .iter()
+                .map(|&i| mesh.corners.get(i as usize).copied())
+                .collect::<Option<_>>()
+                .ok_or(NormalsError::BadParameter {
+                    name: "competitor vertex",
+                    value: format!("{} vertices listed", c.vertices.len()),
+                    rule: "every listed vertex must be a vertex of the mesh",
+                })?;
+            let theirs = kernel.jets_at(c.source.field(), c.source.dims(), &corners);
+            for (&i, t) in c.vertices.iter().zip(theirs) {
+                let j = &mut jets[i as usize];
+                // Undo the complement: v_in = (f + C) / 2, then f = v_in − v_out (or, for
+                // the background, v_in − (C − v_union)).
+                let (v, g, h) = (0.5 * (j.value + unit), 0.5 * j.gradient, 0.5 * j.hessian);
+                let sign = if c.background { -1.0 } else { 1.0 };
+                let constant = if c.background { unit } else { 0.0 };
+                *j = Jet {
+                    value: v - (constant + sign * t.value),
+                    gradient: g - sign * t.gradient,
+                    hessian: h - sign * t.hessian,
+                };
+            }
+        }
+        self.place_on(mesh, jets, 0.0)
+    }
+
+    /// The placement from the jets of a field f at the corners, on the level `level`
+    /// (the Newton search, the fold guard, the normals).
+    fn place_on(
+        &self,
+        mesh: &QuadMesh,
+        jets: Vec<Jet>,
+        level: f64,
+    ) -> Result<Placement, NormalsError> {
         let unit = self.blob.integral();
         let spread =
             crate::field::spread(&self.blob) + if self.partial_volume { 1.0 / 12.0 } else { 0.0 };
-        let jets = JetKernel::new(&self.blob)?.jets(source.field(), source.dims(), mesh);
         let placed: Vec<(DVec3, DVec3, bool)> = jets
             .par_iter()
             .enumerate()
             .with_min_len(256)
-            .map(|(i, jet)| place_one(jet, corner_position(mesh, i), level * unit, spread))
+            .map(|(i, jet)| place_one(jet, corner_position(mesh, i), level, unit, spread))
             .collect();
         let mut positions: Vec<DVec3> = placed.iter().map(|p| p.0).collect();
         let mut gradients: Vec<DVec3> = placed.iter().map(|p| p.1).collect();
@@ -217,6 +283,19 @@ impl SubVoxel {
             max_offset,
         })
     }
+}
+
+/// What lies outside a label's surface at some of its vertices (see
+/// [`SubVoxel::place_between`]).
+#[derive(Debug, Clone)]
+pub struct Competitor<'a> {
+    /// The indicator of the other label, or of the union of all labels for the
+    /// background.
+    pub source: Source<'a>,
+    /// Whether `source` is the union of all labels, standing for the background.
+    pub background: bool,
+    /// The vertices (indices into the mesh) where it is the other side.
+    pub vertices: Vec<u32>,
 }
 
 /// Vertex `i`'s corner in voxel coordinates (`k − ½`).
@@ -239,7 +318,7 @@ fn model(jet: &Jet, d: DVec3) -> (f64, DVec3) {
 /// from the Hessian there, then Newton steps on the corner's quadratic model to the
 /// corrected level `L − σ² (κ₁ + κ₂) |∇v| / 2`, with |∇v| taken afresh at every step.
 /// Returns the position, the gradient there and whether it is off level.
-fn place_one(jet: &Jet, corner: DVec3, level: f64, spread: f64) -> (DVec3, DVec3, bool) {
+fn place_one(jet: &Jet, corner: DVec3, level: f64, unit: f64, spread: f64) -> (DVec3, DVec3, bool) {
     let (lo, hi) = (corner - DVec3::splat(0.5), corner + DVec3::splat(0.5));
     let g = jet.gradient.length();
     let curvature = if g > 0.0 && g.is_finite() {
@@ -250,9 +329,10 @@ fn place_one(jet: &Jet, corner: DVec3, level: f64, spread: f64) -> (DVec3, DVec3
     } else {
         0.0
     };
-    // The shift is a small correction: never more than a quarter of the level.
+    // The shift is a small correction: never more than an eighth of the unit level.
+    let bound = 0.125 * unit;
     let target = |gradient: DVec3| {
-        level - (0.5 * spread * curvature * gradient.length()).clamp(-0.25 * level, 0.25 * level)
+        level - (0.5 * spread * curvature * gradient.length()).clamp(-bound, bound)
     };
     let mut p = corner;
     let (mut v, mut grad) = (jet.value, jet.gradient);

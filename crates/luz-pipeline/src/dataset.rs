@@ -29,6 +29,9 @@ pub struct Dataset {
     pub threshold: f64,
     /// The phantom, if this is one; its analytic normals measure the errors.
     pub phantom: Option<Phantom>,
+    /// The label map this dataset is one label of ([`Dataset::label`]): the smooth surface
+    /// places the label's boundary against the labels it meets.
+    pub labels: Option<std::sync::Arc<AnyVolume>>,
 }
 
 impl Dataset {
@@ -42,6 +45,7 @@ impl Dataset {
             gray: if gray { Some(phantom.gray()?) } else { None },
             threshold: 0.5,
             phantom: Some(*phantom),
+            labels: None,
         })
     }
 
@@ -55,13 +59,14 @@ impl Dataset {
             gray: Some(volume.to_f32()),
             threshold: t,
             phantom: None,
+            labels: None,
         })
     }
 
     /// Label `value` of a label map (theory §1): its indicator is the binary volume, and the
     /// estimators read that indicator (a label map has no gray levels to read).
     /// [`Dataset::threshold`] records the label.
-    pub fn label(label: &str, volume: &AnyVolume, value: i64) -> Result<Self> {
+    pub fn label(label: &str, volume: &std::sync::Arc<AnyVolume>, value: i64) -> Result<Self> {
         let binary = luz_surface::label_mask(volume, value)?;
         Ok(Dataset {
             label: format!("{label} (label {value})"),
@@ -69,6 +74,7 @@ impl Dataset {
             gray: None,
             threshold: value as f64,
             phantom: None,
+            labels: Some(volume.clone()),
         })
     }
 

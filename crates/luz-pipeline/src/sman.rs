@@ -125,6 +125,7 @@ fn dataset_of(source: &Source<'_>) -> Result<Dataset> {
         gray,
         threshold,
         phantom: None,
+        labels: None,
     })
 }
 

@@ -5,8 +5,11 @@
 use crate::dataset::{Dataset, Estimate, Tracked, cpu_seconds};
 use crate::error::{PipelineError, Result};
 use crate::method::Method;
-use luz_normals::{BlobField, ErrorStats, Gman, SubVoxel, field_normals};
-use luz_surface::AnalyticShape;
+use luz_normals::{
+    BlobField, Competitor, ErrorStats, Gman, Placement, Source, SubVoxel, field_normals,
+};
+use luz_surface::{AnalyticShape, AnyVolume, BinaryVolume, QuadMesh};
+use std::collections::BTreeMap;
 use std::time::Instant;
 
 /// The names [`SurfaceKind`] parses, for help and error messages.
@@ -78,11 +81,11 @@ impl Dataset {
         if kind == SurfaceKind::Smooth {
             let source = self.source()?;
             let t = Instant::now();
-            let placement = SubVoxel::for_source(&source)?.place(
-                &source,
-                &tracked.mesh,
-                self.normalised_level(),
-            )?;
+            let subvoxel = SubVoxel::for_source(&source)?;
+            let placement = match &self.labels {
+                Some(labels) => place_label(&subvoxel, &source, labels, &tracked.mesh)?,
+                None => subvoxel.place(&source, &tracked.mesh, self.normalised_level())?,
+            };
             placement.apply(&mut tracked.mesh)?;
             tracked.surface_seconds = t.elapsed().as_secs_f64();
             tracked.placement = Some(placement);
@@ -140,6 +143,58 @@ impl Dataset {
             cpu_seconds: cpu,
         })
     }
+}
+
+/// A label's smooth surface placed against what lies outside each vertex (theory §4.6,
+/// "Label maps"): the label most of the vertex's faces look out to, or the background
+/// (the union of all labels, as `C − v`). A boundary two labels share then solves the same
+/// equation `v_A = v_B` from both sides.
+fn place_label(
+    subvoxel: &SubVoxel,
+    inside: &Source<'_>,
+    labels: &AnyVolume,
+    mesh: &QuadMesh,
+) -> Result<Placement> {
+    let value = |p: [i32; 3]| -> i64 {
+        labels
+            .value_at(p[0] as i64, p[1] as i64, p[2] as i64)
+            .map_or(0, |v| v as i64)
+    };
+    // The label outside each face, voted per vertex (ties to the smaller label, so the
+    // background wins where it is one of the most common).
+    let mut votes: Vec<(u32, i64)> = Vec::with_capacity(4 * mesh.quads.len());
+    for (q, s) in mesh.quads.iter().zip(&mesh.surfels) {
+        let outside = value(s.outside());
+        votes.extend(q.iter().map(|&v| (v, outside)));
+    }
+    votes.sort_unstable();
+    let mut by_label: BTreeMap<i64, Vec<u32>> = BTreeMap::new();
+    for group in votes.chunk_by(|a, b| a.0 == b.0) {
+        let best = group
+            .chunk_by(|a, b| a.1 == b.1)
+            .max_by_key(|run| (run.len(), std::cmp::Reverse(run[0].1)))
+            .map_or(0, |run| run[0].1);
+        by_label.entry(best).or_default().push(group[0].0);
+    }
+    let masks: Vec<(i64, bool, BinaryVolume)> = by_label
+        .keys()
+        .map(|&l| {
+            if l == 0 {
+                luz_surface::label_union(labels).map(|u| (l, true, u))
+            } else {
+                luz_surface::label_mask(labels, l).map(|m| (l, false, m))
+            }
+        })
+        .collect::<std::result::Result<_, _>>()?;
+    let competitors: Vec<Competitor<'_>> = masks
+        .iter()
+        .map(|(l, background, mask)| Competitor {
+            source: Source::binary(mask),
+            background: *background,
+            vertices: by_label[l].clone(),
+        })
+        .collect();
+    Ok(subvoxel.place_between(inside, &competitors, mesh)?)
 }
 
 fn gman_name(g: &Gman) -> String {

@@ -90,6 +90,18 @@ pub fn label_mask(volume: &AnyVolume, value: i64) -> Result<BinaryVolume> {
     Ok(mask)
 }
 
+/// The union of all labels: object iff the voxel's label is not 0 (what the background of
+/// a label map is the complement of).
+pub fn label_union(volume: &AnyVolume) -> Result<BinaryVolume> {
+    Ok(match volume {
+        AnyVolume::U8(v) => v.map(|&x| x != 0),
+        AnyVolume::U16(v) => v.map(|&x| x != 0),
+        AnyVolume::I16(v) => v.map(|&x| x != 0),
+        AnyVolume::F32(v) => v.map(|&x| x != 0.0),
+        AnyVolume::F64(v) => v.map(|&x| x != 0.0),
+    })
+}
+
 fn equal<T: Copy + Into<f64> + Sync>(v: &Volume<T>, target: f64) -> BinaryVolume {
     v.map(|&x| x.into() == target)
 }

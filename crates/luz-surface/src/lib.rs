@@ -39,7 +39,7 @@ pub use io::{
     read_raw_with_sidecar, read_volume, write_glb, write_mesh, write_nrrd, write_obj, write_ply,
     write_raw, write_raw_with_sidecar,
 };
-pub use labels::{Label, MAX_LABELS, label_mask, labels};
+pub use labels::{Label, MAX_LABELS, label_mask, label_union, labels};
 pub use mesh::{Component, Direction, QuadMesh, Surfel};
 pub use phantom::{Phantom, PhantomGrid, PhantomKind, PhantomShape, voxelize, voxelize_fraction};
 pub use segment::{segment, threshold_for};

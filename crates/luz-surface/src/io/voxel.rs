@@ -203,6 +203,11 @@ impl AnyVolume {
         each!(self, v => v.origin())
     }
 
+    /// The value of voxel (x, y, z) as f64, or `None` outside the volume.
+    pub fn value_at(&self, x: i64, y: i64, z: i64) -> Option<f64> {
+        each!(self, v => v.get(x, y, z).map(|&a| as_f64(a)))
+    }
+
     /// Values converted to f64.
     pub fn to_f64(&self) -> Volume<f64> {
         each!(self, v => v.map(|&x| as_f64(x)))
