@@ -4,7 +4,7 @@
 //!
 //! **The field.** `v(x) = Σ_j c_j b(|x − p_j|)` ([`BlobField`]): GMAN's expansion with one
 //! blob per voxel centre. For gray levels the blob is GMAN's with α = [`GRAY_ALPHA`] = 35
-//! (radius 5.65 from the cubic relation), a little wider than the thesis's α = 30.25: on
+//! (radius 5.68 from the cubic relation), a little wider than the thesis's α = 30.25: on
 //! the D = 101 torus its normals at the placed vertices have a p95 error of 1.2° against
 //! 1.5°, for 1.5 times the work (docs/surface.md). For a binary indicator it is a wider
 //! blob still ([`BINARY_ALPHA`], [`BINARY_A`]), because the 0/1 staircase needs more
@@ -28,8 +28,8 @@
 //! sum of [`BlobField`]), at the cost of one kernel pass instead of a sum per Newton step.
 //!
 //! **The search.** From the corner, Newton steps on the model along its gradient,
-//! `x ← x + (L − v) ∇v / |∇v|²`, clamped to the vertex's cell: the cube `[k − 1, k]³` spanned by the eight voxel
-//! centres around corner k. A gradient component that would push the point further out of
+//! `x ← x + (L − v) ∇v / |∇v|²`, clamped to the vertex's cell: the cube `[k − 1, k]³`
+//! spanned by the eight voxel centres around corner k. A gradient component that would push the point further out of
 //! a face it already touches is dropped (an active set), so the search slides along the
 //! face. The curvature of the level set is taken once, from the Hessian at the corner
 //! (it changes little over half a voxel); the level it corrects is re-evaluated with the
@@ -46,6 +46,12 @@
 //! Cells of different vertices overlap only on their faces, so the two sides of a sheet
 //! one voxel thick can meet on the plane of its voxel centres but never cross. Topology is
 //! untouched: the quads and their vertex indices stay as tracked.
+//!
+//! **Label maps** ([`SubVoxel::place_between`]). One label's field is `f = v_A − v_B`, B
+//! being what lies outside the vertex (another label, or the background as `C − v_U`, U the
+//! union of all labels, C = ∫b), on the level 0 with the same correction. Two labels that
+//! share a boundary then solve the same equation from both sides (`f_B = −f_A`), so their
+//! shared vertices are placed alike. A single object is the case `f = 2v − C`.
 
 use crate::error::NormalsError;
 use crate::estimator::{VertexNormals, check_mesh};
@@ -60,7 +66,7 @@ use luz_surface::QuadMesh;
 use rayon::prelude::*;
 
 /// Taper α of the blob that places the vertices of a gray-level volume; its radius comes
-/// from the cubic relation (theory eq 2.4): a = 5.6458.
+/// from the cubic relation (theory §2): a = 5.6804.
 pub const GRAY_ALPHA: f64 = 35.0;
 /// Taper α of the blob that places the vertices of a binary volume.
 pub const BINARY_ALPHA: f64 = 6.0;

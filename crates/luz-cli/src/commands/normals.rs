@@ -14,7 +14,10 @@ pub struct Args {
     #[command(flatten)]
     pub surface: SurfaceArg,
     /// Method: face-average, sobel-trilinear, sobel-tricubic, sobel-bspline, gman[:ALPHA],
-    /// ii[:R], covariance-blob[:A], sman[:FILE].
+    /// ii[:R], covariance-blob[:A], sman[:FILE]. Which to use: gman with --surface smooth for
+    /// gray or binary voxels of thick structures; gman or sobel-tricubic on the voxel surface
+    /// for thin ones (wires, one-voxel sheets); sman:FILE for projections (`luz art
+    /// --source projections`); ii:R to compare with DGtal (docs/normals.md).
     #[arg(long, default_value = "gman")]
     pub method: String,
     /// GMAN taper α (same as --method gman:ALPHA).

@@ -24,6 +24,7 @@ mod pattern;
 mod polar;
 mod preview;
 mod render;
+mod smooth;
 mod surface;
 mod viewer;
 
@@ -120,8 +121,9 @@ type Part = (
 );
 
 /// The demo parts in the order they run.
-const PARTS: [Part; 8] = [
+const PARTS: [Part; 9] = [
     ("Surface tracking", surface::demo),
+    ("Smooth surfaces", smooth::demo),
     ("Blobs", blob::demo),
     ("Normals", normals::demo),
     ("ART and SMAN", art::demo),
