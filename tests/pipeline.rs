@@ -118,6 +118,17 @@ fn scene_files_take_volume_shapes() {
     let scene = parse_scene(text, Path::new(".")).unwrap();
     let (image, _) = luz::trace::render(&scene);
     assert!(image.rgb.iter().any(|p| p.x > 0.05), "the torus is lit");
+    // The same torus with its smooth surface renders too, and differs.
+    let smooth = text.replace(
+        "normals = \"gman\"",
+        "normals = \"gman\"\nsurface = \"smooth\"",
+    );
+    let (smooth_image, _) = luz::trace::render(&parse_scene(&smooth, Path::new(".")).unwrap());
+    assert!(
+        smooth_image.rgb.iter().any(|p| p.x > 0.05),
+        "the smooth torus is lit"
+    );
+    assert_ne!(smooth_image.rgb, image.rgb);
 
     for (bad, needle) in [
         ("normals = \"gman\"", "normals = \"gmann\""),
@@ -127,6 +138,10 @@ fn scene_files_take_volume_shapes() {
         ),
         ("center = true", "center = true\nthreshold = 3.0"),
         ("normals = \"gman\"", "normals = \"gman\"\ncolour = 1"),
+        (
+            "normals = \"gman\"",
+            "normals = \"gman\"\nsurface = \"smoothed\"",
+        ),
     ] {
         let broken = text.replace(bad, needle);
         let e = parse_scene(&broken, Path::new("."))
@@ -145,4 +160,45 @@ fn the_built_in_volume_scene_builds() {
     ));
     let scene = luz::pipeline::load_scene(path).unwrap();
     assert!(scene.primitive_count() >= 3);
+}
+
+/// The smooth surface of real volumes keeps the tracked topology, every vertex in its cell
+/// and every quad facing out (theory §4.6): the tooth at its two thresholds and the CT
+/// head at skin and bone.
+#[test]
+fn smooth_surfaces_of_real_volumes_keep_their_topology() {
+    use luz::pipeline::{Dataset, SurfaceKind};
+    let data = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/data"));
+    for (file, threshold) in [
+        ("tooth_103x94x161_uint8.raw", 120.0),
+        ("tooth_103x94x161_uint8.raw", 200.0),
+        ("headsq_64x64x93_int16.raw", 500.0),
+        ("headsq_64x64x93_int16.raw", 1150.0),
+    ] {
+        let d = Dataset::read(&data.join(file), Some(threshold)).unwrap();
+        let voxel = d.surface(SurfaceKind::Voxel).unwrap();
+        let smooth = d.surface(SurfaceKind::Smooth).unwrap();
+        assert_eq!(voxel.mesh.quads, smooth.mesh.quads, "{file} {threshold}");
+        assert_eq!(voxel.mesh.euler(), smooth.mesh.euler());
+        assert_eq!(voxel.mesh.components.len(), smooth.mesh.components.len());
+        assert!(smooth.mesh.max_corner_offset() <= 0.5 + 1e-9);
+        let m = &smooth.mesh;
+        for (q, s) in m.quads.iter().zip(&m.surfels) {
+            let p = q.map(|v| m.vertex_voxel(v as usize));
+            let out = s.direction.vector();
+            assert!(
+                luz::surface::fan_faces_out(p, out, 0) || luz::surface::fan_faces_out(p, out, 1),
+                "{file} {threshold}: {q:?} turned over"
+            );
+        }
+        // Thin parts (the skull of this quarter-resolution head at 1150 is two to three
+        // voxels thick) are held back, placed by their voxels' own threshold crossings.
+        let placement = smooth.placement.as_ref().unwrap();
+        assert!(placement.positions.iter().all(|p| p.is_finite()));
+        assert!(
+            placement.held.folds < m.vertices.len() / 100,
+            "{file}: {:?}",
+            placement.held
+        );
+    }
 }

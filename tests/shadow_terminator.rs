@@ -7,16 +7,30 @@
 //! pixels) we count the object pixels darker than half the reference: those are the
 //! shadows that a voxel staircase casts on itself, which the smooth object does not have.
 //!
-//! The test checks the analytic-normal case; `cargo test --release --test
-//! shadow_terminator -- --ignored --nocapture` prints the table of docs/trace.md (D = 61
-//! and 121, analytic and GMAN normals) and, with `LUZ_TERMINATOR_PNG=file.png`, writes
-//! the side-by-side image (reference, voxel surface with analytic normals, with GMAN);
+//! Besides the voxel surface (vertices at voxel corners) it measures the smooth surface of
+//! luz-pipeline (`Dataset::surface(SurfaceKind::Smooth)`: every vertex moved inside its
+//! cell onto the level set of the voxels' blob expansion) with its own normals (`gman` on
+//! it: the placement's field at the placed vertices), from the partial-volume gray levels
+//! of the luz torus phantom and from its binary voxels.
+//!
+//! The tests check the analytic-normal case on the voxel surface and the smooth surface
+//! from gray levels with its own normals (both < 0.5 % at D = 61); `cargo test --release
+//! --test shadow_terminator -- --ignored --nocapture` prints the table of docs/trace.md
+//! (D = 61 and 121: analytic and GMAN normals on the voxel surface, the smooth surface
+//! from gray and from binary voxels) and, with `LUZ_TERMINATOR_PNG=file.png`, writes the
+//! side-by-side image (reference, voxel surface with analytic normals, with GMAN), its
+//! dark-pixel maps (`file_dark.png`) and the same for the smooth surfaces
+//! (`file_smooth.png`: reference, smooth from gray, smooth from binary; `file_smooth_dark.png`);
 //! with `LUZ_TERMINATOR_SMAN_DIR=dir` holding `t61_sman.obj` and `t121_sman.obj` from
 //! `luz normals --phantom torus --size D --gray --method sman --out FILE` it adds SMAN.
 
 use glam::{DVec3, Vec3};
 use luz::normals::{Gman, NormalEstimator, Source};
-use luz::surface::{AnalyticShape, Connectivity, PhantomGrid, QuadMesh, Torus, track, voxelize};
+use luz::pipeline::{Dataset, Method, SurfaceKind};
+use luz::surface::{
+    AnalyticShape, Connectivity, Phantom, PhantomGrid, PhantomKind, QuadMesh, Torus, track,
+    voxelize,
+};
 use luz::trace::{
     Camera, Image, IntegratorKind, Material, Mesh, PointLight, Primitive, RenderSettings, Scene,
     SceneBuilder, ToneMap, render,
@@ -53,7 +67,8 @@ fn torus_mesh(t: &Torus, nu: u32, nv: u32) -> Mesh {
     Mesh::new(positions, Some(normals), triangles, Vec::new()).expect("torus mesh")
 }
 
-/// The tracked voxel surface with the given vertex normals as a luz-trace mesh.
+/// A tracked surface (the voxel surface or a smooth one) with the given vertex normals as a
+/// luz-trace mesh.
 fn voxel_mesh(mesh: &QuadMesh, normals: &[DVec3]) -> Mesh {
     Mesh::new(
         mesh.vertices.iter().map(|v| v.as_vec3()).collect(),
@@ -202,7 +217,12 @@ fn setup(d: usize) -> Setup {
 /// Renders the voxel surface with `normals`; returns the image, its dark fraction and the
 /// map of its dark pixels.
 fn measure(s: &Setup, normals: &[DVec3]) -> (Image, f64, Image) {
-    let sc = scene(voxel_mesh(&s.mesh, normals), s.cam, s.light, true);
+    measure_mesh(s, &s.mesh, normals)
+}
+
+/// As [`measure`] for any surface of the torus (the voxel surface or a smooth one).
+fn measure_mesh(s: &Setup, mesh: &QuadMesh, normals: &[DVec3]) -> (Image, f64, Image) {
+    let sc = scene(voxel_mesh(mesh, normals), s.cam, s.light, true);
     let (img, _) = render(&sc);
     let m = mask(&s.reference, &sc, 2);
     let f = dark_fraction(&img, &s.reference_image, &m);
@@ -213,9 +233,27 @@ fn measure(s: &Setup, normals: &[DVec3]) -> (Image, f64, Image) {
 /// The dark fraction without shadows (local model on both sides): what the normals alone
 /// darken, a floor for the shadowed figure.
 fn measure_unshadowed(s: &Setup, normals: &[DVec3]) -> f64 {
-    let sc = scene(voxel_mesh(&s.mesh, normals), s.cam, s.light, false);
+    measure_unshadowed_mesh(s, &s.mesh, normals)
+}
+
+/// As [`measure_unshadowed`] for any surface of the torus.
+fn measure_unshadowed_mesh(s: &Setup, mesh: &QuadMesh, normals: &[DVec3]) -> f64 {
+    let sc = scene(voxel_mesh(mesh, normals), s.cam, s.light, false);
     let (img, _) = render(&sc);
     dark_fraction(&img, &s.unshadowed_image, &mask(&s.reference, &sc, 2))
+}
+
+/// The smooth surface of the luz torus phantom of size `d` (the same solid and world
+/// coordinates as [`setup`]'s torus; its partial-volume gray levels when `gray`, else its
+/// binary voxels) with its own normals: the placement's field at the placed vertices.
+fn smooth_surface(d: usize, gray: bool) -> (QuadMesh, Vec<DVec3>) {
+    let phantom = Phantom::new(PhantomKind::Torus, d).expect("phantom");
+    let data = Dataset::phantom(&phantom, gray).expect("dataset");
+    let surface = data.surface(SurfaceKind::Smooth).expect("smooth surface");
+    let normals = data
+        .normals(&Method::Gman(None), &surface)
+        .expect("smooth surface normals");
+    (surface.mesh, normals.normals.normals)
 }
 
 fn analytic_normals(s: &Setup) -> Vec<DVec3> {
@@ -274,6 +312,22 @@ fn tracked_torus_with_analytic_normals_has_no_staircase_shadows() {
     );
 }
 
+/// The smooth surface is no voxel staircase to the tracer (its faces are not axis-aligned),
+/// so only Hanika's lift moves its shadow-ray origins; from gray levels at D = 61 it
+/// stays at the analytic case's level (0.33 % with shadows, 0.21 % without; at D = 121,
+/// 0.83 % and 0.32 %: speckles along the terminator, not checked here).
+#[test]
+fn smooth_gray_torus_with_its_own_normals_has_few_dark_pixels() {
+    let s = setup(61);
+    let (mesh, normals) = smooth_surface(61, true);
+    let (_, f, _) = measure_mesh(&s, &mesh, &normals);
+    assert!(
+        f < 0.005,
+        "smooth surface (gray levels, its own normals): {:.3} % of the object pixels are dark",
+        f * 100.0
+    );
+}
+
 /// Pastes images side by side with a 4-pixel white gap and writes an sRGB PNG.
 fn write_row(path: &str, images: &[&Image]) {
     let gap = 4;
@@ -325,9 +379,29 @@ fn report() {
                 f0 * 100.0
             );
         }
+        let mut smooth = Vec::new();
+        for (label, gray) in [("gray levels", true), ("binary voxels", false)] {
+            let (mesh, normals) = smooth_surface(d, gray);
+            let (img, f, map) = measure_mesh(&s, &mesh, &normals);
+            let f0 = measure_unshadowed_mesh(&s, &mesh, &normals);
+            println!(
+                "D = {d}: smooth surface from {label}, its own normals {:.3} % ({:.3} % without shadows)",
+                f * 100.0,
+                f0 * 100.0
+            );
+            smooth.push((img, map));
+        }
         if let (Some(p), 61) = (&png, d) {
             write_row(p, &[&s.reference_image, &a_img, &g_img]);
             write_row(&p.replace(".png", "_dark.png"), &[&a_map, &g_map]);
+            write_row(
+                &p.replace(".png", "_smooth.png"),
+                &[&s.reference_image, &smooth[0].0, &smooth[1].0],
+            );
+            write_row(
+                &p.replace(".png", "_smooth_dark.png"),
+                &[&smooth[0].1, &smooth[1].1],
+            );
         }
     }
 }

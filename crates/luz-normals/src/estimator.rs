@@ -45,6 +45,10 @@ pub enum Fallback {
     /// The face-average normal of the vertex ([`QuadMesh::face_average_normals`]), which
     /// is always defined.
     FaceAverage,
+    /// For a part thinner than the kernel (II, covariance blob): the direction from the
+    /// kernel's object centroid to the vertex, or the face average where that direction
+    /// is too short or disagrees with it; the face average for a degenerate covariance.
+    CentroidOrFaceAverage,
 }
 
 /// Why an estimator's own assumptions broke at a vertex.

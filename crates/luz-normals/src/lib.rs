@@ -64,7 +64,8 @@ pub use jet::{Jet, JetKernel};
 pub use kernel::VertexKernel;
 pub use metrics::{ErrorStats, analytic_normals};
 pub use placement::{
-    BINARY_A, BINARY_ALPHA, Competitor, GRAY_ALPHA, HeldBack, Placement, SubVoxel, field_normals,
+    BINARY_A, BINARY_ALPHA, Competitor, FOLD_ROUNDS, GRAY_ALPHA, HeldBack, Placement, SubVoxel,
+    field_normals,
 };
 pub use sman::Sman;
 pub use sobel::{Interpolation, Sobel, sobel_weight};

@@ -37,11 +37,17 @@
 //!
 //! **What is held back.**
 //! * *off level*: the level set does not meet the cell along the search (a structure
-//!   thinner than the blob, a corner the tracked surface and the gray level disagree on);
-//!   the vertex stays at the closest point the search reached, inside its cell.
-//! * *folds*: a vertex whose move would turn one of its quads over (its normal no longer
-//!   facing the quad's outward axis) is pulled back towards its corner, by halves, and to
-//!   the corner itself after three halvings.
+//!   thinner than the blob, whose smoothed values no longer reach the threshold; a corner
+//!   the tracked surface and the gray level disagree on). On gray levels the vertex goes
+//!   to the mean of the points where the voxel values themselves cross the threshold along
+//!   its cell's twelve edges (linear between the voxel centres: the surface-nets vertex
+//!   without smoothing), which lies in the cell, with the model's normal there. On a 0/1
+//!   indicator those crossings are edge midpoints, the staircase itself, so the vertex
+//!   stays where the search stopped, the point of its cell nearest the level set.
+//! * *folds*: a vertex whose move would turn one of its quads over (neither diagonal cut
+//!   giving two triangles that face the quad's outward axis) is pulled back towards its
+//!   corner, by halves, and to the corner itself after three halvings. Where only one cut
+//!   works, [`QuadMesh::fan_quads`] gives writers and renderers that one.
 //!
 //! Cells of different vertices overlap only on their faces, so the two sides of a sheet
 //! one voxel thick can meet on the plane of its voxel centres but never cross. Topology is
@@ -62,7 +68,7 @@ use crate::jet::{Jet, JetKernel};
 use crate::source::Source;
 use glam::DVec3;
 use luz_blob::{Blob, Grid, params};
-use luz_surface::QuadMesh;
+use luz_surface::{QuadMesh, fan_faces_out};
 use rayon::prelude::*;
 
 /// Taper α of the blob that places the vertices of a gray-level volume; its radius comes
@@ -82,6 +88,9 @@ const STEP_TOLERANCE: f64 = 1e-4;
 const LEVEL_TOLERANCE: f64 = 1e-3;
 /// Halvings of a folding vertex's move before it goes back to its corner.
 const FOLD_HALVINGS: usize = 3;
+/// Rounds of the fold guard: the halvings, then rounds that send what still folds to its
+/// corner (bounded, so that a vertex's position depends on a bounded neighbourhood).
+pub const FOLD_ROUNDS: usize = FOLD_HALVINGS + 3;
 
 /// The sub-voxel placement step (module docs): its blob and whether the values it reads
 /// are partial-volume gray levels.
@@ -197,7 +206,7 @@ impl SubVoxel {
             });
         }
         let jets = JetKernel::new(&self.blob)?.jets(source.field(), source.dims(), mesh);
-        self.place_on(mesh, jets, level * self.blob.integral())
+        self.place_on(mesh, jets, level * self.blob.integral(), (source, level))
     }
 
     /// Places the vertices of one label's surface between that label and the labels it
@@ -252,16 +261,19 @@ impl SubVoxel {
                 };
             }
         }
-        self.place_on(mesh, jets, 0.0)
+        self.place_on(mesh, jets, 0.0, (inside, 0.5))
     }
 
     /// The placement from the jets of a field f at the corners, on the level `level`
     /// (the Newton search, the fold guard, the normals).
+    /// `raw` is the source and normalised level whose edge crossings place the vertices
+    /// the level set does not reach (module docs, "What is held back").
     fn place_on(
         &self,
         mesh: &QuadMesh,
         jets: Vec<Jet>,
         level: f64,
+        raw: (&Source<'_>, f64),
     ) -> Result<Placement, NormalsError> {
         let unit = self.blob.integral();
         let spread =
@@ -275,6 +287,18 @@ impl SubVoxel {
         let mut positions: Vec<DVec3> = placed.iter().map(|p| p.0).collect();
         let mut gradients: Vec<DVec3> = placed.iter().map(|p| p.1).collect();
         let off_level = placed.iter().filter(|p| p.2).count();
+        let (source, raw_level) = raw;
+        // Gray levels only: the crossings of a 0/1 indicator are edge midpoints, the
+        // staircase itself, farther from the surface than where the search stopped.
+        let crossings = source.is_gray();
+        for (i, p) in placed.iter().enumerate().filter(|(_, p)| p.2 && crossings) {
+            if let Some(x) = edge_crossings(source, mesh.corners[i], raw_level) {
+                positions[i] = x;
+                gradients[i] = model(&jets[i], x - corner_position(mesh, i)).1;
+            } else {
+                positions[i] = p.0;
+            }
+        }
         let folds = unfold(mesh, &mut positions, &mut gradients, &jets);
         let normals = normals_from_gradients(mesh, &gradients, 1e-9 * unit)?;
         let max_offset = positions
@@ -372,6 +396,41 @@ fn place_one(jet: &Jet, corner: DVec3, level: f64, unit: f64, spread: f64) -> (D
     }
 }
 
+/// The mean of the points where the normalised voxel values cross `level` along the
+/// twelve edges of the cell of corner `k` (linear between the voxel centres; outside the
+/// volume is background): the vertex of surface nets without smoothing, inside the cell
+/// by construction. `None` if no edge crosses.
+fn edge_crossings(source: &Source<'_>, k: [i32; 3], level: f64) -> Option<DVec3> {
+    let base = [k[0] - 1, k[1] - 1, k[2] - 1].map(i64::from);
+    let value = |b: usize| {
+        let o = [b & 1, (b >> 1) & 1, b >> 2].map(|t| t as i64);
+        source.value(base[0] + o[0], base[1] + o[1], base[2] + o[2])
+    };
+    let values: [f64; 8] = std::array::from_fn(value);
+    let mut sum = DVec3::ZERO;
+    let mut count = 0;
+    for a in 0..8usize {
+        for axis in 0..3 {
+            let b = a | (1 << axis);
+            if b == a {
+                continue;
+            }
+            let (va, vb) = (values[a], values[b]);
+            if (va >= level) != (vb >= level) {
+                let t = ((level - va) / (vb - va)).clamp(0.0, 1.0);
+                let pa = DVec3::new((a & 1) as f64, ((a >> 1) & 1) as f64, (a >> 2) as f64);
+                let mut p = pa;
+                p[axis] += t;
+                sum += p;
+                count += 1;
+            }
+        }
+    }
+    (count > 0).then(|| {
+        DVec3::new(base[0] as f64, base[1] as f64, base[2] as f64) + sum / f64::from(count)
+    })
+}
+
 /// Pulls back the vertices of quads that the placement turned over (module docs) and
 /// re-evaluates their gradients; returns how many vertices were pulled back.
 fn unfold(
@@ -381,36 +440,44 @@ fn unfold(
     jets: &[Jet],
 ) -> usize {
     let mut pulled = vec![false; positions.len()];
-    for round in 0..=FOLD_HALVINGS {
-        let mut folding = vec![false; positions.len()];
-        let mut any = false;
+    let folding = |positions: &[DVec3]| -> Vec<bool> {
+        let mut f = vec![false; positions.len()];
         for (q, s) in mesh.quads.iter().zip(&mesh.surfels) {
-            let p = q.map(|v| positions[v as usize]);
-            let n = (p[2] - p[0]).cross(p[3] - p[1]);
-            if n.dot(s.direction.vector()) <= 0.0 {
+            if turned_over(q.map(|v| positions[v as usize]), s.direction.vector()) {
                 for &v in q {
-                    folding[v as usize] = true;
+                    f[v as usize] = true;
                 }
-                any = true;
             }
         }
-        if !any {
+        f
+    };
+    // Halve the moves of the vertices of turned-over quads, then send what still turns a
+    // quad over to its corner (a quad with all four vertices on their corners is a unit
+    // square facing out).
+    for round in 0..FOLD_ROUNDS {
+        let f = folding(positions);
+        if !f.iter().any(|&x| x) {
             break;
         }
-        for (i, f) in folding.iter().enumerate() {
-            if *f {
-                let corner = corner_position(mesh, i);
-                positions[i] = if round == FOLD_HALVINGS {
-                    corner
-                } else {
-                    corner + 0.5 * (positions[i] - corner)
-                };
-                gradients[i] = model(&jets[i], positions[i] - corner).1;
-                pulled[i] = true;
-            }
+        for (i, _) in f.iter().enumerate().filter(|(_, x)| **x) {
+            let corner = corner_position(mesh, i);
+            positions[i] = if round < FOLD_HALVINGS {
+                corner + 0.5 * (positions[i] - corner)
+            } else {
+                corner
+            };
+            gradients[i] = model(&jets[i], positions[i] - corner).1;
+            pulled[i] = true;
         }
     }
     pulled.iter().filter(|p| **p).count()
+}
+
+/// Whether the quad `p` (counter-clockwise seen from outside) is turned over: neither of
+/// its two diagonal cuts gives two triangles facing its outward axis `out`.
+/// [`QuadMesh::fan_quads`] hands writers and renderers the cut that does.
+fn turned_over(p: [DVec3; 4], out: DVec3) -> bool {
+    !(fan_faces_out(p, out, 0) || fan_faces_out(p, out, 1))
 }
 
 /// The normals `−∇v/|∇v|` of `field` at `positions` (voxel coordinates, one per vertex of

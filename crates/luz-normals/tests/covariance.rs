@@ -548,8 +548,11 @@ fn surfel_centred_normals_match_the_analytic_ball_and_sit_on_the_surface() {
 /// radii 3, 5 (inside the hole) and 7 (reaching the far tube). Measured
 /// (docs/covariance.md): at r = 3 and 5 the inner equator is as good as elsewhere; at
 /// r = 7 the mass across the hole stretches the covariance along the normal until the
-/// smallest-variance axis is a tangent, and the inner-equator normals are 90° wrong —
-/// finite and unit, but worse than GMAN's there — while the outer equator is unaffected.
+/// smallest-variance axis is a tangent, and the covariance normals of the inner equator
+/// are 90° wrong. The thin-part test catches them (the centroid is pulled to the tangent
+/// plane): every inner-equator vertex is flagged `ThinPart` and gets its centroid normal,
+/// better than GMAN's there; at r = 3 and 5 nothing is flagged anywhere. The outer equator
+/// is unaffected throughout.
 #[test]
 fn torus_inner_equator_with_the_kernel_across_the_hole() {
     let torus = Torus::new(DVec3::ZERO, 12.0, 9.0).unwrap();
@@ -584,16 +587,40 @@ fn torus_inner_equator_with_the_kernel_across_the_hole() {
         .estimate(&src, &mesh)
         .unwrap()
         .normals;
+    let runs = RowRuns::new(&v);
+    let face = mesh.face_average_normals();
+    let mut raw_inner = Vec::new();
     let mut inner_errors = Vec::new();
     for radius in [3.0, 5.0, 7.0] {
-        let n = IntegralInvariant::new(radius)
-            .unwrap()
-            .estimate(&src, &mesh)
-            .unwrap()
-            .normals;
+        let ii = IntegralInvariant::new(radius).unwrap();
+        // The covariance direction without the thin-part test.
+        let kernel = ii.kernel(VERTEX_PHASE).unwrap();
+        let raw: Vec<DVec3> = mesh
+            .corners
+            .iter()
+            .zip(&face)
+            .map(|(c, &f)| {
+                let m = runs.moments(&kernel, [c[0] as i64, c[1] as i64, c[2] as i64]);
+                normal_from_moments(&m, mesh.spacing).resolve(f).0
+            })
+            .collect();
+        let out = ii.estimate(&src, &mesh).unwrap();
+        let n = &out.normals;
         assert!(n.iter().all(|&x| is_unit(x)));
-        let (ei, eo) = (mean_deg(&n, &inner), mean_deg(&n, &outer));
+        let thin = out.count(luz_normals::Reason::ThinPart);
+        if radius < 7.0 {
+            assert_eq!(thin, 0, "r = {radius}");
+            assert_eq!(*n, raw, "r = {radius}");
+        } else {
+            // At least the inner equator, and few others (measured: 56 of 6168).
+            assert!(
+                thin >= inner.len() && thin < mesh.vertices.len() / 50,
+                "{thin}"
+            );
+        }
+        let (ei, eo) = (mean_deg(n, &inner), mean_deg(n, &outer));
         assert!(eo < 3.0, "outer equator at r = {radius}: {eo}°");
+        raw_inner.push(mean_deg(&raw, &inner));
         inner_errors.push(ei);
     }
     let gi = mean_deg(&gman, &inner);
@@ -601,9 +628,9 @@ fn torus_inner_equator_with_the_kernel_across_the_hole() {
         inner_errors[0] < 3.0 && inner_errors[1] < 3.0,
         "{inner_errors:?}"
     );
-    assert!(inner_errors[2] > 45.0, "{inner_errors:?}");
+    assert!(raw_inner[2] > 45.0, "{raw_inner:?}");
     assert!(
-        gi < 5.0 && inner_errors[2] > gi,
+        gi < 5.0 && inner_errors[2] < 1.0 && inner_errors[2] < gi,
         "{inner_errors:?} vs GMAN {gi}"
     );
 }

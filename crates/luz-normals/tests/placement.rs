@@ -5,7 +5,8 @@
 use glam::DVec3;
 use luz_normals::{BlobField, ErrorStats, Source, SubVoxel};
 use luz_surface::{
-    AnalyticShape, BinaryVolume, Connectivity, Phantom, PhantomKind, QuadMesh, Volume, track,
+    AnalyticShape, BinaryVolume, Connectivity, Phantom, PhantomKind, QuadMesh, Volume,
+    fan_faces_out, track,
 };
 use ndarray::Array3;
 use proptest::prelude::*;
@@ -23,13 +24,25 @@ fn distances(mesh: &QuadMesh, shape: &dyn AnalyticShape) -> (f64, f64) {
     )
 }
 
-/// Every vertex within half a voxel of its corner on each axis, every quad facing out.
+/// Every vertex within half a voxel of its corner on each axis, every quad facing out
+/// with at least one of its diagonal cuts, and `fan_quads` choosing one that does.
 fn assert_in_cells_and_facing_out(mesh: &QuadMesh) {
     assert!(mesh.max_corner_offset() <= 0.5 + 1e-12);
     for (q, s) in mesh.quads.iter().zip(&mesh.surfels) {
         let p = q.map(|v| mesh.vertex_voxel(v as usize));
-        let n = (p[2] - p[0]).cross(p[3] - p[1]);
-        assert!(n.dot(s.direction.vector()) > 0.0, "quad {q:?} turned over");
+        // At least one diagonal cut faces out, and the fan of `fan_quads` is one.
+        let out = s.direction.vector();
+        assert!(
+            fan_faces_out(p, out, 0) || fan_faces_out(p, out, 1),
+            "quad {q:?} turned over"
+        );
+    }
+    for (q, s) in mesh.fan_quads().iter().zip(&mesh.surfels) {
+        let p = q.map(|v| mesh.vertices[v as usize]);
+        assert!(
+            fan_faces_out(p, s.direction.vector(), 0),
+            "fan of {q:?} turned over"
+        );
     }
 }
 
@@ -187,6 +200,24 @@ fn shared_label_boundaries_are_placed_alike() {
 }
 
 #[test]
+fn a_tube_thinner_than_the_binary_blob_is_held_back_not_hidden() {
+    // D = 13: tube radius 2.2 voxels, under the binary blob's radius of 6.
+    let phantom = Phantom::new(PhantomKind::Torus, 13).unwrap();
+    let (mesh, normals, held) = smooth(&phantom, false);
+    assert_in_cells_and_facing_out(&mesh);
+    assert!(
+        held > mesh.vertices.len() / 10,
+        "{held} of {}",
+        mesh.vertices.len()
+    );
+    assert!(normals.iter().all(|n| n.is_finite()));
+    // Gray levels of the same tube are placed: the crossings of the voxels themselves.
+    let (mesh, _, _) = smooth(&phantom, true);
+    let (mean, _) = distances(&mesh, &phantom.shape().unwrap());
+    assert!(mean < 0.08, "{mean}");
+}
+
+#[test]
 fn a_level_outside_the_range_is_refused() {
     let phantom = Phantom::new(PhantomKind::Ball, 15).unwrap();
     let binary = phantom.binary().unwrap();
@@ -225,6 +256,9 @@ proptest! {
         gray in any::<bool>(),
     ) {
         let kind = if torus { PhantomKind::Torus } else { PhantomKind::Ball };
+        // The binary blob (a = 6) needs a tube of more than about five voxels (D ≥ 31); a
+        // thinner one is the thin-structure case tested below.
+        let size = if gray || !torus { size } else { size.max(31) };
         let phantom = Phantom::new(kind, size).unwrap();
         let shape = phantom.shape().unwrap();
         let (mesh, normals, _) = smooth(&phantom, gray);

@@ -50,7 +50,7 @@
 //! | voxel + GMAN, gray | 25.3 % | 5.34 % | 0.0041 |
 //! | smooth, gray | 0.79 % | 2.32 % | 0.0021 |
 //! | voxel + GMAN, binary | 29.7 % | 38.4 % | 0.0280 |
-//! | smooth, binary | 3.81 % | 12.0 % | 0.0084 |
+//! | smooth, binary | 3.87 % | 12.0 % | 0.0084 |
 //! | voxel + analytic normals | 25.3 % | 1.70 % | 0.0026 |
 //! | smooth (gray) + analytic normals | 0.73 % | 0.000 % | 0.0002 |
 //!

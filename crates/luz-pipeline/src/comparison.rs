@@ -108,7 +108,7 @@ pub fn trace_mesh(mesh: &QuadMesh, normals: &[DVec3]) -> Result<Mesh> {
         positions,
         Some(normals),
         Vec::new(),
-        mesh.quads.clone(),
+        mesh.fan_quads(),
     )?)
 }
 

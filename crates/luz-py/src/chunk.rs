@@ -1,20 +1,46 @@
 //! The Rust half of `luz.dask`: one chunk with its halo tracked and given normals
 //! ([`_track_chunk`]), and the chunks' quads stitched by vertex key into one surface
 //! ([`_stitch`]). The halo makes each chunk see what the whole volume would show near its
-//! own voxels, so its quads and normals are those of the in-memory run.
+//! own voxels, so its quads, vertex positions (on the smooth surface) and normals are those
+//! of the in-memory run.
 
 use crate::arrays::{VolumeArray, gray_view, segment_view};
 use crate::errors::{OrPy, value_error};
-use crate::normals::{Options, method_with};
-use crate::surface::{KEY_AXIS_BITS, Surface, connectivity, vertex_keys};
+use crate::normals::{Options, method_with, normals_on, positions};
+use crate::surface::{
+    KEY_AXIS_BITS, Surface, connectivity, normalised_level, place, surface_kind, vertex_keys,
+};
 use crate::with_view;
 use glam::DVec3;
-use luz_normals::Source;
-use luz_pipeline::{Method, PipelineError};
-use luz_surface::{Component, Direction, QuadMesh, Surfel, track};
+use luz_normals::{JetKernel, Source, SubVoxel};
+use luz_pipeline::{Method, PipelineError, SurfaceKind};
+use luz_surface::{BinaryVolume, Component, Direction, QuadMesh, Surfel, Volume, track};
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, ndarray::Array2};
 use pyo3::prelude::*;
-use std::sync::Arc;
+
+/// Rings of quads around a vertex whose placement can move it (luz-normals' fold guard:
+/// a vertex of a quad that turned over is pulled back, in at most
+/// [`luz_normals::FOLD_ROUNDS`] rounds, each of which can reach one ring further).
+const FOLD_RINGS: usize = luz_normals::FOLD_ROUNDS;
+
+/// The halo (voxels) the smooth surface's placement needs: the reach R of its jet kernel
+/// (voxels `k − R ..= k + R − 1` around corner k) for the vertices up to [`FOLD_RINGS`]
+/// rings (one voxel each) from a chunk's own vertices, whose quads the tracker must also
+/// see: R + FOLD_ROUNDS, with R the larger of the gray and the binary placement blob's
+/// (both 6).
+fn placement_halo() -> PyResult<usize> {
+    let one = BinaryVolume::new(ndarray::Array3::from_elem((1, 1, 1), true)).or_py()?;
+    let gray = Volume::new(ndarray::Array3::from_elem((1, 1, 1), 1f32)).or_py()?;
+    let mut reach = 0;
+    for source in [
+        Source::binary(&one),
+        Source::with_gray(&one, &gray).or_py()?,
+    ] {
+        let sub = SubVoxel::for_source(&source).or_py()?;
+        reach = reach.max(JetKernel::new(sub.blob()).or_py()?.reach());
+    }
+    Ok(reach as usize + FOLD_RINGS)
+}
 
 /// How far (voxels) a method reads the volume from a vertex; `None` for methods that are
 /// not local (SMAN fits the whole volume).
@@ -32,17 +58,21 @@ fn reach(method: &Method) -> PyResult<Option<f64>> {
     })
 }
 
-/// The halo (voxels) a chunk needs for `method`: its reach from a vertex, rounded up, plus
-/// one voxel for tracking and one for the vertex's half-voxel offset. ValueError for
-/// methods that are not local (SMAN).
+/// The halo (voxels) a chunk needs for `method` on a `surface` surface: the method's reach
+/// from a vertex, rounded up, plus one voxel for tracking and one for the vertex's
+/// half-voxel offset; on the smooth surface at least the placement's halo (R + 6 = 12,
+/// [`placement_halo`]). ValueError for methods that are not local (SMAN) and for a bad
+/// `surface`.
 #[pyfunction]
-#[pyo3(signature = (method, alpha=None, radius=None, support=None))]
+#[pyo3(signature = (method, alpha=None, radius=None, support=None, surface="voxel"))]
 pub fn _halo(
     method: &str,
     alpha: Option<f64>,
     radius: Option<f64>,
     support: Option<f64>,
+    surface: &str,
 ) -> PyResult<usize> {
+    let kind = surface_kind(surface)?;
     let o = Options {
         alpha,
         radius,
@@ -50,13 +80,19 @@ pub fn _halo(
         ..Options::default()
     };
     let m = method_with(method, &o)?;
-    match reach(&m)? {
-        Some(r) => Ok(r.ceil() as usize + 2),
-        None => Err(value_error(format!(
-            "method {method:?} is not local (SMAN fits the whole volume): luz.dask supports \
-             face-average, sobel-*, gman, ii and covariance-blob"
-        ))),
-    }
+    let halo = match reach(&m)? {
+        Some(r) => r.ceil() as usize + 2,
+        None => {
+            return Err(value_error(format!(
+                "method {method:?} is not local (SMAN fits the whole volume): luz.dask \
+                 supports face-average, sobel-*, gman, ii and covariance-blob"
+            )));
+        }
+    };
+    Ok(match kind {
+        SurfaceKind::Voxel => halo,
+        SurfaceKind::Smooth => halo.max(placement_halo()?),
+    })
 }
 
 /// luz's threshold rule (SPEC §1, `luz_surface::threshold_for`) on a volume's finite range
@@ -72,16 +108,20 @@ type ChunkOut<'py> = (
     Bound<'py, PyArray2<i64>>,
     Bound<'py, PyArray1<i64>>,
     Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    f64,
 );
 
 /// Tracks `block` (a chunk with its halo, whose voxel (0, 0, 0) is voxel `offset` (x, y, z)
-/// of the volume), keeps the quads whose inside voxel lies in the core `[core_lo,
-/// core_hi)` (x, y, z, volume voxels) and returns them with the normals of their vertices:
+/// of the volume), for `surface="smooth"` places its vertices (level: `threshold` on
+/// `gray_range`, ½ for bool blocks), keeps the quads whose inside voxel lies in the core
+/// `[core_lo, core_hi)` (x, y, z, volume voxels) and returns them with their vertices:
 /// `(surfels F×4 int32 in volume voxels, quad vertex keys F×4 int64, vertex keys V int64,
-/// normals V×3)`. `threshold` is the volume's; `gray_range` its (min, max) for gray blocks.
+/// normals V×3, vertex positions V×3 in volume voxel coordinates, placement seconds)`.
+/// `threshold` is the volume's; `gray_range` its (min, max) for gray blocks.
 #[pyfunction]
 #[pyo3(signature = (block, offset, core_lo, core_hi, threshold, gray_range, connectivity=6,
-    method="gman", alpha=None, radius=None, support=None))]
+    method="gman", alpha=None, radius=None, support=None, surface="voxel"))]
 #[allow(clippy::too_many_arguments)]
 pub fn _track_chunk<'py>(
     py: Python<'py>,
@@ -96,7 +136,9 @@ pub fn _track_chunk<'py>(
     alpha: Option<f64>,
     radius: Option<f64>,
     support: Option<f64>,
+    surface: &str,
 ) -> PyResult<ChunkOut<'py>> {
+    let kind = surface_kind(surface)?;
     let conn = self::connectivity(connectivity)?;
     let o = Options {
         alpha,
@@ -104,7 +146,8 @@ pub fn _track_chunk<'py>(
         support,
         ..Options::default()
     };
-    let estimator = method_with(method, &o)?.estimator().or_py()?;
+    let method = method_with(method, &o)?;
+    let estimator = method.estimator().or_py()?;
     let array = VolumeArray::extract(block, "block")?;
     let is_bool = array.is_bool();
     if !is_bool && gray_range.is_none() {
@@ -112,28 +155,43 @@ pub fn _track_chunk<'py>(
     }
     let result = with_view!(&array, v => py.detach(|| -> Result<_, PipelineError> {
         let (binary, _) = segment_view(v, (!is_bool).then_some(threshold), gray_range, true)?;
-        let mesh = track(&binary, conn)?;
+        let mut mesh = track(&binary, conn)?;
         if mesh.quads.is_empty() {
             return Ok(None);
         }
         let gray;
-        let source = if is_bool {
-            Source::binary(&binary)
-        } else {
-            gray = gray_view(v)?;
-            Source::with_gray_range(&binary, &gray, gray_range.expect("checked"))?
+        let (source, level) = match gray_range {
+            Some(range) if !is_bool => {
+                gray = gray_view(v)?;
+                let source = Source::with_gray_range(&binary, &gray, range)?;
+                (source, normalised_level(threshold, range))
+            }
+            _ => (Source::binary(&binary), 0.5),
         };
-        let normals = estimator.estimate(&source, &mesh)?.normals;
+        let placed = match kind {
+            SurfaceKind::Smooth => Some(place(&source, &mut mesh, level)?),
+            SurfaceKind::Voxel => None,
+        };
+        let (_, normals) = normals_on(
+            &method,
+            estimator.as_ref(),
+            kind,
+            &source,
+            &mesh,
+            placed.as_ref().map(|p| &p.0.normals),
+        )?;
         let keys = vertex_keys(&mesh, offset).map_err(|e| PipelineError::invalid("block", "offset", e))?;
-        Ok(Some((mesh, keys, normals)))
+        Ok(Some((mesh, keys, normals.normals, placed.map_or(0.0, |p| p.1))))
     }))
     .or_py()?;
-    let Some((mesh, keys, normals)) = result else {
+    let Some((mesh, keys, normals, seconds)) = result else {
         return Ok((
             PyArray2::zeros(py, [0, 4], false),
             PyArray2::zeros(py, [0, 4], false),
             PyArray1::zeros(py, [0], false),
             PyArray2::zeros(py, [0, 3], false),
+            PyArray2::zeros(py, [0, 3], false),
+            0.0,
         ));
     };
     let owned: Vec<usize> = (0..mesh.quads.len())
@@ -164,11 +222,17 @@ pub fn _track_chunk<'py>(
     });
     let vkeys: Vec<i64> = verts.iter().map(|&v| keys[v]).collect();
     let vn = Array2::from_shape_fn((verts.len(), 3), |(i, k)| normals[verts[i]][k]);
+    let at = positions(&mesh);
+    let vp = Array2::from_shape_fn((verts.len(), 3), |(i, k)| {
+        at[verts[i]][k] + offset[k] as f64
+    });
     Ok((
         PyArray2::from_owned_array(py, surfels),
         PyArray2::from_owned_array(py, quad_keys),
         PyArray1::from_vec(py, vkeys),
         PyArray2::from_owned_array(py, vn),
+        PyArray2::from_owned_array(py, vp),
+        seconds,
     ))
 }
 
@@ -183,12 +247,16 @@ fn root(parent: &mut [u32], mut i: u32) -> u32 {
 }
 
 /// One surface from the chunks' quads (concatenated outputs of `_track_chunk`): vertices
-/// are the distinct keys (a vertex computed by two chunks keeps the first normal), quads
-/// are grouped into components by shared vertices (the tracker's surfaces, SPEC §1), and
-/// within a component vertices are in key order (z, y, x) as the tracker orders them.
-/// Returns `(Surface, normals V×3)`.
+/// are the distinct keys (a vertex computed by two chunks keeps the first normal and
+/// position), quads are grouped into components by shared vertices (the tracker's
+/// surfaces, SPEC §1), and within a component vertices are in key order (z, y, x) as the
+/// tracker orders them. `positions` (V×3 voxel coordinates) places the vertices of a
+/// smooth surface; without them they sit at their corners. `surface_seconds` is the
+/// chunks' placement time. Returns `(Surface, normals V×3)`.
 #[pyfunction]
-#[pyo3(signature = (surfels, quad_keys, vertex_keys, normals, threshold, connectivity=6))]
+#[pyo3(signature = (surfels, quad_keys, vertex_keys, normals, threshold, connectivity=6,
+    positions=None, surface="voxel", surface_seconds=0.0))]
+#[allow(clippy::too_many_arguments)]
 pub fn _stitch<'py>(
     py: Python<'py>,
     surfels: PyReadonlyArray2<'py, i32>,
@@ -197,7 +265,11 @@ pub fn _stitch<'py>(
     normals: PyReadonlyArray2<'py, f64>,
     threshold: f64,
     connectivity: u32,
+    positions: Option<PyReadonlyArray2<'py, f64>>,
+    surface: &str,
+    surface_seconds: f64,
 ) -> PyResult<(Surface, Bound<'py, PyArray2<f64>>)> {
+    let kind = surface_kind(surface)?;
     let conn = self::connectivity(connectivity)?;
     let (s, qk, vk, n) = (
         surfels.as_array(),
@@ -205,10 +277,16 @@ pub fn _stitch<'py>(
         vertex_keys.as_array(),
         normals.as_array(),
     );
+    let p = positions.as_ref().map(|p| p.as_array());
     let f = s.nrows();
-    if s.ncols() != 4 || qk.dim() != (f, 4) || n.dim() != (vk.len(), 3) {
+    if s.ncols() != 4
+        || qk.dim() != (f, 4)
+        || n.dim() != (vk.len(), 3)
+        || p.is_some_and(|p| p.dim() != (vk.len(), 3))
+    {
         return Err(value_error(
-            "_stitch: expected surfels F×4, quad_keys F×4, vertex_keys V, normals V×3",
+            "_stitch: expected surfels F×4, quad_keys F×4, vertex_keys V, normals V×3, \
+             positions V×3",
         ));
     }
     let out = py
@@ -286,10 +364,19 @@ pub fn _stitch<'py>(
                     ]
                 })
                 .collect();
-            let vertices = corners
-                .iter()
-                .map(|c| DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64) - DVec3::splat(0.5))
-                .collect();
+            let vertices = match p {
+                Some(p) => vorder
+                    .iter()
+                    .map(|&v| {
+                        let i = order[v];
+                        DVec3::new(p[[i, 0]], p[[i, 1]], p[[i, 2]])
+                    })
+                    .collect(),
+                None => corners
+                    .iter()
+                    .map(|c| DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64) - DVec3::splat(0.5))
+                    .collect(),
+            };
             let mut mesh_quads = Vec::with_capacity(f);
             let mut mesh_surfels = Vec::with_capacity(f);
             for &q in &qorder {
@@ -322,12 +409,10 @@ pub fn _stitch<'py>(
         })
         .map_err(value_error)?;
     let (mesh, nrm) = out;
-    Ok((
-        Surface {
-            mesh: Arc::new(mesh),
-            binary: None,
-            threshold,
-        },
-        crate::normals::normals_array(py, &nrm),
-    ))
+    let mut surface = Surface::voxel(mesh, None, threshold);
+    if kind == SurfaceKind::Smooth {
+        surface.kind = kind;
+        surface.surface_seconds = surface_seconds;
+    }
+    Ok((surface, crate::normals::normals_array(py, &nrm)))
 }

@@ -6,7 +6,7 @@
 //! `ValueError` or `OSError` (files) with luz's own messages.
 //!
 //! * [`volumes`]: `read_volume`, `phantom`.
-//! * [`surface`]: `track` and `Surface`.
+//! * [`surface`]: `track` and `Surface`, the voxel surface or the smooth one.
 //! * [`normals`]: `normals`, every method of luz-pipeline's [`luz_pipeline::Method`].
 //! * [`blob`]: `blob` / `Blob`, Kaiser–Bessel blobs over arrays.
 //! * [`pattern`]: `pattern`, Fraunhofer patterns.

@@ -1,20 +1,23 @@
 //! `luz.normals`: vertex normals of a tracked surface by any method `luz normals` knows
-//! (luz-pipeline's [`Method`]), with the error against a phantom's analytic normals
-//! (SPEC §4, eq 3.5).
+//! (luz-pipeline's [`Method`]), on the voxel or the smooth surface, with the error against
+//! a phantom's analytic normals (SPEC §4, eq 3.5).
 
 use crate::arrays::{VolumeArray, check_voxels, gray_view, segment_view};
 use crate::errors::{OrPy, value_error};
-use crate::surface::Surface;
+use crate::surface::{Surface, surface_kind, track};
 use crate::volumes::make_phantom;
 use crate::with_view;
 use glam::DVec3;
-use luz_normals::{ErrorStats, NormalEstimator, Source, VertexNormals};
-use luz_pipeline::{FitSettings, Method, MethodOptions, SmanFromVoxels, cpu_seconds};
+use luz_normals::{
+    BlobField, ErrorStats, Gman, JetKernel, NormalEstimator, NormalsError, Source, SubVoxel,
+    VertexNormals, check_mesh, field_normals, normals_from_gradients,
+};
+use luz_pipeline::{FitSettings, Method, MethodOptions, SmanFromVoxels, SurfaceKind, cpu_seconds};
 use luz_surface::{AnalyticShape, BinaryVolume, Phantom, QuadMesh, Volume};
 use ndarray::Zip;
 use numpy::{PyArray2, ndarray::Array2};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::{PyDict, PyString, PyTuple};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -134,19 +137,82 @@ pub fn error_stats(normals: &[DVec3], mesh: &QuadMesh, phantom: &Phantom) -> PyR
     ErrorStats::compare(normals, &reference).or_py()
 }
 
-/// Runs `estimator` `repeat` times on `source` (best wall time kept), as
-/// `luz_pipeline::Dataset::estimate` does.
-fn run(
-    estimator: &dyn NormalEstimator,
+/// Voxel coordinates of every vertex of `mesh` (where it is now, moved or not).
+pub fn positions(mesh: &QuadMesh) -> Vec<DVec3> {
+    mesh.vertices
+        .iter()
+        .map(|v| (*v - mesh.origin) / mesh.spacing)
+        .collect()
+}
+
+/// The normals of the placement's own field (`SubVoxel::for_source(source)`) at the placed
+/// vertices of `mesh`: the gradient of its quadratic model around each corner, at the
+/// vertex, as `SubVoxel::place` computes its normals. On the values a surface was placed
+/// on, these are the placement's normals (what `luz normals --surface smooth` reports for
+/// gman); on other values, that field's normals at the same vertices.
+pub fn placement_normals(
+    sub: &SubVoxel,
     source: &Source<'_>,
     mesh: &QuadMesh,
+) -> Result<VertexNormals, NormalsError> {
+    check_mesh(mesh, source.dims())?;
+    let jets = JetKernel::new(sub.blob())?.jets(source.field(), source.dims(), mesh);
+    let gradients: Vec<DVec3> = jets
+        .iter()
+        .zip(positions(mesh))
+        .zip(&mesh.corners)
+        .map(|((jet, p), &[x, y, z])| {
+            let corner = DVec3::new(f64::from(x), f64::from(y), f64::from(z)) - DVec3::splat(0.5);
+            jet.gradient + jet.hessian * (p - corner)
+        })
+        .collect();
+    normals_from_gradients(mesh, &gradients, 1e-9 * sub.blob().integral())
+}
+
+/// One run of `method` (`estimator` built from it) on `mesh`, a `kind` surface, reading
+/// `source`: its name and normals, as luz-pipeline's `Dataset::normals` gives them. On the
+/// smooth surface `gman` is the placement's own field at the placed vertices (`placed`: the
+/// placement's normals when they were computed on this very source), `gman:ALPHA` that
+/// blob's expansion there; every other method reads the mesh as on the voxel surface.
+pub fn normals_on(
+    method: &Method,
+    estimator: &dyn NormalEstimator,
+    kind: SurfaceKind,
+    source: &Source<'_>,
+    mesh: &QuadMesh,
+    placed: Option<&VertexNormals>,
+) -> Result<(String, VertexNormals), NormalsError> {
+    match (kind, method) {
+        (SurfaceKind::Smooth, Method::Gman(None)) => {
+            let sub = SubVoxel::for_source(source)?;
+            let n = match placed {
+                Some(n) => n.clone(),
+                None => placement_normals(&sub, source, mesh)?,
+            };
+            Ok((format!("gman at placed vertices, {}", sub.name()), n))
+        }
+        (SurfaceKind::Smooth, Method::Gman(Some(alpha))) => {
+            let gman = Gman::with_alpha(*alpha)?;
+            check_mesh(mesh, source.dims())?;
+            let field = BlobField::new(source, *gman.blob())?;
+            let n = field_normals(&field, mesh, &positions(mesh))?;
+            Ok((format!("{} at placed vertices", gman.name()), n))
+        }
+        _ => Ok((estimator.name(), estimator.estimate(source, mesh)?)),
+    }
+}
+
+/// Runs `estimate` `repeat` times (best wall time kept), as
+/// `luz_pipeline::Dataset::estimate` does: the result, wall and CPU seconds.
+fn run<T>(
     repeat: usize,
-) -> Result<(VertexNormals, f64, Option<f64>), luz_normals::NormalsError> {
-    let mut best: Option<(VertexNormals, f64, Option<f64>)> = None;
+    mut estimate: impl FnMut() -> Result<T, NormalsError>,
+) -> Result<(T, f64, Option<f64>), NormalsError> {
+    let mut best: Option<(T, f64, Option<f64>)> = None;
     for _ in 0..repeat.max(1) {
         let c0 = cpu_seconds();
         let t = Instant::now();
-        let n = estimator.estimate(source, mesh)?;
+        let n = estimate()?;
         let wall = t.elapsed().as_secs_f64();
         let cpu = c0.zip(cpu_seconds()).map(|(a, b)| b - a);
         if best.as_ref().is_none_or(|b| wall < b.1) {
@@ -154,6 +220,16 @@ fn run(
         }
     }
     Ok(best.expect("at least one repetition"))
+}
+
+/// The vertices where the method's assumptions broke, by reason, as a dict
+/// `{name: count}` (`zero_gradient`, `degenerate_covariance`, `thin_part`).
+pub fn reasons_dict<'py>(py: Python<'py>, n: &VertexNormals) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (reason, count) in &n.reasons {
+        d.set_item(reason.name(), count)?;
+    }
+    Ok(d)
 }
 
 /// The normals as a V×3 array.
@@ -172,11 +248,16 @@ pub fn normals_array<'py>(py: Python<'py>, n: &[DVec3]) -> Bound<'py, PyArray2<f
 ///     the segmentation itself). Any integer or float dtype: gray levels, normalised to
 ///     [0, 1] by their range (every value must be finite); the surface's own binary
 ///     volume stays the object. Same dimensions as the volume `surface` was tracked on.
-/// surface : Surface
-///     From `luz.track`.
+/// surface : Surface or {"voxel", "smooth"}
+///     A Surface from `luz.track` (voxel or smooth: the normals are those of its kind), or
+///     "voxel" (default) / "smooth" to track `volume` here by luz's threshold rule,
+///     6-connected, as `luz normals --surface voxel|smooth` does.
 /// method : str
 ///     face-average, sobel-trilinear, sobel-tricubic, sobel-bspline, gman[:ALPHA],
-///     ii[:R], covariance-blob[:A], sman[:FILE].
+///     ii[:R], covariance-blob[:A], sman[:FILE]. On a smooth surface `gman` is the
+///     placement's own field (its blob for `volume`'s kind of values) at the placed
+///     vertices and `gman:ALPHA` GMAN's expansion there; the other methods read the mesh as
+///     on the voxel surface (kernels at the voxel corners).
 /// alpha : float, optional
 ///     GMAN taper α (the blob radius follows from SPEC eq 3.4); default the thesis's blob.
 /// radius : float, optional
@@ -190,7 +271,7 @@ pub fn normals_array<'py>(py: Python<'py>, n: &[DVec3]) -> Bound<'py, PyArray2<f
 ///     lattice smoothing radius (the thesis's default for the iterations).
 /// error_against : tuple or dict, optional
 ///     The phantom the volume is: ("torus", D[, margin]) or {"kind", "size", "margin",
-///     "tube"}; then `stats` holds the error fields.
+///     "tube"}; then `stats` holds the error fields (at the vertices where they are).
 /// repeat : int
 ///     Runs; the best wall time is reported.
 ///
@@ -198,16 +279,21 @@ pub fn normals_array<'py>(py: Python<'py>, n: &[DVec3]) -> Bound<'py, PyArray2<f
 /// -------
 /// (normals, stats)
 ///     normals: V×3 float64 unit vectors (x, y, z); stats: dict with method, vertices,
-///     fallbacks, seconds, cpu_seconds, source and, with `error_against`, count, ms, rms
-///     (SPEC eq 3.5), mean_deg, p50_deg, p95_deg, p99_deg, max_deg (degrees).
+///     fallbacks, reasons ({name: count} of the vertices where the method's assumptions
+///     broke: zero_gradient, degenerate_covariance, thin_part), seconds, cpu_seconds,
+///     source, surface ("voxel" or "smooth"), surface_seconds, for a smooth surface
+///     held_off_level and held_folds (None for one stitched from chunks), and with
+///     `error_against` count, ms, rms (SPEC eq 3.5), mean_deg, p50_deg, p95_deg,
+///     p99_deg, max_deg (degrees).
 #[pyfunction]
-#[pyo3(signature = (volume, surface, method="gman", *, alpha=None, radius=None, support=None,
-    coefficients=None, iterations=None, band=None, smooth=None, error_against=None, repeat=1))]
+#[pyo3(signature = (volume, surface=None, method="gman", *, alpha=None, radius=None,
+    support=None, coefficients=None, iterations=None, band=None, smooth=None,
+    error_against=None, repeat=1))]
 #[allow(clippy::too_many_arguments)]
 pub fn normals<'py>(
     py: Python<'py>,
     volume: &Bound<'py, PyAny>,
-    surface: &Surface,
+    surface: Option<&Bound<'py, PyAny>>,
     method: &str,
     alpha: Option<f64>,
     radius: Option<f64>,
@@ -228,8 +314,33 @@ pub fn normals<'py>(
         band,
         smooth,
     };
-    let estimator = method_with(method, &options)?.estimator().or_py()?;
+    let method = method_with(method, &options)?;
+    let estimator = method.estimator().or_py()?;
     let phantom = error_against.map(phantom_of).transpose()?;
+    // A kind instead of a Surface: track `volume` here (checked before any work).
+    let tracked: Option<Surface> = match surface {
+        None => Some(SurfaceKind::Voxel),
+        Some(s) if s.is_instance_of::<PyString>() => Some(surface_kind(&s.extract::<String>()?)?),
+        Some(_) => None,
+    }
+    .map(|kind| track(py, volume, None, 6, kind.name(), None))
+    .transpose()?;
+    let given: PyRef<'py, Surface>;
+    let surface: &Surface =
+        match (&tracked, surface) {
+            (Some(t), _) => t,
+            (None, Some(s)) => {
+                given = s.extract().map_err(|_| {
+                value_error(format!(
+                    "surface: expected a luz.Surface (from luz.track) or \"voxel\" / \"smooth\", \
+                     got {}",
+                    s.get_type().name().map(|n| n.to_string()).unwrap_or_default()
+                ))
+            })?;
+                &given
+            }
+            (None, None) => unreachable!("no surface is the voxel surface"),
+        };
     let array = VolumeArray::extract(volume, "volume")?;
     let dims = array.dims();
     let mesh = &surface.mesh;
@@ -263,7 +374,7 @@ pub fn normals<'py>(
         (_, Some(_)) => true,
         (_, None) => false,
     };
-    let (n, seconds, cpu) = with_view!(&array, v => py.detach(|| {
+    let ((name, n), seconds, cpu) = with_view!(&array, v => py.detach(|| {
         let own: BinaryVolume;
         let binary: &BinaryVolume = match &surface.binary {
             Some(b) if same_binary => b,
@@ -279,16 +390,24 @@ pub fn normals<'py>(
             gray = gray_view(v)?;
             Source::with_gray(binary, &gray)?
         };
-        run(estimator.as_ref(), &source, mesh, repeat).map_err(luz_pipeline::PipelineError::from)
+        run(repeat, || normals_on(&method, estimator.as_ref(), surface.kind, &source, mesh, None))
+            .map_err(luz_pipeline::PipelineError::from)
     }))
     .or_py()?;
     let stats = PyDict::new(py);
-    stats.set_item("method", estimator.name())?;
+    stats.set_item("method", name)?;
     stats.set_item("vertices", mesh.vertices.len())?;
     stats.set_item("fallbacks", n.fallbacks)?;
+    stats.set_item("reasons", reasons_dict(py, &n)?)?;
     stats.set_item("seconds", seconds)?;
     stats.set_item("cpu_seconds", cpu)?;
     stats.set_item("source", if is_bool { "binary" } else { "gray" })?;
+    stats.set_item("surface", surface.kind.name())?;
+    stats.set_item("surface_seconds", surface.surface_seconds)?;
+    if surface.kind == SurfaceKind::Smooth {
+        stats.set_item("held_off_level", surface.held.map(|h| h.off_level))?;
+        stats.set_item("held_folds", surface.held.map(|h| h.folds))?;
+    }
     if let Some(p) = &phantom {
         let s = py.detach(|| error_stats(&n.normals, mesh, p))?;
         stats.set_item("count", s.count)?;

@@ -1,22 +1,30 @@
 //! `luz.track` and the `Surface` it returns (SPEC §1): the quad mesh of every connected
-//! boundary surface, in voxel coordinates, with the binary volume it was tracked on.
+//! boundary surface, in voxel coordinates, with the binary volume it was tracked on; for
+//! `surface="smooth"` its vertices moved inside their cells onto the smooth surface of the
+//! voxels (luz-normals' [`SubVoxel`], theory §4.6).
 
-use crate::arrays::{VolumeArray, check_voxels, segment_view};
+use crate::arrays::{VolumeArray, Voxel, check_voxels, gray_view, segment_view};
 use crate::errors::{OrPy, value_error};
 use crate::with_view;
-use luz_surface::{BinaryVolume, Connectivity, QuadMesh, track as track_volume};
+use luz_normals::{HeldBack, NormalsError, Placement, Source, SubVoxel};
+use luz_pipeline::{PipelineError, SurfaceKind};
+use luz_surface::{BinaryVolume, Connectivity, QuadMesh, threshold_for, track as track_volume};
+use ndarray::ArrayView3;
 use numpy::{PyArray1, PyArray2, ndarray::Array2};
 use pyo3::prelude::*;
 use std::sync::Arc;
+use std::time::Instant;
 
 /// Bits per axis of a packed corner in a vertex key (corners 0 ..= 2¹⁹ − 1).
 pub const KEY_AXIS_BITS: u32 = 19;
 
-/// A tracked voxel surface: quads with shared vertices, one closed surface per component.
+/// A tracked surface: quads with shared vertices, one closed surface per component.
 ///
-/// Vertices sit at voxel corners, in voxel coordinates x, y, z (voxel (i, j, k) is centred
-/// at (i, j, k), so every coordinate is a half-integer). Quads list four vertex indices
-/// counter-clockwise seen from outside.
+/// On the voxel surface vertices sit at voxel corners, in voxel coordinates x, y, z (voxel
+/// (i, j, k) is centred at (i, j, k), so every coordinate is a half-integer); on the smooth
+/// surface each vertex has moved inside its cell (at most ½ voxel per axis from its
+/// corner), the quads unchanged. Quads list four vertex indices counter-clockwise seen
+/// from outside.
 #[pyclass(module = "luz._luz", frozen)]
 pub struct Surface {
     /// The mesh, in voxel coordinates (unit spacing, origin 0).
@@ -25,6 +33,86 @@ pub struct Surface {
     pub binary: Option<Arc<BinaryVolume>>,
     /// The threshold of the segmentation.
     pub threshold: f64,
+    /// The voxel surface, or the smooth one.
+    pub kind: SurfaceKind,
+    /// Seconds the placement of a smooth surface took (0 for the voxel surface).
+    pub surface_seconds: f64,
+    /// What the placement held back (`None` for the voxel surface, and for a smooth surface
+    /// stitched from chunks, whose chunks count their halos' vertices too).
+    pub held: Option<HeldBack>,
+}
+
+impl Surface {
+    /// A voxel surface as tracked.
+    pub fn voxel(mesh: QuadMesh, binary: Option<Arc<BinaryVolume>>, threshold: f64) -> Self {
+        Surface {
+            mesh: Arc::new(mesh),
+            binary,
+            threshold,
+            kind: SurfaceKind::Voxel,
+            surface_seconds: 0.0,
+            held: None,
+        }
+    }
+}
+
+/// The surface kind named by `surface` (`"voxel"` or `"smooth"`); anything else is a
+/// ValueError naming the argument and both values.
+pub fn surface_kind(surface: &str) -> PyResult<SurfaceKind> {
+    SurfaceKind::parse(surface, "surface").or_py()
+}
+
+/// The normalised level of `threshold` on values over `(lo, hi)`, where the placement
+/// puts the vertices (as luz-pipeline's `Dataset::normalised_level`).
+pub fn normalised_level(threshold: f64, (lo, hi): (f64, f64)) -> f64 {
+    if hi > lo {
+        ((threshold - lo) / (hi - lo)).clamp(1e-6, 1.0 - 1e-6)
+    } else {
+        0.5
+    }
+}
+
+/// Moves `mesh`'s vertices onto the smooth surface of `source` at the normalised `level`
+/// with the placement luz uses for it ([`SubVoxel::for_source`], as luz-pipeline's
+/// `Dataset::surface`): the placement and the seconds it took.
+pub fn place(
+    source: &Source<'_>,
+    mesh: &mut QuadMesh,
+    level: f64,
+) -> Result<(Placement, f64), NormalsError> {
+    let t = Instant::now();
+    let placement = SubVoxel::for_source(source)?.place(source, mesh, level)?;
+    placement.apply(mesh)?;
+    Ok((placement, t.elapsed().as_secs_f64()))
+}
+
+/// Places `mesh` (tracked on `binary`) on the values `v`: a bool array's indicator
+/// (`own`: `v` is the array `binary` was segmented from) at level ½, or gray levels
+/// normalised by their range at `threshold` (given, or luz's rule on their range).
+fn place_on<T: Voxel>(
+    v: ArrayView3<'_, T>,
+    is_bool: bool,
+    own: bool,
+    binary: &BinaryVolume,
+    threshold: Option<f64>,
+    mesh: &mut QuadMesh,
+) -> Result<(Placement, f64), PipelineError> {
+    if is_bool {
+        let segmented;
+        let b = if own {
+            binary
+        } else {
+            segmented = segment_view(v, None, None, true)?.0;
+            &segmented
+        };
+        Ok(place(&Source::binary(b), mesh, 0.5)?)
+    } else {
+        let gray = gray_view(v)?;
+        let source = Source::with_gray(binary, &gray)?;
+        let range = gray.min_max();
+        let t = threshold_for(range, threshold)?;
+        Ok(place(&source, mesh, normalised_level(t, range))?)
+    }
 }
 
 /// Voxel-coordinate corner keys: `((z·2¹⁹ + y)·2¹⁹ + x)·64 + u`, where `u` = the smallest
@@ -61,7 +149,8 @@ pub fn vertex_keys(mesh: &QuadMesh, offset: [i64; 3]) -> Result<Vec<i64>, String
 
 #[pymethods]
 impl Surface {
-    /// Vertex positions, V×3 float64, x y z voxel coordinates (half-integers).
+    /// Vertex positions, V×3 float64, x y z voxel coordinates: the voxel corners
+    /// (half-integers) on the voxel surface, the placed positions on the smooth one.
     #[getter]
     fn vertices<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         let m = &self.mesh;
@@ -142,6 +231,42 @@ impl Surface {
         self.threshold
     }
 
+    /// `"voxel"` (vertices at voxel corners) or `"smooth"` (vertices placed on the
+    /// smooth surface of the voxels).
+    #[getter]
+    fn kind(&self) -> &'static str {
+        self.kind.name()
+    }
+
+    /// Seconds the placement of the smooth surface took (0.0 for the voxel surface; for a
+    /// surface stitched from chunks, summed over the chunks).
+    #[getter]
+    fn surface_seconds(&self) -> f64 {
+        self.surface_seconds
+    }
+
+    /// Vertices whose cell the level set of the placement's field does not meet (placed
+    /// as luz-normals' `SubVoxel` places them then); None for the voxel surface and for a
+    /// surface stitched from chunks.
+    #[getter]
+    fn held_off_level(&self) -> Option<usize> {
+        self.held.map(|h| h.off_level)
+    }
+
+    /// Vertices the placement pulled back towards their corner so that no quad turns
+    /// over; None for the voxel surface and for a surface stitched from chunks.
+    #[getter]
+    fn held_folds(&self) -> Option<usize> {
+        self.held.map(|h| h.folds)
+    }
+
+    /// The largest distance of a vertex from its corner on any axis, in voxels: 0 on the
+    /// voxel surface, at most 0.5 on the smooth one.
+    #[getter]
+    fn max_offset(&self) -> f64 {
+        self.mesh.max_corner_offset()
+    }
+
     /// Number of vertices.
     fn __len__(&self) -> usize {
         self.mesh.vertices.len()
@@ -149,11 +274,12 @@ impl Surface {
 
     fn __repr__(&self) -> String {
         format!(
-            "Surface(vertices={}, quads={}, components={}, euler={})",
+            "Surface(vertices={}, quads={}, components={}, euler={}, kind={:?})",
             self.mesh.vertices.len(),
             self.mesh.quads.len(),
             self.mesh.components.len(),
-            self.mesh.euler()
+            self.mesh.euler(),
+            self.kind.name()
         )
     }
 }
@@ -172,34 +298,92 @@ pub fn connectivity(n: u32) -> PyResult<Connectivity> {
 /// threshold : float, optional
 ///     Object iff value >= threshold. Default: midway between the smallest and largest
 ///     finite value (a constant volume, or a threshold selecting nothing, is a ValueError).
-///     Ignored for bool volumes.
+///     Ignored for bool volumes (but see `values`).
 /// connectivity : {6, 18}
 ///     Object connectivity (the background gets 18 or 6).
+/// surface : {"voxel", "smooth"}
+///     "voxel": the tracked quads, vertices at voxel corners. "smooth": the same quads and
+///     topology, each vertex moved inside its cell onto the level set of the voxels' blob
+///     expansion, corrected for curvature (as `luz surface --surface smooth`).
+/// values : ndarray, shape (z, y, x), optional
+///     What the smooth surface is placed on; default `volume`. A bool array: its
+///     indicator, at level ½. Any other dtype: gray levels normalised by their range
+///     (every value finite), at `threshold` (default midway) — e.g. the gray levels of a
+///     phantom whose binary volume is tracked (as `luz normals --phantom torus --gray
+///     --surface smooth` places them). Only for surface="smooth".
 ///
 /// Returns
 /// -------
 /// Surface
 #[pyfunction]
-#[pyo3(signature = (volume, threshold=None, connectivity=6))]
+#[pyo3(signature = (volume, threshold=None, connectivity=6, surface="voxel", *, values=None))]
 pub fn track(
     py: Python<'_>,
     volume: &Bound<'_, PyAny>,
     threshold: Option<f64>,
     connectivity: u32,
+    surface: &str,
+    values: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Surface> {
+    let kind = surface_kind(surface)?;
     let conn = self::connectivity(connectivity)?;
     let array = VolumeArray::extract(volume, "volume")?;
     check_voxels("the binary volume", array.dims(), 1)?;
+    let values = values
+        .map(|v| VolumeArray::extract(v, "values"))
+        .transpose()?;
+    if let Some(v) = &values {
+        if kind != SurfaceKind::Smooth {
+            return Err(value_error(
+                "values: only the smooth surface is placed on values (surface=\"smooth\")",
+            ));
+        }
+        if v.dims() != array.dims() {
+            return Err(value_error(format!(
+                "values has dimensions {:?} (x, y, z) but the volume {:?}",
+                v.dims(),
+                array.dims()
+            )));
+        }
+    }
     let given = if array.is_bool() { None } else { threshold };
-    let (binary, t, mesh) = with_view!(&array, v => py.detach(|| {
+    let (binary, t, mut mesh) = with_view!(&array, v => py.detach(|| {
         let (binary, t) = segment_view(v, given, None, false)?;
         let mesh = track_volume(&binary, conn)?;
         Ok::<_, luz_surface::SurfaceError>((binary, t, mesh))
     }))
     .or_py()?;
-    Ok(Surface {
-        mesh: Arc::new(mesh),
-        binary: Some(Arc::new(binary)),
-        threshold: t,
-    })
+    let placed = match (kind, &values) {
+        (SurfaceKind::Voxel, _) => None,
+        (SurfaceKind::Smooth, None) => {
+            let is_bool = array.is_bool();
+            if !is_bool {
+                check_voxels("the gray levels", array.dims(), 4)?;
+            }
+            let r = with_view!(&array, v => py.detach(|| {
+                place_on(v, is_bool, true, &binary, Some(t), &mut mesh)
+            }));
+            Some(r.or_py()?)
+        }
+        (SurfaceKind::Smooth, Some(values)) => {
+            let is_bool = values.is_bool();
+            check_voxels(
+                "the placement's values",
+                values.dims(),
+                if is_bool { 1 } else { 4 },
+            )?;
+            let given = if is_bool { None } else { threshold };
+            let r = with_view!(values, v => py.detach(|| {
+                place_on(v, is_bool, false, &binary, given, &mut mesh)
+            }));
+            Some(r.or_py()?)
+        }
+    };
+    let mut s = Surface::voxel(mesh, Some(Arc::new(binary)), t);
+    if let Some((placement, seconds)) = placed {
+        s.kind = SurfaceKind::Smooth;
+        s.surface_seconds = seconds;
+        s.held = Some(placement.held);
+    }
+    Ok(s)
 }

@@ -67,6 +67,60 @@ def test_gray_volume_and_other_methods_equal_in_memory():
     compare(v, (20, 20, 20), "face-average")
 
 
+def compare_smooth(volume, chunks, method="gman", **opts):
+    """luz.dask on the smooth surface against luz.track(surface="smooth") + luz.normals:
+    the same vertex keys and quads, vertices and normals within 1e-9."""
+    s = luz.track(volume, surface="smooth")
+    n, _ = luz.normals(volume, s, method, **opts)
+    ds, dn = luz.dask.track_and_normals(
+        da.from_array(volume, chunks=chunks), method=method, surface="smooth",
+        scheduler="sync", **opts)
+    assert ds.kind == "smooth" and ds.surface_seconds > 0.0
+    assert ds.held_off_level is None and ds.held_folds is None
+    assert len(ds.quads) == len(s.quads) and len(ds) == len(s)
+    assert ds.euler == s.euler and ds.components == s.components
+    assert sorted(ds.component_euler) == sorted(s.component_euler)
+    o0, o1 = np.argsort(s.vertex_keys, kind="stable"), np.argsort(ds.vertex_keys, kind="stable")
+    np.testing.assert_array_equal(s.vertex_keys[o0], ds.vertex_keys[o1])
+    np.testing.assert_allclose(ds.vertices[o1], s.vertices[o0], atol=1e-9, rtol=0)
+    np.testing.assert_allclose(dn[o1], n[o0], atol=1e-9, rtol=0)
+    q0 = {tuple(sorted(s.vertex_keys[q])) for q in s.quads}
+    q1 = {tuple(sorted(ds.vertex_keys[q])) for q in ds.quads}
+    assert q0 == q1
+    assert ds.max_offset > 0.25  # the vertices did move
+    return s, ds
+
+
+@pytest.mark.parametrize("gray", [False, True])
+@pytest.mark.parametrize("chunks", [(13, 11, 17), (9, 40, 7)])
+def test_smooth_surface_in_odd_chunks_equals_in_memory(gray, chunks):
+    s, _ = compare_smooth(scene(gray=gray), chunks)
+    assert s.components == 4
+
+
+def test_smooth_surface_with_other_methods_equals_in_memory():
+    v = scene(gray=True)
+    compare_smooth(v, (15, 14, 13), "ii", radius=3.0)
+    compare_smooth(v, (15, 14, 13), "gman", alpha=20.0)
+    compare_smooth(scene(), (20, 20, 20), "face-average")
+
+
+def test_smooth_halo_covers_the_placement():
+    # The placement blob reaches 6 voxels (gray and binary); its fold guard links vertices
+    # up to 6 quad rings apart: 12 voxels, or the method's own halo if that is larger.
+    assert luz.dask.halo_for("gman") == 7
+    assert luz.dask.halo_for("gman", surface="smooth") == 12
+    assert luz.dask.halo_for("face-average", "smooth") == 12
+    assert luz.dask.halo_for("ii", "smooth", radius=12.0) == luz.dask.halo_for("ii", radius=12.0)
+    v = da.from_array(scene(), chunks=20)
+    with pytest.raises(ValueError, match="halo = 8: .* smooth surface reads 12"):
+        luz.dask.track_and_normals(v, surface="smooth", halo=8)
+    with pytest.raises(ValueError, match=r"surface = smoth: expected voxel .* or smooth"):
+        luz.dask.track_and_normals(v, surface="smoth")
+    with pytest.raises(ValueError, match=r"surface = mesh: expected voxel .* or smooth"):
+        luz.dask.halo_for("gman", surface="mesh")
+
+
 def test_surfaces_touching_at_a_corner_keep_their_own_vertices():
     v = np.zeros((12, 12, 12), bool)
     v[2:6, 2:6, 2:6] = True

@@ -27,6 +27,7 @@ def test_phantom_arrays_and_surface_match_luz_surface(luz_tool):
         j = luz_tool("surface", "--phantom", kind, "--size", d)
         assert (len(s), len(s.quads), s.edges, s.components, s.euler) == (
             j["vertices"], j["faces"], j["edges"], j["components"], j["euler"])
+        assert s.kind == j["surface"] == "voxel" and s.surface_seconds == 0.0
     g, _ = luz.phantom("torus", 21, gray=True)
     assert g.dtype == np.float32 and 0.0 <= g.min() and g.max() <= 1.0
 
@@ -101,6 +102,8 @@ def test_normals_match_luz_normals(method, kw, cli, luz_tool):
     assert n.shape == (len(s), 3) and np.allclose(np.linalg.norm(n, axis=1), 1.0)
     assert st["method"] == j["method"] and st["vertices"] == j["vertices"]
     assert st["fallbacks"] == j["fallbacks"] and st["source"] == j["source"] == "binary"
+    assert st["reasons"] == j["reasons"] and st["surface"] == j["surface"] == "voxel"
+    assert st["surface_seconds"] == 0.0 and "held_off_level" not in st
     for k in ERROR_FIELDS:
         assert close(st[k], j[k]), (k, st[k], j[k])
 

@@ -40,7 +40,7 @@ pub use io::{
     write_raw, write_raw_with_sidecar,
 };
 pub use labels::{Label, MAX_LABELS, label_mask, label_union, labels};
-pub use mesh::{Component, Direction, QuadMesh, Surfel};
+pub use mesh::{Component, Direction, QuadMesh, Surfel, fan_faces_out};
 pub use phantom::{Phantom, PhantomGrid, PhantomKind, PhantomShape, voxelize, voxelize_fraction};
 pub use segment::{segment, threshold_for};
 pub use shape::{AnalyticShape, Ball, Torus};

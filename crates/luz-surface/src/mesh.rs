@@ -5,6 +5,15 @@ use crate::track::Connectivity;
 use glam::DVec3;
 use std::ops::Range;
 
+/// Whether the fan cut of quad `p` from vertex `first` (0 or 1), triangles
+/// `(first, first + 1, first + 2)` and `(first, first + 2, first + 3)`, faces `out` with
+/// both triangles.
+pub fn fan_faces_out(p: [DVec3; 4], out: DVec3, first: usize) -> bool {
+    let at = |i: usize| p[(first + i) % 4];
+    let facing = |a: DVec3, b: DVec3, c: DVec3| (b - a).cross(c - a).dot(out) > 0.0;
+    facing(at(0), at(1), at(2)) && facing(at(0), at(2), at(3))
+}
+
 /// One of the six axis directions; the outward direction of a surfel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[repr(u8)]
@@ -150,6 +159,28 @@ impl QuadMesh {
         } else {
             at
         }
+    }
+
+    /// The quads, each starting at a vertex from which the fan cut `(0, 1, 2), (0, 2, 3)`
+    /// gives two triangles facing its outward axis: the quad as tracked where that cut
+    /// works (always, while the vertices sit on their corners), rotated by one vertex where
+    /// only the other diagonal does (a vertex moved inside its cell can make a quad a
+    /// dart). Writers and renderers that cut quads into triangles use these.
+    pub fn fan_quads(&self) -> Vec<[u32; 4]> {
+        self.quads
+            .iter()
+            .zip(&self.surfels)
+            .map(|(q, s)| {
+                let p = q.map(|v| self.vertices[v as usize]);
+                if fan_faces_out(p, s.direction.vector(), 0)
+                    || !fan_faces_out(p, s.direction.vector(), 1)
+                {
+                    *q
+                } else {
+                    [q[1], q[2], q[3], q[0]]
+                }
+            })
+            .collect()
     }
 
     /// The largest distance, on any axis and in voxels, of a vertex from its corner: 0 on

@@ -134,7 +134,17 @@ impl Sym3 {
     /// method). `hint` picks the vector inside a degenerate eigenspace; it need not be
     /// unit. Entries must be finite (a NaN entry gives a NaN answer).
     pub fn smallest_eigen(&self, hint: DVec3) -> SmallestEigen {
-        let [l0, l1, l2] = self.eigenvalues();
+        self.smallest_eigen_with_spectrum(hint).0
+    }
+
+    /// [`Self::smallest_eigen`] together with the three eigenvalues in ascending order it
+    /// was computed from (the same numbers as [`Self::eigenvalues`], at no extra cost).
+    pub fn smallest_eigen_with_spectrum(&self, hint: DVec3) -> (SmallestEigen, [f64; 3]) {
+        let spectrum = self.eigenvalues();
+        (self.smallest_eigen_of(spectrum, hint), spectrum)
+    }
+
+    fn smallest_eigen_of(&self, [l0, l1, l2]: [f64; 3], hint: DVec3) -> SmallestEigen {
         let scale = l0.abs().max(l2.abs());
         let tol = DEGENERACY_TOLERANCE * scale;
         if !exceeds(l2 - l0, tol) {

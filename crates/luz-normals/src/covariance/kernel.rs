@@ -44,6 +44,34 @@ pub struct RowKernel {
     pub(crate) prefix: Vec<[f64; 3]>,
     offsets: usize,
     total: Moments,
+    flat_cap: FlatCap,
+}
+
+/// What a kernel's moments are on a flat surface through the query point: the kernel's
+/// offsets with o_z < 0 taken as object (for a vertex kernel, phase ½, the plane z = 0
+/// lies exactly between two voxel layers, so this is the digital half-ball, not an
+/// approximation of it). The thin-part test of the covariance estimators compares a
+/// vertex's moments with these.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FlatCap {
+    /// Σw over the cap (half the kernel's Σw for a vertex kernel).
+    pub mass: f64,
+    /// Depth of the cap's centroid below the plane (3r/8 for a continuous half-ball).
+    pub depth: f64,
+    /// The cap's variance along a tangent direction, the mean of x and y (r²/5 for a
+    /// continuous half-ball).
+    pub tangent_variance: f64,
+    /// The cap's variance along the normal ((1/5 − 9/64)·r² for a continuous half-ball).
+    pub normal_variance: f64,
+}
+
+impl FlatCap {
+    /// The radius of the continuous half-ball with the same tangent variance,
+    /// √(5 · `tangent_variance`): the kernel's size as the thin-part test sees it (3.17
+    /// for the digital ball of radius 3, 2.96 for the default-taper blob of support 4).
+    pub fn equivalent_radius(&self) -> f64 {
+        (5.0 * self.tangent_variance).sqrt()
+    }
 }
 
 /// The ten weighted moments of a point set about the query point: Σw, Σw·o, Σw·o oᵀ.
@@ -205,14 +233,40 @@ impl RowKernel {
                 rule: "holds no voxel centre with a non-zero weight (a vertex kernel needs a radius of at least √3/2)",
             });
         }
-        Ok(RowKernel {
+        let mut kernel = RowKernel {
             phase,
             reach,
             rows,
             prefix,
             offsets,
             total,
-        })
+            flat_cap: FlatCap::default(),
+        };
+        kernel.flat_cap = kernel.half_space_cap();
+        Ok(kernel)
+    }
+
+    /// The [`FlatCap`] of the rows with o_z < 0 (zero if there are none or their weights
+    /// cancel).
+    fn half_space_cap(&self) -> FlatCap {
+        let mut m = Moments::default();
+        for row in self.rows.iter().filter(|r| r.oz < 0.0) {
+            m.add_row(self.row_sums(row, 0, row.len), row.oy, row.oz);
+        }
+        match (m.centroid(), m.scatter()) {
+            (Some(g), Some(c)) => FlatCap {
+                mass: m.m0,
+                depth: -g.z,
+                tangent_variance: 0.5 * (c.xx + c.yy) / m.m0,
+                normal_variance: c.zz / m.m0,
+            },
+            _ => FlatCap::default(),
+        }
+    }
+
+    /// The kernel's moments on a flat surface through the query point (see [`FlatCap`]).
+    pub fn flat_cap(&self) -> &FlatCap {
+        &self.flat_cap
     }
 
     /// The phase (fractional part of the query points' coordinates).

@@ -9,12 +9,17 @@ Functions
 ---------
 read_volume(path) -> (array, spacing)
 phantom(kind, size, gray=False, margin=3, tube=None) -> (array, spacing)
-track(volume, threshold=None, connectivity=6) -> Surface
-normals(volume, surface, method="gman", **options) -> (normals, stats)
+track(volume, threshold=None, connectivity=6, surface="voxel", values=None) -> Surface
+normals(volume, surface="voxel", method="gman", **options) -> (normals, stats)
 blob(m, alpha, a) -> Blob  (value / derivative / fourier / xray over arrays)
 pattern(aperture="circle", size=512, ...) -> dict of NumPy images
 render(scene, spp=None, seed=None) -> dict with "rgb" and "stokes" arrays
-luz.dask.track_and_normals(dask_array, threshold=None, method="gman", **options)
+luz.dask.track_and_normals(dask_array, threshold=None, method="gman", surface="voxel",
+                           **options)
+
+``surface="smooth"`` (``track``, ``normals``, ``luz.dask``) moves every vertex inside its
+cell onto the level set of the voxels' blob expansion (same quads and topology); its
+``vertices`` are then the placed positions, still in voxel coordinates.
 
 See ``METHODS`` for every normal method name.
 """

@@ -11,13 +11,16 @@ METHODS: str
 
 Spacing = Tuple[float, float, float]
 PhantomSpec = Union[Tuple[str, int], Tuple[str, int, int], Mapping[str, Any]]
+SurfaceKind = Literal["voxel", "smooth"]
 
 class Surface:
-    """A tracked voxel surface; vertices at voxel corners in x, y, z voxel coordinates."""
+    """A tracked surface in x, y, z voxel coordinates: vertices at voxel corners (voxel
+    surface) or placed inside their cells (smooth surface), the same quads either way."""
 
     @property
     def vertices(self) -> npt.NDArray[np.float64]:
-        """V×3 vertex positions (x, y, z voxel coordinates, half-integers)."""
+        """V×3 vertex positions (x, y, z voxel coordinates): corners (half-integers) on the
+        voxel surface, the placed positions on the smooth one."""
     @property
     def quads(self) -> npt.NDArray[np.uint32]:
         """F×4 vertex indices, counter-clockwise seen from outside."""
@@ -48,6 +51,21 @@ class Surface:
     @property
     def threshold(self) -> float:
         """Threshold of the segmentation (object iff value >= threshold)."""
+    @property
+    def kind(self) -> SurfaceKind:
+        """"voxel" or "smooth"."""
+    @property
+    def surface_seconds(self) -> float:
+        """Seconds the smooth surface's placement took (0.0 for the voxel surface)."""
+    @property
+    def held_off_level(self) -> Optional[int]:
+        """Vertices whose cell the field's level set misses (None: voxel or stitched)."""
+    @property
+    def held_folds(self) -> Optional[int]:
+        """Vertices pulled back against folds (None: voxel or stitched surface)."""
+    @property
+    def max_offset(self) -> float:
+        """Largest per-axis distance (voxels) of a vertex from its corner: 0 or <= 0.5."""
     def __len__(self) -> int: ...
 
 class Blob:
@@ -73,9 +91,14 @@ class NormalStats(TypedDict, total=False):
     method: str
     vertices: int
     fallbacks: int
+    reasons: dict[str, int]
     seconds: float
     cpu_seconds: Optional[float]
     source: Literal["binary", "gray"]
+    surface: SurfaceKind
+    surface_seconds: float
+    held_off_level: Optional[int]
+    held_folds: Optional[int]
     count: int
     ms: float
     rms: float
@@ -98,13 +121,20 @@ def phantom(
     """luz's ball or torus phantom: bool (binary) or float32 (gray) array (z, y, x)."""
 
 def track(
-    volume: npt.NDArray[Any], threshold: Optional[float] = None, connectivity: int = 6
+    volume: npt.NDArray[Any],
+    threshold: Optional[float] = None,
+    connectivity: int = 6,
+    surface: SurfaceKind = "voxel",
+    *,
+    values: Optional[npt.NDArray[Any]] = None,
 ) -> Surface:
-    """Every connected boundary surface of the segmented volume (SPEC section 1)."""
+    """Every connected boundary surface of the segmented volume (SPEC section 1); with
+    surface="smooth" its vertices placed on the smooth surface of `values` (default
+    `volume`)."""
 
 def normals(
     volume: npt.NDArray[Any],
-    surface: Surface,
+    surface: Union[Surface, SurfaceKind] = "voxel",
     method: str = "gman",
     *,
     alpha: Optional[float] = None,
@@ -145,6 +175,7 @@ def _halo(
     alpha: Optional[float] = None,
     radius: Optional[float] = None,
     support: Optional[float] = None,
+    surface: SurfaceKind = "voxel",
 ) -> int: ...
 def _track_chunk(
     block: npt.NDArray[Any],
@@ -158,8 +189,14 @@ def _track_chunk(
     alpha: Optional[float] = None,
     radius: Optional[float] = None,
     support: Optional[float] = None,
+    surface: SurfaceKind = "voxel",
 ) -> Tuple[
-    npt.NDArray[np.int32], npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64]
+    npt.NDArray[np.int32],
+    npt.NDArray[np.int64],
+    npt.NDArray[np.int64],
+    npt.NDArray[np.float64],
+    npt.NDArray[np.float64],
+    float,
 ]: ...
 def _stitch(
     surfels: npt.NDArray[np.int32],
@@ -168,5 +205,8 @@ def _stitch(
     normals: npt.NDArray[np.float64],
     threshold: float,
     connectivity: int = 6,
+    positions: Optional[npt.NDArray[np.float64]] = None,
+    surface: SurfaceKind = "voxel",
+    surface_seconds: float = 0.0,
 ) -> Tuple[Surface, npt.NDArray[np.float64]]: ...
 def _threshold_for(lo: float, hi: float, given: Optional[float] = None) -> float: ...

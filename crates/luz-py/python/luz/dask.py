@@ -4,9 +4,12 @@ Each chunk is read with a halo of neighbouring voxels (as ``dask.array.map_overl
 them, with ``boundary="none"``: no padding past the volume's faces), tracked on its own,
 and keeps the quads whose inside voxel lies in the chunk itself; the halo is one voxel
 for the tracker plus the method's reach (the blob radius of GMAN, the ball of ii, ...),
-so every kept quad and every normal at its vertices is what the whole volume gives. The
-chunks' quads are then stitched into one surface by global vertex keys (the voxel corner
-and which of the surfaces meeting there the vertex belongs to).
+and for the smooth surface at least what its placement reads (12 voxels: the placement
+blob's reach of 6 around the vertices up to six quad rings away, which its fold guard
+links), so every kept quad, every vertex position and every normal at its vertices is
+what the whole volume gives. The chunks' quads are then stitched into one surface by
+global vertex keys (the voxel corner and which of the surfaces meeting there the vertex
+belongs to).
 
 Only the chunk with its halo is in a worker's memory at a time, so a volume larger than a
 worker's memory limit works; the surface and normals are gathered on the client.
@@ -24,12 +27,14 @@ from . import _luz
 __all__ = ["track_and_normals", "halo_for"]
 
 
-def halo_for(method: str = "gman", **options: Any) -> int:
-    """The halo (voxels) each chunk is read with for ``method`` and its options.
+def halo_for(method: str = "gman", surface: str = "voxel", **options: Any) -> int:
+    """The halo (voxels) each chunk is read with for ``method`` and its options on the
+    ``surface`` ("voxel" or "smooth") surface.
 
-    Raises ValueError for methods that are not local (SMAN fits the whole volume).
+    Raises ValueError for methods that are not local (SMAN fits the whole volume) and for
+    a bad ``surface``.
     """
-    return _luz._halo(method, **options)
+    return _luz._halo(method, surface=surface, **options)
 
 
 def _finite_range(array: Any) -> Tuple[float, float]:
@@ -45,8 +50,10 @@ def _finite_range(array: Any) -> Tuple[float, float]:
     return float(lo), float(hi)
 
 
-def _chunk(block, offset, core_lo, core_hi, threshold, gray_range, connectivity, method, opts):
-    """One chunk with its halo: its own quads and their vertices' normals (see _luz)."""
+def _chunk(block, offset, core_lo, core_hi, threshold, gray_range, connectivity, method, opts,
+           surface):
+    """One chunk with its halo: its own quads, their vertices' normals and positions (see
+    _luz)."""
     return _luz._track_chunk(
         np.asarray(block),
         offset,
@@ -56,6 +63,7 @@ def _chunk(block, offset, core_lo, core_hi, threshold, gray_range, connectivity,
         gray_range,
         connectivity,
         method,
+        surface=surface,
         **opts,
     )
 
@@ -70,6 +78,7 @@ def track_and_normals(
     radius: Optional[float] = None,
     support: Optional[float] = None,
     halo: Optional[int] = None,
+    surface: str = "voxel",
     **compute_kwargs: Any,
 ) -> Tuple[_luz.Surface, np.ndarray]:
     """Tracks the surface of a chunked volume and estimates its vertex normals.
@@ -91,8 +100,12 @@ def track_and_normals(
     alpha, radius, support : float, optional
         The method's options, as for ``luz.normals``.
     halo : int, optional
-        Voxels read around each chunk; default ``halo_for(method, ...)``. A smaller halo
-        is refused (the result would differ from the in-memory one).
+        Voxels read around each chunk; default ``halo_for(method, surface, ...)``. A
+        smaller halo is refused (the result would differ from the in-memory one).
+    surface : {"voxel", "smooth"}
+        The voxel surface, or the smooth one (vertices placed inside their cells on the
+        level set of the voxels' blob expansion, as ``luz.track(..., surface="smooth")``);
+        on the smooth surface the normals are those ``luz.normals`` gives on it.
     **compute_kwargs
         Passed to ``dask.compute`` (e.g. ``scheduler=``).
 
@@ -102,8 +115,11 @@ def track_and_normals(
         The stitched surface (vertices in x, y, z voxel coordinates of the whole array;
         within each component vertices are ordered by ``vertex_keys``) and its V×3 unit
         normals. Quad count, Euler characteristic and components equal those of
-        ``luz.track`` on the whole array, and the normals those of ``luz.normals`` (the
-        gray levels normalised by the whole array's range) to rounding.
+        ``luz.track`` on the whole array, the vertices of a smooth surface and the normals
+        those of ``luz.track`` and ``luz.normals`` (the gray levels normalised by the whole
+        array's range) to rounding. A stitched smooth surface has ``surface_seconds`` summed
+        over the chunks and no held-back counts (``held_off_level`` is None: each chunk
+        counts the vertices of its halo too).
     """
     import dask
 
@@ -113,11 +129,14 @@ def track_and_normals(
             f"with shape {getattr(array, 'shape', '?')}"
         )
     opts = {k: v for k, v in dict(alpha=alpha, radius=radius, support=support).items() if v is not None}
-    need = _luz._halo(method, **opts)
+    need = _luz._halo(method, surface=surface, **opts)
     if halo is None:
         halo = need
     elif halo < need:
-        raise ValueError(f"halo = {halo}: method {method!r} reads {need} voxels around a chunk")
+        raise ValueError(
+            f"halo = {halo}: method {method!r} on the {surface} surface reads {need} voxels "
+            "around a chunk"
+        )
     is_bool = array.dtype == np.bool_
     if is_bool:
         t, gray_range = 0.5, None
@@ -150,11 +169,12 @@ def track_and_normals(
                         connectivity,
                         method,
                         opts,
+                        surface,
                     )
                 )
     parts = dask.compute(*tasks, **compute_kwargs)
-    surfels, quad_keys, vertex_keys, normals = (
-        np.concatenate([p[i] for p in parts]) for i in range(4)
+    surfels, quad_keys, vertex_keys, normals, positions = (
+        np.concatenate([p[i] for p in parts]) for i in range(5)
     )
     if len(surfels) == 0:
         raise ValueError(
@@ -162,4 +182,14 @@ def track_and_normals(
             if not is_bool
             else "the volume has no surface: no object voxel"
         )
-    return _luz._stitch(surfels, quad_keys, vertex_keys, normals, t, connectivity)
+    return _luz._stitch(
+        surfels,
+        quad_keys,
+        vertex_keys,
+        normals,
+        t,
+        connectivity,
+        positions=positions,
+        surface=surface,
+        surface_seconds=float(sum(p[5] for p in parts)),
+    )

@@ -304,7 +304,7 @@ pub fn write_glb(path: impl AsRef<Path>, mesh: &QuadMesh, normals: Option<&[DVec
             w.write_all(&x.to_le_bytes()).map_err(io)?;
         }
     }
-    for &[a, b, c, d] in &mesh.quads {
+    for &[a, b, c, d] in &mesh.fan_quads() {
         for i in [a, b, c, a, c, d] {
             w.write_all(&i.to_le_bytes()).map_err(io)?;
         }

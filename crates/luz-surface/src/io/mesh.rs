@@ -63,9 +63,10 @@ pub fn write_obj(path: impl AsRef<Path>, mesh: &QuadMesh, normals: Option<&[DVec
     for n in normals {
         writeln!(w, "vn {} {} {}", n.x, n.y, n.z).map_err(io)?;
     }
+    let quads = mesh.fan_quads();
     for (c, comp) in mesh.components.iter().enumerate() {
         writeln!(w, "g component{c}").map_err(io)?;
-        for q in &mesh.quads[comp.quads.clone()] {
+        for q in &quads[comp.quads.clone()] {
             let [a, b, c, d] = q.map(|i| i + 1);
             writeln!(w, "f {a}//{a} {b}//{b} {c}//{c} {d}//{d}").map_err(io)?;
         }
@@ -117,7 +118,7 @@ pub fn write_ply(
                 )
                 .map_err(io)?;
             }
-            for q in &mesh.quads {
+            for q in &mesh.fan_quads() {
                 writeln!(w, "4 {} {} {} {}", q[0], q[1], q[2], q[3]).map_err(io)?;
             }
         }
@@ -127,7 +128,7 @@ pub fn write_ply(
                     w.write_all(&(x as f32).to_le_bytes()).map_err(io)?;
                 }
             }
-            for q in &mesh.quads {
+            for q in &mesh.fan_quads() {
                 w.write_all(&[4u8]).map_err(io)?;
                 for &i in q {
                     w.write_all(&(i as i32).to_le_bytes()).map_err(io)?;
