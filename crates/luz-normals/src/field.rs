@@ -56,21 +56,15 @@ impl<'a> BlobField<'a> {
     /// The expansion of `source`'s normalised values ([`Source::field`]) with `blob`.
     /// Fails if the blob is wider than 64 voxels.
     pub fn new(source: &Source<'a>, blob: Blob) -> Result<Self, NormalsError> {
-        if blob.a() > f64::from(crate::kernel::MAX_REACH) {
-            return Err(NormalsError::BadParameter {
-                name: "a",
-                value: blob.a().to_string(),
-                rule: "the blob radius must be at most 64 voxels",
-            });
-        }
+        crate::kernel::check_blob_radius(&blob)?;
         let a2 = blob.a() * blob.a();
         let h = a2 / INTERVALS as f64;
         let node = |t: f64| {
-            // g′ by a central difference of the exact g, one-sided at the ends.
-            let e = 1e-4 * h;
-            let (lo, hi) = ((t - e).max(0.0), (t + e).min(a2));
-            let slope = (blob.derivative_over_r(hi) - blob.derivative_over_r(lo)) / (hi - lo);
-            [blob.value_r2(t), blob.derivative_over_r(t), slope]
+            [
+                blob.value_r2(t),
+                blob.derivative_over_r(t),
+                g_slope(&blob, t),
+            ]
         };
         let table: Vec<[f64; 3]> = (0..=INTERVALS).map(|i| node(i as f64 * h)).collect();
         let narrow = table.iter().map(|n| [n[0] as f32, n[1] as f32]).collect();
@@ -258,6 +252,15 @@ impl<'a> BlobField<'a> {
             Field::Gray { data, lo, scale } => f64::from((data[i] - lo) * scale),
         }
     }
+}
+
+/// `g′(t)`, the derivative of `g = (∂b/∂r)/r` in t = r², by a central difference of the
+/// exact g (one-sided at the ends of [0, a²]).
+pub(crate) fn g_slope(blob: &Blob, t: f64) -> f64 {
+    let a2 = blob.a() * blob.a();
+    let e = 1e-6 * a2;
+    let (lo, hi) = ((t - e).max(0.0), (t + e).min(a2));
+    (blob.derivative_over_r(hi) - blob.derivative_over_r(lo)) / (hi - lo)
 }
 
 /// The per-axis second moment `σ² = ∫ r² b / (3 ∫ b)` of `blob` (theory §4.6): how far

@@ -16,6 +16,8 @@
 //! vectors.
 
 use crate::error::NormalsError;
+use crate::field::g_slope;
+use crate::kernel::{Row, check_blob_radius};
 use crate::source::Field;
 use glam::{DMat3, DVec3};
 use luz_blob::Blob;
@@ -37,17 +39,6 @@ pub struct Jet {
 /// then gx, gy, gz, (unused) — odd.
 type Weights = [f64; 12];
 
-/// A run of pairs along x (as in [`crate::VertexKernel`]): voxel offsets
-/// `(x0 + t, dy, dz)`, `t < len`, weights at `start + t`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Row {
-    dy: i32,
-    dz: i32,
-    x0: i32,
-    len: usize,
-    start: usize,
-}
-
 /// The fixed 2-jet kernel of a blob at voxel corners (module docs).
 #[derive(Debug, Clone, PartialEq)]
 pub struct JetKernel {
@@ -61,20 +52,10 @@ pub struct JetKernel {
 impl JetKernel {
     /// The kernel of `blob` (radius at most 64 voxels).
     pub fn new(blob: &Blob) -> Result<Self, NormalsError> {
-        if blob.a() > f64::from(crate::kernel::MAX_REACH) {
-            return Err(NormalsError::BadParameter {
-                name: "a",
-                value: blob.a().to_string(),
-                rule: "the blob radius must be at most 64 voxels",
-            });
-        }
+        check_blob_radius(blob)?;
         let a2 = blob.a() * blob.a();
         let reach = ((blob.a() + 0.5).floor() as i32).max(1);
-        let slope = |t: f64| {
-            let e = 1e-6 * a2;
-            let (lo, hi) = ((t - e).max(0.0), (t + e).min(a2));
-            (blob.derivative_over_r(hi) - blob.derivative_over_r(lo)) / (hi - lo)
-        };
+        let slope = |t: f64| g_slope(blob, t);
         let mut rows = Vec::new();
         let mut weights = Vec::new();
         let mut even_sum = [0.0; 12];

@@ -41,12 +41,25 @@ pub const MAX_REACH: i32 = 64;
 /// A run of pairs along x: voxel offsets `d = (x0 + t, dy, dz)` for `t < len`, with
 /// weights at `start + t`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Row {
-    dy: i32,
-    dz: i32,
-    x0: i32,
-    len: usize,
-    start: usize,
+pub(crate) struct Row {
+    pub(crate) dy: i32,
+    pub(crate) dz: i32,
+    pub(crate) x0: i32,
+    pub(crate) len: usize,
+    pub(crate) start: usize,
+}
+
+/// Fails unless `blob`'s radius is within [`MAX_REACH`] voxels, the widest kernel a vertex
+/// may read.
+pub(crate) fn check_blob_radius(blob: &luz_blob::Blob) -> Result<(), NormalsError> {
+    if blob.a() > f64::from(MAX_REACH) {
+        return Err(NormalsError::BadParameter {
+            name: "a",
+            value: blob.a().to_string(),
+            rule: "the blob radius must be at most 64 voxels",
+        });
+    }
+    Ok(())
 }
 
 /// Gradient weights over the voxels around a vertex (module docs), stored as odd pairs
