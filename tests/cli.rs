@@ -652,3 +652,19 @@ fn label_maps_give_one_surface_per_label() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("--label N"));
 }
+
+#[test]
+fn every_volume_command_lists_the_formats_the_readers_take() {
+    for command in ["surface", "normals", "render", "art"] {
+        let out = luz(&[command, "--help"]);
+        assert!(out.status.success());
+        let help = String::from_utf8_lossy(&out.stdout)
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" ");
+        assert!(
+            help.contains(luz_surface::io::VOLUME_FORMATS),
+            "luz {command} --help does not list the volume formats: {help}"
+        );
+    }
+}

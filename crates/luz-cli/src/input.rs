@@ -36,8 +36,7 @@ pub struct InputArgs {
     /// thresholded at 0.5).
     #[arg(long, requires = "phantom")]
     pub gray: bool,
-    /// Volume file: NRRD (.nrrd/.nhdr) or raw with a JSON sidecar (NAME.json).
-    #[arg(long)]
+    #[arg(long, help = format!("Volume file: {}", luz_surface::io::VOLUME_FORMATS))]
     pub volume: Option<PathBuf>,
     #[arg(long, help = THRESHOLD_HELP, requires = "volume", value_parser = finite)]
     pub threshold: Option<f64>,

@@ -32,6 +32,12 @@ pub use vti::{MAX_VTI_BYTES, read_vti};
 use crate::error::{Result, SurfaceError};
 use std::path::Path;
 
+/// The volume formats [`read_volume`] reads, in words, for help texts and documentation:
+/// the one list the tool's `--help` and the README quote.
+pub const VOLUME_FORMATS: &str = "NRRD (.nrrd, .nhdr), MetaImage (.mha, .mhd), VTK ImageData \
+(.vti), NIfTI-1/2 (.nii, .nii.gz), DICOM (a .dcm/.dicom file, single or multi-frame, or a \
+folder holding one series), or raw voxels with a JSON sidecar (NAME.json)";
+
 /// Reads a volume by extension: `.nrrd`/`.nhdr` as NRRD, `.mha`/`.mhd` as MetaImage,
 /// `.vti` as VTK ImageData, `.nii`/`.nii.gz` as NIfTI, `.dcm`/`.dicom` as one DICOM file
 /// (single or multi-frame), a directory as a DICOM series, anything else as raw with a
