@@ -45,14 +45,14 @@ impl Params {
                 rule: "must be between 1 and 100000",
             });
         }
-        if let Some(t) = self.tolerance {
-            if !(t.is_finite() && t >= 0.0) {
-                return Err(ArtError::BadParameter {
-                    name: "tolerance",
-                    value: t.to_string(),
-                    rule: "must be finite and >= 0",
-                });
-            }
+        if let Some(t) = self.tolerance
+            && !(t.is_finite() && t >= 0.0)
+        {
+            return Err(ArtError::BadParameter {
+                name: "tolerance",
+                value: t.to_string(),
+                rule: "must be finite and >= 0",
+            });
         }
         Ok(())
     }

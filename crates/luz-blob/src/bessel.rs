@@ -394,7 +394,7 @@ pub mod branches {
     /// e^(−x) I_(n+½)(x) by the terminating expansion with its e^(−x) companion.
     pub fn i_half_scaled_closed(n: u32, x: f64) -> f64 {
         let (alt, plain) = hankel_sums(f64::from(n) + 0.5, x);
-        let companion = if n % 2 == 0 { -plain } else { plain };
+        let companion = if n.is_multiple_of(2) { -plain } else { plain };
         (alt + companion * (-2.0 * x).exp()) / (2.0 * PI * x).sqrt()
     }
 

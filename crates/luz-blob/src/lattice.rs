@@ -219,10 +219,10 @@ impl Lattice {
                 let half = ry.sqrt();
                 let mut k0 = ((x.z - half) * inv).ceil() as i32;
                 let k1 = ((x.z + half) * inv).floor() as i32;
-                if let Some(p) = parity {
-                    if k0 & 1 != p {
-                        k0 += 1;
-                    }
+                if let Some(p) = parity
+                    && k0 & 1 != p
+                {
+                    k0 += 1;
                 }
                 let mut k = k0;
                 while k <= k1 {

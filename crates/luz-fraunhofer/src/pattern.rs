@@ -120,15 +120,15 @@ pub fn apply_display(
     normalisation: Normalisation,
 ) -> Result<()> {
     let (w, h) = size;
-    if let Form::LogSquared { weight } = form {
-        if !(weight.is_finite() && weight > 0.0) {
-            return Err(invalid("log weight", weight, "must be finite and > 0"));
-        }
+    if let Form::LogSquared { weight } = form
+        && !(weight.is_finite() && weight > 0.0)
+    {
+        return Err(invalid("log weight", weight, "must be finite and > 0"));
     }
-    if let Normalisation::ExcludingPeak { radius } = normalisation {
-        if !(radius.is_finite() && radius >= 0.0) {
-            return Err(invalid("excluded radius", radius, "must be finite and ≥ 0"));
-        }
+    if let Normalisation::ExcludingPeak { radius } = normalisation
+        && !(radius.is_finite() && radius >= 0.0)
+    {
+        return Err(invalid("excluded radius", radius, "must be finite and ≥ 0"));
     }
     let max_of = |v: &[f32]| v.par_iter().cloned().reduce(|| 0.0f32, f32::max);
     let mut known_max = None;

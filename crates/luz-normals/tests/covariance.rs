@@ -487,7 +487,7 @@ fn noisy_ball_gives_finite_unit_normals_and_larger_error() {
         state ^= state << 13;
         state ^= state >> 7;
         state ^= state << 17;
-        if state % 20 == 0 {
+        if state.is_multiple_of(20) {
             *b = !*b;
         }
     }

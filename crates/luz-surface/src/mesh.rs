@@ -55,7 +55,7 @@ impl Direction {
 
     /// Whether it points along the positive axis.
     pub fn is_positive(self) -> bool {
-        (self as usize) % 2 == 0
+        (self as usize).is_multiple_of(2)
     }
 
     /// The opposite direction.

@@ -418,13 +418,13 @@ pub fn read_metaimage(path: impl AsRef<Path>) -> Result<AnyVolume> {
         reason: format!("missing {field} field"),
     };
     let dims = h.dims.ok_or_else(|| missing("DimSize"))?;
-    if let Some(n) = h.ndims {
-        if n != h.dim_count {
-            return Err(SurfaceError::BadHeader {
-                what,
-                reason: format!("NDims {n} but DimSize has {} sizes", h.dim_count),
-            });
-        }
+    if let Some(n) = h.ndims
+        && n != h.dim_count
+    {
+        return Err(SurfaceError::BadHeader {
+            what,
+            reason: format!("NDims {n} but DimSize has {} sizes", h.dim_count),
+        });
     }
     let t = h.t.ok_or_else(|| missing("ElementType"))?;
     let spacing = h.spacing.unwrap_or(DVec3::ONE);

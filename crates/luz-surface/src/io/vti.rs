@@ -106,13 +106,13 @@ fn parse_xml(xml: &[u8], what: &str) -> Result<Doc> {
             match name.as_str() {
                 "VTKFile" => {
                     seen_root = true;
-                    if let Some(t) = get("type") {
-                        if t != "ImageData" {
-                            return Err(bad(
-                                what,
-                                format!("VTKFile type {t:?}: only ImageData is supported"),
-                            ));
-                        }
+                    if let Some(t) = get("type")
+                        && t != "ImageData"
+                    {
+                        return Err(bad(
+                            what,
+                            format!("VTKFile type {t:?}: only ImageData is supported"),
+                        ));
                     }
                     doc.order = match get("byte_order").as_deref() {
                         None | Some("LittleEndian") => ByteOrder::Little,
@@ -518,13 +518,13 @@ pub fn read_vti(path: impl AsRef<Path>) -> Result<AnyVolume> {
             ),
         ));
     }
-    if let Some(pe) = &d.piece_extent {
-        if numbers::<6>(pe, "Piece Extent", &what)? != e {
-            return Err(bad(
-                &what,
-                format!("Piece Extent {pe:?} differs from WholeExtent {e:?}"),
-            ));
-        }
+    if let Some(pe) = &d.piece_extent
+        && numbers::<6>(pe, "Piece Extent", &what)? != e
+    {
+        return Err(bad(
+            &what,
+            format!("Piece Extent {pe:?} differs from WholeExtent {e:?}"),
+        ));
     }
     let arr = match &d.scalars {
         Some(s) => d.arrays.iter().find(|a| &a.name == s),

@@ -240,7 +240,7 @@ impl ShadowQueue {
         dist: &[f32; LANES],
         keep: u32,
     ) -> Option<&mut ShadowBatch> {
-        if keep != 0xff || self.len % LANES != 0 {
+        if keep != 0xff || !self.len.is_multiple_of(LANES) {
             return None;
         }
         let b = self.len / LANES;
