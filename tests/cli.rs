@@ -668,3 +668,32 @@ fn every_volume_command_lists_the_formats_the_readers_take() {
         );
     }
 }
+
+#[test]
+fn negative_thresholds_need_no_equals_sign() {
+    // Hounsfield thresholds are often negative: `--threshold -5` is a value, not an option.
+    let head = data("headsq_64x64x93_int16.raw");
+    let spaced = json(&luz(&[
+        "surface",
+        "--volume",
+        &head,
+        "--threshold",
+        "-5",
+        "--json",
+    ]));
+    let joined = json(&luz(&[
+        "surface",
+        "--volume",
+        &head,
+        "--threshold=-5",
+        "--json",
+    ]));
+    assert_eq!(spaced["threshold"], -5.0);
+    assert_eq!(spaced["faces"], joined["faces"]);
+    let out = luz(&["normals", "--volume", &head, "--threshold", "-5", "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

@@ -28,20 +28,25 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Track the boundary surfaces of a binary volume or phantom (Artzy et al.).
+    #[command(allow_negative_numbers = true)]
     Surface(surface::Args),
     /// Kaiser–Bessel blob parameters and values.
     #[command(subcommand)]
     Blob(blob::Command),
     /// Assign vertex normals to a tracked surface and measure them.
+    #[command(allow_negative_numbers = true)]
     Normals(normals::Args),
     /// Reconstruct blob coefficients on a bcc grid with ART.
+    #[command(allow_negative_numbers = true)]
     Art(art::Args),
     /// Compute a Fraunhofer diffraction pattern of an aperture.
+    #[command(allow_negative_numbers = true)]
     Pattern(pattern::Args),
     /// Polarization: Fresnel matrices and Mueller chains.
     #[command(subcommand)]
     Polar(polar::Command),
     /// Render a scene file, a built-in scene, or a volume with the luz ray tracer.
+    #[command(allow_negative_numbers = true)]
     Render(render::Args),
     /// Benchmarks that write JSON, CSV and charts.
     #[command(subcommand)]
