@@ -159,10 +159,14 @@ fn tooth_labels(ctx: &DemoContext) -> anyhow::Result<Figure> {
         for kind in [SurfaceKind::Voxel, SurfaceKind::Smooth] {
             let s = data.surface(kind)?;
             let n = data.normals(&Method::Gman(None), &s)?;
+            let held = s
+                .placement
+                .as_ref()
+                .map_or(String::new(), |p| format!(", {} held back", p.held.total()));
             numbers.push((
                 format!("label {label} ({name}), {}", kind.name()),
                 format!(
-                    "{} vertices, Euler {}, {} components",
+                    "{} vertices, Euler {}, {} components{held}",
                     s.mesh.vertices.len(),
                     s.mesh.euler(),
                     s.mesh.components.len()
@@ -184,7 +188,7 @@ fn tooth_labels(ctx: &DemoContext) -> anyhow::Result<Figure> {
         SECTION,
         &file,
         "A label map: the tooth's dentin and enamel",
-        "The tooth CT (data/) turned into a label map: 1 = dentin (120 ≤ value < 200), 2 = enamel (value ≥ 200). Each label is its own surface, tracked from its own indicator; its smooth surface is placed against what lies outside each vertex (the other label or the background), so the boundary the two labels share is placed alike from both sides. Left to right: dentin voxel and smooth, enamel voxel and smooth, each with GMAN normals and framed alone.",
+        "The tooth CT (data/) turned into a label map: 1 = dentin (120 ≤ value < 200), 2 = enamel (value ≥ 200). Each label is its own surface, tracked from its own indicator; its smooth surface is placed against what lies outside each vertex (the other label or the background), so the boundary the two labels share is placed alike from both sides. Left to right: dentin voxel and smooth, enamel voxel and smooth, each with GMAN normals and framed alone. The speckles on the smooth dentin are where that label is only a voxel or two thick (the band of values between the two thresholds that wraps the enamel): the placement's wide binary blob cannot place those vertices on a level set inside their cells and holds them back (their count is below).",
         "luz normals --volume labels.raw --label all --surface smooth --out labels.ply",
     );
     for (k, v) in numbers {
