@@ -66,3 +66,52 @@ fn a_shared_boundary_is_placed_alike_from_both_sides() {
     }
     assert!(shared > 100, "{shared}");
 }
+
+/// The tooth CT as a label map (1 = dentin, 120 ≤ value < 200; 2 = enamel, ≥ 200): both
+/// smooth surfaces keep their voxel topology, and where the two labels meet with nothing
+/// else near, their shared corners are placed alike.
+#[test]
+fn the_tooth_as_a_label_map_meets_itself_consistently() {
+    let path = std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../data/tooth_103x94x161_uint8.raw"
+    ));
+    let tooth = luz_surface::read_volume(path).unwrap();
+    let AnyVolume::U8(v) = &tooth else {
+        panic!("the tooth is uint8")
+    };
+    let labels = Arc::new(AnyVolume::U8(v.map(|&x| match x {
+        200.. => 2u8,
+        120..200 => 1,
+        _ => 0,
+    })));
+    let mut placed = Vec::new();
+    for l in [1, 2] {
+        let d = Dataset::label("tooth", &labels, l).unwrap();
+        let voxel = d.surface(SurfaceKind::Voxel).unwrap();
+        let smooth = d.surface(SurfaceKind::Smooth).unwrap();
+        assert_eq!(voxel.mesh.quads, smooth.mesh.quads);
+        assert_eq!(voxel.mesh.euler(), smooth.mesh.euler());
+        assert_eq!(voxel.mesh.components.len(), smooth.mesh.components.len());
+        placed.push(smooth.mesh);
+    }
+    let at: HashMap<[i32; 3], DVec3> = placed[1]
+        .corners
+        .iter()
+        .enumerate()
+        .map(|(i, &c)| (c, placed[1].vertex_voxel(i)))
+        .collect();
+    let (mut common, mut alike) = (0, 0);
+    for (i, c) in placed[0].corners.iter().enumerate() {
+        if let Some(q) = at.get(c) {
+            common += 1;
+            if (placed[0].vertex_voxel(i) - *q).length() < 1e-9 {
+                alike += 1;
+            }
+        }
+    }
+    eprintln!("{alike} of {common} shared corners placed alike");
+    assert!(common > 1000, "{common}");
+    // 32,327 of 33,826 when written; the others see the background within reach.
+    assert!(alike * 10 > common * 9, "{alike} of {common}");
+}
