@@ -632,6 +632,19 @@ fn label_maps_give_one_surface_per_label() {
         let f = dir.join(format!("labels_label{}.ply", l["label"]));
         assert!(f.is_file(), "{}", f.display());
     }
+    // `luz surface` places a label against its neighbours as `luz normals` does.
+    let placed = json(&luz(&[
+        "surface",
+        "--volume",
+        raw,
+        "--label",
+        "1",
+        "--surface",
+        "smooth",
+        "--json",
+    ]));
+    assert_eq!(placed["held_off_level"], labels[0]["held_off_level"]);
+    assert_eq!(placed["held_folds"], labels[0]["held_folds"]);
     let out = luz(&["surface", "--volume", raw, "--label", "3"]);
     assert!(!out.status.success());
     let e = String::from_utf8_lossy(&out.stderr);

@@ -24,7 +24,7 @@
 //! kernel like GMAN's) give its quadratic Taylor model
 //! `v(k + δ) ≈ v + ∇v·δ + ½ δᵀHδ` with gradient `∇v + Hδ`; over the half voxel a vertex
 //! moves, its gradient points within 0.06° of the exact expansion's on average (0.33° at
-//! the 95th percentile on a D = 41 torus; tests/placement.rs compares it with the exact
+//! the 95th percentile on a D = 41 torus; crates/luz-normals/tests/placement.rs compares it with the exact
 //! sum of [`BlobField`]), at the cost of one kernel pass instead of a sum per Newton step.
 //!
 //! **The search.** From the corner, Newton steps on the model along its gradient,
@@ -128,9 +128,16 @@ pub struct Placement {
     pub held: HeldBack,
     /// The largest distance (voxels) of a vertex from its corner, per axis: at most ½.
     pub max_offset: f64,
+    /// The blob of the field the vertices were placed on.
+    pub blob: Blob,
 }
 
 impl Placement {
+    /// The placement's name with its blob, e.g. `subvoxel(alpha=35.0000, a=5.6804)`.
+    pub fn name(&self) -> String {
+        subvoxel_name(&self.blob)
+    }
+
     /// Moves `mesh`'s vertices to the placed positions (world coordinates through the
     /// mesh's origin and spacing). The quads, corners and surfels stay as they are.
     pub fn apply(&self, mesh: &mut QuadMesh) -> Result<(), NormalsError> {
@@ -180,11 +187,7 @@ impl SubVoxel {
 
     /// A short name with the parameters, e.g. `subvoxel(alpha=30.2523, a=4.9416)`.
     pub fn name(&self) -> String {
-        format!(
-            "subvoxel(alpha={:.4}, a={:.4})",
-            self.blob.alpha(),
-            self.blob.a()
-        )
+        subvoxel_name(&self.blob)
     }
 
     /// Places every vertex of `mesh` (tracked on `source`'s binary volume) on the level
@@ -311,6 +314,7 @@ impl SubVoxel {
             normals,
             held: HeldBack { off_level, folds },
             max_offset,
+            blob: self.blob,
         })
     }
 }
@@ -326,6 +330,11 @@ pub struct Competitor<'a> {
     pub background: bool,
     /// The vertices (indices into the mesh) where it is the other side.
     pub vertices: Vec<u32>,
+}
+
+/// `subvoxel(alpha=…, a=…)`.
+fn subvoxel_name(blob: &Blob) -> String {
+    format!("subvoxel(alpha={:.4}, a={:.4})", blob.alpha(), blob.a())
 }
 
 /// Vertex `i`'s corner in voxel coordinates (`k − ½`).

@@ -6,7 +6,8 @@ use crate::dataset::{Dataset, Estimate, Tracked, cpu_seconds};
 use crate::error::{PipelineError, Result};
 use crate::method::Method;
 use luz_normals::{
-    BlobField, Competitor, ErrorStats, Gman, Placement, Source, SubVoxel, field_normals,
+    BlobField, Competitor, ErrorStats, Gman, NormalEstimator as _, Placement, Source, SubVoxel,
+    field_normals,
 };
 use luz_surface::{AnalyticShape, AnyVolume, BinaryVolume, QuadMesh};
 use std::collections::BTreeMap;
@@ -79,18 +80,27 @@ impl Dataset {
     pub fn surface(&self, kind: SurfaceKind) -> Result<Tracked> {
         let mut tracked = self.track()?;
         if kind == SurfaceKind::Smooth {
-            let source = self.source()?;
-            let t = Instant::now();
-            let subvoxel = SubVoxel::for_source(&source)?;
-            let placement = match &self.labels {
-                Some(labels) => place_label(&subvoxel, &source, labels, &tracked.mesh)?,
-                None => subvoxel.place(&source, &tracked.mesh, self.normalised_level())?,
-            };
-            placement.apply(&mut tracked.mesh)?;
-            tracked.surface_seconds = t.elapsed().as_secs_f64();
+            let (seconds, placement) = self.place(&mut tracked.mesh)?;
+            tracked.surface_seconds = seconds;
             tracked.placement = Some(placement);
         }
         Ok(tracked)
+    }
+
+    /// Moves the vertices of `mesh` (tracked on this dataset's binary volume, with any
+    /// connectivity) onto the smooth surface: the placement luz uses for this source, a
+    /// label of a label map against its neighbours (theory §4.6). Returns the seconds it
+    /// took and the placement.
+    pub fn place(&self, mesh: &mut QuadMesh) -> Result<(f64, Placement)> {
+        let source = self.source()?;
+        let t = Instant::now();
+        let subvoxel = SubVoxel::for_source(&source)?;
+        let placement = match &self.labels {
+            Some(labels) => place_label(&subvoxel, &source, labels, mesh)?,
+            None => subvoxel.place(&source, mesh, self.normalised_level())?,
+        };
+        placement.apply(mesh)?;
+        Ok((t.elapsed().as_secs_f64(), placement))
     }
 
     /// The normals `method` gives on `surface`, with their error for a phantom. On a
@@ -104,10 +114,7 @@ impl Dataset {
         };
         let (name, normals, seconds, cpu) = match method {
             Method::Gman(None) => {
-                let name = format!(
-                    "gman at placed vertices, {}",
-                    SubVoxel::for_source(&self.source()?)?.name()
-                );
+                let name = format!("gman at placed vertices, {}", placement.name());
                 (name, placement.normals.clone(), 0.0, Some(0.0))
             }
             Method::Gman(Some(alpha)) => {
@@ -119,7 +126,7 @@ impl Dataset {
                 let n = field_normals(&field, &surface.mesh, &placement.positions)?;
                 let cpu = c0.zip(cpu_seconds()).map(|(a, b)| b - a);
                 (
-                    format!("{} at placed vertices", gman_name(&gman)),
+                    format!("{} at placed vertices", gman.name()),
                     n,
                     t.elapsed().as_secs_f64(),
                     cpu,
@@ -195,9 +202,4 @@ fn place_label(
         })
         .collect();
     Ok(subvoxel.place_between(inside, &competitors, mesh)?)
-}
-
-fn gman_name(g: &Gman) -> String {
-    use luz_normals::NormalEstimator;
-    g.name()
 }

@@ -3,7 +3,7 @@
 
 use crate::input::{InputArgs, SurfaceArg, labelled_path};
 use anyhow::Context as _;
-use luz_normals::{HeldBack, Source, SubVoxel};
+use luz_normals::HeldBack;
 use luz_pipeline::{Dataset, SurfaceKind};
 use luz_surface::{BinaryVolume, Connectivity, QuadMesh, track};
 use std::path::PathBuf;
@@ -100,19 +100,6 @@ pub fn surface_data(input: &InputArgs, mut data: Dataset) -> anyhow::Result<Data
     Ok(data)
 }
 
-/// Moves `mesh`'s vertices onto the smooth surface of `data` (theory §4.6): seconds taken
-/// and what was held back.
-pub fn place(data: &Dataset, mesh: &mut QuadMesh) -> anyhow::Result<(f64, HeldBack)> {
-    let t = Instant::now();
-    let source = match &data.gray {
-        Some(g) => Source::with_gray(&data.binary, g)?,
-        None => Source::binary(&data.binary),
-    };
-    let placement = SubVoxel::for_source(&source)?.place(&source, mesh, data.normalised_level())?;
-    placement.apply(mesh)?;
-    Ok((t.elapsed().as_secs_f64(), placement.held))
-}
-
 /// Tracks `volume`, timed.
 pub fn timed_track(volume: &BinaryVolume, conn: Connectivity) -> anyhow::Result<(QuadMesh, f64)> {
     let t = Instant::now();
@@ -131,7 +118,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let data = surface_data(&args.input, data)?;
         let (mut mesh, seconds) = timed_track(&data.binary, conn)?;
         let placed = match args.surface.surface {
-            SurfaceKind::Smooth => Some(place(&data, &mut mesh)?),
+            SurfaceKind::Smooth => {
+                let (seconds, placement) = data.place(&mut mesh)?;
+                Some((seconds, placement.held))
+            }
             SurfaceKind::Voxel => None,
         };
         let out = args.out.as_ref().map(|o| labelled_path(o, label));
