@@ -164,7 +164,14 @@ def write_row(path, panels, labels):
         x0 = GAP + i * (w + GAP)
         row.paste(im, (x0, LABEL))
         draw.text((x0 + w / 2, LABEL / 2), label, fill="black", font=font, anchor="mm")
-    row.save(path, optimize=True)
+    # Atomically: a temporary file beside the target, then a rename over it.
+    tmp = os.path.join(os.path.dirname(os.path.abspath(path)), f".{os.path.basename(path)}.{os.getpid()}.tmp")
+    try:
+        row.save(tmp, format="PNG", optimize=True)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
     print(f"wrote {os.path.relpath(path)}", flush=True)
 
 
