@@ -2,7 +2,7 @@
 """DGtal's integral-invariant normals on luz's ball and torus phantoms: the peer of
 `luz normals --method ii:R` (issue: covariance normals).
 
-The phantoms are regenerated here with luz's voxel-centre rule (SPEC section 1): a grid of
+The phantoms are regenerated here with luz's voxel-centre rule (theory §1): a grid of
 n = D + 2*margin unit voxels whose centre is the world origin (voxel i has world coordinate
 i - (n-1)/2 on each axis); a voxel is object iff its centre lies in the closed solid
 (ball of radius D/2; torus with axis z, R = D/3, r = D/6). The volume goes to DGtal as a
@@ -10,7 +10,7 @@ i - (n-1)/2 on each axis); a voxel is object iff its centre lies in the closed s
 SH3.getIINormalVectors (parameter r-radius, gridstep 1) is timed as the normal estimation.
 
 DGtal returns one normal per surfel; the error is measured at the surfel centres against
-the analytic normals, with SPEC eq 3.5: ms = mean (1 - <a, n>)^2, rms = sqrt(ms), and the
+the analytic normals, with theory eq 3.5: ms = mean (1 - <a, n>)^2, rms = sqrt(ms), and the
 angular error in degrees.
 
 Usage: python3 benches/dgtal_ii.py --shape ball --size 421 --radius 5 [--threads 1] [--json]
@@ -44,7 +44,7 @@ def phantom(shape, d, margin):
 
 
 def analytic_normals(shape, d, p):
-    """Outward unit normals at world points p (N x 3), SPEC section 4."""
+    """Outward unit normals at world points p (N x 3), theory §4."""
     if shape == "ball":
         q = p
     else:

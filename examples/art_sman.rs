@@ -1,5 +1,5 @@
 //! Reconstruct blob coefficients with ART from parallel projections of a ball, then give
-//! the tracked voxel surface SMAN normals (SPEC §4, §5) and compare them with GMAN from
+//! the tracked voxel surface SMAN normals (theory §4, §5) and compare them with GMAN from
 //! the binary volume — the thesis's pipeline, through luz-pipeline.
 //!
 //! The projections are exact chords of the ball, so they carry the sub-voxel position of

@@ -1,5 +1,5 @@
 //! Compare vertex-normal estimators on a voxelised torus against its analytic normals
-//! (SPEC §4, eq 3.5): face averaging, Sobel (trilinear and tricubic) and GMAN, from the
+//! (theory §4, eq 3.5): face averaging, Sobel (trilinear and tricubic) and GMAN, from the
 //! binary volume and from the partial-volume gray levels a scanner would give.
 //!
 //! ```sh

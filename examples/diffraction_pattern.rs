@@ -1,4 +1,4 @@
-//! Make the Fraunhofer diffraction pattern of a circular aperture (one FFT, SPEC §6), check
+//! Make the Fraunhofer diffraction pattern of a circular aperture (one FFT, theory §6), check
 //! its first dark ring against the Airy value, and save it as a white-light composite in the
 //! corner-centred layout the ray tracer samples, plus a centred PNG for viewing.
 //!

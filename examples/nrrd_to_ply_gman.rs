@@ -1,5 +1,5 @@
 //! Track the surface of a segmented volume stored as NRRD and write a PLY mesh whose
-//! vertices carry GMAN normals (the gradient of the voxels' blob expansion, SPEC §4).
+//! vertices carry GMAN normals (the gradient of the voxels' blob expansion, theory §4).
 //!
 //! ```sh
 //! cargo run --release --example nrrd_to_ply_gman -- [volume.nrrd THRESHOLD] [out.ply]

@@ -1,4 +1,4 @@
-//! Build a polarized scene in code and render it (SPEC §7, §8): a point light linearly
+//! Build a polarized scene in code and render it (theory §7, §8): a point light linearly
 //! polarized at 0° lights a matte sphere seen through two filter plates — the left one
 //! passes 90° (crossed with the light on the direct path, but the matte sphere depolarizes,
 //! so half of its light gets through), the right one passes 90° only for red.

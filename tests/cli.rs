@@ -271,7 +271,7 @@ fn small_jobs_print_their_json() {
     ]));
     assert!(j["seconds"].as_f64().is_some());
     // The near field behind a circle of radius 50 µm at N = 3 (an odd Fresnel number):
-    // the on-axis intensity is near its maximum 4 (SPEC §6, issue of near-field patterns).
+    // the on-axis intensity is near its maximum 4 (theory §6, issue of near-field patterns).
     let j = json(&luz(&[
         "pattern",
         "--aperture",

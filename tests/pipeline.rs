@@ -13,7 +13,7 @@ fn data_dir() -> &'static Path {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/data"))
 }
 
-/// SPEC §4–5: SMAN from the gray voxels of a torus beats GMAN from its binary voxels, and
+/// theory §4–5: SMAN from the gray voxels of a torus beats GMAN from its binary voxels, and
 /// both give one finite unit normal per vertex.
 #[test]
 fn sman_from_gray_voxels_beats_gman_from_binary_voxels_on_a_torus() {

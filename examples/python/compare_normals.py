@@ -2,7 +2,7 @@
 """Normals of one torus phantom, side by side: luz's GMAN, integral-invariant and SMAN
 normals, scikit-image's marching_cubes normals and DGtal's integral-invariant normals.
 
-Each method's error is SPEC eq 3.5 against the torus's analytic normals at its own
+Each method's error is theory eq 3.5 against the torus's analytic normals at its own
 points (luz and DGtal: the surfel-tracked surface's vertices or surfel centres;
 scikit-image: its marching-cubes vertices): ms = mean (1 - <a, n>)², and the mean angle.
 Times are of the normal computation alone (luz: as luz.normals reports it, SMAN's ART fit
@@ -40,7 +40,7 @@ def dgtal_helpers():
 
 
 def eq35(n, ref):
-    """SPEC eq 3.5 and the mean angle (degrees) of unit normals n against ref."""
+    """theory eq 3.5 and the mean angle (degrees) of unit normals n against ref."""
     c = np.clip(np.sum(n * ref, axis=1), -1.0, 1.0)
     return float(np.mean((1.0 - c) ** 2)), float(np.degrees(np.arccos(c)).mean())
 
@@ -128,7 +128,7 @@ def main():
     except ImportError as e:
         print(f"DGtal skipped: {e}")
 
-    print(f"torus D = {d} ({n}³ voxels), error SPEC eq 3.5")
+    print(f"torus D = {d} ({n}³ voxels), error theory eq 3.5")
     print(f"{'method':30} {'points':>8} {'ms':>11} {'mean °':>8} {'seconds':>9}")
     for label, ms, deg, t, count in rows:
         print(f"{label:30} {count:8d} {ms:11.3e} {deg:8.3f} {t:9.4f}")
@@ -148,7 +148,7 @@ def main():
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("seconds (normal computation)")
-    ax.set_ylabel("ms error, SPEC eq 3.5 (lower is better)")
+    ax.set_ylabel("ms error, theory eq 3.5 (lower is better)")
     ax.set_title(f"Normals of a torus phantom, D = {d}: speed and accuracy")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8, loc="best")

@@ -3,7 +3,7 @@
 //! detector covering it (unit pixels, the volume's side + 8), exact chords; blob
 //! coefficients fitted by row-action ART (or SART / OS-SART), smoothed on the lattice near
 //! the tracked surface, SMAN normals from them and their rms error next to GMAN's from
-//! the binary volume (SPEC §4, §5; docs/art.md "Scale").
+//! the binary volume (theory §4, §5; docs/art.md "Scale").
 //!
 //! ```sh
 //! cargo run --release -p luz-art --example scale_torus -- [D] [views] [iterations] [solver]

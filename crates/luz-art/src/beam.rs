@@ -1,5 +1,5 @@
 //! Parallel-beam projection geometry: view directions spread over the sphere, a detector of
-//! W×H pixels per view and one ray through every pixel centre (SPEC §5).
+//! W×H pixels per view and one ray through every pixel centre (theory §5).
 
 use crate::error::{ArtError, positive};
 use glam::DVec3;

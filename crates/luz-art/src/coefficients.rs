@@ -133,7 +133,7 @@ impl std::fmt::Display for GridMismatch {
     }
 }
 
-/// Coefficients c_j of a blob expansion `v(x) = Σ c_j b(|x − p_j|)` (SPEC §4, §5) on every
+/// Coefficients c_j of a blob expansion `v(x) = Σ c_j b(|x − p_j|)` (theory §4, §5) on every
 /// point of a [`BccGrid`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Coefficients {
@@ -293,7 +293,7 @@ impl Coefficients {
 
     /// The expansion restricted to the blobs within the blob radius a of at least one of
     /// `points`: it has the same value and gradient as the whole expansion at those points
-    /// (SPEC §4: only blobs within a of V contribute), with far fewer stored coefficients.
+    /// (theory §4: only blobs within a of V contribute), with far fewer stored coefficients.
     pub fn to_expansion_near(&self, points: &[DVec3]) -> Result<BlobExpansion, ArtError> {
         let keep = self.grid.within_any(points, self.blob.a());
         let items = keep

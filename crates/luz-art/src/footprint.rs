@@ -1,4 +1,4 @@
-//! A footprint table of the blob's X-ray transform p(s) (SPEC §2), tabulated in s² so the
+//! A footprint table of the blob's X-ray transform p(s) (theory §2), tabulated in s² so the
 //! projector needs no square root or Bessel evaluation per blob.
 
 use crate::error::ArtError;

@@ -1,4 +1,4 @@
-//! Dense storage of coefficients on a box of a body-centred cubic lattice (SPEC §3).
+//! Dense storage of coefficients on a box of a body-centred cubic lattice (theory §3).
 //!
 //! The bcc lattice `{Δβ·k : k₁ ≡ k₂ ≡ k₃ (mod 2)}` is stored layer by layer in k₃: in layer
 //! k₃ the points have k₁ ≡ k₂ ≡ k₃ (mod 2), a square grid of step 2Δβ. With the box's first
@@ -175,7 +175,7 @@ impl BccGrid {
     }
 
     /// For every grid point, whether it lies within `radius` of at least one of `points`
-    /// (the blobs that can contribute at those points, SPEC §4); the points are visited
+    /// (the blobs that can contribute at those points, theory §4); the points are visited
     /// in parallel.
     pub fn within_any(&self, points: &[DVec3], radius: f64) -> Vec<bool> {
         use rayon::prelude::*;

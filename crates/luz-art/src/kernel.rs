@@ -1,4 +1,4 @@
-//! The ray–blob kernels of one parallel-beam view (SPEC §5: `y_i = Σ_j p(s_ij) c_j`).
+//! The ray–blob kernels of one parallel-beam view (theory §5: `y_i = Σ_j p(s_ij) c_j`).
 //!
 //! In a parallel view every blob j projects to one point (u_j, v_j) of the detector (in
 //! pixels), and its weight on the ray through pixel (i, k) is p(s) with
@@ -355,7 +355,7 @@ impl ViewBins {
         })
     }
 
-    /// The Kaczmarz step of SPEC §5 for the ray through pixel (i, k) with measurement y:
+    /// The Kaczmarz step of theory §5 for the ray through pixel (i, k) with measurement y:
     /// `c_j ← c_j + λ (y − Σ a c)/(Σ a²) a_j` on the working coefficients. One pass over
     /// the candidates accumulates Σ a c and Σ a² (non-members weigh exactly 0) and keeps
     /// the members; a second pass over the members updates them. Rays whose members

@@ -1,8 +1,8 @@
 //! # luz-art
 //!
 //! Projections and ART/SIRT reconstruction of Kaiser–Bessel blob coefficients on
-//! body-centred cubic grids (SPEC §5), the coefficients SMAN normals are computed from
-//! (SPEC §4).
+//! body-centred cubic grids (theory §5), the coefficients SMAN normals are computed from
+//! (theory §4).
 //!
 //! * Geometry: [`ParallelBeam`] with [`hemisphere_directions`]; exact chords of
 //!   [`solid::Ball`] and [`solid::Torus`] (quartic roots); [`VoxelData::line_integral`]
@@ -12,7 +12,7 @@
 //! * Systems: [`ProjectionSystem`] (blob X-ray transform through a [`Footprint`] table) and
 //!   [`VoxelSystem`] (blob values at voxel centres, optional [`Band`]), both
 //!   [`LinearSystem`]s.
-//! * Solvers: [`art`] (row-action Kaczmarz, SPEC §5 eq 3.8, with an [`Order`]), [`sart`]
+//! * Solvers: [`art`] (row-action Kaczmarz, theory §5 eq 3.8, with an [`Order`]), [`sart`]
 //!   (block-iterative SART / OS-SART by view blocks, projections only) and [`sirt`],
 //!   reporting the residual per iteration. Projection systems run them through f32
 //!   ray–blob kernels view by view (docs/art.md "Kernels").

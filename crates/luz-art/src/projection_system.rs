@@ -1,4 +1,4 @@
-//! Projection data and the projection model of SPEC §5: `y_i = Σ_j p(s_ij) c_j`, with
+//! Projection data and the projection model of theory §5: `y_i = Σ_j p(s_ij) c_j`, with
 //! p the blob's X-ray transform and s_ij the distance from blob j's centre to ray i.
 
 use crate::beam::{Line, ParallelBeam};

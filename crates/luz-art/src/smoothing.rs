@@ -12,9 +12,9 @@
 //! `c′_j = Σ_k K(|p_j − p_k|) c_k / Σ_k K(|p_j − p_k|)`,
 //!
 //! so that `Σ_j c′_j b(x − p_j) ≈ (v ∗ K)(x) / ∫K` (the lattice sum of K is nearly constant
-//! when K satisfies the bcc relation, SPEC eq 3.7). K is a Kaiser–Bessel blob of order 2
+//! when K satisfies the bcc relation, theory eq 3.7). K is a Kaiser–Bessel blob of order 2
 //! and radius R with α from eq 3.7 on the coefficients' lattice; the result is again an
-//! expansion of the SMAN blob on the same lattice (SPEC §4), only of a smoother field.
+//! expansion of the SMAN blob on the same lattice (theory §4), only of a smoother field.
 
 use crate::coefficients::Coefficients;
 use crate::error::ArtError;
@@ -35,7 +35,7 @@ impl Smoothing {
     pub const DEFAULT_RADIUS: f64 = 4.0;
 
     /// The kernel of radius `radius` (voxel units) for a bcc lattice of spacing `spacing`
-    /// (α from SPEC eq 3.7; the radius must exceed x₁/(2π)·√2·Δβ, 1.11 for Δβ = 1/√2).
+    /// (α from theory eq 3.7; the radius must exceed x₁/(2π)·√2·Δβ, 1.11 for Δβ = 1/√2).
     pub fn new(radius: f64, spacing: f64) -> Result<Self, ArtError> {
         let alpha = luz_blob::params::alpha_for(luz_blob::Grid::Bcc, spacing, radius, 2)?;
         let kernel = Blob::new(2, alpha, radius)?;

@@ -1,4 +1,4 @@
-//! Analytic solids with exact chord lengths, for projections of phantoms (SPEC §5): the
+//! Analytic solids with exact chord lengths, for projections of phantoms (theory §5): the
 //! line integral of a solid's indicator along a ray is the total length of the ray inside.
 //!
 //! These mirror the phantoms of the surface crate (same parameters: ball of radius ρ, torus

@@ -1,4 +1,4 @@
-//! ART (Kaczmarz) and SIRT solvers for `y = A c` (SPEC §5).
+//! ART (Kaczmarz) and SIRT solvers for `y = A c` (theory §5).
 
 use crate::error::ArtError;
 use crate::projection_system::ProjectionSystem;
@@ -23,7 +23,7 @@ pub struct Params {
 }
 
 impl Params {
-    /// The thesis's voxel-data settings (SPEC §5): λ = 0.1, 25 iterations, spread order.
+    /// The thesis's voxel-data settings (theory §5): λ = 0.1, 25 iterations, spread order.
     pub fn thesis() -> Self {
         Params {
             lambda: 0.1,
@@ -139,7 +139,7 @@ pub(crate) fn iterate<S: LinearSystem + ?Sized>(
     }
 }
 
-/// ART (Kaczmarz) exactly as SPEC §5 eq 3.8: for each equation i in the schedule's order,
+/// ART (Kaczmarz) exactly as theory §5 eq 3.8: for each equation i in the schedule's order,
 /// `c_j ← c_j + λ (y_i − Σ_k a_ik c_k) / (Σ_k a_ik²) · a_ij` for every unknown j of the
 /// row. Inactive unknowns (band restriction) enter the sum Σ_k a_ik c_k but are neither
 /// updated nor counted in Σ a_ik². Equations with no active unknown are skipped.

@@ -1,4 +1,4 @@
-//! The linear model `y = A c` ART and SIRT solve (SPEC §5), seen through one trait, and the
+//! The linear model `y = A c` ART and SIRT solve (theory §5), seen through one trait, and the
 //! schedules in which ART visits its equations.
 
 use glam::DVec3;
@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 /// One row or column of A: (index, a_ij) pairs.
 pub type Entries = Vec<(u32, f64)>;
 
-/// The order in which ART visits equations (SPEC §5: random or multilevel orders converge
+/// The order in which ART visits equations (theory §5: random or multilevel orders converge
 /// faster than sequential ones). What is ordered depends on the system: projection systems
 /// order their views, voxel systems the voxels within each slab (see their docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -81,7 +81,7 @@ pub trait LinearSystem: Sync {
     /// The schedule of one ART iteration for `order`.
     fn schedule(&self, order: Order) -> Schedule;
 
-    /// One ART iteration over `schedule` with relaxation `lambda` (SPEC §5 eq 3.8, see
+    /// One ART iteration over `schedule` with relaxation `lambda` (theory §5 eq 3.8, see
     /// [`crate::art`]), updating `c`. The default is [`row_action_sweep`], row by row
     /// through [`LinearSystem::row`]; a system with a faster kernel for the same rows may
     /// override it (the result may differ by rounding only).

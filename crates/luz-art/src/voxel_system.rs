@@ -1,4 +1,4 @@
-//! The voxel-data model of SPEC §5 ("from GMAN to SMAN"): one equation per voxel,
+//! The voxel-data model of theory §5 ("from GMAN to SMAN"): one equation per voxel,
 //! `y_i = v(x_i) = Σ_j b(|x_i − p_j|) c_j`, the measurement being the voxel's value.
 
 use crate::error::ArtError;
@@ -23,7 +23,7 @@ pub struct Band {
     pub width: usize,
 }
 
-/// The voxel-data system (SPEC §5).
+/// The voxel-data system (theory §5).
 ///
 /// ART schedule: the voxels are cut into z-slabs thick enough (more than 2a) that two
 /// slabs with one slab between them share no blob; even slabs form one phase and odd slabs
@@ -139,7 +139,7 @@ impl<'a> VoxelSystem<'a> {
         self.active_count
     }
 
-    /// SPEC §5 initialisation: c_j = Σ_i b_ij y_i / Σ_i b_ij over **every** voxel i in blob
+    /// theory §5 initialisation: c_j = Σ_i b_ij y_i / Σ_i b_ij over **every** voxel i in blob
     /// j's support (band or not). With `scaled`, each value is divided by the lattice sum
     /// `S = ρ ∫b` (ρ the bcc density; Σ_j b(x − p_j) ≈ S everywhere when the parameter
     /// relation holds), so that the initial expansion reproduces flat regions of the data,

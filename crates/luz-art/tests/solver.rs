@@ -1,4 +1,4 @@
-//! The systems (rows against p(s) and b(r), transposes) and the solvers (ART as SPEC §5
+//! The systems (rows against p(s) and b(r), transposes) and the solvers (ART as theory §5
 //! writes it, SIRT, stability).
 
 use glam::DVec3;

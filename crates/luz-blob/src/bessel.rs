@@ -1,5 +1,5 @@
 //! Modified Bessel functions I_n of integer order, and I_ν, J_ν of half-integer order
-//! ν = n + ½, in plain and exponentially scaled forms (SPEC §2, "Bessel functions needed").
+//! ν = n + ½, in plain and exponentially scaled forms (theory §2, "Bessel functions needed").
 //!
 //! Algorithms, chosen per argument so that no branch cancels catastrophically:
 //!
@@ -332,7 +332,7 @@ pub fn j_half(n: u32, x: f64) -> f64 {
 }
 
 /// The entire function `F_ν(s) = 2^(−ν) Σ_k (s/4)^k / (k! Γ(ν+k+1))` for ν = n + ½, scaled
-/// by `e^(−√max(s,0))` (SPEC §2, Fourier transform). For s > 0 it equals
+/// by `e^(−√max(s,0))` (theory §2, Fourier transform). For s > 0 it equals
 /// `e^(−σ) I_ν(σ)/σ^ν` with σ = √s; for s < 0 it equals `J_ν(q)/q^ν` with q = √(−s); at
 /// s = 0 both tend to `1/(2^ν Γ(ν+1))`. Evaluating through s keeps the Fourier transform
 /// of a blob continuous across its branch point.

@@ -1,4 +1,4 @@
-//! The generalised Kaiser–Bessel window function ("blob") and its transforms (SPEC §2).
+//! The generalised Kaiser–Bessel window function ("blob") and its transforms (theory §2).
 
 use crate::bessel::{i_half_scaled, i_n_scaled, reduced_half_scaled};
 use crate::error::{BlobError, positive};
@@ -16,7 +16,7 @@ pub const MAX_ALPHA: f64 = 1e4;
 pub const MAX_RADIUS: f64 = 1e4;
 
 /// A Kaiser–Bessel blob `b(m, α, a; r) = I_m(α w)/I_m(α) · w^m`, `w = √(1 − (r/a)²)` for
-/// `0 ≤ r ≤ a`, zero beyond (SPEC §2).
+/// `0 ≤ r ≤ a`, zero beyond (theory §2).
 ///
 /// All evaluations use exponentially scaled Bessel functions, `I_m(αw)/I_m(α) =
 /// e^(α(w−1)) · Î_m(αw)/Î_m(α)` with `w − 1 = −(r/a)²/(1 + w)`, so nothing overflows for
@@ -119,7 +119,7 @@ impl Blob {
         i_n_scaled(self.m, self.alpha * w) / self.scaled_im * decay * w.powi(self.m as i32)
     }
 
-    /// Radial derivative ∂b/∂r at distance `r` ≥ 0 (SPEC §2, corrected form, z = αw):
+    /// Radial derivative ∂b/∂r at distance `r` ≥ 0 (theory §2, corrected form, z = αw):
     /// `∂b/∂r = −r z^(m−1) I_(m−1)(z) / (a² α^(m−2) I_m(α)) = −(r α/a²) w^(m−1)
     /// I_(m−1)(αw)/I_m(α)`, with I_(−1) = I_1. Zero for r > a; at r = a it is the
     /// derivative from inside.
@@ -161,7 +161,7 @@ impl Blob {
         d * self.derivative_over_r(d.length_squared())
     }
 
-    /// 3D Fourier transform b̂(R) at spatial frequency |R| = `freq` (SPEC §2), with
+    /// 3D Fourier transform b̂(R) at spatial frequency |R| = `freq` (theory §2), with
     /// u = 2πaR and ν = m + 3/2:
     /// `b̂ = (2π)^(3/2) a³ α^m / I_m(α) · I_ν(√(α²−u²)) / √(α²−u²)^ν` for u ≤ α and the same
     /// with J_ν(√(u²−α²)) / √(u²−α²)^ν for u ≥ α. Both branches are evaluated through one
@@ -183,7 +183,7 @@ impl Blob {
         prefactor * exponent.exp() * reduced_half_scaled(self.m + 1, s)
     }
 
-    /// Volume integral ∫ b over R³ = b̂(0) = (2π/α)^(3/2) a³ I_(m+3/2)(α)/I_m(α) (SPEC §2).
+    /// Volume integral ∫ b over R³ = b̂(0) = (2π/α)^(3/2) a³ I_(m+3/2)(α)/I_m(α) (theory §2).
     pub fn integral(&self) -> f64 {
         (2.0 * PI / self.alpha).powf(1.5)
             * self.a.powi(3)
@@ -192,7 +192,7 @@ impl Blob {
     }
 
     /// X-ray transform: the integral of the 3D blob along a line at distance `s` from its
-    /// centre (SPEC §2): `p(s) = (a/I_m(α)) √(2π/α) w^(m+½) I_(m+½)(αw)`,
+    /// centre (theory §2): `p(s) = (a/I_m(α)) √(2π/α) w^(m+½) I_(m+½)(αw)`,
     /// w = √(1 − (s/a)²); zero for |s| > a.
     pub fn xray(&self, s: f64) -> f64 {
         let s2 = s * s;

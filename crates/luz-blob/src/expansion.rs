@@ -1,5 +1,5 @@
 //! Blob expansions v(x) = Σ_j c_j b(|x − p_j|) over lattice points p_j with sparse
-//! coefficients (SPEC §4: GMAN and SMAN are both the gradient of such an expansion).
+//! coefficients (theory §4: GMAN and SMAN are both the gradient of such an expansion).
 
 use crate::blob::Blob;
 use crate::error::BlobError;

@@ -1,5 +1,5 @@
 //! Lattices for blob centres: simple cubic, body-centred cubic and face-centred cubic
-//! (SPEC §3).
+//! (theory §3).
 
 use crate::error::{BlobError, positive};
 use glam::{DVec3, IVec3};
@@ -65,7 +65,7 @@ impl std::fmt::Display for Grid {
     }
 }
 
-/// A lattice `{spacing · k : k ∈ Z³ obeying the grid's rule}` (SPEC §3).
+/// A lattice `{spacing · k : k ∈ Z³ obeying the grid's rule}` (theory §3).
 ///
 /// ```
 /// use luz_blob::{Lattice, Grid};

@@ -1,4 +1,4 @@
-//! Kaiser–Bessel blobs (SPEC §2, §3): accurate Bessel functions, blob values, radial
+//! Kaiser–Bessel blobs (theory §2, §3): accurate Bessel functions, blob values, radial
 //! derivatives, gradients, Fourier and X-ray transforms, the parameter relations that make
 //! a blob expansion reproduce constants, lattices (simple cubic, bcc, fcc) and sparse blob
 //! expansions evaluated in parallel.

@@ -1,4 +1,4 @@
-//! Parameter relations between blob radius a, taper α and lattice spacing (SPEC §2,
+//! Parameter relations between blob radius a, taper α and lattice spacing (theory §2,
 //! eqs 3.4 and 3.7): a blob expansion of constant coefficients approximates a constant best
 //! when the first zero of b̂ falls on the nearest non-zero reciprocal lattice point.
 //!

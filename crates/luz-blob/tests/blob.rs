@@ -1,5 +1,5 @@
 //! Blob values, derivatives, gradients and transforms against analytic answers and
-//! numerical quadrature (SPEC §2).
+//! numerical quadrature (theory §2).
 
 mod common;
 

@@ -1,5 +1,5 @@
 //! Blob expansions: evaluation against brute force, parallel evaluation, partition of unity
-//! (SPEC §2 parameter relations, §4).
+//! (theory §2 parameter relations, §4).
 
 use glam::{DVec3, IVec3};
 use luz_blob::{Blob, BlobError, BlobExpansion, Grid, Lattice};

@@ -1,4 +1,4 @@
-//! Lattices: membership, neighbourhood queries, density and reciprocal lattice (SPEC §3).
+//! Lattices: membership, neighbourhood queries, density and reciprocal lattice (theory §3).
 
 use glam::{DVec3, IVec3};
 use luz_blob::{Grid, Lattice};

@@ -1,4 +1,4 @@
-//! Parameter relations (SPEC §2, eqs 3.4 and 3.7) and zeros of J_(n+1/2).
+//! Parameter relations (theory §2, eqs 3.4 and 3.7) and zeros of J_(n+1/2).
 
 use luz_blob::{BlobError, Grid, Lattice, bessel, params, zeros};
 

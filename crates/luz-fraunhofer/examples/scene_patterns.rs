@@ -3,7 +3,7 @@
 //! `crates/luz-trace/scenes/patterns/` (linear 32-bit float RGB, corner-centred).
 //!
 //! Each is the colour pattern of a 64² aperture over 256² frequency bins (4× padding): the
-//! far-field intensity (SPEC §6), log display `LogSquared { weight: 2000 }` normalised to
+//! far-field intensity (theory §6), log display `LogSquared { weight: 2000 }` normalised to
 //! its peak, the thesis composite (red at 645 nm, green and blue the same pattern sampled
 //! at 526 and 444 nm), then scaled so that the largest channel value is 1 (as luz-trace's
 //! `PatternTexture::normalized`). The apertures:

@@ -1,4 +1,4 @@
-//! Apertures: transmittance images T(x) ∈ [0, 1] with a physical pixel pitch (SPEC §6).
+//! Apertures: transmittance images T(x) ∈ [0, 1] with a physical pixel pitch (theory §6).
 //!
 //! Pixel (x, y) covers the square [x, x+1) × [y, y+1) in pixel units; row y = 0 is the top.
 //! Built-in shapes are anti-aliased: each pixel gets the fraction of its area inside the
@@ -479,7 +479,7 @@ impl Aperture {
     }
 
     /// `n` vertical slits of `width` pixels, centre-to-centre `spacing` pixels, spanning the
-    /// full height, centred (SPEC §6: N slits of width b, spacing a).
+    /// full height, centred (theory §6: N slits of width b, spacing a).
     pub fn grating(
         size: usize,
         n: usize,

@@ -1,4 +1,4 @@
-//! Physical axes of a pattern and the far-field validity criterion (SPEC §6).
+//! Physical axes of a pattern and the far-field validity criterion (theory §6).
 //!
 //! A DFT of M bins over an aperture sampled with pitch p resolves spatial frequencies in
 //! steps of 1/(M p); the far field at wavelength λ sends frequency f to the direction with
@@ -78,7 +78,7 @@ impl PhysicalAxes {
 }
 
 /// The distance beyond which the Fraunhofer (far-field) approximation holds for an aperture
-/// of size `b` at wavelength λ: R > b²/λ (SPEC §6). Lengths in metres.
+/// of size `b` at wavelength λ: R > b²/λ (theory §6). Lengths in metres.
 pub fn fraunhofer_distance(aperture_size: f64, wavelength: f64) -> Result<f64> {
     let b = positive("aperture size", aperture_size)?;
     Ok(b * b / positive("wavelength", wavelength)?)

@@ -1,4 +1,4 @@
-//! White-light composites of a pattern (SPEC §6).
+//! White-light composites of a pattern (theory §6).
 //!
 //! For an aperture fixed in physical units, the pattern at wavelength λ is the pattern at a
 //! reference wavelength λ_r scaled by λ/λ_r in angle: the value at frequency bin k (on the
@@ -120,7 +120,7 @@ fn axis_taps(n: usize, factor: f64) -> Vec<(usize, usize, f32)> {
 }
 
 /// The thesis composite: red = the pattern (taken as 645 nm), green and blue = the pattern
-/// resampled by 526/645 and 444/645 about zero frequency, wrapped (SPEC §6). Bilinear, with
+/// resampled by 526/645 and 444/645 about zero frequency, wrapped (theory §6). Bilinear, with
 /// the per-axis taps computed once, so each channel costs four loads per pixel.
 pub fn thesis_composite(pattern: &Pattern) -> RgbImage {
     let (w, h) = (pattern.width(), pattern.height());

@@ -1,4 +1,4 @@
-//! The far field by FFT (SPEC §6): intensity |F{T}|² of a zero-padded aperture.
+//! The far field by FFT (theory §6): intensity |F{T}|² of a zero-padded aperture.
 //!
 //! A [`FarField`] is planned once for an aperture size and a padded size and then applied
 //! to any number of apertures. The 2D DFT is separable: a real-to-complex pass over the

@@ -1,5 +1,5 @@
 //! Fraunhofer far-field diffraction patterns of apertures by FFT, validated against optics,
-//! composed for white light (SPEC §6).
+//! composed for white light (theory §6).
 //!
 //! The pipeline: an [`Aperture`] (a transmittance image in [0, 1], anti-aliased built-in
 //! shapes or an image file) → a planned [`FarField`] transform (zero-padded, real-to-complex,

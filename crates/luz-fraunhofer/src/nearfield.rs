@@ -1,5 +1,5 @@
 //! Near-field (Fresnel) diffraction: the field of an aperture under a unit plane wave at
-//! a finite distance z, by FFT (SPEC §6 names only the far field; this is its extension,
+//! a finite distance z, by FFT (theory §6 names only the far field; this is its extension,
 //! with the far field as the limit z → ∞).
 //!
 //! Two propagators share one plan ([`NearField`]: FFT plans made once, applied to any

@@ -1,5 +1,5 @@
 //! Patterns: real images over frequency bins, their layouts, display forms and normalisations,
-//! wrapped sampling and the azimuthal (radial) profile (SPEC §6).
+//! wrapped sampling and the azimuthal (radial) profile (theory §6).
 //!
 //! Layouts. [`Layout::Corner`] is the natural DFT order: index i holds the signed frequency
 //! k = i for i < ⌈n/2⌉ and k = i − n above (numpy's `fftfreq` order), so zero frequency sits
@@ -19,7 +19,7 @@ pub enum Layout {
     Centered,
 }
 
-/// The display forms of the thesis (SPEC §6).
+/// The display forms of the thesis (theory §6).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Form {
     /// |F| = √I.

@@ -1,4 +1,4 @@
-//! Laser speckle: the far-field intensity of a random phase screen (SPEC §6).
+//! Laser speckle: the far-field intensity of a random phase screen (theory §6).
 //!
 //! A rough surface of Gaussian heights h(x) = σ g(x), g ~ N(0, 1) independent per pixel,
 //! lit by a disc of coherent light, delays the wave by the phase φ(x) = 2π h(x) / λ. The

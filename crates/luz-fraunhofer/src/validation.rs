@@ -1,4 +1,4 @@
-//! Analytic reference values for checking patterns against optics (SPEC §6).
+//! Analytic reference values for checking patterns against optics (theory §6).
 
 use std::f64::consts::PI;
 
@@ -27,13 +27,13 @@ pub fn sinc(x: f64) -> f64 {
 }
 
 /// Single slit of width b (pixels), bin k of an M-bin FFT: (sin β / β)², β = π b k / M
-/// (SPEC §6: β = (k b/2) sin θ with sin θ = λ k / (M p)).
+/// (theory §6: β = (k b/2) sin θ with sin θ = λ k / (M p)).
 pub fn single_slit(k: f64, b: f64, m: usize) -> f64 {
     sinc(PI * b * k / m as f64).powi(2)
 }
 
 /// N slits of width b, spacing a (pixels), relative to the peak at k = 0:
-/// (sin β / β)² (sin Nα' / (N sin α'))², α' = π a k / M (SPEC §6).
+/// (sin β / β)² (sin Nα' / (N sin α'))², α' = π a k / M (theory §6).
 pub fn grating(k: f64, n: usize, b: f64, a: f64, m: usize) -> f64 {
     let al = PI * a * k / m as f64;
     let s = al.sin();

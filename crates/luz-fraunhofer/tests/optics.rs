@@ -1,4 +1,4 @@
-//! Validation of far-field patterns against analytic optics (SPEC §6).
+//! Validation of far-field patterns against analytic optics (theory §6).
 
 use luz_fraunhofer::validation::{
     AIRY_SECONDARY_MAXIMA, AIRY_ZEROS, airy_bins, grating, single_slit,

@@ -1,5 +1,5 @@
 //! Normal estimators on tori: face average, Sobel (trilinear, Catmull–Rom tricubic) and
-//! GMAN (thesis blob). `D = 401` is the thesis's timing case (SPEC §4).
+//! GMAN (thesis blob). `D = 401` is the thesis's timing case (theory §4).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use luz_normals::{FaceAverage, Field, Gman, NormalEstimator, Sobel, Source};

@@ -6,7 +6,7 @@ use glam::DVec3;
 use luz_surface::QuadMesh;
 
 /// A method that assigns an outward unit normal to every vertex of a tracked surface
-/// (SPEC §4): face average, Sobel, GMAN, SMAN, covariance estimators.
+/// (theory §4): face average, Sobel, GMAN, SMAN, covariance estimators.
 ///
 /// Implementations must return exactly one finite unit vector per mesh vertex, pointing
 /// into the background, and report in [`VertexNormals::fallbacks`] how many vertices got

@@ -1,4 +1,4 @@
-//! The step GMAN and SMAN share (SPEC §4, DESIGN "the two data flows"): the gradient of a
+//! The step GMAN and SMAN share (theory §4, DESIGN "the two data flows"): the gradient of a
 //! [`BlobExpansion`] at the mesh vertices, turned into normals `−∇v/|∇v|`.
 //!
 //! GMAN builds its expansion from the voxels (c_j = the voxel's indicator or normalised
@@ -13,7 +13,7 @@ use luz_blob::BlobExpansion;
 use luz_surface::QuadMesh;
 use rayon::prelude::*;
 
-/// Normals `−∇v/|∇v|` of the blob expansion `v` at every vertex of `mesh` (SPEC §4), in
+/// Normals `−∇v/|∇v|` of the blob expansion `v` at every vertex of `mesh` (theory §4), in
 /// parallel.
 ///
 /// **Coordinates.** The expansion lives in the *voxel* coordinates of the mesh's volume:

@@ -1,4 +1,4 @@
-//! The baseline: the normalised average of the face normals around each vertex (SPEC §1, §4).
+//! The baseline: the normalised average of the face normals around each vertex (theory §1, §4).
 
 use crate::error::NormalsError;
 use crate::estimator::{Fallback, NormalEstimator, VertexNormals, check_mesh};

@@ -1,4 +1,4 @@
-//! GMAN (SPEC §4): the normal at a vertex is `−∇v/|∇v|` of the blob expansion
+//! GMAN (theory §4): the normal at a vertex is `−∇v/|∇v|` of the blob expansion
 //! `v(x) = Σ_j c_j b(|x − p_j|)` with one blob on every voxel centre p_j and c_j the voxel's
 //! indicator (1 object, 0 background) or, with a gray-level source, its normalised gray
 //! value.
@@ -15,7 +15,7 @@
 //! The two paths agree to rounding (tests/gman.rs).
 //!
 //! Parameters: the thesis's blob m = 2, α = 30.2523, a = 4.9416 ([`Gman::thesis`]); any α
-//! with a from the cubic relation (SPEC eq 3.4, [`Gman::with_alpha`]); or any blob.
+//! with a from the cubic relation (theory eq 3.4, [`Gman::with_alpha`]); or any blob.
 
 use crate::error::NormalsError;
 use crate::estimator::{NormalEstimator, VertexNormals, check_mesh};
@@ -66,7 +66,7 @@ impl Gman {
         Gman::new(Blob::new(GMAN_ORDER, THESIS_ALPHA, THESIS_A)?)
     }
 
-    /// m = 2 and taper `alpha`, with the radius from the cubic relation (SPEC eq 3.4,
+    /// m = 2 and taper `alpha`, with the radius from the cubic relation (theory eq 3.4,
     /// Δγ = 1): `a = √(α² + x₁²) / 2π`.
     pub fn with_alpha(alpha: f64) -> Result<Self, NormalsError> {
         let a = params::a_for(Grid::Cubic, 1.0, alpha, GMAN_ORDER)?;
@@ -83,7 +83,7 @@ impl Gman {
         &self.kernel
     }
 
-    /// The blob expansion GMAN differentiates, as written in SPEC §4: one blob per voxel
+    /// The blob expansion GMAN differentiates, as written in theory §4: one blob per voxel
     /// centre on the unit cubic lattice of voxel coordinates, coefficient = the source's
     /// normalised value (zero coefficients omitted). Memory grows with the object's voxel
     /// count: this is the reference path, not the fast one.

@@ -1,4 +1,4 @@
-//! The step every gradient method shares (SPEC §4): a field gradient at each vertex becomes
+//! The step every gradient method shares (theory §4): a field gradient at each vertex becomes
 //! the outward unit normal `−∇v/|∇v|`, with the face average where the gradient vanishes.
 //!
 //! GMAN, SMAN and Sobel differ only in how they get ∇v at the vertices; they all end here.

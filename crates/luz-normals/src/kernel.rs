@@ -1,7 +1,7 @@
 //! A fixed gradient kernel applied at the vertices of a tracked surface.
 //!
 //! Every vertex of a voxel surface sits at a voxel corner, i.e. at the same half-integer
-//! offsets from all voxel centres (SPEC §4). Any linear gradient estimate of the voxel
+//! offsets from all voxel centres (theory §4). Any linear gradient estimate of the voxel
 //! field at the vertex — a blob expansion's gradient (GMAN), Sobel followed by trilinear
 //! or tricubic interpolation — is therefore one fixed set of weights over the voxels
 //! around the corner, computed once. [`VertexKernel`] holds those weights and applies them.
@@ -245,7 +245,7 @@ impl VertexKernel {
     }
 
     /// The kernel applied at every vertex of `mesh`: the gradient of the normalised field
-    /// (SPEC §4; [`crate::Source::field`]) in voxel coordinates, in parallel. Voxels outside
+    /// (theory §4; [`crate::Source::field`]) in voxel coordinates, in parallel. Voxels outside
     /// the volume are background. Fails if the mesh does not lie in a volume of `dims`.
     pub fn gradients(
         &self,

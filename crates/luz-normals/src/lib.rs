@@ -1,6 +1,6 @@
 //! # luz-normals
 //!
-//! Vertex normals for voxel surfaces (SPEC §4): every method implements
+//! Vertex normals for voxel surfaces (theory §4): every method implements
 //! [`NormalEstimator`] — given a [`Source`] (the binary volume a surface was tracked on,
 //! optionally with the gray levels it was thresholded from) and the tracked
 //! [`QuadMesh`](luz_surface::QuadMesh), return one outward unit normal per vertex
@@ -18,7 +18,7 @@
 //! * [`SubVoxel`] — moves each vertex from its voxel corner onto the curvature-corrected
 //!   level set of a blob expansion of the voxels ([`BlobField`]), inside its cell, with
 //!   that field's normal there: the smooth surface.
-//! * [`ErrorStats`] — ms and rms of SPEC eq 3.5 and angle statistics against a
+//! * [`ErrorStats`] — ms and rms of theory eq 3.5 and angle statistics against a
 //!   [`AnalyticShape`](luz_surface::AnalyticShape)'s analytic normals.
 //!
 //! ```

@@ -1,4 +1,4 @@
-//! Error of estimated normals against analytic ones (SPEC §4, eq 3.5) and in degrees.
+//! Error of estimated normals against analytic ones (theory §4, eq 3.5) and in degrees.
 
 use crate::error::NormalsError;
 use glam::DVec3;
@@ -7,7 +7,7 @@ use rayon::prelude::*;
 
 /// Error statistics of a set of unit normals against reference unit normals.
 ///
-/// `ms = (1/|V|) Σ (1 − ⟨a_c, n_c⟩)²` (SPEC eq 3.5), `rms = √ms`; the angles are
+/// `ms = (1/|V|) Σ (1 − ⟨a_c, n_c⟩)²` (theory eq 3.5), `rms = √ms`; the angles are
 /// `∠(a_c, n_c)` in degrees, computed as `atan2(|a × n|, a · n)` (accurate for small
 /// angles, where `acos` of a rounded cosine is not). Percentiles use the nearest-rank rule.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -107,7 +107,7 @@ impl ErrorStats {
     }
 }
 
-/// The analytic outward unit normal of `shape` at every vertex of `mesh` (SPEC §4: ball
+/// The analytic outward unit normal of `shape` at every vertex of `mesh` (theory §4: ball
 /// `c/|c|`, torus `(c − R(c_x, c_y, 0)/|(c_x, c_y)|)` normalised, c relative to the centre).
 pub fn analytic_normals<S: AnalyticShape + ?Sized>(mesh: &QuadMesh, shape: &S) -> Vec<DVec3> {
     mesh.vertices.par_iter().map(|&p| shape.normal(p)).collect()

@@ -1,7 +1,7 @@
-//! SMAN (SPEC §4): the normal at a vertex is `−∇v/|∇v|` of a blob expansion
+//! SMAN (theory §4): the normal at a vertex is `−∇v/|∇v|` of a blob expansion
 //! `v(x) = Σ_j c_j b(|x − p_j|)` whose coefficients come from a series-expansion
 //! reconstruction — ART on a bcc lattice from projections, from gray-level voxels or from
-//! binary voxels (SPEC §5) — rather than from the voxels directly as in GMAN.
+//! binary voxels (theory §5) — rather than from the voxels directly as in GMAN.
 //!
 //! GMAN and SMAN are the same operation: [`Sman::estimate`] is [`crate::expansion_normals`]
 //! of the given [`BlobExpansion`], the step [`crate::Gman::expansion`] also ends in. This
@@ -18,7 +18,7 @@
 //! from a volume of other dimensions, which the caller shows as a warning.
 //!
 //! Default parameters (the thesis's): m = 2, a = 2.40, α = 13.3633 on the bcc lattice of
-//! spacing Δβ = 1/√2 (they satisfy SPEC eq 3.7).
+//! spacing Δβ = 1/√2 (they satisfy theory eq 3.7).
 
 use crate::error::NormalsError;
 use crate::estimator::{NormalEstimator, VertexNormals, check_mesh};

@@ -1,4 +1,4 @@
-//! The Sobel baseline (SPEC §4): the 3×3×3 Sobel gradient of the voxel field at the voxel
+//! The Sobel baseline (theory §4): the 3×3×3 Sobel gradient of the voxel field at the voxel
 //! centres, interpolated to each vertex, normal = −gradient normalised.
 //!
 //! Sobel, x component, at voxel p: `G_x(p) = Σ_{e∈{−1,0,1}³} e_x s(e_y) s(e_z) f(p + e)`

@@ -1,5 +1,5 @@
 //! The input of every estimator: the binary volume the surface was tracked on and,
-//! optionally, the gray-level volume it was thresholded from (SPEC §1, §4).
+//! optionally, the gray-level volume it was thresholded from (theory §1, §4).
 
 use crate::error::NormalsError;
 use luz_surface::{BinaryVolume, Volume};
@@ -9,7 +9,7 @@ use luz_surface::{BinaryVolume, Volume};
 /// The surface is always tracked on the binary volume. Gradient estimators (Sobel, GMAN)
 /// read [`Source::field`]: the indicator of the object (1 inside, 0 outside) for a
 /// binary-only source, or the gray values normalised to [0, 1] by the volume's minimum and
-/// maximum (the c_j = normalised gray value of SPEC §4) when gray levels are given. Voxels
+/// maximum (the c_j = normalised gray value of theory §4) when gray levels are given. Voxels
 /// outside the volume count as background (normalised value 0) either way.
 #[derive(Debug, Clone, Copy)]
 pub struct Source<'a> {

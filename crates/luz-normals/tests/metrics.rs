@@ -1,4 +1,4 @@
-//! Error metrics (SPEC eq 3.5) against known angles and analytic normals.
+//! Error metrics (theory eq 3.5) against known angles and analytic normals.
 
 mod common;
 

@@ -1,4 +1,4 @@
-//! SMAN: the GMAN code path over bcc coefficients (SPEC §4).
+//! SMAN: the GMAN code path over bcc coefficients (theory §4).
 
 use glam::{DVec3, IVec3};
 use luz_blob::BlobExpansion;
@@ -8,7 +8,7 @@ use luz_normals::{
 use luz_surface::{Ball, BinaryVolume, Connectivity, PhantomGrid, Torus, track, voxelize};
 
 /// Coefficients on the thesis's bcc lattice from the voxel indicator by the weighted
-/// average of SPEC §5 (no ART): a valid SMAN expansion built without the ART crate.
+/// average of theory §5 (no ART): a valid SMAN expansion built without the ART crate.
 fn weighted_average_expansion(volume: &BinaryVolume) -> BlobExpansion {
     let lattice = Sman::thesis_lattice();
     let blob = Sman::thesis_blob();

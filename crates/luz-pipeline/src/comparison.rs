@@ -1,6 +1,6 @@
 //! The thesis's comparison renders (its Fig 4.3/4.4): the same tracked surface shaded with
 //! several normal methods, seen by one camera that frames it, lit by the local Phong model
-//! without ambient term (κ_d 0.8, κ_s 0.5, γ 20; SPEC §4) and one point light near the
+//! without ambient term (κ_d 0.8, κ_s 0.5, γ 20; theory §4) and one point light near the
 //! camera, no shadows.
 
 use crate::error::{PipelineError, Result};

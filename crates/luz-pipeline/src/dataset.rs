@@ -25,7 +25,7 @@ pub struct Dataset {
     /// Gray levels the binary volume was segmented from (volume files, gray phantoms);
     /// `None` for binary phantoms, whose estimators read the 0/1 indicator.
     pub gray: Option<Volume<f32>>,
-    /// The threshold on `gray` (0.5 for phantoms: object iff fraction ≥ ½, SPEC §1).
+    /// The threshold on `gray` (0.5 for phantoms: object iff fraction ≥ ½, theory §1).
     pub threshold: f64,
     /// The phantom, if this is one; its analytic normals measure the errors.
     pub phantom: Option<Phantom>,
@@ -126,7 +126,7 @@ impl Dataset {
         p.grid().ok().map(|g| -g.origin)
     }
 
-    /// Tracks the surface (6-connected object, SPEC §1); an empty surface is an error.
+    /// Tracks the surface (6-connected object, theory §1); an empty surface is an error.
     pub fn track(&self) -> Result<Tracked> {
         let t = Instant::now();
         let mesh = track(&self.binary, Connectivity::Six)?;
@@ -146,7 +146,7 @@ impl Dataset {
     }
 
     /// Runs `estimator` on `mesh` `repeat` times (the best time is kept) and, for a
-    /// phantom, measures the error against its analytic normals (SPEC eq 3.5).
+    /// phantom, measures the error against its analytic normals (theory eq 3.5).
     pub fn estimate(
         &self,
         estimator: &dyn NormalEstimator,

@@ -1,4 +1,4 @@
-//! Fitting blob coefficients on the bcc lattice (SPEC §5): from the voxels of a
+//! Fitting blob coefficients on the bcc lattice (theory §5): from the voxels of a
 //! [`Dataset`], from parallel-beam projections (exact chords of a phantom, the volume
 //! traversed, or projections the caller measured), by ART or SIRT, with the lattice
 //! smoothing that SMAN needs afterwards (docs/art.md).
@@ -26,7 +26,7 @@ pub enum FitSource {
 /// The iterative solver.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Solver {
-    /// Kaczmarz ART, one equation at a time (SPEC §5 eq 3.8).
+    /// Kaczmarz ART, one equation at a time (theory §5 eq 3.8).
     Art,
     /// Simultaneous iterative reconstruction.
     Sirt,
@@ -62,7 +62,7 @@ pub struct FitSettings {
 impl FitSettings {
     /// Band half-width of the voxel fits of the thesis's experiments.
     pub const DEFAULT_BAND: usize = 6;
-    /// The thesis's voxel fit (SPEC §5): λ = 0.1, spread order, `iterations` sweeps over a
+    /// The thesis's voxel fit (theory §5): λ = 0.1, spread order, `iterations` sweeps over a
     /// band of `band` voxels, then the default smoothing.
     pub fn voxels(band: usize, iterations: usize) -> Self {
         FitSettings {

@@ -4,10 +4,10 @@
 //!
 //! * [`Dataset`]: a phantom ([`luz_surface::Phantom`]) or a volume file, segmented by the one
 //!   luz threshold rule, with its gray levels and, for phantoms, the analytic solid.
-//! * [`fit()`]: ART or SIRT coefficients on the bcc lattice (SPEC §5) from voxels, exact
+//! * [`fit()`]: ART or SIRT coefficients on the bcc lattice (theory §5) from voxels, exact
 //!   chords of a phantom, the volume traversed ([`FitSettings`]), or projections you
 //!   measured ([`fit_projections`]), with the residual history and the lattice smoothing.
-//! * SMAN (SPEC §4) from those coefficients ([`sman_for`]), or as a
+//! * SMAN (theory §4) from those coefficients ([`sman_for`]), or as a
 //!   [`NormalEstimator`](luz_normals::NormalEstimator) wherever a method is named:
 //!   [`SmanFromVoxels`] fits first, [`SmanFromFile`] reads `luz art --out` files.
 //! * [`SurfaceKind`]: the voxel surface or the smooth one ([`Dataset::surface`]), and

@@ -14,7 +14,7 @@ pub const METHODS: &str = "face-average, sobel-trilinear, sobel-tricubic (Catmul
      default 5), covariance-blob[:A] (blob-weighted covariance, support A, default 5), sman[:FILE] \
      (SMAN from a coefficient file of `luz art --out`, or fitted to the voxels)";
 
-/// A vertex-normal method of luz-normals with its parameters (SPEC §4).
+/// A vertex-normal method of luz-normals with its parameters (theory §4).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Method {
     /// Normalised average of the face normals around each vertex.
@@ -22,7 +22,7 @@ pub enum Method {
     /// Sobel gradient interpolated to the vertices.
     Sobel(Interpolation),
     /// GMAN; `None` is the thesis's blob (α = 30.2523, a = 4.9416), `Some(α)` takes the
-    /// radius from the cubic relation (SPEC eq 3.4).
+    /// radius from the cubic relation (theory eq 3.4).
     Gman(Option<f64>),
     /// Integral invariant (covariance of a ball of radius R ∩ object).
     IntegralInvariant(f64),

@@ -1,4 +1,4 @@
-//! SMAN normals (SPEC §4) from fitted coefficients: the gradient of the blob expansion at
+//! SMAN normals (theory §4) from fitted coefficients: the gradient of the blob expansion at
 //! the vertices, exactly the operation GMAN performs on the voxels' own expansion.
 //!
 //! [`sman_for`] turns coefficients into luz-normals' [`Sman`] estimator for one mesh; the

@@ -1,4 +1,4 @@
-//! Reference frames of polarized beams (SPEC §7).
+//! Reference frames of polarized beams (theory §7).
 //!
 //! A [`Frame`] is a propagation direction **k** and a unit "horizontal" axis **x** ⟂ **k**;
 //! the vertical axis is **y** = **k** × **x**, so (**x**, **y**, **k**) is right-handed.

@@ -1,5 +1,5 @@
 //! Fresnel amplitude coefficients for dielectrics and conductors, and the Mueller
-//! matrices of specular reflection and transmission (SPEC §7).
+//! matrices of specular reflection and transmission (theory §7).
 //!
 //! Conventions (tested; see `docs/polarization.md`):
 //! * `eta` = n₂/n₁ is the index of the side the normal points away from (inside) over
@@ -180,7 +180,7 @@ impl Fresnel {
         if x.norm_sqr() == 0.0 { 0.0 } else { x.arg() }
     }
 
-    /// The Mueller matrix of specular reflection (SPEC §7) from the incident s/p frame to
+    /// The Mueller matrix of specular reflection (theory §7) from the incident s/p frame to
     /// the reflected s/p frame: [`Mueller::from_sp_cross`] with fₛ = Rₛ, fₚ = Rₚ and the
     /// coherent term rₛ rₚ*.
     pub fn reflection(&self) -> Mueller {
@@ -210,7 +210,7 @@ impl Fresnel {
 
 impl Mueller {
     /// Specular reflection at an interface of relative index `eta` (dielectric or
-    /// conductor) for incidence cosine `cos_theta_i` (SPEC §7; conventions in
+    /// conductor) for incidence cosine `cos_theta_i` (theory §7; conventions in
     /// [`mod@crate::fresnel`]). In the frames s = k×n/|k×n|, p = k×s of the incident and
     /// reflected beams.
     pub fn specular_reflection(cos_theta_i: f64, eta: Complex64) -> Result<Mueller> {

@@ -1,4 +1,4 @@
-//! Polarization algebra for rendering and polarimetry (SPEC §7): Stokes vectors, Mueller
+//! Polarization algebra for rendering and polarimetry (theory §7): Stokes vectors, Mueller
 //! matrices with a non-polarizing fast path, reference frames that are part of the
 //! value, and Fresnel reflection/transmission for dielectrics and conductors.
 //!

@@ -1,4 +1,4 @@
-//! Mueller matrices (SPEC §7): the 4×4 type with a non-polarizing fast path, and the
+//! Mueller matrices (theory §7): the 4×4 type with a non-polarizing fast path, and the
 //! elementary optical elements as associated functions (names follow Mitsuba 3's
 //! `mueller.h`; the conventions are in `docs/polarization.md`).
 //!
@@ -154,7 +154,7 @@ impl Mueller {
         d
     }
 
-    /// An attenuator σ·Id (SPEC §7): non-polarizing, tagged [`MuellerKind::Scalar`].
+    /// An attenuator σ·Id (theory §7): non-polarizing, tagged [`MuellerKind::Scalar`].
     pub const fn attenuator(sigma: f64) -> Self {
         Mueller {
             m: scalar_rows(sigma),
@@ -162,7 +162,7 @@ impl Mueller {
         }
     }
 
-    /// An ideal depolarizer diag(σ, 0, 0, 0) (SPEC §7; Lambertian surfaces), tagged
+    /// An ideal depolarizer diag(σ, 0, 0, 0) (theory §7; Lambertian surfaces), tagged
     /// [`MuellerKind::Depolarizer`].
     pub const fn depolarizer(sigma: f64) -> Self {
         Mueller {
@@ -171,7 +171,7 @@ impl Mueller {
         }
     }
 
-    /// An ideal linear polarizer transmitting linear polarization at `angle` (SPEC §7,
+    /// An ideal linear polarizer transmitting linear polarization at `angle` (theory §7,
     /// corrected form), with c = cos 2φ, s = sin 2φ:
     /// ½`[[1,c,s,0],[c,c²,cs,0],[s,cs,s²,0],[0,0,0,0]]`.
     pub fn linear_polarizer(angle: f64) -> Self {
@@ -226,7 +226,7 @@ impl Mueller {
         Mueller::linear_retarder(angle, std::f64::consts::PI)
     }
 
-    /// The frame rotation M_rot(θ) (SPEC §7, corrected): re-expresses a Stokes vector in
+    /// The frame rotation M_rot(θ) (theory §7, corrected): re-expresses a Stokes vector in
     /// the frame whose x axis is the old one turned by θ towards y:
     /// `[[1,0,0,0],[0,cos 2θ,sin 2θ,0],[0,−sin 2θ,cos 2θ,0],[0,0,0,1]]`.
     /// (Mitsuba 3's `rotator(θ)`: horizontal light (1,1,0,0) reads (1,0,−1,0) after

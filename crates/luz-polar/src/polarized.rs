@@ -1,5 +1,5 @@
 //! Stokes vectors with their frame, and Mueller operators with input and output frames
-//! (SPEC §7). Mixing frames is an explicit rotation or an error, never silent.
+//! (theory §7). Mixing frames is an explicit rotation or an error, never silent.
 
 use crate::error::Result;
 use crate::frame::Frame;

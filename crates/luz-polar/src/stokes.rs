@@ -1,4 +1,4 @@
-//! Stokes vectors (SPEC §7) and their derived quantities.
+//! Stokes vectors (theory §7) and their derived quantities.
 //!
 //! Conventions (see `docs/polarization.md`): in a frame with horizontal axis **x**,
 //! vertical axis **y** = **k** × **x** and propagation direction **k**, a field
@@ -26,7 +26,7 @@ pub enum Handedness {
     Left,
 }
 
-/// A Stokes vector (s₀, s₁, s₂, s₃) (SPEC §7). It only has a meaning in a reference
+/// A Stokes vector (s₀, s₁, s₂, s₃) (theory §7). It only has a meaning in a reference
 /// frame; [`crate::Polarized`] pairs the two.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Stokes {

@@ -1,4 +1,4 @@
-//! The surface-interaction step of SPEC §7: s_out = M_surface · M_rot(θ) · s_in, with
+//! The surface-interaction step of theory §7: s_out = M_surface · M_rot(θ) · s_in, with
 //! the plane-of-incidence frames s = (k × n)/|k × n|, p = k × s for the incident,
 //! reflected and transmitted beams.
 
@@ -105,7 +105,7 @@ impl SurfaceHit {
             .map(|t| Operator::new(self.fresnel.transmission(), self.incident, t))
     }
 
-    /// SPEC §7's step: rotates `incoming` (travelling along the incident direction, any
+    /// theory §7's step: rotates `incoming` (travelling along the incident direction, any
     /// frame) into the plane of incidence and applies the Fresnel reflection; the result
     /// is in [`SurfaceHit::reflected_frame`]. Errors when `incoming` travels elsewhere.
     pub fn reflect(&self, incoming: &Polarized) -> Result<Polarized> {

@@ -1,4 +1,4 @@
-//! Mueller elements against analytic answers (SPEC §7).
+//! Mueller elements against analytic answers (theory §7).
 
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 

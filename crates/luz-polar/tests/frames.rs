@@ -1,4 +1,4 @@
-//! Frames, polarized values, operators and the surface step (SPEC §7).
+//! Frames, polarized values, operators and the surface step (theory §7).
 
 use std::f64::consts::{FRAC_PI_2, PI};
 

@@ -1,4 +1,4 @@
-//! Fresnel coefficients against analytic and published values (SPEC §7).
+//! Fresnel coefficients against analytic and published values (theory §7).
 
 use luz_polar::{Complex64, Mueller, fresnel};
 use proptest::prelude::*;

@@ -179,7 +179,7 @@ pub fn finite_range<T: Voxel>(v: ArrayView3<'_, T>) -> (f64, f64) {
     }
 }
 
-/// Segments `v` by luz's threshold rule (SPEC §1, `luz_surface::segment`): object iff value
+/// Segments `v` by luz's threshold rule (docs/theory.md §1, `luz_surface::segment`): object iff value
 /// ≥ t, `t = threshold_for(range, given)`; NaN voxels are background. A bool array is its
 /// own segmentation (t = 0.5). With `allow_empty` false, selecting no voxel is an error.
 pub fn segment_view<T: Voxel>(

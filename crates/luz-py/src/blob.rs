@@ -1,11 +1,11 @@
-//! `luz.blob`: Kaiser–Bessel blobs (SPEC §2) evaluated over NumPy arrays.
+//! `luz.blob`: Kaiser–Bessel blobs (docs/theory.md §2) evaluated over NumPy arrays.
 
 use crate::errors::OrPy;
 use luz_blob::Blob as KbBlob;
 use numpy::{PyArrayDyn, PyReadonlyArrayDyn};
 use pyo3::prelude::*;
 
-/// A Kaiser–Bessel blob b(r) of order m, taper α and radius a (SPEC §2): value, radial
+/// A Kaiser–Bessel blob b(r) of order m, taper α and radius a (docs/theory.md §2): value, radial
 /// derivative, Fourier transform and X-ray transform, each vectorised over an array.
 ///
 /// Parameters
@@ -105,7 +105,7 @@ impl Blob {
     }
 }
 
-/// The Kaiser–Bessel blob of order `m`, taper `alpha` and radius `a` (SPEC §2): a `Blob`
+/// The Kaiser–Bessel blob of order `m`, taper `alpha` and radius `a` (docs/theory.md §2): a `Blob`
 /// whose `value`, `derivative`, `fourier` and `xray` take arrays.
 #[pyfunction]
 pub fn blob(m: u32, alpha: f64, a: f64) -> PyResult<Blob> {

@@ -95,7 +95,7 @@ pub fn _halo(
     })
 }
 
-/// luz's threshold rule (SPEC §1, `luz_surface::threshold_for`) on a volume's finite range
+/// luz's threshold rule (docs/theory.md §1, `luz_surface::threshold_for`) on a volume's finite range
 /// `(lo, hi)`: `given`, or the midpoint; a constant volume is a ValueError.
 #[pyfunction]
 #[pyo3(signature = (lo, hi, given=None))]
@@ -249,7 +249,7 @@ fn root(parent: &mut [u32], mut i: u32) -> u32 {
 /// One surface from the chunks' quads (concatenated outputs of `_track_chunk`): vertices
 /// are the distinct keys (a vertex computed by two chunks keeps the first normal and
 /// position), quads are grouped into components by shared vertices (the tracker's
-/// surfaces, SPEC §1), and within a component vertices are in key order (z, y, x) as the
+/// surfaces, docs/theory.md §1), and within a component vertices are in key order (z, y, x) as the
 /// tracker orders them. `positions` (V×3 voxel coordinates) places the vertices of a
 /// smooth surface; without them they sit at their corners. `surface_seconds` is the
 /// chunks' placement time. Returns `(Surface, normals V×3)`.

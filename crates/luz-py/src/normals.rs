@@ -1,6 +1,6 @@
 //! `luz.normals`: vertex normals of a tracked surface by any method `luz normals` knows
 //! (luz-pipeline's [`Method`]), on the voxel or the smooth surface, with the error against
-//! a phantom's analytic normals (SPEC §4, eq 3.5).
+//! a phantom's analytic normals (docs/theory.md §4, eq 3.5).
 
 use crate::arrays::{VolumeArray, check_voxels, gray_view, segment_view};
 use crate::errors::{OrPy, value_error};
@@ -126,7 +126,7 @@ fn phantom_of(spec: &Bound<'_, PyAny>) -> PyResult<Phantom> {
     Err(bad())
 }
 
-/// The error of `normals` against `phantom`'s analytic normals at the vertices (SPEC eq
+/// The error of `normals` against `phantom`'s analytic normals at the vertices (theory eq
 /// 3.5), the vertices placed in the phantom's world coordinates.
 pub fn error_stats(normals: &[DVec3], mesh: &QuadMesh, phantom: &Phantom) -> PyResult<ErrorStats> {
     let grid = phantom.grid().or_py()?;
@@ -239,7 +239,7 @@ pub fn normals_array<'py>(py: Python<'py>, n: &[DVec3]) -> Bound<'py, PyArray2<f
 
 // The docstring is Python's (numpy style): `name[:ARG]` is option syntax, not a link.
 #[allow(rustdoc::broken_intra_doc_links)]
-/// Vertex normals of `surface` by any method of `luz normals` (SPEC §4).
+/// Vertex normals of `surface` by any method of `luz normals` (docs/theory.md §4).
 ///
 /// Parameters
 /// ----------
@@ -259,7 +259,7 @@ pub fn normals_array<'py>(py: Python<'py>, n: &[DVec3]) -> Bound<'py, PyArray2<f
 ///     vertices and `gman:ALPHA` GMAN's expansion there; the other methods read the mesh as
 ///     on the voxel surface (kernels at the voxel corners).
 /// alpha : float, optional
-///     GMAN taper α (the blob radius follows from SPEC eq 3.4); default the thesis's blob.
+///     GMAN taper α (the blob radius follows from theory eq 3.4); default the thesis's blob.
 /// radius : float, optional
 ///     Integral-invariant ball radius R in voxels (default 5).
 /// support : float, optional
@@ -283,7 +283,7 @@ pub fn normals_array<'py>(py: Python<'py>, n: &[DVec3]) -> Bound<'py, PyArray2<f
 ///     broke: zero_gradient, degenerate_covariance, thin_part), seconds, cpu_seconds,
 ///     source, surface ("voxel" or "smooth"), surface_seconds, for a smooth surface
 ///     held_off_level and held_folds (None for one stitched from chunks), and with
-///     `error_against` count, ms, rms (SPEC eq 3.5), mean_deg, p50_deg, p95_deg,
+///     `error_against` count, ms, rms (theory eq 3.5), mean_deg, p50_deg, p95_deg,
 ///     p99_deg, max_deg (degrees).
 #[pyfunction]
 #[pyo3(signature = (volume, surface=None, method="gman", *, alpha=None, radius=None,

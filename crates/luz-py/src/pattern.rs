@@ -1,4 +1,4 @@
-//! `luz.pattern`: the Fraunhofer diffraction pattern of an aperture (SPEC §6) as NumPy
+//! `luz.pattern`: the Fraunhofer diffraction pattern of an aperture (docs/theory.md §6) as NumPy
 //! images, the computation of `luz pattern` without the file.
 
 use crate::errors::{OrPy, value_error};
@@ -16,7 +16,7 @@ fn image<'py>(py: Python<'py>, p: &Pattern) -> Bound<'py, PyArray2<f32>> {
 
 // The docstring is Python's (numpy style): `name[:ARG]` is option syntax, not a link.
 #[allow(rustdoc::broken_intra_doc_links)]
-/// The far-field (Fraunhofer) pattern of an aperture (SPEC §6): zero-padded FFT, intensity,
+/// The far-field (Fraunhofer) pattern of an aperture (docs/theory.md §6): zero-padded FFT, intensity,
 /// display form and normalisation, as `luz pattern --json` computes it.
 ///
 /// Parameters

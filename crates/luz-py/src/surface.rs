@@ -1,7 +1,7 @@
-//! `luz.track` and the `Surface` it returns (SPEC §1): the quad mesh of every connected
+//! `luz.track` and the `Surface` it returns (docs/theory.md §1): the quad mesh of every connected
 //! boundary surface, in voxel coordinates, with the binary volume it was tracked on; for
 //! `surface="smooth"` its vertices moved inside their cells onto the smooth surface of the
-//! voxels (luz-normals' [`SubVoxel`], theory §4.6).
+//! voxels (luz-normals' [`SubVoxel`], docs/theory.md §4.6).
 
 use crate::arrays::{VolumeArray, Voxel, check_voxels, gray_view, segment_view};
 use crate::errors::{OrPy, value_error};
@@ -289,7 +289,7 @@ pub fn connectivity(n: u32) -> PyResult<Connectivity> {
     Connectivity::from_number(n).or_py()
 }
 
-/// Tracks every connected boundary surface of `volume` (Artzy–Frieder–Herman, SPEC §1).
+/// Tracks every connected boundary surface of `volume` (Artzy–Frieder–Herman, docs/theory.md §1).
 ///
 /// Parameters
 /// ----------

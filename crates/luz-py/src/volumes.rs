@@ -68,7 +68,7 @@ pub fn make_phantom(
     Ok(p)
 }
 
-/// luz's analytic phantoms (SPEC §1): a ball of diameter D, or a torus (axis z, R = D/3,
+/// luz's analytic phantoms (docs/theory.md §1): a ball of diameter D, or a torus (axis z, R = D/3,
 /// r = D/6 unless `tube` gives r) in a grid of D + 2·margin unit voxels centred on the
 /// world origin.
 ///

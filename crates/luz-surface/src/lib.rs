@@ -1,7 +1,7 @@
 //! # luz-surface
 //!
 //! Voxel volumes, analytic phantoms and Artzy–Frieder–Herman surface tracking into quad
-//! meshes (SPEC §1), with the face-average vertex normals that are the baseline of SPEC §4.
+//! meshes (theory §1), with the face-average vertex normals that are the baseline of theory §4.
 //!
 //! * [`Volume<T>`] holds values indexed `data[[z, y, x]]` (x fastest in memory) with spacing
 //!   and origin; [`BinaryVolume`] = `Volume<bool>` is a segmented object.

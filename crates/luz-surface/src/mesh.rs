@@ -1,5 +1,5 @@
 //! The tracked surface: [`QuadMesh`], its surfels, components, topology checks and the
-//! face-average vertex normals (SPEC §1, §4).
+//! face-average vertex normals (theory §1, §4).
 
 use crate::track::Connectivity;
 use glam::DVec3;
@@ -110,7 +110,7 @@ pub struct Component {
     pub vertices: Range<usize>,
 }
 
-/// A tracked discrete surface (SPEC §1) as a quad mesh with shared vertices.
+/// A tracked discrete surface (theory §1) as a quad mesh with shared vertices.
 ///
 /// * `vertices[i]` is the world position of vertex `i`; `corners[i]` its integer corner
 ///   index `k`: the vertex sits at **voxel** coordinates `k − (½, ½, ½)` (half-integers;
@@ -203,7 +203,7 @@ impl QuadMesh {
         self.surfels[q].direction.vector()
     }
 
-    /// Face-average vertex normals (the baseline of SPEC §1/§4): the normalised sum of the
+    /// Face-average vertex normals (the baseline of theory §1/§4): the normalised sum of the
     /// outward unit normals of the quads around each vertex. Where that sum vanishes (only
     /// possible at a corner where a surface touches itself) the normal of the first such
     /// quad is used, so every entry is a unit vector.

@@ -1,5 +1,5 @@
 //! Voxelisation of analytic shapes: binary phantoms by the voxel-centre rule and gray-level
-//! (partial-volume) phantoms by supersampling (SPEC §1).
+//! (partial-volume) phantoms by supersampling (theory §1).
 
 use crate::error::{Result, SurfaceError};
 use crate::shape::{AnalyticShape, Ball, Torus};
@@ -62,7 +62,7 @@ impl PhantomGrid {
     }
 }
 
-/// Binary phantom (SPEC §1): a voxel is object iff its **centre** lies in the closed solid.
+/// Binary phantom (theory §1): a voxel is object iff its **centre** lies in the closed solid.
 /// Runs in parallel over z slices.
 pub fn voxelize<S: AnalyticShape + ?Sized>(shape: &S, grid: &PhantomGrid) -> Result<BinaryVolume> {
     grid.check()?;
@@ -159,7 +159,7 @@ fn inside_samples<S: AnalyticShape + ?Sized>(
     n
 }
 
-/// The analytic phantoms of luz (SPEC §1, §4): a ball or a torus of size D, voxelised on a
+/// The analytic phantoms of luz (theory §1, §4): a ball or a torus of size D, voxelised on a
 /// grid of `(D + 2·margin)³` unit voxels centred on the shape.
 ///
 /// This is the one phantom description that every luz command, example and benchmark uses:
@@ -324,7 +324,7 @@ impl Phantom {
         PhantomGrid::for_size(self.size, self.margin)
     }
 
-    /// The binary volume by the voxel-centre rule (SPEC §1).
+    /// The binary volume by the voxel-centre rule (theory §1).
     pub fn binary(&self) -> Result<BinaryVolume> {
         voxelize(&self.shape()?, &self.grid()?)
     }

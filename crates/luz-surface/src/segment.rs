@@ -1,4 +1,4 @@
-//! The one threshold rule of luz (SPEC §1): a voxel is object iff its value is ≥ t, and the
+//! The one threshold rule of luz (theory §1): a voxel is object iff its value is ≥ t, and the
 //! default t is midway between the smallest and largest finite value.
 //!
 //! Every command and library call that segments a gray volume goes through [`segment`], so
@@ -8,7 +8,7 @@
 use crate::error::{Result, SurfaceError};
 use crate::volume::{BinaryVolume, Volume};
 
-/// The threshold [`segment`] uses: `given`, or the midpoint of `(min, max)` (SPEC §1).
+/// The threshold [`segment`] uses: `given`, or the midpoint of `(min, max)` (theory §1).
 ///
 /// Errors: a non-finite `given`; a volume with no finite value; the default on a constant
 /// volume (its midpoint equals every value, which would make the whole block the object).

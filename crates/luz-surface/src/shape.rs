@@ -2,7 +2,7 @@
 //!
 //! Shapes live in world coordinates. The by-size constructors ([`Ball::of_size`],
 //! [`Torus::of_size`]) centre the solid at the world origin; [`crate::PhantomGrid`] then
-//! places the grid so that the origin falls on the grid centre (SPEC §1, docs/surface.md).
+//! places the grid so that the origin falls on the grid centre (theory §1, docs/surface.md).
 
 use crate::error::{Result, SurfaceError};
 use glam::DVec3;
@@ -20,7 +20,7 @@ pub trait AnalyticShape: Sync {
     }
 
     /// Analytic outward unit normal at (or near) `p`: the gradient direction of the
-    /// distance (SPEC §4). Points where it is undefined (the centre of a ball, the axis of
+    /// distance (theory §4). Points where it is undefined (the centre of a ball, the axis of
     /// a torus) give an arbitrary unit vector.
     fn normal(&self, p: DVec3) -> DVec3;
 }
@@ -52,7 +52,7 @@ impl Ball {
         Ok(Ball { centre, radius })
     }
 
-    /// The ball of size `d` (SPEC §1): centred at the world origin with radius `d / 2`.
+    /// The ball of size `d` (theory §1): centred at the world origin with radius `d / 2`.
     /// Voxelised on [`crate::PhantomGrid::for_size`]`(d, margin)`, exactly `d` voxel centres lie
     /// along an axis diameter (for odd `d` through the centre voxel; for even `d` the centre
     /// is a voxel corner and the count holds on the lines next to the axis).
@@ -117,7 +117,7 @@ impl Torus {
         })
     }
 
-    /// The torus of size `d` (SPEC §4): centred at the world origin, R = d/3, r = d/6, so
+    /// The torus of size `d` (theory §4): centred at the world origin, R = d/3, r = d/6, so
     /// its outer diameter 2(R + r) = d fits a d³ grid.
     pub fn of_size(d: usize) -> Result<Self> {
         check_size(d, 3)?;
@@ -165,7 +165,7 @@ impl AnalyticShape for Torus {
         rho * rho + q.z * q.z <= self.minor * self.minor
     }
 
-    /// SPEC §4: (c − R·(c_x, c_y, 0)/|(c_x, c_y)|) normalised, c relative to the centre.
+    /// theory §4: (c − R·(c_x, c_y, 0)/|(c_x, c_y)|) normalised, c relative to the centre.
     fn normal(&self, p: DVec3) -> DVec3 {
         (p - self.ring_point(p)).try_normalize().unwrap_or(DVec3::Z)
     }

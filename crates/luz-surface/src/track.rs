@@ -1,4 +1,4 @@
-//! Artzy–Frieder–Herman surface tracking (SPEC §1): every connected boundary surface of a
+//! Artzy–Frieder–Herman surface tracking (theory §1): every connected boundary surface of a
 //! [`BinaryVolume`] as a [`QuadMesh`].
 //!
 //! A surfel `(v, n)` joins object voxel `v` to background voxel `v + n`. Its four edges lie
@@ -406,7 +406,7 @@ impl Work {
     }
 }
 
-/// Tracks every connected boundary surface of `volume` (SPEC §1, module docs).
+/// Tracks every connected boundary surface of `volume` (theory §1, module docs).
 ///
 /// Vertices: quads of one component share a vertex where they share a corner *and* are
 /// linked around it by the tracker (one umbrella); a surface touching itself at a corner

@@ -20,7 +20,7 @@ pub struct Volume<T> {
     origin: DVec3,
 }
 
-/// A binary (segmented) volume: `true` = object voxel (the set I of SPEC §1), `false` =
+/// A binary (segmented) volume: `true` = object voxel (the set I of theory §1), `false` =
 /// background (E). Voxels outside the array count as background.
 pub type BinaryVolume = Volume<bool>;
 
@@ -178,7 +178,7 @@ impl<T> Volume<T> {
 }
 
 impl<T: PartialOrd + Sync> Volume<T> {
-    /// Segmentation by threshold (SPEC §1): a voxel is object iff its value is `>= t`.
+    /// Segmentation by threshold (theory §1): a voxel is object iff its value is `>= t`.
     pub fn threshold(&self, t: T) -> BinaryVolume {
         self.map(|v| *v >= t)
     }
@@ -207,7 +207,7 @@ impl<T: Copy + Into<f64> + Sync> Volume<T> {
     }
 
     /// The volume scaled linearly to [0, 1]: `(v − min) / (max − min)` (a constant volume
-    /// maps to all zeros), as the thesis scaled values before thresholding (SPEC §1).
+    /// maps to all zeros), as the thesis scaled values before thresholding (theory §1).
     pub fn normalized(&self) -> Volume<f32> {
         let (lo, hi) = self.min_max();
         let range = hi - lo;

@@ -1,4 +1,4 @@
-//! Bunny-scene benchmarks (SPEC §8 timings): primary rays, whole renders with the local
+//! Bunny-scene benchmarks (theory §8 timings): primary rays, whole renders with the local
 //! and whitted integrators, an area light at 16 samples, and the overheads of diffraction
 //! and polarization on the same scene; a voxel staircase (a voxelized ball with analytic
 //! normals) with shadows.

@@ -1,4 +1,4 @@
-//! The pinhole camera (SPEC §8): look-at placement, vertical field of view, any resolution.
+//! The pinhole camera (theory §8): look-at placement, vertical field of view, any resolution.
 
 /// The largest image a camera renders, in pixels (8192²): a polarized film of that size
 /// already takes 8 GB (docs/limits.md).

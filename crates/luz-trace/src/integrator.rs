@@ -1,5 +1,5 @@
-//! The integrators: `local` (the thesis's Phong model, SPEC §4) and `whitted` (recursive
-//! reflection and refraction, shadow rays, Monte Carlo area lights, SPEC §8), generic over
+//! The integrators: `local` (the thesis's Phong model, theory §4) and `whitted` (recursive
+//! reflection and refraction, shadow rays, Monte Carlo area lights, theory §8), generic over
 //! the [`Radiance`] type.
 //!
 //! Conventions: `wo` points from the surface to the viewer, `wi` to the light; a radiance
@@ -361,7 +361,7 @@ pub fn radiance<R: Radiance>(
 /// [`radiance`] gives it for each, ray `i` drawing its random numbers from
 /// `samplers[owner[i]]`: in scenes without filters the rays are traced as one packet, and
 /// the shadow rays of the hits lit directly (matte, plastic and diffraction surfaces) are
-/// collected and traced in packets of eight too (SPEC §8 timings); the point lights of
+/// collected and traced in packets of eight too (theory §8 timings); the point lights of
 /// matte points are evaluated for all rays at once, in lanes. Random numbers
 /// are drawn in ray order, so the result does not depend on whether the CPU runs packets.
 ///
@@ -1082,7 +1082,7 @@ fn local_direct<R: Radiance, S: LightSink>(
 }
 
 /// BRDF plus diffraction pattern, times `cos`, of light from `wi` (at distance `dist`)
-/// leaving towards `wo` (SPEC §8). Kept out of line so that the light-sample loops, which
+/// leaving towards `wo` (theory §8). Kept out of line so that the light-sample loops, which
 /// call it only for direction-dependent BRDFs, stay small enough to inline.
 #[inline(never)]
 fn brdf_cos(

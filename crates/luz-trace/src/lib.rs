@@ -1,5 +1,5 @@
 //! A small, fast Whitted ray tracer with Phong-shaded meshes, a Fraunhofer diffraction
-//! material and polarized light transport (SPEC §4, §7, §8).
+//! material and polarized light transport (theory §4, §7, §8).
 //!
 //! * [`Camera`] (pinhole), [`Primitive`]s (spheres, quads, triangle/quad [`Mesh`]es with
 //!   vertex normals, from OBJ or memory) in an obvhs CWBVH, [`Material`]s (matte, plastic,

@@ -1,4 +1,4 @@
-//! Lights (SPEC §8): point lights (optionally linearly polarized) and area lights
+//! Lights (theory §8): point lights (optionally linearly polarized) and area lights
 //! (emissive quads and spheres, sampled by Monte Carlo, optionally linearly polarized).
 
 use crate::error::{Result, TraceError, colour, direction, finite};
@@ -141,7 +141,7 @@ impl AreaLight {
     /// sample that faces the emitter (and is not at it), in order. They are computed eight
     /// at a time into lanes (structure of arrays), a quad's in one pass that the compiler
     /// turns into vector square roots and divisions, so the sixteen samples of a shading
-    /// point (SPEC §8) cost two passes rather than sixteen dependent chains.
+    /// point (theory §8) cost two passes rather than sixteen dependent chains.
     #[inline]
     pub fn for_each_sample(
         &self,

@@ -1,4 +1,4 @@
-//! Materials (SPEC §4, §8): matte, plastic, mirror/conductor, glass, polarizing filter,
+//! Materials (theory §4, §8): matte, plastic, mirror/conductor, glass, polarizing filter,
 //! diffraction and emitters.
 
 use crate::error::{Result, TraceError, colour, non_negative, positive};
@@ -13,14 +13,14 @@ use std::sync::Arc;
 #[derive(Debug, Clone, PartialEq)]
 pub enum Material {
     /// Lambertian reflector of the given albedo (BRDF `albedo/π`); a depolarizer
-    /// (SPEC §7: Mueller `diag(σ,0,0,0)`).
+    /// (theory §7: Mueller `diag(σ,0,0,0)`).
     Matte {
         /// Diffuse albedo per channel, in `[0, 1]`.
         albedo: Vec3,
     },
     /// Diffuse plus **normalized Phong** specular lobe:
     /// `f = κ_d/π + κ_s (γ+2)/(2π) ⟨r,e⟩^γ` in the whitted integrator; in the `local`
-    /// integrator the thesis's unnormalised `κ_d⟨n,ℓ⟩ + κ_s⟨r,e⟩^γ` (SPEC §4). Depolarizing.
+    /// integrator the thesis's unnormalised `κ_d⟨n,ℓ⟩ + κ_s⟨r,e⟩^γ` (theory §4). Depolarizing.
     Plastic {
         /// Diffuse coefficient κ_d per channel.
         diffuse: Vec3,
@@ -50,7 +50,7 @@ pub enum Material {
         /// Transmission tint per channel.
         color: Vec3,
     },
-    /// A thin, transparent ideal linear polarizer (SPEC §7, corrected matrix). Rays go
+    /// A thin, transparent ideal linear polarizer (theory §7, corrected matrix). Rays go
     /// straight through it. Its transmission axis lies at `angle_deg` from the object's
     /// reference axis (quads: their `u` edge; other shapes: their transformed x axis),
     /// measured counter-clockwise seen by an observer looking into the beam, so rotating
@@ -95,7 +95,7 @@ pub enum Material {
         /// Wire direction in degrees from the object's reference axis, in the surface.
         angle_deg: f32,
     },
-    /// The diffraction material of SPEC §8: a base reflector plus a pattern placed
+    /// The diffraction material of theory §8: a base reflector plus a pattern placed
     /// around the specular direction of each light.
     Diffraction(Diffraction),
     /// An emitter: shapes with it are area lights, seen with this radiance.
@@ -122,7 +122,7 @@ fn element_matrix(m: &luz_polar::Mueller) -> ElementMatrix {
     m.rows().map(|r| r.map(|v| v as f32))
 }
 
-/// The diffraction material of SPEC §8.
+/// The diffraction material of theory §8.
 ///
 /// For a light direction `ω_i` and view direction `ω_o` at a point of normal `n`:
 /// `r = reflect(ω_i, n)` is the specular direction; `(v₂, v₃)` is an orthonormal pair
@@ -163,7 +163,7 @@ pub struct Diffraction {
 /// f = (ω_i + ω_o)_t / λ, the tangential part in the frame (t, b = n × t). The specular
 /// direction is f = 0; a grating of period d has its orders m at (ω_i + ω_o)·t = m λ/d
 /// (the grating equation sin θ_m = sin θ_i + m λ/d), and a disc of diameter D its first
-/// dark ring at |(ω_i + ω_o)_t| = 1.2197 λ/D (SPEC §6). Each channel looks the texture up
+/// dark ring at |(ω_i + ω_o)_t| = 1.2197 λ/D (theory §6). Each channel looks the texture up
 /// at its own wavelength, so one grey pattern gives the colours.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PhysicalMapping {
@@ -643,7 +643,7 @@ impl Material {
         )
     }
 
-    /// The BRDF if it does not depend on the directions (matte: `albedo/π`, SPEC §8), so
+    /// The BRDF if it does not depend on the directions (matte: `albedo/π`, theory §8), so
     /// that a shading point evaluates it once for all its light samples; `None` for the
     /// others. Equal to [`Material::brdf`] for every pair of directions.
     #[inline]
@@ -686,7 +686,7 @@ impl Material {
         }
     }
 
-    /// The thesis's local Phong model without ambient term (SPEC §4):
+    /// The thesis's local Phong model without ambient term (theory §4):
     /// `κ_d ⟨n,ℓ⟩ + κ_s ⟨r,e⟩^γ`, `r = 2⟨n,ℓ⟩n − ℓ`; 0 when the light is behind.
     pub fn phong(&self, n: Vec3, l: Vec3, e: Vec3) -> Vec3 {
         let nl = n.dot(l);
@@ -708,7 +708,7 @@ impl Material {
         }
     }
 
-    /// The thesis's default Phong material: κ_d = 0.8, κ_s = 0.5, γ = 20 (SPEC §4).
+    /// The thesis's default Phong material: κ_d = 0.8, κ_s = 0.5, γ = 20 (theory §4).
     pub fn thesis_phong() -> Self {
         Material::Plastic {
             diffuse: Vec3::splat(0.8),

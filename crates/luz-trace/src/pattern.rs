@@ -1,4 +1,4 @@
-//! Corner-centred RGB pattern textures for the diffraction material (SPEC §6, §8).
+//! Corner-centred RGB pattern textures for the diffraction material (theory §6, §8).
 //!
 //! The texel (0, 0) holds the zero frequency and the image wraps around (natural DFT
 //! order), so a lookup at texture coordinates near (0, 0) — on either side — reads the

@@ -1,5 +1,5 @@
 //! Polarized radiance: a Stokes vector per colour channel (luz-polar) with its reference
-//! frame (SPEC §7).
+//! frame (theory §7).
 //!
 //! The frame of a beam is its propagation direction `dir` and a unit "horizontal" axis
 //! `x ⟂ dir`; `y = dir × x`, so `(x, y, dir)` is right-handed and angles run from `x`
@@ -49,7 +49,7 @@ pub fn double_angle(dir: Vec3, x: Vec3, new_x: Vec3) -> (f32, f32) {
     ((c * c - s * s) / n, 2.0 * c * s / n)
 }
 
-/// The frame rotation M_rot(θ) of SPEC §7 (luz-polar's `Mueller::rotator`) applied to one
+/// The frame rotation M_rot(θ) of theory §7 (luz-polar's `Mueller::rotator`) applied to one
 /// Stokes vector, given `(cos 2θ, sin 2θ)`.
 #[inline]
 fn rotate(v: Vec4, c2: f32, s2: f32) -> Vec4 {
@@ -207,7 +207,7 @@ impl Radiance for PolarizedRgb {
         if self.is_black() || mask == [false; 3] {
             return self;
         }
-        // The ideal polarizer along the frame's x axis (SPEC §7, corrected, φ = 0):
+        // The ideal polarizer along the frame's x axis (theory §7, corrected, φ = 0):
         // luz-polar's `Mueller::linear_polarizer(0)` = ½[[1,1,0,0],[1,1,0,0],0,0] times t,
         // so a channel leaves as ½ t (s₀ + s₁) (1, 1, 0, 0).
         let h = 0.5 * t;

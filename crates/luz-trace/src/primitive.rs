@@ -58,7 +58,7 @@ pub fn intersect_quad(
 }
 
 /// A parallelogram `corner + s·u + t·v` with its plane and dual basis precomputed, so a
-/// ray test costs three dot products and one division (SPEC §8).
+/// ray test costs three dot products and one division (theory §8).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct QuadGeometry {
     /// Corner.

@@ -1,7 +1,7 @@
 //! The radiance carried along rays, as a type parameter of the integrators.
 //!
 //! [`Rgb`] is plain RGB; [`crate::polarized::PolarizedRgb`] is a Stokes vector per channel
-//! with its reference frame (SPEC §7). The scene picks the type when it is rendered
+//! with its reference frame (theory §7). The scene picks the type when it is rendered
 //! (`Scene::needs_polarization`), so unpolarized scenes run the plain path and pay nothing
 //! for polarization.
 
@@ -57,7 +57,7 @@ pub trait Radiance: Copy + Send + Sync + std::fmt::Debug + 'static {
     /// (⟂ propagation; its length does not matter); RGB gives `(I, 0, 0, 0)`.
     fn stokes(&self, x: Vec3) -> [Vec4; 3];
     /// As [`Radiance::stokes`], computing the axis only if the value needs one
-    /// (unpolarized light reads the same in every frame, SPEC §7).
+    /// (unpolarized light reads the same in every frame, theory §7).
     #[inline]
     fn stokes_with(&self, x: impl FnOnce() -> Vec3) -> [Vec4; 3] {
         self.stokes(x())

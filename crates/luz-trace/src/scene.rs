@@ -27,9 +27,9 @@ pub(crate) use surfaces::{HitLanes, RecordLanes, V8};
 /// Which integrator renders the scene.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum IntegratorKind {
-    /// The thesis's local Phong model without ambient term (SPEC §4).
+    /// The thesis's local Phong model without ambient term (theory §4).
     Local,
-    /// Recursive Whitted-style ray tracing (SPEC §8).
+    /// Recursive Whitted-style ray tracing (theory §8).
     Whitted,
 }
 
@@ -210,7 +210,7 @@ struct Quad {
 /// Depth of the traversal stack (obvhs's: a CWBVH is validated to be shallower).
 const STACK: usize = 32;
 
-/// Reusable BVH traversal state for a sequence of ray queries on one thread (SPEC §8
+/// Reusable BVH traversal state for a sequence of ray queries on one thread (theory §8
 /// timings): reusing it saves clearing a fresh traversal stack for every ray.
 pub struct RayQuery {
     /// Node groups still to visit: (first child index, hit bits | child-slot bits).
@@ -231,7 +231,7 @@ impl std::fmt::Debug for RayQuery {
     }
 }
 
-/// A pass-through polarizing filter object, ready to apply (SPEC §7): the object's
+/// A pass-through polarizing filter object, ready to apply (theory §7): the object's
 /// reference axis and its material's angle (as cosine and sine), mask and transmittance.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Filter {
@@ -260,7 +260,7 @@ impl Filter {
     }
 }
 
-/// A polarizing filter crossed by a ray (SPEC §7).
+/// A polarizing filter crossed by a ray (theory §7).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FilterHit {
     /// Ray parameter of the crossing.
@@ -847,7 +847,7 @@ impl Scene {
         self.prims.len()
     }
 
-    /// True if the scene needs the polarized radiance type (SPEC §8): a polarized light or
+    /// True if the scene needs the polarized radiance type (theory §8): a polarized light or
     /// a polarizing material, or polarization forced on.
     pub fn needs_polarization(&self) -> bool {
         match self.settings.polarization {
@@ -914,7 +914,7 @@ impl Scene {
 
     /// The closest hit along `ray` that is not a pass-through filter, in one traversal;
     /// the filters crossed before it (or before `ray.tmax` when nothing is hit) are
-    /// appended to `filters`, nearest first (SPEC §7).
+    /// appended to `filters`, nearest first (theory §7).
     pub fn intersect_through_filters(
         &self,
         q: &mut RayQuery,

@@ -118,7 +118,7 @@ pub struct AboutDesc {
 }
 
 /// Where a mesh goes in the world: the placement fields shared by `mesh` shapes and the
-/// shapes of extensions (SPEC §8 scenes; applied as scale, then rotation, then translation).
+/// shapes of extensions (theory §8 scenes; applied as scale, then rotation, then translation).
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Placement {
@@ -284,7 +284,7 @@ impl PatternDesc {
 const GRATING_PIXELS: f32 = 16.0;
 /// Where the built-in disc pattern puts its first dark ring, in texture widths.
 const DISC_RING: f32 = 0.08;
-/// sin θ of the Airy pattern's first dark ring times D/λ: 3.8317/π (SPEC §6).
+/// sin θ of the Airy pattern's first dark ring times D/λ: 3.8317/π (theory §6).
 const AIRY_RING_SINE: f32 = 1.219_67;
 
 /// `[materials.NAME]`.
@@ -336,7 +336,7 @@ pub enum MaterialDesc {
         #[serde(default = "one")]
         transmittance: f32,
     },
-    /// Diffraction material (SPEC §8).
+    /// Diffraction material (theory §8).
     Diffraction {
         /// Name of the base (matte or plastic) material.
         base: String,
@@ -1119,7 +1119,7 @@ pub fn grating_pattern(size: usize, duty: f32, width: f32, field: &str) -> Resul
     })
 }
 
-/// An Airy pattern `(2J₁(x)/x)²`, white, with the first dark ring (x = 3.8317, SPEC §6)
+/// An Airy pattern `(2J₁(x)/x)²`, white, with the first dark ring (x = 3.8317, theory §6)
 /// at `ring` texture widths from the centre, corner-centred, `size × size` texels.
 pub fn airy_pattern(size: usize, ring: f32, field: &str) -> Result<PatternTexture> {
     let n = check_size(size, field)?;

@@ -1,5 +1,5 @@
 //! The BVH's triangles in 8-lane blocks (structure of arrays per block), so that the
-//! triangles of a CWBVH node's leaves are tested against a ray eight at a time (SPEC §8
+//! triangles of a CWBVH node's leaves are tested against a ray eight at a time (theory §8
 //! timings).
 //!
 //! A CWBVH node's leaf primitives are `base + k`, `k < 24`, of the BVH order (its leaf hit

@@ -1,4 +1,4 @@
-//! The diffraction material (SPEC §8): the pattern's centre lands in the specular
+//! The diffraction material (theory §8): the pattern's centre lands in the specular
 //! direction and follows the light and the camera.
 
 use glam::Vec3;

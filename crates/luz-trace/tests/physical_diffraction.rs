@@ -1,5 +1,5 @@
 //! Stam's physical mapping of diffraction patterns: features land at the angles of the
-//! optics (SPEC §6), measured in rendered images from the known geometry.
+//! optics (theory §6), measured in rendered images from the known geometry.
 
 use glam::Vec3;
 use luz_trace::scene_file::{airy_pattern, grating_pattern};

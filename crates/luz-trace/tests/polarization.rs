@@ -1,4 +1,4 @@
-//! Polarized transport through filters (SPEC §7, §8) and equality of the two radiance
+//! Polarized transport through filters (theory §7, §8) and equality of the two radiance
 //! paths on scenes without polarizing elements.
 
 use glam::Vec3;

@@ -1,4 +1,4 @@
-//! Polarizing materials (SPEC §7): retarders, diattenuators, the wire-grid polarizer and
+//! Polarizing materials (theory §7): retarders, diattenuators, the wire-grid polarizer and
 //! polarized area lights, against Malus's law and the textbook wave-plate results.
 
 use glam::{Vec3, Vec4};

@@ -7,7 +7,7 @@ pub mod sman;
 /// Benchmarks.
 #[derive(clap::Subcommand)]
 pub enum Command {
-    /// The normal-estimation experiments of SPEC §4 (charts + CSV).
+    /// The normal-estimation experiments of docs/theory.md §4 (charts + CSV).
     Normals(normals::Args),
     /// SMAN rms vs D and ART convergence (charts + CSV).
     Sman(sman::Args),

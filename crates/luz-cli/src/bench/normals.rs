@@ -1,4 +1,4 @@
-//! `luz bench normals`: the thesis's normal experiments (SPEC §4) — ms vs α, rms and time
+//! `luz bench normals`: the thesis's normal experiments (docs/theory.md §4) — ms vs α, rms and time
 //! vs D, the speed/accuracy frontier and the shipped real volumes — with charts and a CSV of
 //! every point.
 
@@ -283,7 +283,7 @@ impl Bench {
         let mut chart = Chart {
             title: format!("GMAN ms vs α, D = {d} ball (a from the cubic relation)"),
             x_label: "α".into(),
-            y_label: "ms (SPEC eq 3.5)".into(),
+            y_label: "ms (theory eq 3.5)".into(),
             x_log: false,
             y_log: true,
             series: Vec::new(),
@@ -391,7 +391,7 @@ impl Bench {
                     .map(|(l, p)| Series::new(l.clone(), p.clone(), Style::LineMarkers))
                     .collect(),
             };
-            mk(format!("rms vs D, {name}"), "rms (SPEC eq 3.5)", &rms)
+            mk(format!("rms vs D, {name}"), "rms (theory eq 3.5)", &rms)
                 .write(&self.out.join(format!("rms_vs_d_{name}")))?;
             mk(
                 format!("normal computation time vs D, {name}"),
@@ -436,7 +436,7 @@ impl Bench {
             Chart {
                 title: format!("speed vs accuracy, {name} D = {d} (2 cores)"),
                 x_label: "seconds (normals only, best of 3)".into(),
-                y_label: "rms (SPEC eq 3.5)".into(),
+                y_label: "rms (theory eq 3.5)".into(),
                 x_log: true,
                 y_log: true,
                 series: series

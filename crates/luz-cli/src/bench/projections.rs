@@ -1,6 +1,6 @@
 //! `luz bench sman --max-size D`: SMAN from exact parallel projections of the torus against
 //! D, next to GMAN and Sobel+tricubic from the binary volume on the same tracked surface
-//! (SPEC §4 eq 3.5 rms), with the cost of the reconstruction.
+//! (docs/theory.md §4 eq 3.5 rms), with the cost of the reconstruction.
 //!
 //! Each point is the torus of size D (R = D/3, r = D/6, 3 empty voxels around it) seen in
 //! `views_for(D)` ≈ 2.5·D parallel views (the D = 201 point: 500 views, the thesis's kind

@@ -63,7 +63,7 @@ pub struct Point {
     pub d: usize,
     /// Method label.
     pub method: String,
-    /// rms of SPEC eq 3.5.
+    /// rms of theory eq 3.5.
     pub rms: f64,
     /// Seconds of the normal computation (SMAN: smoothing + normals).
     pub seconds: f64,

@@ -1,4 +1,4 @@
-//! `luz art`: ART/SIRT reconstruction of blob coefficients on the bcc grid (SPEC §5) from
+//! `luz art`: ART/SIRT reconstruction of blob coefficients on the bcc grid (docs/theory.md §5) from
 //! voxels or projections of a phantom or a volume file, with SMAN normal errors for
 //! phantoms. The work is luz-pipeline's [`luz_pipeline::fit()`]; this module parses and prints.
 
@@ -20,7 +20,7 @@ pub enum SourceArg {
 /// Solvers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum SolverArg {
-    /// Kaczmarz ART (SPEC §5).
+    /// Kaczmarz ART (docs/theory.md §5).
     Art,
     /// Simultaneous iterative reconstruction.
     Sirt,

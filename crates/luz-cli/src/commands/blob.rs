@@ -1,5 +1,5 @@
 //! `luz blob`: Kaiser–Bessel blob parameters from the lattice relations, and blob values,
-//! radial derivatives, Fourier and X-ray transforms at given points (SPEC §2).
+//! radial derivatives, Fourier and X-ray transforms at given points (docs/theory.md §2).
 
 use luz_blob::{Blob, Grid, Lattice, params};
 use serde_json::json;
@@ -8,7 +8,7 @@ use serde_json::json;
 #[derive(clap::Subcommand)]
 pub enum Command {
     /// α from a (or a from α) so the first zero of b̂ sits on the nearest reciprocal
-    /// lattice point (SPEC §2, eqs 3.4 and 3.7).
+    /// lattice point (docs/theory.md §2, eqs 3.4 and 3.7).
     Params(ParamsArgs),
     /// Blob value and radial derivative at radii, Fourier transform at frequencies, X-ray
     /// transform at line distances.

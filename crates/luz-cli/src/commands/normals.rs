@@ -1,5 +1,5 @@
 //! `luz normals`: vertex normals of a tracked surface by any method of luz-normals, and
-//! their error against the analytic normals of phantoms (SPEC §4, eq 3.5).
+//! their error against the analytic normals of phantoms (docs/theory.md §4, eq 3.5).
 
 use crate::input::{InputArgs, SurfaceArg, labelled_path};
 use anyhow::Context;

@@ -1,4 +1,4 @@
-//! `luz pattern`: the Fraunhofer diffraction pattern of an aperture (SPEC §6), and the
+//! `luz pattern`: the Fraunhofer diffraction pattern of an aperture (docs/theory.md §6), and the
 //! diffraction part of `luz demo`.
 //!
 //! The job: aperture → zero-padded real-to-complex FFT → intensity → optional colour

@@ -1,4 +1,4 @@
-//! `luz surface`: Artzy surface tracking of a phantom or a volume file (SPEC §1), with
+//! `luz surface`: Artzy surface tracking of a phantom or a volume file (docs/theory.md §1), with
 //! mesh output and a JSON summary.
 
 use crate::input::{InputArgs, SurfaceArg, labelled_path};

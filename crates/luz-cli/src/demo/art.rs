@@ -36,7 +36,7 @@ pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
             "ART and SMAN",
             "art/art_convergence_rms.png",
             "ART convergence: SMAN normal rms",
-            "SMAN normal rms (SPEC eq 3.5) of the same reconstructions after every iteration.",
+            "SMAN normal rms (theory eq 3.5) of the same reconstructions after every iteration.",
             "luz bench sman --quick",
         ),
     ];

@@ -101,7 +101,7 @@ pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
             "Blobs",
             "blob/profiles.png",
             "Blob profiles",
-            "b(r) and its radial derivative (corrected formula of SPEC §2) for the GMAN blob \
+            "b(r) and its radial derivative (corrected formula of docs/theory.md §2) for the GMAN blob \
              (cubic grid) and the SMAN/ART blob (bcc grid). Both are 1 at the centre and \
              vanish smoothly with their first derivative at r = a.",
             "luz blob eval --m 2 --alpha 13.3633 --a 2.40 --r 0,0.5,1,1.5,2,2.4",

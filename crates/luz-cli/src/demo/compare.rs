@@ -1,4 +1,4 @@
-//! The normal-comparison renders of `luz demo` (SPEC §4): one tracked surface shaded with
+//! The normal-comparison renders of `luz demo` (docs/theory.md §4): one tracked surface shaded with
 //! the vertex normals of every estimator — face average, Sobel (trilinear and tricubic),
 //! GMAN and SMAN — under the same camera, the same single point light and the thesis's
 //! local Phong model without ambient term (κ_d = 0.8, κ_s = 0.5, γ = 20), side by side.
@@ -196,7 +196,7 @@ fn torus(ctx: &DemoContext, d: usize) -> anyhow::Result<Vec<Figure>> {
     let (file, render_seconds) = render_row(ctx, "torus", &mesh, &panels, &View::torus())?;
     let order: Vec<&str> = panels.iter().map(|p| p.label.as_str()).collect();
     let caption = format!(
-        "Torus phantom D = {d} (R = D/3, r = D/6), voxelized and tracked with 6-connectivity ({} quads, {} vertices), shaded with the local Phong model without ambient term (κ_d 0.8, κ_s 0.5, γ 20), one point light, no shadows; same camera for every panel. Left to right: {}. Sobel and GMAN read the binary voxels. {sman_note} The face average shows the voxel staircase as facets; Sobel and GMAN from the binary voxels soften it to faint terraces; SMAN from the partial-volume voxels is the smoothest. The numbers are each method's error against the analytic torus normals (rms of SPEC eq 3.5, mean angle) and its time.",
+        "Torus phantom D = {d} (R = D/3, r = D/6), voxelized and tracked with 6-connectivity ({} quads, {} vertices), shaded with the local Phong model without ambient term (κ_d 0.8, κ_s 0.5, γ 20), one point light, no shadows; same camera for every panel. Left to right: {}. Sobel and GMAN read the binary voxels. {sman_note} The face average shows the voxel staircase as facets; Sobel and GMAN from the binary voxels soften it to faint terraces; SMAN from the partial-volume voxels is the smoothest. The numbers are each method's error against the analytic torus normals (rms of theory eq 3.5, mean angle) and its time.",
         mesh.face_count(),
         mesh.vertices.len(),
         order.join(", ")

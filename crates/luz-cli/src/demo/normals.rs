@@ -38,7 +38,7 @@ pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
         Chart {
             title: format!("speed vs accuracy, {name} D = {d}"),
             x_label: "seconds (normals only)".into(),
-            y_label: "rms (SPEC eq 3.5)".into(),
+            y_label: "rms (theory eq 3.5)".into(),
             x_log: true,
             y_log: true,
             series,
@@ -49,7 +49,7 @@ pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
             &file,
             &format!("Normal estimators on the D = {d} {name}"),
             "Each point is one estimator (GMAN for α from 10 to 90, a from the cubic relation): \
-             time for the normals alone against the rms error of SPEC eq 3.5 against the \
+             time for the normals alone against the rms error of theory eq 3.5 against the \
              analytic normals. Lower left is better.",
             &format!("luz normals --phantom {name} --size {d} --method gman --json"),
         )
@@ -88,7 +88,7 @@ fn bench_figures(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
         fig(
             "speed_accuracy_torus.png",
             "Speed/accuracy frontier, D = 401 torus",
-            "Seconds for the normals alone (2 cores, best of 3) against rms (SPEC eq 3.5) for \
+            "Seconds for the normals alone (2 cores, best of 3) against rms (theory eq 3.5) for \
              every method and parameter: GMAN for α from 10 to 60, integral invariant at radius \
              3, 5 and 7, the blob-weighted covariance, Sobel and face averaging.",
         ),

@@ -1,5 +1,5 @@
 //! The "Smooth surfaces" part of `luz demo`: the voxel surface against the smooth one
-//! (vertices placed on the blob expansion's level set, theory §4.6) on a torus, gray and
+//! (vertices placed on the blob expansion's level set, docs/theory.md §4.6) on a torus, gray and
 //! binary, and on a label map made from the tooth; the speed × accuracy chart against VTK,
 //! scikit-image and ITK from the committed CSV of `benches/surfaces_peers.py`; and a WebGL
 //! viewer of the smooth torus.
@@ -107,7 +107,7 @@ fn torus_row(ctx: &DemoContext, d: usize, gray: bool) -> anyhow::Result<Figure> 
         &render,
         &format!("Voxel and smooth surface of the torus, D = {d}, {input} voxels"),
         &format!(
-            "The same tracked quads twice, under one camera and one light (Phong without ambient, no shadows). Left: vertices at the voxel corners, GMAN normals from the {input} voxels: smooth shading inside a staircase outline. Right: every vertex moved inside its cell onto the curvature-corrected level set of the blob expansion of the {input} voxels, with that field's normal at the moved vertex (theory §4.6); the outline follows the torus. Same quads, Euler characteristic and components; {held} vertices held back. Which method for which input (docs/normals.md): gman on the smooth surface for gray or binary voxels of thick structures; gman or sobel-tricubic on the voxel surface for thin ones; sman from `luz art --source projections` when there are projections and no voxels."
+            "The same tracked quads twice, under one camera and one light (Phong without ambient, no shadows). Left: vertices at the voxel corners, GMAN normals from the {input} voxels: smooth shading inside a staircase outline. Right: every vertex moved inside its cell onto the curvature-corrected level set of the blob expansion of the {input} voxels, with that field's normal at the moved vertex (docs/theory.md §4.6); the outline follows the torus. Same quads, Euler characteristic and components; {held} vertices held back. Which method for which input (docs/normals.md): gman on the smooth surface for gray or binary voxels of thick structures; gman or sobel-tricubic on the voxel surface for thin ones; sman from `luz art --source projections` when there are projections and no voxels."
         ),
         &format!(
             "luz render --phantom torus --size {d}{} --surface smooth --normals gman --out torus.png",

@@ -8,7 +8,7 @@
 //! order, a ball cut by the tangent plane; such a cap is thinnest across the plane, so the
 //! normal is the eigenvector of C's **smallest** eigenvalue. The weights are the indicator
 //! of the closed ball |o| ≤ r for [`IntegralInvariant`] and a Kaiser–Bessel blob
-//! w = b(|o|) (SPEC §2) for [`CovarianceBlob`].
+//! w = b(|o|) (theory §2) for [`CovarianceBlob`].
 //!
 //! **Orientation.** An eigenvector has no sign. It is made to point away from the centroid
 //! of the kernel's object voxels (the centroid lies on the object's side of the tangent

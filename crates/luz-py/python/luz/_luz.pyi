@@ -69,7 +69,7 @@ class Surface:
     def __len__(self) -> int: ...
 
 class Blob:
-    """Kaiser-Bessel blob b(r) of order m, taper alpha and radius a (SPEC section 2)."""
+    """Kaiser-Bessel blob b(r) of order m, taper alpha and radius a (docs/theory.md §2)."""
 
     def __init__(self, m: int, alpha: float, a: float) -> None: ...
     @property
@@ -128,7 +128,7 @@ def track(
     *,
     values: Optional[npt.NDArray[Any]] = None,
 ) -> Surface:
-    """Every connected boundary surface of the segmented volume (SPEC section 1); with
+    """Every connected boundary surface of the segmented volume (docs/theory.md §1); with
     surface="smooth" its vertices placed on the smooth surface of `values` (default
     `volume`)."""
 

@@ -218,7 +218,7 @@ impl AnyVolume {
         each!(self, v => v.map(|&x| as_f64(x) as f32))
     }
 
-    /// Thresholding (SPEC §1): object iff value ≥ `t` (compared in f64).
+    /// Thresholding (theory §1): object iff value ≥ `t` (compared in f64).
     pub fn threshold(&self, t: f64) -> BinaryVolume {
         each!(self, v => v.map(|&x| as_f64(x) >= t))
     }

@@ -1,4 +1,4 @@
-//! Eight coherent rays through the BVH at once (SPEC §8 timings): the samples of one pixel,
+//! Eight coherent rays through the BVH at once (theory §8 timings): the samples of one pixel,
 //! and the shadow rays of neighbouring shading points, visit nearly the same nodes, so one
 //! traversal serves all of them. A node's eight child boxes are first tested once against
 //! interval bounds of the packet's rays, which keep every box that some ray meets (Boulos
