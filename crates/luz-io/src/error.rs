@@ -24,6 +24,22 @@ pub enum IoError {
         /// The path.
         path: PathBuf,
     },
+    /// A FIFO, socket or device was given where a regular file is needed.
+    #[error("{path} is {kind}, expected a regular file")]
+    NotARegularFile {
+        /// The path.
+        path: PathBuf,
+        /// What it is ("a named pipe (FIFO)", "a character device", …).
+        kind: &'static str,
+    },
+    /// A file is longer than the reader accepts.
+    #[error("{path} is longer than the {limit} bytes ({}) accepted for it", human(*limit))]
+    TooLong {
+        /// The path.
+        path: PathBuf,
+        /// The largest accepted length in bytes.
+        limit: u64,
+    },
     /// A file exists where a directory is needed.
     #[error("{path} exists and is not a directory")]
     NotADirectory {

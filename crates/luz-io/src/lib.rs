@@ -15,6 +15,9 @@
 //!   address-space limit (`RLIMIT_AS` of `/proc/self/limits` minus `VmSize`).
 //! * [`try_vec`], [`try_with_capacity`], [`try_reserve`]: allocation that returns an error
 //!   (after the same memory check) instead of aborting the process.
+//! * [`open`], [`read`], [`read_limited`], [`read_to_string`]: reading that refuses what is
+//!   not a regular file (a FIFO would block, `/dev/zero` never ends) and bounds what it
+//!   reads as it reads it, by a limit and by the available memory.
 //! * [`IoError`]: every message names its path, or the request, the bytes and the limit.
 //!
 //! ```
@@ -43,6 +46,6 @@ pub use memory::{
     LimitKind, MAX_MEMORY_ENV, MemoryLimit, available_memory, bytes_for, check_memory,
 };
 pub use paths::{
-    check_input_file, check_not_input, create_dir_all, open, read, read_to_string, resolve,
-    same_file,
+    check_input_file, check_not_input, create_dir_all, open, read, read_limited, read_to_string,
+    read_to_string_limited, resolve, same_file,
 };
