@@ -13,13 +13,16 @@
 //! with g = (∂b/∂r)/r, for the voxels where the blob is above [`TAIL`] of its peak (the
 //! blob's outer tail adds nothing a double-precision placement would notice). Voxel k + d
 //! and its mirror k − 1 − d share one entry: the even
-//! weights multiply the sum of their values, the odd weights the difference, so every
-//! pair costs one load per side and twelve multiply-adds, laid out as three four-wide
-//! vectors.
+//! weights multiply the sum of their values, the odd weights the difference. Inside the
+//! volume the ten sums run sixteen pairs at a time (crate::lanes: AVX-512, AVX2 or scalar,
+//! bit-identical); within the blob's reach of the border a scalar double-precision loop
+//! reads the voxels outside as background.
 
 use crate::error::NormalsError;
 use crate::field::g_slope;
 use crate::kernel::{Row, check_blob_radius};
+use crate::lanes::{LaneKernel, LaneValue};
+use crate::simd::SimdLevel;
 use crate::source::Field;
 use glam::{DMat3, DVec3};
 use luz_blob::Blob;
@@ -49,7 +52,32 @@ pub struct JetKernel {
     weights: Vec<Weights>,
     /// Σ of the even weights over all pairs (what a constant field gives, halved).
     even_sum: Weights,
+    /// The same weights in sixteen-pair chunks: value, the six Hessian entries (even),
+    /// the gradient (odd).
+    lanes: LaneKernel<10, 7>,
 }
+
+/// What [`JetKernel::jet_at`] reads: the field `(data[i] − lo) · scale` of a volume of
+/// `dims` voxels, the rows' linear offsets in it, and the vector level to sum on.
+struct Input<'a, T> {
+    level: SimdLevel,
+    data: &'a [T],
+    lo: f32,
+    scale: f64,
+    dims: [usize; 3],
+    offsets: &'a [isize],
+}
+
+impl<T> Clone for Input<'_, T> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<T> Copy for Input<'_, T> {}
+
+/// Slots of [`Weights`] in the order of the lane kernel's ten outputs.
+const LANE_SLOTS: [usize; 10] = [0, 1, 2, 3, 4, 5, 6, 8, 9, 10];
 
 impl JetKernel {
     /// The kernel of `blob` (radius at most 64 voxels).
@@ -109,11 +137,13 @@ impl JetKernel {
                 }
             }
         }
+        let lanes = LaneKernel::new(&rows, |j| LANE_SLOTS.map(|s| weights[j][s]));
         Ok(JetKernel {
             reach,
             rows,
             weights,
             even_sum,
+            lanes,
         })
     }
 
@@ -128,30 +158,67 @@ impl JetKernel {
     }
 
     /// The jet of the normalised field at every vertex corner of `mesh` (voxel
-    /// coordinates), in parallel; voxels outside the volume are background. On x86-64
-    /// CPUs with AVX2 and FMA each chunk of corners runs in a copy of the loop compiled for
-    /// them (the release build targets baseline x86-64, which has neither).
+    /// coordinates), in parallel; voxels outside the volume are background. The sums run
+    /// sixteen pairs at a time on the widest vector unit of the CPU ([`SimdLevel`]), with
+    /// bit-identical results on every level.
     pub fn jets(&self, field: Field<'_>, dims: [usize; 3], mesh: &QuadMesh) -> Vec<Jet> {
         self.jets_at(field, dims, &mesh.corners)
     }
 
     /// [`Self::jets`] at the given corners (each in `0..=dims` on every axis).
     pub fn jets_at(&self, field: Field<'_>, dims: [usize; 3], corners: &[[i32; 3]]) -> Vec<Jet> {
-        #[cfg(target_arch = "x86_64")]
-        let wide = std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma");
+        self.jets_with(SimdLevel::current(), field, dims, corners)
+    }
+
+    /// [`Self::jets_at`] on the given vector level (at most [`SimdLevel::detected`]; a
+    /// wider one runs as the detected one).
+    pub fn jets_with(
+        &self,
+        level: SimdLevel,
+        field: Field<'_>,
+        dims: [usize; 3],
+        corners: &[[i32; 3]],
+    ) -> Vec<Jet> {
+        let level = level.min(SimdLevel::detected());
         // Corners in (z, y) order, so that the voxel rows neighbouring corners read stay in
         // the cache; tracking order jumps across the volume.
         let order = slab_order(corners, dims);
         let sorted: Vec<[i32; 3]> = order.iter().map(|&i| corners[i as usize]).collect();
+        let (sy, sz) = (dims[0] as isize, (dims[0] * dims[1]) as isize);
+        let offsets: Vec<isize> = self
+            .rows
+            .iter()
+            .map(|r| r.x0 as isize + sy * r.dy as isize + sz * r.dz as isize)
+            .collect();
         let chunks: Vec<Vec<Jet>> = sorted
             .par_chunks(256)
-            .map(|corners| {
-                #[cfg(target_arch = "x86_64")]
-                if wide {
-                    // SAFETY: the CPU has the features `chunk_avx2` is compiled for.
-                    return unsafe { self.chunk_avx2(field, dims, corners) };
+            .map(|corners| match field {
+                Field::Binary(data) => {
+                    // SAFETY: `bool` has the size and alignment of `u8` and is always 0 or 1.
+                    let bytes = unsafe {
+                        std::slice::from_raw_parts(data.as_ptr().cast::<u8>(), data.len())
+                    };
+                    let input = Input {
+                        level,
+                        data: bytes,
+                        lo: 0.0,
+                        scale: 1.0,
+                        dims,
+                        offsets: &offsets,
+                    };
+                    corners.iter().map(|&k| self.jet_at(&input, k)).collect()
                 }
-                self.chunk::<false>(field, dims, corners)
+                Field::Gray { data, lo, scale } => {
+                    let input = Input {
+                        level,
+                        data,
+                        lo,
+                        scale: f64::from(scale),
+                        dims,
+                        offsets: &offsets,
+                    };
+                    corners.iter().map(|&k| self.jet_at(&input, k)).collect()
+                }
             })
             .collect();
         let mut jets = vec![
@@ -168,172 +235,49 @@ impl JetKernel {
         jets
     }
 
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    fn chunk_avx2(&self, field: Field<'_>, dims: [usize; 3], corners: &[[i32; 3]]) -> Vec<Jet> {
-        self.chunk::<true>(field, dims, corners)
-    }
-
-    /// The jets of one chunk of corners.
-    #[inline(always)]
-    fn chunk<const WIDE: bool>(
-        &self,
-        field: Field<'_>,
-        dims: [usize; 3],
-        corners: &[[i32; 3]],
-    ) -> Vec<Jet> {
-        match field {
-            Field::Binary(data) => {
-                // SAFETY: `bool` has the size and alignment of `u8` and is always 0 or 1.
-                let bytes =
-                    unsafe { std::slice::from_raw_parts(data.as_ptr().cast::<u8>(), data.len()) };
-                let mut out = Vec::with_capacity(corners.len());
-                for &k in corners {
-                    out.push(self.jet_at::<u8, WIDE>(bytes, 0.0, 1.0, dims, k));
-                }
-                out
-            }
-            Field::Gray { data, lo, scale } => {
-                let mut out = Vec::with_capacity(corners.len());
-                for &k in corners {
-                    out.push(self.jet_at::<f32, WIDE>(
-                        data,
-                        f64::from(lo),
-                        f64::from(scale),
-                        dims,
-                        k,
-                    ));
-                }
-                out
-            }
-        }
-    }
-
     /// The jet at corner `k` of the field `(data[i] − lo) · scale` (background `lo`).
-    #[inline(always)]
-    fn jet_at<T: Copy, const WIDE: bool>(
-        &self,
-        data: &[T],
-        lo: f64,
-        scale: f64,
-        dims: [usize; 3],
-        k: [i32; 3],
-    ) -> Jet
+    fn jet_at<T: LaneValue>(&self, input: &Input<'_, T>, k: [i32; 3]) -> Jet
     where
         f64: From<T>,
     {
+        let Input {
+            level,
+            data,
+            lo,
+            scale,
+            dims,
+            offsets,
+        } = *input;
         let r = i64::from(self.reach);
         let inside = (0..3).all(|a| i64::from(k[a]) >= r && i64::from(k[a]) + r <= dims[a] as i64);
-        let acc = if inside {
-            #[cfg(target_arch = "x86_64")]
-            if WIDE {
-                // SAFETY: WIDE is set only by `chunk_avx2`, which runs where the CPU has
-                // AVX2 and FMA.
-                unsafe { self.sum_inside_avx2(data, dims, k) }
-            } else {
-                self.sum_inside(data, dims, k)
-            }
-            #[cfg(not(target_arch = "x86_64"))]
-            self.sum_inside(data, dims, k)
+        // Ten sums of the background-free field: value, Hessian (even), gradient (odd).
+        let sums: [f64; 10] = if inside {
+            let (sy, sz) = (dims[0] as isize, (dims[0] * dims[1]) as isize);
+            let lin = |x: i32, y: i32, z: i32| x as isize + sy * y as isize + sz * z as isize;
+            let plus = lin(k[0], k[1], k[2]);
+            let minus = lin(k[0] - 1, k[1] - 1, k[2] - 1);
+            self.lanes.sums(level, data, lo, plus, minus, offsets)
         } else {
-            self.sum_border(data, lo, dims, k)
+            let lo = <f64 as From<f32>>::from(lo);
+            let acc = self.sum_border(data, lo, dims, k);
+            LANE_SLOTS.map(|s| {
+                if s < 8 {
+                    acc[s] - 2.0 * lo * self.even_sum[s]
+                } else {
+                    acc[s]
+                }
+            })
         };
-        // Normalise: even sums carry 2·lo per pair, odd differences none.
-        let even = |s: usize| scale * (acc[s] - 2.0 * lo * self.even_sum[s]);
-        let odd = |s: usize| scale * acc[s];
-        let (hxy, hxz, hyz) = (even(4), even(5), even(6));
+        let [v, hxx, hyy, hzz, hxy, hxz, hyz, gx, gy, gz] = sums.map(|x| scale * x);
         Jet {
-            value: even(0),
-            gradient: DVec3::new(odd(8), odd(9), odd(10)),
+            value: v,
+            gradient: DVec3::new(gx, gy, gz),
             hessian: DMat3::from_cols(
-                DVec3::new(even(1), hxy, hxz),
-                DVec3::new(hxy, even(2), hyz),
-                DVec3::new(hxz, hyz, even(3)),
+                DVec3::new(hxx, hxy, hxz),
+                DVec3::new(hxy, hyy, hyz),
+                DVec3::new(hxz, hyz, hzz),
             ),
         }
-    }
-
-    /// The plus and minus runs of `row` at corner `k`: voxels `k + d` upwards and
-    /// `k − 1 − d` downwards (the minus run is returned in memory order, so it is read
-    /// reversed). The kernel box must lie inside the volume.
-    #[inline(always)]
-    fn runs<'d, T>(
-        &self,
-        data: &'d [T],
-        dims: [usize; 3],
-        k: [i32; 3],
-        row: &Row,
-    ) -> (&'d [T], &'d [T]) {
-        let (sy, sz) = (dims[0] as isize, (dims[0] * dims[1]) as isize);
-        let lin = |x: i32, y: i32, z: i32| x as isize + sy * y as isize + sz * z as isize;
-        let off = lin(row.x0, row.dy, row.dz);
-        let p0 = (lin(k[0], k[1], k[2]) + off) as usize;
-        let m0 = (lin(k[0] - 1, k[1] - 1, k[2] - 1) - off) as usize;
-        (&data[p0..p0 + row.len], &data[m0 + 1 - row.len..=m0])
-    }
-
-    /// The raw pair sums at a corner whose kernel box lies inside the volume.
-    #[inline(always)]
-    fn sum_inside<T: Copy>(&self, data: &[T], dims: [usize; 3], k: [i32; 3]) -> Weights
-    where
-        f64: From<T>,
-    {
-        let mut acc = [0.0; 12];
-        for row in &self.rows {
-            let (plus, minus) = self.runs(data, dims, k, row);
-            let weights = &self.weights[row.start..row.start + row.len];
-            for ((&p, &m), w) in plus.iter().zip(minus.iter().rev()).zip(weights) {
-                let (fp, fm) = (f64::from(p), f64::from(m));
-                accumulate(&mut acc, w, fp + fm, fp - fm);
-            }
-        }
-        acc
-    }
-
-    /// [`Self::sum_inside`] with the twelve sums in four-wide registers, one fused
-    /// multiply-add per register and pair, two pairs in flight.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    fn sum_inside_avx2<T: Copy>(&self, data: &[T], dims: [usize; 3], k: [i32; 3]) -> Weights
-    where
-        f64: From<T>,
-    {
-        use std::arch::x86_64::{
-            __m256d, _mm256_add_pd, _mm256_fmadd_pd, _mm256_loadu_pd, _mm256_set1_pd,
-            _mm256_setzero_pd, _mm256_storeu_pd,
-        };
-        #[target_feature(enable = "avx2,fma")]
-        #[inline]
-        fn add(acc: &mut [__m256d; 3], w: &Weights, fp: f64, fm: f64) {
-            let (sum, difference) = (_mm256_set1_pd(fp + fm), _mm256_set1_pd(fp - fm));
-            let w = w.as_ptr();
-            // SAFETY: `w` points at twelve f64; the loads read 0..4, 4..8 and 8..12.
-            unsafe {
-                acc[0] = _mm256_fmadd_pd(_mm256_loadu_pd(w), sum, acc[0]);
-                acc[1] = _mm256_fmadd_pd(_mm256_loadu_pd(w.add(4)), sum, acc[1]);
-                acc[2] = _mm256_fmadd_pd(_mm256_loadu_pd(w.add(8)), difference, acc[2]);
-            }
-        }
-        let zero = _mm256_setzero_pd();
-        let (mut a, mut b) = ([zero; 3], [zero; 3]);
-        for row in &self.rows {
-            let (plus, minus) = self.runs(data, dims, k, row);
-            let weights = &self.weights[row.start..row.start + row.len];
-            let mut pairs = plus.iter().zip(minus.iter().rev()).zip(weights);
-            while let Some(((&p, &m), w)) = pairs.next() {
-                add(&mut a, w, f64::from(p), f64::from(m));
-                let Some(((&p, &m), w)) = pairs.next() else {
-                    break;
-                };
-                add(&mut b, w, f64::from(p), f64::from(m));
-            }
-        }
-        let mut out = [0.0; 12];
-        for i in 0..3 {
-            // SAFETY: each store writes four of the twelve f64 of `out`.
-            unsafe { _mm256_storeu_pd(out.as_mut_ptr().add(4 * i), _mm256_add_pd(a[i], b[i])) };
-        }
-        out
     }
 
     /// The raw pair sums near the border: voxels outside the volume read as `lo`.

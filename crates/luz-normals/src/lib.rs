@@ -46,8 +46,10 @@ mod gman;
 mod gradient;
 mod jet;
 pub mod kernel;
+mod lanes;
 mod metrics;
 mod placement;
+pub mod simd;
 pub mod sman;
 mod sobel;
 mod source;
@@ -67,6 +69,7 @@ pub use placement::{
     BINARY_A, BINARY_ALPHA, Competitor, FOLD_ROUNDS, GRAY_ALPHA, HeldBack, Placement, SubVoxel,
     field_normals,
 };
+pub use simd::SimdLevel;
 pub use sman::Sman;
 pub use sobel::{Interpolation, Sobel, sobel_weight};
 pub use source::{Field, Source};

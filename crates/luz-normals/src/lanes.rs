@@ -1,0 +1,466 @@
+//! Fixed weights summed over pairs of voxel runs, sixteen pairs at a time.
+//!
+//! A kernel at a voxel corner k reads, for every row of its pairs, a *plus* run of voxels
+//! going up in memory from `p0` and its mirror, a *minus* run going down from `m0`
+//! (voxel `k + d` and voxel `k − 1 − d`, crate::kernel). With `s = (f₊ − lo) + (f₋ − lo)`
+//! and `d = f₊ − f₋` for each pair, output `o` is `Σ w_o · s` for the first `EVEN` outputs
+//! and `Σ w_o · d` for the rest.
+//!
+//! **Lanes.** Each row is cut into chunks of [`LANES`] = 16 pairs; the weights of a chunk
+//! are stored output by output, sixteen `f32` each, zero past the row's end. Pair `t` of
+//! a row goes to lane `t mod 16`, and each lane keeps its own `f32` sum per output, added
+//! with one fused multiply-add per pair. The sixteen lane sums are added at the end, in
+//! `f64` and in lane order. The three levels of [`SimdLevel`] do exactly these operations
+//! — AVX-512 one chunk per register, AVX2 its two halves in two passes, scalar one lane at
+//! a time — so their sums are bit-identical, and `LUZ_SIMD` changes only the speed.
+//!
+//! **Precision.** Values enter as `f32` after subtracting the field's background `lo`
+//! (so a field like 10000 + ε keeps its ε), and each lane adds a few dozen products: the
+//! sums carry a relative error near 10⁻⁶, far below what a vertex position (10⁻⁴ voxel) or a
+//! normal (10⁻³ degree) can show.
+
+use crate::kernel::Row;
+use crate::simd::SimdLevel;
+
+/// Pairs per chunk, the lanes of one AVX-512 register of `f32`.
+pub(crate) const LANES: usize = 16;
+
+/// A voxel value the lanes can load: `f32` gray levels or `u8` (0/1) indicators.
+pub(crate) trait LaneValue: Copy + Send + Sync {
+    /// The value as `f32` (exact for both types).
+    fn to_f32(self) -> f32;
+
+    /// Sixteen values from `ptr`, lane i from `ptr + i`, zero where `mask` bit i is clear;
+    /// lanes with a clear bit are not read.
+    ///
+    /// # Safety
+    /// The CPU has AVX-512 F, BW and VL, and `ptr + i` is readable for every set bit i.
+    #[cfg(target_arch = "x86_64")]
+    unsafe fn load16(ptr: *const Self, mask: u16) -> std::arch::x86_64::__m512;
+
+    /// Eight values from `ptr`, lane i from `ptr + i` for `from ≤ i < to`, zero elsewhere;
+    /// other lanes are not read.
+    ///
+    /// # Safety
+    /// The CPU has AVX2, and `ptr + i` is readable for `from ≤ i < to`.
+    #[cfg(target_arch = "x86_64")]
+    unsafe fn load8(ptr: *const Self, from: usize, to: usize) -> std::arch::x86_64::__m256;
+}
+
+impl LaneValue for f32 {
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        self
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn load16(ptr: *const f32, mask: u16) -> std::arch::x86_64::__m512 {
+        // SAFETY: masked-off lanes are not read; the caller vouches for the others.
+        unsafe { std::arch::x86_64::_mm512_maskz_loadu_ps(mask, ptr) }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn load8(ptr: *const f32, from: usize, to: usize) -> std::arch::x86_64::__m256 {
+        use std::arch::x86_64::{_mm256_maskload_ps, _mm256_setr_epi32};
+        let lane = |i: i32| {
+            if (from as i32..to as i32).contains(&i) {
+                -1
+            } else {
+                0
+            }
+        };
+        // SAFETY: the caller's CPU has AVX2; masked-off lanes are not read, and the caller
+        // vouches for the others.
+        unsafe {
+            let mask = _mm256_setr_epi32(
+                lane(0),
+                lane(1),
+                lane(2),
+                lane(3),
+                lane(4),
+                lane(5),
+                lane(6),
+                lane(7),
+            );
+            _mm256_maskload_ps(ptr, mask)
+        }
+    }
+}
+
+impl LaneValue for u8 {
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        f32::from(self)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn load16(ptr: *const u8, mask: u16) -> std::arch::x86_64::__m512 {
+        use std::arch::x86_64::{_mm_maskz_loadu_epi8, _mm512_cvtepi32_ps, _mm512_cvtepu8_epi32};
+        // SAFETY: the caller's CPU has AVX-512 BW and VL; masked-off lanes are not read,
+        // and the caller vouches for the others.
+        unsafe {
+            let bytes = _mm_maskz_loadu_epi8(mask, ptr.cast());
+            _mm512_cvtepi32_ps(_mm512_cvtepu8_epi32(bytes))
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn load8(ptr: *const u8, from: usize, to: usize) -> std::arch::x86_64::__m256 {
+        use std::arch::x86_64::{_mm_loadl_epi64, _mm256_cvtepi32_ps, _mm256_cvtepu8_epi32};
+        let mut bytes = [0u8; 16];
+        for (i, b) in bytes.iter_mut().enumerate().take(to).skip(from) {
+            // SAFETY: the caller vouches for lanes from..to.
+            *b = unsafe { *ptr.wrapping_add(i) };
+        }
+        // SAFETY: the caller's CPU has AVX2; `bytes` holds sixteen bytes and the load
+        // reads the first eight.
+        unsafe {
+            let v = _mm_loadl_epi64(bytes.as_ptr().cast());
+            _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(v))
+        }
+    }
+}
+
+/// One row of pairs: `len` pairs in `chunks` chunks, whose weights start at `weights`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct LaneRow {
+    len: usize,
+    chunks: usize,
+    weights: usize,
+}
+
+/// `N` outputs over the pairs of a kernel's rows (module docs).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct LaneKernel<const N: usize, const EVEN: usize> {
+    rows: Vec<LaneRow>,
+    weights: Vec<f32>,
+}
+
+impl<const N: usize, const EVEN: usize> LaneKernel<N, EVEN> {
+    /// The kernel of `rows`, pair `j` (row.start + t) weighted by `weight(j)`; the first
+    /// `EVEN` outputs multiply the pair sum, the others the pair difference.
+    pub(crate) fn new(rows: &[Row], weight: impl Fn(usize) -> [f64; N]) -> Self {
+        let mut out = Vec::with_capacity(rows.len());
+        let mut weights = Vec::new();
+        for row in rows {
+            let chunks = row.len.div_ceil(LANES);
+            out.push(LaneRow {
+                len: row.len,
+                chunks,
+                weights: weights.len(),
+            });
+            for c in 0..chunks {
+                let base = weights.len();
+                weights.resize(base + N * LANES, 0.0);
+                for lane in 0..LANES.min(row.len - c * LANES) {
+                    let w = weight(row.start + c * LANES + lane);
+                    for (o, wo) in w.iter().enumerate() {
+                        weights[base + o * LANES + lane] = *wo as f32;
+                    }
+                }
+            }
+        }
+        LaneKernel { rows: out, weights }
+    }
+
+    /// The `N` sums at one corner. Row r's plus run starts at `data[plus + offsets[r]]`
+    /// going up, its minus run at `data[minus − offsets[r]]` going down.
+    ///
+    /// Panics (in the caller's bounds check, not here) are the caller's: every run must
+    /// lie inside `data`, which [`Self::runs_inside`] checks.
+    pub(crate) fn sums<T: LaneValue>(
+        &self,
+        level: SimdLevel,
+        data: &[T],
+        lo: f32,
+        plus: isize,
+        minus: isize,
+        offsets: &[isize],
+    ) -> [f64; N] {
+        assert!(self.runs_inside(data.len(), plus, minus, offsets));
+        let lanes = match level {
+            #[cfg(target_arch = "x86_64")]
+            SimdLevel::Avx512 => {
+                // SAFETY: `level` comes from `SimdLevel`, which offers AVX-512 only where
+                // the CPU has it; the runs lie inside `data` (asserted above).
+                unsafe { self.lanes_avx512(data, lo, plus, minus, offsets) }
+            }
+            #[cfg(target_arch = "x86_64")]
+            SimdLevel::Avx2 => {
+                // SAFETY: as above, for AVX2 and FMA.
+                unsafe { self.lanes_avx2(data, lo, plus, minus, offsets) }
+            }
+            _ => self.lanes_scalar(data, lo, plus, minus, offsets),
+        };
+        reduce(&lanes)
+    }
+
+    /// Whether every plus and minus run lies inside `0..len`.
+    pub(crate) fn runs_inside(
+        &self,
+        len: usize,
+        plus: isize,
+        minus: isize,
+        offsets: &[isize],
+    ) -> bool {
+        let len = len as isize;
+        offsets.len() == self.rows.len()
+            && self.rows.iter().zip(offsets).all(|(row, &off)| {
+                let n = row.len as isize;
+                let (p0, m0) = (plus + off, minus - off);
+                p0 >= 0 && p0 + n <= len && m0 < len && m0 + 1 - n >= 0
+            })
+    }
+
+    /// The lane sums, one lane at a time.
+    fn lanes_scalar<T: LaneValue>(
+        &self,
+        data: &[T],
+        lo: f32,
+        plus: isize,
+        minus: isize,
+        offsets: &[isize],
+    ) -> [[f32; LANES]; N] {
+        let mut acc = [[0.0f32; LANES]; N];
+        for (row, &off) in self.rows.iter().zip(offsets) {
+            let (p0, m0) = (plus + off, minus - off);
+            for c in 0..row.chunks {
+                let t0 = c * LANES;
+                let valid = (row.len - t0).min(LANES);
+                let w = &self.weights[row.weights + c * N * LANES..][..N * LANES];
+                for lane in 0..LANES {
+                    let (fp, fm) = if lane < valid {
+                        let t = (t0 + lane) as isize;
+                        (
+                            data[(p0 + t) as usize].to_f32() - lo,
+                            data[(m0 - t) as usize].to_f32() - lo,
+                        )
+                    } else {
+                        (0.0, 0.0)
+                    };
+                    let (s, d) = (fp + fm, fp - fm);
+                    for (o, acc) in acc.iter_mut().enumerate() {
+                        let x = if o < EVEN { s } else { d };
+                        acc[lane] = w[o * LANES + lane].mul_add(x, acc[lane]);
+                    }
+                }
+            }
+        }
+        acc
+    }
+
+    /// The lane sums, one chunk per AVX-512 register.
+    ///
+    /// # Safety
+    /// The CPU has AVX-512 F, BW and VL; every run lies inside `data`.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512bw,avx512vl")]
+    unsafe fn lanes_avx512<T: LaneValue>(
+        &self,
+        data: &[T],
+        lo: f32,
+        plus: isize,
+        minus: isize,
+        offsets: &[isize],
+    ) -> [[f32; LANES]; N] {
+        use std::arch::x86_64::{
+            __m512, _mm512_add_ps, _mm512_fmadd_ps, _mm512_loadu_ps, _mm512_maskz_sub_ps,
+            _mm512_permutexvar_ps, _mm512_set_epi32, _mm512_set1_ps, _mm512_setzero_ps,
+            _mm512_storeu_ps, _mm512_sub_ps,
+        };
+        let base = data.as_ptr();
+        let lo = _mm512_set1_ps(lo);
+        // Lane i takes element 15 − i: the minus run read upwards from its lowest address.
+        let reverse = _mm512_set_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+        let mut acc: [__m512; N] = [_mm512_setzero_ps(); N];
+        for (row, &off) in self.rows.iter().zip(offsets) {
+            let (p0, m0) = (plus + off, minus - off);
+            for c in 0..row.chunks {
+                let t0 = (c * LANES) as isize;
+                let valid = (row.len - c * LANES).min(LANES);
+                let mask = (((1u32 << valid) - 1) & 0xffff) as u16;
+                let mask_down = ((u32::from(mask) << (LANES - valid)) & 0xffff) as u16;
+                // SAFETY: lane i < valid reads data[p0 + t0 + i] and data[m0 − t0 − i],
+                // inside `data` by the caller's contract; other lanes are masked off and
+                // their addresses are formed with wrapping arithmetic, never read.
+                let (fp, fm) = unsafe {
+                    (
+                        T::load16(base.wrapping_offset(p0 + t0), mask),
+                        T::load16(base.wrapping_offset(m0 - t0 - 15), mask_down),
+                    )
+                };
+                let fm = _mm512_permutexvar_ps(reverse, fm);
+                let (fp, fm) = (
+                    _mm512_maskz_sub_ps(mask, fp, lo),
+                    _mm512_maskz_sub_ps(mask, fm, lo),
+                );
+                let (s, d) = (_mm512_add_ps(fp, fm), _mm512_sub_ps(fp, fm));
+                let w = self.weights[row.weights + c * N * LANES..][..N * LANES].as_ptr();
+                for (o, acc) in acc.iter_mut().enumerate() {
+                    let x = if o < EVEN { s } else { d };
+                    // SAFETY: the chunk holds N × 16 weights; this reads the o-th sixteen.
+                    *acc = _mm512_fmadd_ps(unsafe { _mm512_loadu_ps(w.add(o * LANES)) }, x, *acc);
+                }
+            }
+        }
+        let mut out = [[0.0f32; LANES]; N];
+        for (o, acc) in acc.iter().enumerate() {
+            // SAFETY: each row of `out` holds sixteen f32.
+            unsafe { _mm512_storeu_ps(out[o].as_mut_ptr(), *acc) };
+        }
+        out
+    }
+
+    /// The lane sums, each chunk's two halves in two passes of AVX2 registers.
+    ///
+    /// # Safety
+    /// The CPU has AVX2 and FMA; every run lies inside `data`.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn lanes_avx2<T: LaneValue>(
+        &self,
+        data: &[T],
+        lo: f32,
+        plus: isize,
+        minus: isize,
+        offsets: &[isize],
+    ) -> [[f32; LANES]; N] {
+        use std::arch::x86_64::{
+            __m256, _mm256_add_ps, _mm256_and_ps, _mm256_castsi256_ps, _mm256_cmpgt_epi32,
+            _mm256_fmadd_ps, _mm256_loadu_ps, _mm256_permutevar8x32_ps, _mm256_set1_epi32,
+            _mm256_set1_ps, _mm256_setr_epi32, _mm256_setzero_ps, _mm256_storeu_ps, _mm256_sub_ps,
+        };
+        let base = data.as_ptr();
+        let lo = _mm256_set1_ps(lo);
+        let reverse = _mm256_setr_epi32(7, 6, 5, 4, 3, 2, 1, 0);
+        let lane_index = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        let mut out = [[0.0f32; LANES]; N];
+        for half in 0..2 {
+            let mut acc: [__m256; N] = [_mm256_setzero_ps(); N];
+            for (row, &off) in self.rows.iter().zip(offsets) {
+                let (p0, m0) = (plus + off, minus - off);
+                for c in 0..row.chunks {
+                    let t0 = (c * LANES + 8 * half) as isize;
+                    let valid = (row.len as isize - t0).clamp(0, 8) as usize;
+                    let keep = _mm256_castsi256_ps(_mm256_cmpgt_epi32(
+                        _mm256_set1_epi32(valid as i32),
+                        lane_index,
+                    ));
+                    // SAFETY: lane i < valid reads data[p0 + t0 + i] and, reversed,
+                    // data[m0 − t0 − i]: inside `data` by the caller's contract. Other
+                    // lanes are not read.
+                    let (fp, fm) = unsafe {
+                        (
+                            T::load8(base.wrapping_offset(p0 + t0), 0, valid),
+                            T::load8(base.wrapping_offset(m0 - t0 - 7), 8 - valid, 8),
+                        )
+                    };
+                    let fm = _mm256_permutevar8x32_ps(fm, reverse);
+                    let fp = _mm256_and_ps(_mm256_sub_ps(fp, lo), keep);
+                    let fm = _mm256_and_ps(_mm256_sub_ps(fm, lo), keep);
+                    let (s, d) = (_mm256_add_ps(fp, fm), _mm256_sub_ps(fp, fm));
+                    let w = self.weights[row.weights + c * N * LANES..][..N * LANES].as_ptr();
+                    for (o, acc) in acc.iter_mut().enumerate() {
+                        let x = if o < EVEN { s } else { d };
+                        // SAFETY: the chunk holds N × 16 weights; this reads eight of the
+                        // o-th sixteen.
+                        let wo = unsafe { _mm256_loadu_ps(w.add(o * LANES + 8 * half)) };
+                        *acc = _mm256_fmadd_ps(wo, x, *acc);
+                    }
+                }
+            }
+            for (o, acc) in acc.iter().enumerate() {
+                // SAFETY: writes lanes 8·half..8·half + 8 of the sixteen of `out[o]`.
+                unsafe { _mm256_storeu_ps(out[o].as_mut_ptr().add(8 * half), *acc) };
+            }
+        }
+        out
+    }
+}
+
+/// The sum of each output's sixteen lanes, in `f64` and in lane order.
+fn reduce<const N: usize>(lanes: &[[f32; LANES]; N]) -> [f64; N] {
+    lanes.map(|l| l.iter().map(|&x| f64::from(x)).sum())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Rows of the given lengths over a flat array, with arbitrary weights.
+    fn kernel(lengths: &[usize]) -> (LaneKernel<3, 1>, Vec<Row>) {
+        let mut rows = Vec::new();
+        let mut start = 0;
+        for (i, &len) in lengths.iter().enumerate() {
+            rows.push(Row {
+                dy: i as i32,
+                dz: 0,
+                x0: 0,
+                len,
+                start,
+            });
+            start += len;
+        }
+        let k = LaneKernel::new(&rows, |j| {
+            let x = j as f64;
+            [1.0 / (1.0 + x), (0.3 * x).sin(), 0.01 * x - 0.2]
+        });
+        (k, rows)
+    }
+
+    proptest! {
+        #[test]
+        fn every_level_gives_the_same_bits_and_the_plain_sums(
+            lengths in proptest::collection::vec(1usize..40, 1..6),
+            values in proptest::collection::vec(-3.0f32..3.0, 800),
+            lo in -1.0f32..1.0,
+        ) {
+            let (k, rows) = kernel(&lengths);
+            let data: Vec<f32> = values;
+            let bytes: Vec<u8> = data.iter().map(|v| u8::from(*v > 0.0)).collect();
+            // Plus runs from 400 upwards, minus runs from 399 downwards, rows 40 apart.
+            let offsets: Vec<isize> = (0..rows.len()).map(|i| 40 * i as isize).collect();
+            let (plus, minus) = (400isize, 399isize);
+            prop_assert!(k.runs_inside(data.len(), plus, minus, &offsets));
+            let reference = k.sums(SimdLevel::Scalar, &data, lo, plus, minus, &offsets);
+            let ref_bytes = k.sums(SimdLevel::Scalar, &bytes, 0.0, plus, minus, &offsets);
+            for level in SimdLevel::available() {
+                let s = k.sums(level, &data, lo, plus, minus, &offsets);
+                prop_assert_eq!(s.map(f64::to_bits), reference.map(f64::to_bits), "{:?}", level);
+                let b = k.sums(level, &bytes, 0.0, plus, minus, &offsets);
+                prop_assert_eq!(b.map(f64::to_bits), ref_bytes.map(f64::to_bits), "{:?}", level);
+            }
+            // Against the plain double-precision sums.
+            let mut plain = [0.0f64; 3];
+            for (r, row) in rows.iter().enumerate() {
+                for t in 0..row.len {
+                    let j = row.start + t;
+                    let (p, m) = (400 + 40 * r + t, 399 - 40 * r - t);
+                    let (fp, fm) = (f64::from(data[p]) - f64::from(lo), f64::from(data[m]) - f64::from(lo));
+                    let x = j as f64;
+                    let w = [1.0 / (1.0 + x), (0.3 * x).sin(), 0.01 * x - 0.2];
+                    plain[0] += w[0] * (fp + fm);
+                    plain[1] += w[1] * (fp - fm);
+                    plain[2] += w[2] * (fp - fm);
+                }
+            }
+            for o in 0..3 {
+                prop_assert!((reference[o] - plain[o]).abs() < 1e-4 * (1.0 + plain[o].abs()), "{} {}", reference[o], plain[o]);
+            }
+        }
+    }
+
+    #[test]
+    fn runs_outside_the_data_are_found() {
+        let (k, rows) = kernel(&[5, 17]);
+        let offsets = vec![0isize; rows.len()];
+        assert!(k.runs_inside(40, 20, 19, &offsets));
+        assert!(!k.runs_inside(30, 20, 19, &offsets)); // plus run of 17 ends at 37
+        assert!(!k.runs_inside(40, 20, 10, &offsets)); // minus run of 17 starts below 0
+    }
+}
