@@ -3,12 +3,18 @@
 //! cell, and gets the normal of that same field there.
 //!
 //! **The field.** `v(x) = Σ_j c_j b(|x − p_j|)` ([`BlobField`]): GMAN's expansion with one
-//! blob per voxel centre. For gray levels the blob is GMAN's with α = [`GRAY_ALPHA`] = 35
-//! (radius 5.68 from the cubic relation), a little wider than the thesis's α = 30.25: on
-//! the D = 101 torus its normals at the placed vertices have a p95 error of 1.2° against
-//! 1.5°, for 1.5 times the work (docs/surface.md). For a binary indicator it is a wider
-//! blob still ([`BINARY_ALPHA`], [`BINARY_A`]), because the 0/1 staircase needs more
-//! smoothing than partial-volume gray levels before its level sets lose their terraces.
+//! blob per voxel centre. For gray levels the blob is wider than the thesis's α = 30.25:
+//! α = [`GRAY_ALPHA`] = 60 (radius 9.61 from the cubic relation). It smooths away the
+//! ripple that partial-volume levels leave on surfaces near an axis plane, so on the
+//! D = 101 torus its normals at the placed vertices have a mean error of 0.14° and a p95
+//! of 0.44° (0.34° and 1.20° with α = 35), and its vertices lie 0.009 voxel from the
+//! surface on average (0.017), for 2.7 times the kernel's pairs (docs/surface.md). Where a
+//! part is too thin for it — its level does not reach the vertex's cell, or its curvature
+//! correction stops being small, σ²√(κ₁² + κ₂²) > [`THIN_CURVATURE`] — the vertex is placed
+//! again with α = [`GRAY_THIN_ALPHA`] = 35 ([`SubVoxel::with_thin_parts`],
+//! [`Placement::thin_parts`]). For a binary indicator the blob is [`BINARY_ALPHA`],
+//! [`BINARY_A`], because the 0/1 staircase needs more smoothing than partial-volume gray
+//! levels before its level sets lose their terraces.
 //!
 //! **The level.** A threshold `t` on the normalised values is the level `t · ∫b` of the
 //! expansion (a constant field of 1 expands to ∫b). Smoothing moves level sets towards
@@ -72,12 +78,20 @@ use luz_surface::{QuadMesh, fan_faces_out};
 use rayon::prelude::*;
 
 /// Taper α of the blob that places the vertices of a gray-level volume; its radius comes
-/// from the cubic relation (theory §2): a = 5.6804.
-pub const GRAY_ALPHA: f64 = 35.0;
+/// from the cubic relation (theory §2): a = 9.6139.
+pub const GRAY_ALPHA: f64 = 60.0;
+/// Taper α of the narrower blob tried on gray levels where the level set of the
+/// [`GRAY_ALPHA`] blob does not reach a vertex's cell (thin parts): a = 5.6804.
+pub const GRAY_THIN_ALPHA: f64 = 35.0;
 /// Taper α of the blob that places the vertices of a binary volume.
 pub const BINARY_ALPHA: f64 = 6.0;
 /// Radius a (voxels) of the blob that places the vertices of a binary volume.
 pub const BINARY_A: f64 = 6.0;
+
+/// Largest σ²·√(κ₁² + κ₂²) (blob spread times curvature) at which [`SubVoxel::with_thin_parts`]
+/// trusts the main blob's curvature-corrected level; beyond it the narrower blob places
+/// the vertex. The correction's neglected terms grow with the square of this number.
+pub const THIN_CURVATURE: f64 = 0.35;
 
 /// Most Newton steps of one search.
 const MAX_STEPS: usize = 12;
@@ -98,6 +112,8 @@ pub const FOLD_ROUNDS: usize = FOLD_HALVINGS + 3;
 pub struct SubVoxel {
     blob: Blob,
     partial_volume: bool,
+    /// A narrower blob tried where `blob`'s level set does not reach a vertex's cell.
+    thin: Option<Blob>,
 }
 
 /// What [`SubVoxel::place`] held back (module docs).
@@ -126,16 +142,22 @@ pub struct Placement {
     pub normals: VertexNormals,
     /// What was held back.
     pub held: HeldBack,
+    /// Vertices placed with the narrower blob for thin parts ([`SubVoxel::with_thin_parts`])
+    /// because the level set of the main blob did not reach their cells.
+    pub thin_parts: usize,
     /// The largest distance (voxels) of a vertex from its corner, per axis: at most ½.
     pub max_offset: f64,
     /// The blob of the field the vertices were placed on.
     pub blob: Blob,
+    /// The narrower blob that placed the thin parts, if one was tried.
+    pub thin_blob: Option<Blob>,
 }
 
 impl Placement {
-    /// The placement's name with its blob, e.g. `subvoxel(alpha=35.0000, a=5.6804)`.
+    /// The placement's name with its blobs, e.g.
+    /// `subvoxel(alpha=60.0000, a=9.6139; thin parts alpha=35.0000, a=5.6804)`.
     pub fn name(&self) -> String {
-        subvoxel_name(&self.blob)
+        subvoxel_name(&self.blob, self.thin_blob.as_ref())
     }
 
     /// Moves `mesh`'s vertices to the placed positions (world coordinates through the
@@ -161,15 +183,35 @@ impl SubVoxel {
         SubVoxel {
             blob,
             partial_volume,
+            thin: None,
         }
+    }
+
+    /// The same placement that, at the vertices whose cell the level set of its own blob
+    /// does not reach (parts thinner than that blob can see), tries again with the
+    /// narrower `thin` blob before holding them back ([`SubVoxel::place`] only; a label
+    /// keeps one blob so that both sides of a shared boundary agree).
+    pub fn with_thin_parts(self, thin: Blob) -> Self {
+        SubVoxel {
+            thin: Some(thin),
+            ..self
+        }
+    }
+
+    /// The narrower blob for thin parts, if any.
+    pub fn thin_blob(&self) -> Option<&Blob> {
+        self.thin.as_ref()
     }
 
     /// The placement luz uses for `source`: GMAN's thesis blob on gray levels, the wider
     /// binary blob on an indicator (module docs).
     pub fn for_source(source: &Source<'_>) -> Result<Self, NormalsError> {
         Ok(if source.is_gray() {
-            let a = params::a_for(Grid::Cubic, 1.0, GRAY_ALPHA, GMAN_ORDER)?;
-            SubVoxel::new(Blob::new(GMAN_ORDER, GRAY_ALPHA, a)?, true)
+            let blob = |alpha: f64| -> Result<Blob, NormalsError> {
+                let a = params::a_for(Grid::Cubic, 1.0, alpha, GMAN_ORDER)?;
+                Ok(Blob::new(GMAN_ORDER, alpha, a)?)
+            };
+            SubVoxel::new(blob(GRAY_ALPHA)?, true).with_thin_parts(blob(GRAY_THIN_ALPHA)?)
         } else {
             SubVoxel::new(Blob::new(GMAN_ORDER, BINARY_ALPHA, BINARY_A)?, false)
         })
@@ -185,9 +227,9 @@ impl SubVoxel {
         &self.blob
     }
 
-    /// A short name with the parameters, e.g. `subvoxel(alpha=30.2523, a=4.9416)`.
+    /// A short name with the parameters, e.g. `subvoxel(alpha=6.0000, a=6.0000)`.
     pub fn name(&self) -> String {
-        subvoxel_name(&self.blob)
+        subvoxel_name(&self.blob, self.thin.as_ref())
     }
 
     /// Places every vertex of `mesh` (tracked on `source`'s binary volume) on the level
@@ -209,7 +251,23 @@ impl SubVoxel {
             });
         }
         let jets = JetKernel::new(&self.blob)?.jets(source.field(), source.dims(), mesh);
-        self.place_on(mesh, jets, level * self.blob.integral(), (source, level))
+        let thin = match &self.thin {
+            Some(blob) => Some((JetKernel::new(blob)?, *blob)),
+            None => None,
+        };
+        let thin = thin.as_ref().map(|(kernel, blob)| Thin {
+            kernel,
+            blob,
+            source,
+            level,
+        });
+        self.place_on(
+            mesh,
+            jets,
+            level * self.blob.integral(),
+            (source, level),
+            thin,
+        )
     }
 
     /// Places the vertices of one label's surface between that label and the labels it
@@ -264,7 +322,7 @@ impl SubVoxel {
                 };
             }
         }
-        self.place_on(mesh, jets, 0.0, (inside, 0.5))
+        self.place_on(mesh, jets, 0.0, (inside, 0.5), None)
     }
 
     /// The placement from the jets of a field f at the corners, on the level `level`
@@ -274,19 +332,44 @@ impl SubVoxel {
     fn place_on(
         &self,
         mesh: &QuadMesh,
-        jets: Vec<Jet>,
+        mut jets: Vec<Jet>,
         level: f64,
         raw: (&Source<'_>, f64),
+        thin: Option<Thin<'_>>,
     ) -> Result<Placement, NormalsError> {
         let unit = self.blob.integral();
-        let spread =
-            crate::field::spread(&self.blob) + if self.partial_volume { 1.0 / 12.0 } else { 0.0 };
-        let placed: Vec<(DVec3, DVec3, bool)> = jets
+        let spread = |blob: &Blob| {
+            crate::field::spread(blob) + if self.partial_volume { 1.0 / 12.0 } else { 0.0 }
+        };
+        let s = spread(&self.blob);
+        let mut placed: Vec<(DVec3, DVec3, bool)> = jets
             .par_iter()
             .enumerate()
             .with_min_len(256)
-            .map(|(i, jet)| place_one(jet, corner_position(mesh, i), level, unit, spread))
+            .map(|(i, jet)| place_one(jet, corner_position(mesh, i), level, unit, s))
             .collect();
+        let mut thin_parts = 0;
+        let thin_tried = thin.is_some();
+        if let Some(t) = thin {
+            // The vertices out of the wide level's reach, or so curved for its width that
+            // its first-order correction stops being small, again with the narrow blob.
+            let off: Vec<usize> = (0..placed.len())
+                .filter(|&i| placed[i].2 || s * curvedness(&jets[i]) > THIN_CURVATURE)
+                .collect();
+            let corners: Vec<[i32; 3]> = off.iter().map(|&i| mesh.corners[i]).collect();
+            let narrow = t
+                .kernel
+                .jets_at(t.source.field(), t.source.dims(), &corners);
+            let (unit, s) = (t.blob.integral(), spread(t.blob));
+            for (&i, jet) in off.iter().zip(narrow) {
+                let again = place_one(&jet, corner_position(mesh, i), t.level * unit, unit, s);
+                if !again.2 {
+                    placed[i] = again;
+                    jets[i] = jet;
+                    thin_parts += 1;
+                }
+            }
+        }
         let mut positions: Vec<DVec3> = placed.iter().map(|p| p.0).collect();
         let mut gradients: Vec<DVec3> = placed.iter().map(|p| p.1).collect();
         let off_level = placed.iter().filter(|p| p.2).count();
@@ -313,10 +396,21 @@ impl SubVoxel {
             positions,
             normals,
             held: HeldBack { off_level, folds },
+            thin_parts,
             max_offset,
             blob: self.blob,
+            thin_blob: if thin_tried { self.thin } else { None },
         })
     }
+}
+
+/// The narrower blob of [`SubVoxel::with_thin_parts`], ready to place: its kernel, the
+/// source and the normalised level.
+struct Thin<'a> {
+    kernel: &'a JetKernel,
+    blob: &'a Blob,
+    source: &'a Source<'a>,
+    level: f64,
 }
 
 /// What lies outside a label's surface at some of its vertices (see
@@ -332,9 +426,16 @@ pub struct Competitor<'a> {
     pub vertices: Vec<u32>,
 }
 
-/// `subvoxel(alpha=…, a=…)`.
-fn subvoxel_name(blob: &Blob) -> String {
-    format!("subvoxel(alpha={:.4}, a={:.4})", blob.alpha(), blob.a())
+/// `subvoxel(alpha=…, a=…)`, with `; thin parts alpha=…, a=…` when a thin blob is tried.
+fn subvoxel_name(blob: &Blob, thin: Option<&Blob>) -> String {
+    let thin = thin
+        .map(|t| format!("; thin parts alpha={:.4}, a={:.4}", t.alpha(), t.a()))
+        .unwrap_or_default();
+    format!(
+        "subvoxel(alpha={:.4}, a={:.4}{thin})",
+        blob.alpha(),
+        blob.a()
+    )
 }
 
 /// Vertex `i`'s corner in voxel coordinates (`k − ½`).
@@ -353,21 +454,46 @@ fn model(jet: &Jet, d: DVec3) -> (f64, DVec3) {
     )
 }
 
+/// κ₁ + κ₂ of the level set through the corner, from its jet: with n̂ = ∇v/|∇v|,
+/// `Δ_T v = tr H − n̂ᵀHn̂ = −|∇v| (κ₁ + κ₂)`; 0 where the gradient vanishes.
+fn mean_curvature(jet: &Jet) -> f64 {
+    let g = jet.gradient.length();
+    if g > 0.0 && g.is_finite() {
+        let n = jet.gradient / g;
+        let h = jet.hessian;
+        -(h.col(0).x + h.col(1).y + h.col(2).z - n.dot(h * n)) / g
+    } else {
+        0.0
+    }
+}
+
+/// √(κ₁² + κ₂²) of the level set through the corner, from its jet: the Frobenius norm of
+/// the tangential Hessian P H P / |∇v| (P = I − n̂n̂ᵀ), ‖PHP‖² = ‖H‖² − 2‖Hn̂‖² + (n̂ᵀHn̂)².
+/// Unlike κ₁ + κ₂ it does not vanish on a saddle (the inner side of a thin torus); 0 where
+/// the gradient vanishes.
+fn curvedness(jet: &Jet) -> f64 {
+    let g = jet.gradient.length();
+    if !(g > 0.0 && g.is_finite()) {
+        return 0.0;
+    }
+    let n = jet.gradient / g;
+    let h = jet.hessian;
+    let hn = h * n;
+    let frobenius2 =
+        h.col(0).length_squared() + h.col(1).length_squared() + h.col(2).length_squared();
+    (frobenius2 - 2.0 * hn.length_squared() + n.dot(hn).powi(2))
+        .max(0.0)
+        .sqrt()
+        / g
+}
+
 /// One vertex (module docs): the curvature κ₁ + κ₂ of the level set through the corner,
 /// from the Hessian there, then Newton steps on the corner's quadratic model to the
 /// corrected level `L − σ² (κ₁ + κ₂) |∇v| / 2`, with |∇v| taken afresh at every step.
 /// Returns the position, the gradient there and whether it is off level.
 fn place_one(jet: &Jet, corner: DVec3, level: f64, unit: f64, spread: f64) -> (DVec3, DVec3, bool) {
     let (lo, hi) = (corner - DVec3::splat(0.5), corner + DVec3::splat(0.5));
-    let g = jet.gradient.length();
-    let curvature = if g > 0.0 && g.is_finite() {
-        let n = jet.gradient / g;
-        let h = jet.hessian;
-        // Δ_T v = tr H − n̂ᵀHn̂ = −|∇v| (κ₁ + κ₂).
-        -(h.col(0).x + h.col(1).y + h.col(2).z - n.dot(h * n)) / g
-    } else {
-        0.0
-    };
+    let curvature = mean_curvature(jet);
     // The shift is a small correction: never more than an eighth of the unit level.
     let bound = 0.125 * unit;
     let target = |gradient: DVec3| {
