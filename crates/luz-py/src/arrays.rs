@@ -2,7 +2,8 @@
 //! (no copy of the input); luz's own binary volume and f32 gray levels are built from the
 //! view in one pass each. NumPy arrays out, in luz's `(z, y, x)` index order.
 
-use crate::errors::{OrPy, value_error};
+use crate::args::Func;
+use crate::errors::OrPy;
 use luz_surface::{BinaryVolume, SurfaceError, Volume, threshold_for};
 use ndarray::{Array3, ArrayView3, Zip};
 use numpy::PyReadonlyArray3;
@@ -113,9 +114,25 @@ macro_rules! with_view {
 }
 
 impl<'py> VolumeArray<'py> {
-    /// Borrows `obj` as a 3-D array of a supported dtype; anything else is a `ValueError`
-    /// naming `what`, the dtype and the shape.
-    pub fn extract(obj: &Bound<'py, PyAny>, what: &str) -> PyResult<Self> {
+    /// Borrows the argument `name` of `func`, given as `obj`, as a 3-D array of a
+    /// supported dtype; anything else (another type, dtype or number of dimensions, a
+    /// byte-swapped or unaligned array) is a `luz.ArgumentTypeError` naming the function,
+    /// the argument, its type, dtype and shape.
+    pub fn extract(func: Func<'_>, name: &str, obj: &Bound<'py, PyAny>) -> PyResult<Self> {
+        const ACCEPTS: &str = "a 3-D NumPy array (z, y, x) of bool, integer or float voxels \
+            in native byte order";
+        let aligned = obj
+            .getattr("flags")
+            .and_then(|f| f.getattr("aligned"))
+            .and_then(|a| a.extract::<bool>())
+            .unwrap_or(true);
+        if !aligned {
+            return Err(func.type_error(
+                name,
+                obj,
+                &format!("{ACCEPTS}, aligned (np.require(a, requirements=\"A\") makes it so)"),
+            ));
+        }
         macro_rules! try_dtype {
             ($($variant:ident: $t:ty),*) => {$(
                 if let Ok(a) = obj.extract::<PyReadonlyArray3<'py, $t>>() {
@@ -125,21 +142,7 @@ impl<'py> VolumeArray<'py> {
         }
         try_dtype!(Bool: bool, U8: u8, U16: u16, U32: u32, U64: u64, I8: i8, I16: i16,
             I32: i32, I64: i64, F32: f32, F64: f64);
-        let describe = |attr: &str| {
-            obj.getattr(attr)
-                .and_then(|a| a.str().map(|s| s.to_string()))
-                .unwrap_or_else(|_| "?".into())
-        };
-        Err(value_error(format!(
-            "{what}: expected a 3-D NumPy array (z, y, x) of bool, integer or float voxels, \
-             got {} with dtype {} and shape {}",
-            obj.get_type()
-                .name()
-                .map(|n| n.to_string())
-                .unwrap_or_default(),
-            describe("dtype"),
-            describe("shape"),
-        )))
+        Err(func.type_error(name, obj, ACCEPTS))
     }
 
     /// Whether this is a bool (already segmented) array.

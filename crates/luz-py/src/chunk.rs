@@ -4,8 +4,9 @@
 //! own voxels, so its quads, vertex positions (on the smooth surface) and normals are those
 //! of the in-memory run.
 
+use crate::args::Func;
 use crate::arrays::{VolumeArray, gray_view, segment_view};
-use crate::errors::{OrPy, value_error};
+use crate::errors::{OrPy, invalid, limit};
 use crate::normals::{Options, method_with, normals_on, positions};
 use crate::surface::{
     KEY_AXIS_BITS, Surface, connectivity, normalised_level, place, surface_kind, vertex_keys,
@@ -40,6 +41,32 @@ fn placement_halo() -> PyResult<usize> {
         reach = reach.max(JetKernel::new(sub.blob()).or_py()?.reach());
     }
     Ok(reach as usize + FOLD_RINGS)
+}
+
+/// The largest volume side (voxels) luz.dask handles: the vertex keys pack a corner index
+/// 0 ..= 2^19 − 1 per axis ([`KEY_AXIS_BITS`]), and a volume of side n has corners 0 ..= n.
+pub const MAX_SIDE: usize = (1 << KEY_AXIS_BITS) - 1;
+
+/// The most chunks a Dask array may have: each chunk is a task of Dask's graph, and a
+/// graph of more (a big volume in chunks of a few voxels) spends its time in scheduling.
+pub const MAX_CHUNKS: usize = 1 << 20;
+
+/// The smallest side (voxels) of the region a task owns, unless the volume is smaller:
+/// neighbouring chunks smaller than this are merged into one task, whose block with its
+/// halo is then at least (32 + 2·halo)³ voxels, so that the halo and the task's overhead
+/// do not dominate.
+pub const MIN_CHUNK: usize = 32;
+
+/// `, alpha = …` for the options of `o` that are set.
+fn describe_options(o: &Options) -> String {
+    [
+        ("alpha", o.alpha),
+        ("radius", o.radius),
+        ("support", o.support),
+    ]
+    .iter()
+    .filter_map(|(k, v)| v.map(|v| format!(", {k} = {v}")))
+    .collect()
 }
 
 /// How far (voxels) a method reads the volume from a vertex; `None` for methods that are
@@ -81,9 +108,18 @@ pub fn _halo(
     };
     let m = method_with(method, &o)?;
     let halo = match reach(&m)? {
+        // Checked before the conversion: a reach of 1e300 must not wrap to a small halo.
+        Some(r) if !(r.is_finite() && r >= 0.0 && r <= (MAX_SIDE - 2) as f64) => {
+            return Err(limit(format!(
+                "method {method:?}{}: reads {r} voxels around a vertex, more than the limit \
+                 of {} (the largest volume side luz.dask handles, 2^19 - 1, less 2)",
+                describe_options(&o),
+                MAX_SIDE - 2
+            )));
+        }
         Some(r) => r.ceil() as usize + 2,
         None => {
-            return Err(value_error(format!(
+            return Err(invalid(format!(
                 "method {method:?} is not local (SMAN fits the whole volume): luz.dask \
                  supports face-average, sobel-*, gman, ii and covariance-blob"
             )));
@@ -93,6 +129,113 @@ pub fn _halo(
         SurfaceKind::Voxel => halo,
         SurfaceKind::Smooth => halo.max(placement_halo()?),
     })
+}
+
+/// Groups consecutive chunk sizes `chunks` into tasks of at least `min_side` voxels (the
+/// last group too, merged into the one before when short): the bounds `0, b1, …, n`
+/// between tasks, each a chunk boundary.
+fn group(chunks: &[usize], min_side: usize) -> Vec<usize> {
+    let mut bounds = vec![0];
+    let mut run = 0;
+    let mut at = 0;
+    for &c in chunks {
+        at += c;
+        run += c;
+        if run >= min_side {
+            bounds.push(at);
+            run = 0;
+        }
+    }
+    if run > 0 {
+        if bounds.len() > 1 {
+            bounds.pop();
+        }
+        bounds.push(at);
+    }
+    bounds
+}
+
+/// The tasks of `luz.dask.track_and_normals` on an array of `shape` (z, y, x) in `chunks`
+/// (sizes per axis, z, y, x), each read with `halo` voxels around it: every documented
+/// limit is checked here, from the shape and chunks alone, before anything is computed.
+///
+/// * each side is 1 ..= [`MAX_SIDE`] voxels (so the voxel count is at most MAX_SIDE³);
+/// * the chunk sizes are positive and sum to the side, and there are at most
+///   [`MAX_CHUNKS`] chunks;
+/// * chunks are merged with their neighbours into tasks of at least `min_chunk` voxels
+///   per axis (the whole axis when it is shorter), never split;
+/// * the largest task's block with its halo, as `itemsize`-byte voxels plus the binary
+///   volume (1 byte) and, for `gray`, the f32 gray levels (4 bytes), fits in the memory
+///   available.
+///
+/// Returns the task bounds per axis (z, y, x): `0, b1, …, n`.
+#[pyfunction]
+#[pyo3(signature = (shape, chunks, halo, itemsize, gray, min_chunk=MIN_CHUNK))]
+pub fn _plan(
+    shape: [usize; 3],
+    chunks: [Vec<usize>; 3],
+    halo: usize,
+    itemsize: usize,
+    gray: bool,
+    min_chunk: usize,
+) -> PyResult<[Vec<usize>; 3]> {
+    const F: &str = "luz.dask.track_and_normals";
+    let (z, y, x) = (shape[0], shape[1], shape[2]);
+    if shape.contains(&0) {
+        return Err(invalid(format!(
+            "{F}: array has shape ({z}, {y}, {x}): every side must be >= 1 voxel"
+        )));
+    }
+    if let Some(a) = shape.iter().position(|&n| n > MAX_SIDE) {
+        return Err(limit(format!(
+            "{F}: array has shape ({z}, {y}, {x}): its {} side of {} voxels is over the \
+             limit of {MAX_SIDE} (2^19 - 1: the vertex keys that stitch the chunks pack a \
+             corner index of 19 bits per axis)",
+            ["z", "y", "x"][a],
+            shape[a]
+        )));
+    }
+    for (a, c) in chunks.iter().enumerate() {
+        if c.contains(&0) || c.iter().sum::<usize>() != shape[a] {
+            return Err(invalid(format!(
+                "{F}: array: the chunks of axis {} ({} sizes summing to {}) do not cover its \
+                 side of {} voxels with positive sizes",
+                ["z", "y", "x"][a],
+                c.len(),
+                c.iter().sum::<usize>(),
+                shape[a]
+            )));
+        }
+    }
+    let count = chunks.iter().map(|c| c.len() as u128).product::<u128>();
+    if count > MAX_CHUNKS as u128 {
+        return Err(limit(format!(
+            "{F}: array has {count} chunks ({} × {} × {}), more than the limit of \
+             {MAX_CHUNKS}: every chunk is a task, and Dask would spend its time scheduling \
+             them; rechunk it first (array.rechunk({MIN_CHUNK}) or larger)",
+            chunks[0].len(),
+            chunks[1].len(),
+            chunks[2].len()
+        )));
+    }
+    if min_chunk == 0 {
+        return Err(invalid(format!(
+            "{F}: min_chunk = 0: must be >= 1 (voxels per axis of a task)"
+        )));
+    }
+    let bounds = [0, 1, 2].map(|a| group(&chunks[a], min_chunk));
+    let block: [usize; 3] = [0, 1, 2].map(|a| {
+        let core = bounds[a].windows(2).map(|w| w[1] - w[0]).max().unwrap_or(0);
+        (core + 2 * halo).min(shape[a])
+    });
+    let bytes = itemsize + 1 + if gray { 4 } else { 0 };
+    let what = format!(
+        "{F}: array: a task (its block of {} × {} × {} voxels with the halo of {halo})",
+        block[0], block[1], block[2]
+    );
+    let needed = luz_io::bytes_for(&what, &[block[2], block[1], block[0]], bytes).or_py()?;
+    luz_io::check_memory(&what, needed).or_py()?;
+    Ok(bounds)
 }
 
 /// luz's threshold rule (docs/theory.md §1, `luz_surface::threshold_for`) on a volume's finite range
@@ -118,10 +261,14 @@ type ChunkOut<'py> = (
 /// `[core_lo, core_hi)` (x, y, z, volume voxels) and returns them with their vertices:
 /// `(surfels F×4 int32 in volume voxels, quad vertex keys F×4 int64, vertex keys V int64,
 /// normals V×3, vertex positions V×3 in volume voxel coordinates, placement seconds)`.
-/// `threshold` is the volume's; `gray_range` its (min, max) for gray blocks.
+/// `threshold` is the volume's; `gray_range` its (min, max) for gray blocks (None: the
+/// block is segmented at `threshold` and its estimators read the binary volume, for
+/// methods that do not read gray levels). The block must have the shape `expected`
+/// (z, y, x), the chunk grid's; `index` names the task in messages.
 #[pyfunction]
 #[pyo3(signature = (block, offset, core_lo, core_hi, threshold, gray_range, connectivity=6,
-    method="gman", alpha=None, radius=None, support=None, surface="voxel"))]
+    method="gman", alpha=None, radius=None, support=None, surface="voxel", expected=None,
+    index=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn _track_chunk<'py>(
     py: Python<'py>,
@@ -137,6 +284,8 @@ pub fn _track_chunk<'py>(
     radius: Option<f64>,
     support: Option<f64>,
     surface: &str,
+    expected: Option<[usize; 3]>,
+    index: Option<[usize; 3]>,
 ) -> PyResult<ChunkOut<'py>> {
     let kind = surface_kind(surface)?;
     let conn = self::connectivity(connectivity)?;
@@ -148,11 +297,21 @@ pub fn _track_chunk<'py>(
     };
     let method = method_with(method, &o)?;
     let estimator = method.estimator().or_py()?;
-    let array = VolumeArray::extract(block, "block")?;
-    let is_bool = array.is_bool();
-    if !is_bool && gray_range.is_none() {
-        return Err(value_error("gray_range: required for a gray-level block"));
+    let array = VolumeArray::extract(Func("luz.dask.track_and_normals"), "array", block)?;
+    let [nx, ny, nz] = array.dims();
+    if let Some(e) = expected
+        && e != [nz, ny, nx]
+    {
+        return Err(invalid(format!(
+            "luz.dask.track_and_normals: array: the block of task {} computed to shape \
+             {:?}, but the array's chunks give it {:?}: a block function changed its \
+             block's shape (declare the shape, or pass chunks= to map_blocks)",
+            index.map_or("?".into(), |i| format!("{i:?}")),
+            (nz, ny, nx),
+            (e[0], e[1], e[2]),
+        )));
     }
+    let is_bool = array.is_bool();
     let result = with_view!(&array, v => py.detach(|| -> Result<_, PipelineError> {
         let (binary, _) = segment_view(v, (!is_bool).then_some(threshold), gray_range, true)?;
         let mut mesh = track(&binary, conn)?;
@@ -284,7 +443,7 @@ pub fn _stitch<'py>(
         || n.dim() != (vk.len(), 3)
         || p.is_some_and(|p| p.dim() != (vk.len(), 3))
     {
-        return Err(value_error(
+        return Err(invalid(
             "_stitch: expected surfels F×4, quad_keys F×4, vertex_keys V, normals V×3, \
              positions V×3",
         ));
@@ -407,7 +566,7 @@ pub fn _stitch<'py>(
             };
             Ok((mesh, out_normals))
         })
-        .map_err(value_error)?;
+        .map_err(invalid)?;
     let (mesh, nrm) = out;
     let mut surface = Surface::voxel(mesh, None, threshold);
     if kind == SurfaceKind::Smooth {

@@ -2,9 +2,10 @@
 //! (luz-pipeline's [`Method`]), on the voxel or the smooth surface, with the error against
 //! a phantom's analytic normals (docs/theory.md §4, eq 3.5).
 
+use crate::args::{Arg, Func};
 use crate::arrays::{VolumeArray, check_voxels, gray_view, segment_view};
-use crate::errors::{OrPy, value_error};
-use crate::surface::{Surface, surface_kind, track};
+use crate::errors::{OrPy, invalid, limit};
+use crate::surface::{Surface, surface_kind, track_with};
 use crate::volumes::make_phantom;
 use crate::with_view;
 use glam::DVec3;
@@ -20,6 +21,13 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
 use std::path::PathBuf;
 use std::time::Instant;
+
+/// What `method` accepts, for messages.
+pub const METHOD_NAMES: &str = "a method name: face-average, sobel-trilinear, sobel-tricubic, \
+    sobel-bspline, gman[:ALPHA], ii[:R], covariance-blob[:A], sman[:FILE] (luz.METHODS)";
+
+/// The most runs `repeat` asks for (each run is a whole estimate).
+pub const MAX_REPEAT: usize = 1000;
 
 /// The keyword options of a method, as `luz.normals` and `luz.dask` take them.
 #[derive(Debug, Clone, Default)]
@@ -46,10 +54,10 @@ pub fn method_with(method: &str, o: &Options) -> PyResult<Method> {
         match value {
             None => Ok(method.to_string()),
             Some(v) if method == for_name => Ok(format!("{method}:{v}")),
-            Some(v) if method.starts_with(&format!("{for_name}:")) => Err(value_error(format!(
+            Some(v) if method.starts_with(&format!("{for_name}:")) => Err(invalid(format!(
                 "{key} = {v}: method {method:?} gives it already: use one"
             ))),
-            Some(v) => Err(value_error(format!(
+            Some(v) => Err(invalid(format!(
                 "{key} = {v}: applies to method {for_name} only, not {method:?}"
             ))),
         }
@@ -79,7 +87,7 @@ pub fn method_with(method: &str, o: &Options) -> PyResult<Method> {
             s.settings = settings;
         }
         _ if fit => {
-            return Err(value_error(format!(
+            return Err(invalid(format!(
                 "iterations, band and smooth apply to method sman (fitted to the voxels) only, \
                  not {method:?}"
             )));
@@ -90,36 +98,52 @@ pub fn method_with(method: &str, o: &Options) -> PyResult<Method> {
 }
 
 /// The phantom of `error_against`: `("torus", 61)`, `("ball", 41, margin)` or a dict with
-/// `kind`, `size` and optionally `margin`, `tube`.
-fn phantom_of(spec: &Bound<'_, PyAny>) -> PyResult<Phantom> {
-    let bad = || {
-        value_error(format!(
-            "error_against = {}: expected (kind, size[, margin]) or a dict with kind, size, \
-             margin, tube (kind 'ball' or 'torus')",
-            spec.repr().map(|r| r.to_string()).unwrap_or_default()
-        ))
-    };
+/// `kind`, `size` and optionally `margin`, `tube`; each item is converted as the argument
+/// of `luz.phantom` it stands for, and named (`error_against['size']`) in messages.
+fn phantom_of(f: Func<'_>, spec: &Bound<'_, PyAny>) -> PyResult<Phantom> {
+    const ACCEPTS: &str = "a tuple (kind, size[, margin]) or a dict with kind, size and \
+        optionally margin, tube (kind \"ball\" or \"torus\")";
+    const KINDS: &str = "\"ball\" or \"torus\"";
+    let bad = || f.type_error("error_against", spec, ACCEPTS);
     if let Ok(d) = spec.cast::<PyDict>() {
-        let get = |k: &str| d.get_item(k).ok().flatten();
-        let kind: String = get("kind").ok_or_else(bad)?.extract().map_err(|_| bad())?;
-        let size: usize = get("size").ok_or_else(bad)?.extract().map_err(|_| bad())?;
-        let margin = get("margin")
-            .map(|m| m.extract::<usize>())
-            .transpose()
-            .map_err(|_| bad())?;
-        let tube = get("tube")
-            .map(|m| m.extract::<f64>())
-            .transpose()
-            .map_err(|_| bad())?;
+        for key in d.keys() {
+            let known = key
+                .extract::<String>()
+                .is_ok_and(|k| ["kind", "size", "margin", "tube"].contains(&k.as_str()));
+            if !known {
+                return Err(f.range_error(
+                    "error_against",
+                    spec,
+                    &format!(
+                        "unknown key {}: expected kind, size, margin, tube",
+                        key.repr().map(|r| r.to_string()).unwrap_or_default()
+                    ),
+                ));
+            }
+        }
+        let item = |k: &str| d.get_item(k).ok().flatten();
+        let name = |k: &str| format!("error_against[{k:?}]");
+        let kind = f.req_str(&name("kind"), &item("kind").ok_or_else(bad)?, KINDS)?;
+        let size: usize = f.req(&name("size"), &item("size").ok_or_else(bad)?)?;
+        let margin: Option<usize> = match item("margin") {
+            Some(m) => f.req(&name("margin"), &m)?,
+            None => None,
+        };
+        let tube: Option<f64> = match item("tube") {
+            Some(t) => f.req(&name("tube"), &t)?,
+            None => None,
+        };
         return make_phantom(&kind, size, margin, tube);
     }
     if let Ok(t) = spec.cast::<PyTuple>() {
-        let kind: String = t.get_item(0).and_then(|k| k.extract()).map_err(|_| bad())?;
-        let size: usize = t.get_item(1).and_then(|k| k.extract()).map_err(|_| bad())?;
-        let margin = match t.len() {
-            2 => None,
-            3 => Some(t.get_item(2).and_then(|m| m.extract()).map_err(|_| bad())?),
-            _ => return Err(bad()),
+        if !(2..=3).contains(&t.len()) {
+            return Err(bad());
+        }
+        let kind = f.req_str("error_against[0]", &t.get_item(0)?, KINDS)?;
+        let size: usize = f.req("error_against[1]", &t.get_item(1)?)?;
+        let margin: Option<usize> = match t.len() {
+            3 => Some(f.req("error_against[2]", &t.get_item(2)?)?),
+            _ => None,
         };
         return make_phantom(&kind, size, margin, None);
     }
@@ -286,68 +310,89 @@ pub fn normals_array<'py>(py: Python<'py>, n: &[DVec3]) -> Bound<'py, PyArray2<f
 ///     `error_against` count, ms, rms (theory eq 3.5), mean_deg, p50_deg, p95_deg,
 ///     p99_deg, max_deg (degrees).
 #[pyfunction]
-#[pyo3(signature = (volume, surface=None, method="gman", *, alpha=None, radius=None,
-    support=None, coefficients=None, iterations=None, band=None, smooth=None,
-    error_against=None, repeat=1))]
+#[pyo3(signature = (volume, surface=Arg::absent(), method=Arg::absent(), *, alpha=Arg::absent(),
+    radius=Arg::absent(), support=Arg::absent(), coefficients=Arg::absent(),
+    iterations=Arg::absent(), band=Arg::absent(), smooth=Arg::absent(),
+    error_against=Arg::absent(), repeat=Arg::absent()),
+    text_signature = "(volume, surface='voxel', method='gman', *, alpha=None, radius=None, \
+        support=None, coefficients=None, iterations=None, band=None, smooth=None, \
+        error_against=None, repeat=1)")]
 #[allow(clippy::too_many_arguments)]
 pub fn normals<'py>(
     py: Python<'py>,
     volume: &Bound<'py, PyAny>,
-    surface: Option<&Bound<'py, PyAny>>,
-    method: &str,
-    alpha: Option<f64>,
-    radius: Option<f64>,
-    support: Option<f64>,
-    coefficients: Option<PathBuf>,
-    iterations: Option<usize>,
-    band: Option<usize>,
-    smooth: Option<f64>,
-    error_against: Option<&Bound<'py, PyAny>>,
-    repeat: usize,
+    surface: Arg<'py>,
+    method: Arg<'py>,
+    alpha: Arg<'py>,
+    radius: Arg<'py>,
+    support: Arg<'py>,
+    coefficients: Arg<'py>,
+    iterations: Arg<'py>,
+    band: Arg<'py>,
+    smooth: Arg<'py>,
+    error_against: Arg<'py>,
+    repeat: Arg<'py>,
 ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyDict>)> {
+    let f = Func("luz.normals");
+    let method = f.get_str("method", &method, "gman", METHOD_NAMES)?;
     let options = Options {
-        alpha,
-        radius,
-        support,
-        coefficients,
-        iterations,
-        band,
-        smooth,
+        alpha: f.get("alpha", &alpha, None)?,
+        radius: f.get("radius", &radius, None)?,
+        support: f.get("support", &support, None)?,
+        coefficients: f.get("coefficients", &coefficients, None)?,
+        iterations: f.get("iterations", &iterations, None)?,
+        band: f.get("band", &band, None)?,
+        smooth: f.get("smooth", &smooth, None)?,
     };
-    let method = method_with(method, &options)?;
+    let repeat_arg = &repeat;
+    let repeat: usize = f.get("repeat", repeat_arg, 1)?;
+    if let Some(obj) = repeat_arg.given() {
+        if repeat == 0 {
+            return Err(f.range_error("repeat", obj, "must be >= 1 (runs of the estimator)"));
+        }
+        if repeat > MAX_REPEAT {
+            return Err(limit(format!(
+                "{}: repeat = {repeat}: over the limit of {MAX_REPEAT} runs (each run is a \
+                 whole estimate; the best time of a few is enough)",
+                f.0
+            )));
+        }
+    }
+    let error_against = error_against.given().filter(|e| !e.is_none());
+    let surface = surface.given().filter(|s| !s.is_none());
+    let method = method_with(&method, &options)?;
     let estimator = method.estimator().or_py()?;
-    let phantom = error_against.map(phantom_of).transpose()?;
+    let phantom = error_against.map(|e| phantom_of(f, e)).transpose()?;
     // A kind instead of a Surface: track `volume` here (checked before any work).
     let tracked: Option<Surface> = match surface {
         None => Some(SurfaceKind::Voxel),
         Some(s) if s.is_instance_of::<PyString>() => Some(surface_kind(&s.extract::<String>()?)?),
         Some(_) => None,
     }
-    .map(|kind| track(py, volume, None, 6, kind.name(), None))
+    .map(|kind| track_with(f, py, volume, None, 6, kind.name(), None))
     .transpose()?;
     let given: PyRef<'py, Surface>;
-    let surface: &Surface =
-        match (&tracked, surface) {
-            (Some(t), _) => t,
-            (None, Some(s)) => {
-                given = s.extract().map_err(|_| {
-                value_error(format!(
-                    "surface: expected a luz.Surface (from luz.track) or \"voxel\" / \"smooth\", \
-                     got {}",
-                    s.get_type().name().map(|n| n.to_string()).unwrap_or_default()
-                ))
+    let surface: &Surface = match (&tracked, surface) {
+        (Some(t), _) => t,
+        (None, Some(s)) => {
+            given = s.extract().map_err(|_| {
+                f.type_error(
+                    "surface",
+                    s,
+                    "a luz.Surface (from luz.track), \"voxel\" or \"smooth\"",
+                )
             })?;
-                &given
-            }
-            (None, None) => unreachable!("no surface is the voxel surface"),
-        };
-    let array = VolumeArray::extract(volume, "volume")?;
+            &given
+        }
+        (None, None) => unreachable!("no surface is the voxel surface"),
+    };
+    let array = VolumeArray::extract(f, "volume", volume)?;
     let dims = array.dims();
     let mesh = &surface.mesh;
     if let Some(b) = &surface.binary
         && b.dims() != dims
     {
-        return Err(value_error(format!(
+        return Err(invalid(format!(
             "volume has dimensions {dims:?} (x, y, z) but the surface was tracked on {:?}",
             b.dims()
         )));
@@ -355,7 +400,7 @@ pub fn normals<'py>(
     if let Some(p) = &phantom {
         let g = p.grid().or_py()?;
         if g.dims != dims {
-            return Err(value_error(format!(
+            return Err(invalid(format!(
                 "error_against: the phantom {} has dimensions {:?} (x, y, z), the volume {dims:?}",
                 p.label(),
                 g.dims

@@ -1,7 +1,8 @@
 //! `luz.pattern`: the Fraunhofer diffraction pattern of an aperture (docs/theory.md §6) as NumPy
 //! images, the computation of `luz pattern` without the file.
 
-use crate::errors::{OrPy, value_error};
+use crate::args::{Arg, Func};
+use crate::errors::{OrPy, invalid};
 use luz_fraunhofer::{FarField, Form, Layout, Normalisation, Pattern};
 use numpy::{PyArray2, ndarray::Array2};
 use pyo3::prelude::*;
@@ -48,21 +49,54 @@ fn image<'py>(py: Python<'py>, p: &Pattern) -> Bound<'py, PyArray2<f32>> {
 ///     fft_size, first_zero_bins (first dark ring of the azimuthal mean, bins),
 ///     energy_ratio (pattern / aperture energy, 1 by Parseval), seconds.
 #[pyfunction]
-#[pyo3(signature = (aperture="circle", size=512, pad=2, form="log-squared", log_weight=1000.0,
-    normalise="peak", layout="corner", supersample=4, pitch_um=None))]
+#[pyo3(signature = (aperture=Arg::absent(), size=Arg::absent(), pad=Arg::absent(),
+    form=Arg::absent(), log_weight=Arg::absent(), normalise=Arg::absent(), layout=Arg::absent(),
+    supersample=Arg::absent(), pitch_um=Arg::absent()),
+    text_signature = "(aperture='circle', size=512, pad=2, form='log-squared', \
+        log_weight=1000.0, normalise='peak', layout='corner', supersample=4, pitch_um=None)")]
 #[allow(clippy::too_many_arguments)]
 pub fn pattern<'py>(
     py: Python<'py>,
-    aperture: &str,
-    size: usize,
-    pad: usize,
-    form: &str,
-    log_weight: f32,
-    normalise: &str,
-    layout: &str,
-    supersample: usize,
-    pitch_um: Option<f64>,
+    aperture: Arg<'py>,
+    size: Arg<'py>,
+    pad: Arg<'py>,
+    form: Arg<'py>,
+    log_weight: Arg<'py>,
+    normalise: Arg<'py>,
+    layout: Arg<'py>,
+    supersample: Arg<'py>,
+    pitch_um: Arg<'py>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let f = Func("luz.pattern");
+    let aperture = f.get_str(
+        "aperture",
+        &aperture,
+        "circle",
+        "an aperture: circle[:R], hexagon[:R], polygon:N[:R], cd-pit, cd-tracks[:SEED], \
+         slit[:W], grating:N[:W[:SPACING]], grating2d:N[:HOLE[:SPACING]] or a PNG/TGA file",
+    )?;
+    let aperture = aperture.as_str();
+    let size: usize = f.get("size", &size, 512)?;
+    let pad: usize = f.get("pad", &pad, 2)?;
+    let form = f.get_str(
+        "form",
+        &form,
+        "log-squared",
+        "\"modulus\", \"squared\" or \"log-squared\"",
+    )?;
+    let form = form.as_str();
+    let log_weight: f32 = f.get("log_weight", &log_weight, 1000.0)?;
+    let normalise = f.get_str(
+        "normalise",
+        &normalise,
+        "peak",
+        "\"peak\", \"excluding-peak\", \"energy\" or \"none\"",
+    )?;
+    let normalise = normalise.as_str();
+    let layout = f.get_str("layout", &layout, "corner", "\"corner\" or \"centered\"")?;
+    let layout = layout.as_str();
+    let supersample: usize = f.get("supersample", &supersample, 4)?;
+    let pitch_um: Option<f64> = f.get("pitch_um", &pitch_um, None)?;
     let form = match form {
         "modulus" => Form::Modulus,
         "squared" => Form::Squared,
@@ -70,12 +104,10 @@ pub fn pattern<'py>(
             Form::LogSquared { weight: log_weight }
         }
         "log-squared" => {
-            return Err(value_error(format!(
-                "log_weight = {log_weight}: must be > 0"
-            )));
+            return Err(invalid(format!("log_weight = {log_weight}: must be > 0")));
         }
         _ => {
-            return Err(value_error(format!(
+            return Err(invalid(format!(
                 "form = {form:?}: expected modulus, squared or log-squared"
             )));
         }
@@ -84,20 +116,20 @@ pub fn pattern<'py>(
         "corner" => Layout::Corner,
         "centered" | "centred" => Layout::Centered,
         _ => {
-            return Err(value_error(format!(
+            return Err(invalid(format!(
                 "layout = {layout:?}: expected corner or centered"
             )));
         }
     };
     if !matches!(normalise, "peak" | "excluding-peak" | "energy" | "none") {
-        return Err(value_error(format!(
+        return Err(invalid(format!(
             "normalise = {normalise:?}: expected peak, excluding-peak, energy or none"
         )));
     }
     if let Some(p) = pitch_um
         && !(p.is_finite() && p > 0.0)
     {
-        return Err(value_error(format!(
+        return Err(invalid(format!(
             "pitch_um = {p}: must be a finite pixel pitch > 0"
         )));
     }

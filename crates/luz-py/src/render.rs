@@ -1,6 +1,7 @@
 //! `luz.render`: a TOML scene (file or text, with `type = "volume"` shapes) rendered by
 //! luz-trace, as NumPy arrays of linear RGB and, for polarized scenes, Stokes vectors.
 
+use crate::args::{Arg, Func};
 use crate::errors::OrPy;
 use numpy::{
     PyArray3, PyArray4,
@@ -27,13 +28,21 @@ use std::path::{Path, PathBuf};
 ///     (height, width, 3, 4) Stokes vectors s0..s3 per channel (camera frame) or None;
 ///     seconds, rays, mrays_per_s, polarized.
 #[pyfunction]
-#[pyo3(signature = (scene, spp=None, seed=None))]
+#[pyo3(signature = (scene, spp=Arg::absent(), seed=Arg::absent()),
+    text_signature = "(scene, spp=None, seed=None)")]
 pub fn render<'py>(
     py: Python<'py>,
     scene: &Bound<'py, PyAny>,
-    spp: Option<u32>,
-    seed: Option<u64>,
+    spp: Arg<'py>,
+    seed: Arg<'py>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let f = Func("luz.render");
+    let spp_arg = &spp;
+    let spp: Option<u32> = f.get("spp", spp_arg, None)?;
+    let seed: Option<u64> = f.get("seed", &seed, None)?;
+    if let (Some(0), Some(obj)) = (spp, spp_arg.given()) {
+        return Err(f.range_error("spp", obj, "must be >= 1 (samples per pixel)"));
+    }
     let text: Option<String> = scene
         .extract::<String>()
         .ok()
@@ -43,14 +52,17 @@ pub fn render<'py>(
             .detach(|| luz_pipeline::parse_scene(&t, Path::new(".")))
             .or_py()?,
         None => {
-            let path: PathBuf = scene.extract()?;
+            let path: PathBuf = f.req("scene", scene).map_err(|_| {
+                f.type_error(
+                    "scene",
+                    scene,
+                    "a path to a TOML scene (str or os.PathLike) or the TOML text itself",
+                )
+            })?;
             py.detach(|| luz_pipeline::load_scene(&path)).or_py()?
         }
     };
     if let Some(spp) = spp {
-        if spp == 0 {
-            return Err(crate::errors::value_error("spp = 0: must be >= 1"));
-        }
         scene.settings.spp = spp;
     }
     if let Some(seed) = seed {

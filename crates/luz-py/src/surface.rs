@@ -3,8 +3,9 @@
 //! `surface="smooth"` its vertices moved inside their cells onto the smooth surface of the
 //! voxels (luz-normals' [`SubVoxel`], docs/theory.md §4.6).
 
+use crate::args::{Arg, Func};
 use crate::arrays::{VolumeArray, Voxel, check_voxels, gray_view, segment_view};
-use crate::errors::{OrPy, value_error};
+use crate::errors::{OrPy, invalid};
 use crate::with_view;
 use luz_normals::{HeldBack, NormalsError, Placement, Source, SubVoxel};
 use luz_pipeline::{PipelineError, SurfaceKind};
@@ -189,7 +190,7 @@ impl Surface {
     /// keys by which `luz.dask` stitches chunks; sorting by key orders vertices by z, y, x.
     #[getter]
     fn vertex_keys<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<i64>>> {
-        let k = vertex_keys(&self.mesh, [0; 3]).map_err(value_error)?;
+        let k = vertex_keys(&self.mesh, [0; 3]).map_err(invalid)?;
         Ok(PyArray1::from_vec(py, k))
     }
 
@@ -316,8 +317,31 @@ pub fn connectivity(n: u32) -> PyResult<Connectivity> {
 /// -------
 /// Surface
 #[pyfunction]
-#[pyo3(signature = (volume, threshold=None, connectivity=6, surface="voxel", *, values=None))]
-pub fn track(
+#[pyo3(signature = (volume, threshold=Arg::absent(), connectivity=Arg::absent(),
+    surface=Arg::absent(), *, values=Arg::absent()),
+    text_signature = "(volume, threshold=None, connectivity=6, surface='voxel', *, values=None)")]
+pub fn track<'py>(
+    py: Python<'py>,
+    volume: &Bound<'py, PyAny>,
+    threshold: Arg<'py>,
+    connectivity: Arg<'py>,
+    surface: Arg<'py>,
+    values: Arg<'py>,
+) -> PyResult<Surface> {
+    let f = Func("luz.track");
+    let threshold: Option<f64> = f.get("threshold", &threshold, None)?;
+    let connectivity: u32 = f.get("connectivity", &connectivity, 6)?;
+    let surface = f.get_str("surface", &surface, "voxel", SURFACE_KINDS)?;
+    let values = values.given().filter(|v| !v.is_none());
+    track_with(f, py, volume, threshold, connectivity, &surface, values)
+}
+
+/// What `surface` accepts, for messages.
+pub const SURFACE_KINDS: &str = "\"voxel\" or \"smooth\"";
+
+/// `luz.track` on converted arguments (`func` names the caller in messages).
+pub fn track_with(
+    func: Func<'_>,
     py: Python<'_>,
     volume: &Bound<'_, PyAny>,
     threshold: Option<f64>,
@@ -327,19 +351,19 @@ pub fn track(
 ) -> PyResult<Surface> {
     let kind = surface_kind(surface)?;
     let conn = self::connectivity(connectivity)?;
-    let array = VolumeArray::extract(volume, "volume")?;
+    let array = VolumeArray::extract(func, "volume", volume)?;
     check_voxels("the binary volume", array.dims(), 1)?;
     let values = values
-        .map(|v| VolumeArray::extract(v, "values"))
+        .map(|v| VolumeArray::extract(func, "values", v))
         .transpose()?;
     if let Some(v) = &values {
         if kind != SurfaceKind::Smooth {
-            return Err(value_error(
+            return Err(invalid(
                 "values: only the smooth surface is placed on values (surface=\"smooth\")",
             ));
         }
         if v.dims() != array.dims() {
-            return Err(value_error(format!(
+            return Err(invalid(format!(
                 "values has dimensions {:?} (x, y, z) but the volume {:?}",
                 v.dims(),
                 array.dims()

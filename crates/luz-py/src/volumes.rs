@@ -1,6 +1,7 @@
 //! `luz.read_volume` and `luz.phantom`: volumes as NumPy arrays `(z, y, x)` with their
 //! spacing per array axis.
 
+use crate::args::{Arg, Func};
 use crate::errors::OrPy;
 use luz_surface::{AnyVolume, Phantom, PhantomKind, Volume};
 use numpy::{IntoPyArray, PyArray3};
@@ -30,15 +31,20 @@ fn to_array<'py, T: numpy::Element>(py: Python<'py>, v: Volume<T>) -> Bound<'py,
 ///
 /// Raises
 /// ------
-/// OSError
-///     The file cannot be read.
-/// ValueError
-///     The file is malformed or its sizes exceed the limits.
+/// luz.FileError (OSError)
+///     The file cannot be read, or is not a regular file (a FIFO, a device).
+/// luz.FormatError (ValueError)
+///     The file is malformed.
+/// luz.LimitExceeded, luz.MemoryLimit (ValueError)
+///     Its sizes exceed luz's limits or the available memory.
+/// luz.ArgumentTypeError (TypeError)
+///     `path` is not a str or os.PathLike.
 #[pyfunction]
 pub fn read_volume<'py>(
     py: Python<'py>,
-    path: std::path::PathBuf,
+    path: &Bound<'py, PyAny>,
 ) -> PyResult<(Bound<'py, PyAny>, (f64, f64, f64))> {
+    let path: std::path::PathBuf = Func("luz.read_volume").req("path", path)?;
     let v = py.detach(|| luz_surface::read_volume(&path)).or_py()?;
     Ok(match v {
         AnyVolume::U8(v) => (spacing_zyx(&v), to_array(py, v).into_any()),
@@ -95,16 +101,23 @@ pub fn make_phantom(
 /// `luz normals --phantom torus --size D --gray` tracks the binary phantom and reads the
 /// gray one: ``s = luz.track(phantom(k, D)[0]); luz.normals(phantom(k, D, gray=True)[0], s)``.
 #[pyfunction]
-#[pyo3(signature = (kind, size, gray=false, margin=None, tube=None))]
+#[pyo3(signature = (kind, size, gray=Arg::absent(), margin=Arg::absent(), tube=Arg::absent()),
+    text_signature = "(kind, size, gray=False, margin=None, tube=None)")]
 pub fn phantom<'py>(
     py: Python<'py>,
-    kind: &str,
-    size: usize,
-    gray: bool,
-    margin: Option<usize>,
-    tube: Option<f64>,
+    kind: &Bound<'py, PyAny>,
+    size: &Bound<'py, PyAny>,
+    gray: Arg<'py>,
+    margin: Arg<'py>,
+    tube: Arg<'py>,
 ) -> PyResult<(Bound<'py, PyAny>, (f64, f64, f64))> {
-    let p = make_phantom(kind, size, margin, tube)?;
+    let f = Func("luz.phantom");
+    let kind = f.req_str("kind", kind, "\"ball\" or \"torus\"")?;
+    let size: usize = f.req("size", size)?;
+    let gray: bool = f.get("gray", &gray, false)?;
+    let margin: Option<usize> = f.get("margin", &margin, None)?;
+    let tube: Option<f64> = f.get("tube", &tube, None)?;
+    let p = make_phantom(&kind, size, margin, tube)?;
     if gray {
         let v = py.detach(|| p.gray()).or_py()?;
         Ok((to_array(py, v).into_any(), (1.0, 1.0, 1.0)))

@@ -37,8 +37,10 @@ def key_order(surface, normals):
 def compare(volume, chunks, method="gman", **opts):
     s = luz.track(volume)
     n, _ = luz.normals(volume, s, method, **opts)
+    # min_chunk=1: one task per chunk, so the seams between chunks are what is tested.
     ds, dn = luz.dask.track_and_normals(
-        da.from_array(volume, chunks=chunks), method=method, scheduler="sync", **opts)
+        da.from_array(volume, chunks=chunks), method=method, scheduler="sync", min_chunk=1,
+        **opts)
     assert len(ds.quads) == len(s.quads)
     assert ds.euler == s.euler and ds.components == s.components and len(ds) == len(s)
     assert sorted(ds.component_euler) == sorted(s.component_euler)
@@ -74,7 +76,7 @@ def compare_smooth(volume, chunks, method="gman", **opts):
     n, _ = luz.normals(volume, s, method, **opts)
     ds, dn = luz.dask.track_and_normals(
         da.from_array(volume, chunks=chunks), method=method, surface="smooth",
-        scheduler="sync", **opts)
+        scheduler="sync", min_chunk=1, **opts)
     assert ds.kind == "smooth" and ds.surface_seconds > 0.0
     assert ds.held_off_level is None and ds.held_folds is None
     assert len(ds.quads) == len(s.quads) and len(ds) == len(s)

@@ -182,13 +182,13 @@ def test_bad_surface_values_raise_clear_errors():
                  lambda: luz.track(v, 0.5, 6, "mesh")]:
         with pytest.raises(ValueError, match=r"surface = \w+: expected voxel .* or smooth"):
             call()
-    with pytest.raises(ValueError, match="surface: expected a luz.Surface"):
+    with pytest.raises(ValueError, match=r"surface = 3 \(int\): expected a luz.Surface"):
         luz.normals(v, 3)
     with pytest.raises(ValueError, match="values: only the smooth surface"):
         luz.track(v, values=v)
     with pytest.raises(ValueError, match="values has dimensions"):
         luz.track(v, surface="smooth", values=np.zeros((4, 4, 4), np.float32))
-    with pytest.raises(ValueError, match="values: expected a 3-D NumPy array"):
+    with pytest.raises(ValueError, match="values = .*: expected a 3-D NumPy array"):
         luz.track(v, surface="smooth", values=np.zeros((4, 4)))
     g = np.full(v.shape, np.nan, np.float32)
     with pytest.raises(ValueError, match="finite"):

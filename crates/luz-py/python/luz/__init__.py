@@ -3,7 +3,11 @@
 Arrays are indexed ``(z, y, x)`` (C order, x fastest, as raw files store them); vertex
 positions and normals are ``(x, y, z)`` in voxel coordinates (voxel ``(i, j, k)`` is
 centred at ``(i, j, k)``). Every function releases the GIL while it computes and raises
-``ValueError`` (bad values) or ``OSError`` (files) with luz's own messages.
+the exceptions of ``luz.errors`` with luz's own messages: ``LuzError`` at the root, and
+``InvalidArgument`` (also a ``ValueError``; ``ArgumentTypeError`` for wrong types is also
+a ``TypeError``), ``FormatError``, ``NoSurface``, ``LimitExceeded`` (``ValueError``;
+``MemoryLimit`` is also a ``MemoryError``) and ``FileError`` (an ``OSError``). A message
+names the function and argument, the value and what is accepted.
 
 Functions
 ---------
@@ -24,6 +28,16 @@ cell onto the level set of the voxels' blob expansion (same quads and topology);
 See ``METHODS`` for every normal method name.
 """
 
+from .errors import (
+    ArgumentTypeError,
+    FileError,
+    FormatError,
+    InvalidArgument,
+    LimitExceeded,
+    LuzError,
+    MemoryLimit,
+    NoSurface,
+)
 from ._luz import (
     METHODS,
     Blob,
@@ -39,6 +53,14 @@ from ._luz import (
 )
 
 __all__ = [
+    "ArgumentTypeError",
+    "FileError",
+    "FormatError",
+    "InvalidArgument",
+    "LimitExceeded",
+    "LuzError",
+    "MemoryLimit",
+    "NoSurface",
     "METHODS",
     "Blob",
     "Surface",

@@ -1,4 +1,22 @@
-"""Type stubs of the extension module luz._luz (see luz/__init__.py for the conventions)."""
+"""Type stubs of the extension module luz._luz (see luz/__init__.py for the conventions).
+
+Errors: every function raises the classes of ``luz.errors`` (re-exported by ``luz``)::
+
+    LuzError(Exception)
+    ├── InvalidArgument(LuzError, ValueError)            bad value, option, name or array
+    │   └── ArgumentTypeError(InvalidArgument, TypeError)   wrong type, dtype or ndim
+    ├── FormatError(LuzError, ValueError)                malformed file or scene
+    ├── NoSurface(LuzError, ValueError)                  constant volume, empty threshold
+    ├── LimitExceeded(LuzError, ValueError)              over a documented limit
+    │   └── MemoryLimit(LimitExceeded, MemoryError)      more memory than available
+    └── FileError(LuzError, OSError)                     unreadable or non-regular file
+
+Type rules: a ``float`` argument takes a Python or NumPy real scalar (or a 0-d array),
+never a str, bytes, bool, complex or array; an ``int`` argument takes a Python or NumPy
+integer, never a float (``6.0``) or a bool; a ``bool`` argument takes ``True``/``False``
+(or NumPy's); ``None`` only where the signature says ``Optional``. A wrong type raises
+``ArgumentTypeError`` with "FUNCTION: ARGUMENT = VALUE (TYPE): expected ...".
+"""
 
 import os
 from typing import Any, Literal, Mapping, Optional, Sequence, Tuple, TypedDict, Union
@@ -109,7 +127,10 @@ class NormalStats(TypedDict, total=False):
     max_deg: float
 
 def read_volume(path: Union[str, os.PathLike[str]]) -> Tuple[npt.NDArray[Any], Spacing]:
-    """A volume file as an array (z, y, x) and its spacing per array axis (z, y, x)."""
+    """A volume file as an array (z, y, x) and its spacing per array axis (z, y, x).
+
+    Raises FileError (unreadable, missing, not a regular file), FormatError (malformed),
+    LimitExceeded / MemoryLimit (over a limit or the memory available)."""
 
 def phantom(
     kind: Literal["ball", "torus"],
@@ -147,7 +168,9 @@ def normals(
     error_against: Optional[PhantomSpec] = None,
     repeat: int = 1,
 ) -> Tuple[npt.NDArray[np.float64], NormalStats]:
-    """V×3 unit normals of the surface's vertices by any method, and their statistics."""
+    """V×3 unit normals of the surface's vertices by any method, and their statistics.
+
+    ``repeat`` is 1..=1000 (LimitExceeded above)."""
 
 def blob(m: int, alpha: float, a: float) -> Blob:
     """A Kaiser-Bessel blob whose transforms take arrays."""
@@ -170,6 +193,20 @@ def render(
 ) -> dict[str, Any]:
     """A TOML scene (path or text) rendered: rgb (h, w, 3) and stokes (h, w, 3, 4) or None."""
 
+def _arg(func: str, name: str, value: Any, kind: str) -> Any:
+    """``value`` converted as ``kind`` ("real", "int", "count", "str", "bool", a trailing
+    "?" allowing None) with the messages of argument ``name`` of ``func``."""
+
+def _plan(
+    shape: Sequence[int],
+    chunks: Sequence[Sequence[int]],
+    halo: int,
+    itemsize: int,
+    gray: bool,
+    min_chunk: int = 32,
+) -> list[list[int]]:
+    """The task bounds per axis (z, y, x) of luz.dask, every limit checked."""
+
 def _halo(
     method: str,
     alpha: Optional[float] = None,
@@ -190,6 +227,8 @@ def _track_chunk(
     radius: Optional[float] = None,
     support: Optional[float] = None,
     surface: SurfaceKind = "voxel",
+    expected: Optional[Sequence[int]] = None,
+    index: Optional[Sequence[int]] = None,
 ) -> Tuple[
     npt.NDArray[np.int32],
     npt.NDArray[np.int64],

@@ -13,47 +13,124 @@ belongs to).
 
 Only the chunk with its halo is in a worker's memory at a time, so a volume larger than a
 worker's memory limit works; the surface and normals are gathered on the client.
+
+Limits, checked from the array's shape and chunks before anything is computed: a side of
+at most ``MAX_SIDE`` = 2**19 - 1 voxels (the key packing), at most ``MAX_CHUNKS`` = 2**20
+chunks, and the largest task's block with its halo within the memory available. Chunks
+smaller than ``min_chunk`` (default ``max(MIN_CHUNK, halo)``, ``MIN_CHUNK`` = 32) voxels
+per axis are merged with their neighbours into one task: a task's block is its own
+region plus the halo on each side, so a 2-voxel chunk with the halo of 7 reads 16**3
+voxels to keep 2**3, and Dask's overhead per task dominates.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any, Optional, Tuple
+from typing import Any, Optional, Sequence, Tuple
 
 import numpy as np
 
 from . import _luz
+from .errors import ArgumentTypeError, InvalidArgument
 
-__all__ = ["track_and_normals", "halo_for"]
+__all__ = ["track_and_normals", "halo_for", "MAX_SIDE", "MAX_CHUNKS", "MIN_CHUNK"]
+
+#: The largest side (voxels) of an array: the vertex keys pack 19 bits per axis.
+MAX_SIDE = 2**19 - 1
+#: The most chunks an array may have (each chunk is at least one task of Dask's graph).
+MAX_CHUNKS = 2**20
+#: Chunks smaller than this (voxels per axis) are merged with their neighbours into one
+#: task (default of ``min_chunk``; at least the halo).
+MIN_CHUNK = 32
+
+_TRACK = "luz.dask.track_and_normals"
+_HALO = "luz.dask.halo_for"
+_OPTIONS = {"alpha": "real?", "radius": "real?", "support": "real?"}
+
+
+def _options(func: str, options: dict) -> dict:
+    """The method options given (not None), each checked as luz.normals checks it."""
+    out = {}
+    for k, v in options.items():
+        if k not in _OPTIONS:
+            raise InvalidArgument(
+                f"{func}: {k} = {v!r}: unknown option: expected alpha, radius or support"
+            )
+        v = _luz._arg(func, k, v, _OPTIONS[k])
+        if v is not None:
+            out[k] = v
+    return out
 
 
 def halo_for(method: str = "gman", surface: str = "voxel", **options: Any) -> int:
     """The halo (voxels) each chunk is read with for ``method`` and its options on the
     ``surface`` ("voxel" or "smooth") surface.
 
-    Raises ValueError for methods that are not local (SMAN fits the whole volume) and for
-    a bad ``surface``.
+    Raises luz.InvalidArgument (a ValueError) for methods that are not local (SMAN fits
+    the whole volume) and for a bad ``surface``, luz.ArgumentTypeError for arguments of
+    the wrong type, luz.LimitExceeded when the method reads farther than the largest
+    volume side (``MAX_SIDE``).
     """
-    return _luz._halo(method, surface=surface, **options)
+    method = _luz._arg(_HALO, "method", method, "str")
+    surface = _luz._arg(_HALO, "surface", surface, "str")
+    return _luz._halo(method, surface=surface, **_options(_HALO, options))
 
 
-def _finite_range(array: Any) -> Tuple[float, float]:
+
+def _describe(value: Any) -> str:
+    """``value`` as messages show it: an array's type, dtype and shape, else its repr."""
+    if hasattr(value, "dtype") and hasattr(value, "shape") and getattr(value, "ndim", 0):
+        return f"{type(value).__name__} of dtype {value.dtype} and shape {value.shape}"
+    r = repr(value)
+    return f"{r[:57] + '...' if len(r) > 60 else r} ({type(value).__name__})"
+
+
+def _finite_range(array: Any, compute_kwargs: dict) -> Tuple[float, float]:
     """Smallest and largest finite value of a Dask array (NaN, NaN if there is none)."""
     import dask
     import dask.array as da
 
     if np.issubdtype(array.dtype, np.floating):
         finite = da.where(da.isfinite(array), array, np.nan)
-        lo, hi = dask.compute(da.nanmin(finite), da.nanmax(finite))
+        lo, hi = dask.compute(da.nanmin(finite), da.nanmax(finite), **compute_kwargs)
     else:
-        lo, hi = dask.compute(array.min(), array.max())
+        lo, hi = dask.compute(array.min(), array.max(), **compute_kwargs)
     return float(lo), float(hi)
 
 
+def _checked(array: Any) -> Any:
+    """``array`` with every block checked, as it is computed, against the chunk grid: a
+    block whose shape, dimensions or dtype differ from what ``array.chunks`` and
+    ``array.dtype`` declare (a ``map_blocks`` function that changed it) raises
+    luz.InvalidArgument naming the block, instead of giving another surface."""
+    chunks, dtype = array.chunks, array.dtype
+
+    def check(block, block_info=None):
+        where = block_info[0]["chunk-location"] if block_info else None
+        expected = tuple(chunks[a][where[a]] for a in range(3)) if where else None
+        shape = getattr(block, "shape", None)
+        if expected is not None and shape != expected:
+            raise InvalidArgument(
+                f"{_TRACK}: array: block {where} computed to shape {shape}, but the "
+                f"array's chunks give it {expected}: a block function changed the shape "
+                "of its block (declare it with map_blocks(..., chunks=...))"
+            )
+        if getattr(block, "dtype", None) != dtype:
+            raise InvalidArgument(
+                f"{_TRACK}: array: block {where} computed to dtype "
+                f"{getattr(block, 'dtype', type(block).__name__)}, but the array declares "
+                f"{dtype} (declare it with map_blocks(..., dtype=...))"
+            )
+        return block
+
+    return array.map_blocks(check, dtype=dtype)
+
+
 def _chunk(block, offset, core_lo, core_hi, threshold, gray_range, connectivity, method, opts,
-           surface):
-    """One chunk with its halo: its own quads, their vertices' normals and positions (see
-    _luz)."""
+           surface, index):
+    """One task's block with its halo: its own quads, their vertices' normals and
+    positions (see _luz). ``index`` is (the task's index, the block's expected shape),
+    checked against the block's."""
     return _luz._track_chunk(
         np.asarray(block),
         offset,
@@ -64,6 +141,8 @@ def _chunk(block, offset, core_lo, core_hi, threshold, gray_range, connectivity,
         connectivity,
         method,
         surface=surface,
+        expected=index[1],
+        index=index[0],
         **opts,
     )
 
@@ -79,15 +158,23 @@ def track_and_normals(
     support: Optional[float] = None,
     halo: Optional[int] = None,
     surface: str = "voxel",
+    gray_range: Optional[Sequence[float]] = None,
+    min_chunk: Optional[int] = None,
     **compute_kwargs: Any,
 ) -> Tuple[_luz.Surface, np.ndarray]:
     """Tracks the surface of a chunked volume and estimates its vertex normals.
+
+    Every argument and every limit (``MAX_SIDE``, ``MAX_CHUNKS``, the memory of the
+    largest task) is checked from the array's shape, dtype and chunks before anything is
+    computed.
 
     Parameters
     ----------
     array : dask.array.Array, shape (z, y, x)
         The volume, e.g. ``dask.array.from_zarr(path)``: bool (segmented) or any integer
-        or float dtype. Chunks may have any (also uneven) sizes.
+        or float dtype. Chunks may have any (also uneven) sizes; chunks smaller than
+        ``min_chunk`` are merged with their neighbours into one task. Each block, as it
+        is computed, must have the shape and dtype its chunk declares.
     threshold : float, optional
         Object iff value >= threshold; default midway between the smallest and largest
         finite value of the whole array (luz's rule). Ignored for bool arrays.
@@ -106,6 +193,15 @@ def track_and_normals(
         The voxel surface, or the smooth one (vertices placed inside their cells on the
         level set of the voxels' blob expansion, as ``luz.track(..., surface="smooth")``);
         on the smooth surface the normals are those ``luz.normals`` gives on it.
+    gray_range : (float, float), optional
+        The smallest and largest finite value of a gray-level array, by which its gray
+        levels are normalised (and whose midpoint is the default threshold); default:
+        computed in one pass over the array. With ``threshold`` and ``gray_range`` given
+        (or ``threshold`` with face-average on the voxel surface, which reads no gray
+        level), nothing is computed before the chunks.
+    min_chunk : int, optional
+        The smallest side (voxels) of a task: neighbouring chunks are merged until each
+        task is at least this wide (or the whole axis); default ``max(MIN_CHUNK, halo)``.
     **compute_kwargs
         Passed to ``dask.compute`` (e.g. ``scheduler=``).
 
@@ -120,39 +216,112 @@ def track_and_normals(
         array's range) to rounding. A stitched smooth surface has ``surface_seconds`` summed
         over the chunks and no held-back counts (``held_off_level`` is None: each chunk
         counts the vertices of its halo too).
+
+    Raises
+    ------
+    luz.ArgumentTypeError (TypeError, ValueError)
+        An argument of the wrong type (``array`` not a 3-D Dask array of bool, integer or
+        float voxels, ``threshold`` a str, ``connectivity`` a float, ...).
+    luz.InvalidArgument (ValueError)
+        A bad value, unknown chunk sizes, or a block that computes to another shape or
+        dtype than its chunk declares.
+    luz.LimitExceeded, luz.MemoryLimit (ValueError)
+        A side over ``MAX_SIDE``, more than ``MAX_CHUNKS`` chunks, a task larger than the
+        memory available.
+    luz.NoSurface (ValueError)
+        A constant array without a threshold, or a threshold selecting no voxel.
     """
     import dask
 
-    if getattr(array, "ndim", None) != 3 or not hasattr(array, "chunks"):
-        raise ValueError(
-            f"array: expected a 3-D dask array (z, y, x), got {type(array).__name__} "
-            f"with shape {getattr(array, 'shape', '?')}"
+    from .errors import LimitExceeded, NoSurface
+
+    if (
+        getattr(array, "ndim", None) != 3
+        or not hasattr(array, "chunks")
+        or not hasattr(array, "map_blocks")
+    ):
+        raise ArgumentTypeError(
+            f"{_TRACK}: array = {_describe(array)}: expected a 3-D dask array (z, y, x) "
+            "of bool, integer or float voxels"
         )
-    opts = {k: v for k, v in dict(alpha=alpha, radius=radius, support=support).items() if v is not None}
+    if array.dtype.kind not in "biuf":
+        raise ArgumentTypeError(
+            f"{_TRACK}: array = {_describe(array)}: expected a 3-D dask array (z, y, x) "
+            "of bool, integer or float voxels"
+        )
+    if any(isinstance(c, float) and math.isnan(c) for axis in array.chunks for c in axis):
+        raise InvalidArgument(
+            f"{_TRACK}: array = {_describe(array)}: its chunk sizes are unknown (NaN); "
+            "call array.compute_chunk_sizes() first"
+        )
+    threshold = _luz._arg(_TRACK, "threshold", threshold, "real?")
+    method = _luz._arg(_TRACK, "method", method, "str")
+    connectivity = _luz._arg(_TRACK, "connectivity", connectivity, "int")
+    if connectivity not in (6, 18):
+        raise InvalidArgument(f"{_TRACK}: connectivity = {connectivity!r}: must be 6 or 18")
+    surface = _luz._arg(_TRACK, "surface", surface, "str")
+    opts = _options(_TRACK, dict(alpha=alpha, radius=radius, support=support))
     need = _luz._halo(method, surface=surface, **opts)
+    halo = _luz._arg(_TRACK, "halo", halo, "count?")
     if halo is None:
         halo = need
     elif halo < need:
-        raise ValueError(
+        raise InvalidArgument(
             f"halo = {halo}: method {method!r} on the {surface} surface reads {need} voxels "
             "around a chunk"
         )
+    elif halo > MAX_SIDE:
+        raise LimitExceeded(
+            f"{_TRACK}: halo = {halo}: over the limit of {MAX_SIDE} (the largest side)"
+        )
+    min_chunk = _luz._arg(_TRACK, "min_chunk", min_chunk, "count?")
+    if min_chunk is None:
+        min_chunk = max(MIN_CHUNK, halo)
+    if gray_range is not None:
+        if isinstance(gray_range, (str, bytes)) or not hasattr(gray_range, "__len__") \
+                or len(gray_range) != 2:
+            raise ArgumentTypeError(
+                f"{_TRACK}: gray_range = {_describe(gray_range)}: expected a pair "
+                "(min, max) of real numbers, or None"
+            )
+        lo, hi = (_luz._arg(_TRACK, "gray_range", g, "real") for g in gray_range)
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+            raise InvalidArgument(
+                f"{_TRACK}: gray_range = {tuple(gray_range)!r}: must be finite with "
+                "min <= max"
+            )
+        gray_range = (lo, hi)
     is_bool = array.dtype == np.bool_
+    reads_gray = not is_bool and not (method == "face-average" and surface == "voxel")
+    nz, ny, nx = array.shape
+    bounds = _luz._plan(
+        (nz, ny, nx),
+        tuple(tuple(int(c) for c in axis) for axis in array.chunks),
+        halo,
+        array.dtype.itemsize,
+        reads_gray,
+        min_chunk,
+    )
+    # Nothing has been computed so far; from here on every block is checked as it comes.
+    array = _checked(array)
     if is_bool:
         t, gray_range = 0.5, None
     else:
-        lo, hi = _finite_range(array)
+        if gray_range is None and (threshold is None or reads_gray):
+            lo, hi = _finite_range(array, compute_kwargs)
+        elif gray_range is not None:
+            lo, hi = gray_range
+        else:
+            lo, hi = math.nan, math.nan
         if threshold is None and not (math.isfinite(lo) and math.isfinite(hi)):
-            raise ValueError("the volume has no finite value")
+            raise NoSurface(f"{_TRACK}: the volume has no finite value")
         t = _luz._threshold_for(lo, hi, threshold)
         # The estimators normalise the f32 gray levels by their own range (luz.normals).
-        gray_range = (float(np.float32(lo)), float(np.float32(hi)))
-    nz, ny, nx = array.shape
-    bounds = [np.cumsum((0,) + tuple(c)) for c in array.chunks]
+        gray_range = (float(np.float32(lo)), float(np.float32(hi))) if reads_gray else None
     tasks = []
-    for iz in range(len(array.chunks[0])):
-        for iy in range(len(array.chunks[1])):
-            for ix in range(len(array.chunks[2])):
+    for iz in range(len(bounds[0]) - 1):
+        for iy in range(len(bounds[1]) - 1):
+            for ix in range(len(bounds[2]) - 1):
                 lo_zyx = [int(bounds[a][i]) for a, i in enumerate((iz, iy, ix))]
                 hi_zyx = [int(bounds[a][i + 1]) for a, i in enumerate((iz, iy, ix))]
                 a0 = [max(l - halo, 0) for l in lo_zyx]
@@ -170,6 +339,7 @@ def track_and_normals(
                         method,
                         opts,
                         surface,
+                        ((iz, iy, ix), [h - l for l, h in zip(a0, a1)]),
                     )
                 )
     parts = dask.compute(*tasks, **compute_kwargs)
@@ -177,7 +347,7 @@ def track_and_normals(
         np.concatenate([p[i] for p in parts]) for i in range(5)
     )
     if len(surfels) == 0:
-        raise ValueError(
+        raise NoSurface(
             f"the volume has no surface: no voxel is >= the threshold {t}"
             if not is_bool
             else "the volume has no surface: no object voxel"
