@@ -244,20 +244,21 @@ macro_rules! integer_arg {
             }
 
             fn from_arg(obj: &Bound<'_, PyAny>) -> Result<Self, Reject> {
-                let range = || {
-                    Reject::Range(format!("must be in {}..={}", <$t>::MIN, <$t>::MAX))
-                };
+                let low = || Reject::Range(format!("must be >= {}", <$t>::MIN));
+                let high = || Reject::Range(format!("must be <= {}", <$t>::MAX));
                 if never_a_number(obj) {
                     return Err(Reject::Type);
                 }
                 let v = obj.extract::<i128>().map_err(|e| {
-                    if e.is_instance_of::<PyOverflowError>(obj.py()) {
-                        range()
-                    } else {
+                    if !e.is_instance_of::<PyOverflowError>(obj.py()) {
                         Reject::Type
+                    } else if obj.lt(0).unwrap_or(false) {
+                        low()
+                    } else {
+                        high()
                     }
                 })?;
-                <$t>::try_from(v).map_err(|_| range())
+                <$t>::try_from(v).map_err(|_| if v < 0 { low() } else { high() })
             }
         }
     )*};

@@ -88,7 +88,7 @@ fn reach(method: &Method) -> PyResult<Option<f64>> {
 /// The halo (voxels) a chunk needs for `method` on a `surface` surface: the method's reach
 /// from a vertex, rounded up, plus one voxel for tracking and one for the vertex's
 /// half-voxel offset; on the smooth surface at least the placement's halo (R + 6 = 12,
-/// [`placement_halo`]). ValueError for methods that are not local (SMAN) and for a bad
+/// [`placement_halo`]). `luz.InvalidArgument` for methods that are not local (SMAN) and for a bad
 /// `surface`.
 #[pyfunction]
 #[pyo3(signature = (method, alpha=None, radius=None, support=None, surface="voxel"))]
@@ -111,7 +111,7 @@ pub fn _halo(
         // Checked before the conversion: a reach of 1e300 must not wrap to a small halo.
         Some(r) if !(r.is_finite() && r >= 0.0 && r <= (MAX_SIDE - 2) as f64) => {
             return Err(limit(format!(
-                "method {method:?}{}: reads {r} voxels around a vertex, more than the limit \
+                "method {method:?}{}: reads {r:?} voxels around a vertex, more than the limit \
                  of {} (the largest volume side luz.dask handles, 2^19 - 1, less 2)",
                 describe_options(&o),
                 MAX_SIDE - 2
@@ -239,7 +239,7 @@ pub fn _plan(
 }
 
 /// luz's threshold rule (docs/theory.md §1, `luz_surface::threshold_for`) on a volume's finite range
-/// `(lo, hi)`: `given`, or the midpoint; a constant volume is a ValueError.
+/// `(lo, hi)`: `given`, or the midpoint; a constant volume is a `luz.NoSurface`.
 #[pyfunction]
 #[pyo3(signature = (lo, hi, given=None))]
 pub fn _threshold_for(lo: f64, hi: f64, given: Option<f64>) -> PyResult<f64> {

@@ -58,7 +58,7 @@ impl Surface {
 }
 
 /// The surface kind named by `surface` (`"voxel"` or `"smooth"`); anything else is a
-/// ValueError naming the argument and both values.
+/// `luz.InvalidArgument` naming the argument and both values.
 pub fn surface_kind(surface: &str) -> PyResult<SurfaceKind> {
     SurfaceKind::parse(surface, "surface").or_py()
 }
@@ -298,7 +298,8 @@ pub fn connectivity(n: u32) -> PyResult<Connectivity> {
 ///     bool (already segmented) or any integer / float dtype, C- or F-ordered; read in place.
 /// threshold : float, optional
 ///     Object iff value >= threshold. Default: midway between the smallest and largest
-///     finite value (a constant volume, or a threshold selecting nothing, is a ValueError).
+///     finite value (a constant volume, or a threshold selecting nothing, is a
+///     luz.NoSurface, a ValueError).
 ///     Ignored for bool volumes (but see `values`).
 /// connectivity : {6, 18}
 ///     Object connectivity (the background gets 18 or 6).

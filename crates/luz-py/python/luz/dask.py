@@ -267,8 +267,8 @@ def track_and_normals(
         halo = need
     elif halo < need:
         raise InvalidArgument(
-            f"halo = {halo}: method {method!r} on the {surface} surface reads {need} voxels "
-            "around a chunk"
+            f"{_TRACK}: halo = {halo}: method {method!r} on the {surface} surface reads "
+            f"{need} voxels around a chunk (a smaller halo would change the result)"
         )
     elif halo > MAX_SIDE:
         raise LimitExceeded(
