@@ -393,7 +393,8 @@ pub fn normals<'py>(
         && b.dims() != dims
     {
         return Err(invalid(format!(
-            "volume has dimensions {dims:?} (x, y, z) but the surface was tracked on {:?}",
+            "{}: volume has dimensions {dims:?} (x, y, z) but the surface was tracked on {:?}",
+            f.0,
             b.dims()
         )));
     }
@@ -401,7 +402,9 @@ pub fn normals<'py>(
         let g = p.grid().or_py()?;
         if g.dims != dims {
             return Err(invalid(format!(
-                "error_against: the phantom {} has dimensions {:?} (x, y, z), the volume {dims:?}",
+                "{}: error_against: the phantom {} has dimensions {:?} (x, y, z), the volume \
+                 {dims:?}",
+                f.0,
                 p.label(),
                 g.dims
             )));

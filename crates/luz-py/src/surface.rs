@@ -359,13 +359,15 @@ pub fn track_with(
         .transpose()?;
     if let Some(v) = &values {
         if kind != SurfaceKind::Smooth {
-            return Err(invalid(
-                "values: only the smooth surface is placed on values (surface=\"smooth\")",
-            ));
+            return Err(invalid(format!(
+                "{}: values: only the smooth surface is placed on values (surface=\"smooth\")",
+                func.0
+            )));
         }
         if v.dims() != array.dims() {
             return Err(invalid(format!(
-                "values has dimensions {:?} (x, y, z) but the volume {:?}",
+                "{}: values has dimensions {:?} (x, y, z) but the volume {:?}",
+                func.0,
                 v.dims(),
                 array.dims()
             )));

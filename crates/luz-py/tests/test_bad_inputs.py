@@ -51,6 +51,16 @@ def test_hierarchy_keeps_the_builtin_classes():
 
     back = pickle.loads(pickle.dumps(e))
     assert type(back) is luz.FileError and back.filename == "x.nrrd" and back.errno == 2
+    # Errors raised on a Dask worker reach the client pickled: each class survives it.
+    for c in (luz.LuzError, luz.InvalidArgument, luz.ArgumentTypeError, luz.FormatError,
+              luz.NoSurface, luz.LimitExceeded, luz.MemoryLimit):
+        back = pickle.loads(pickle.dumps(c("message")))
+        assert type(back) is c and str(back) == "message"
+    try:
+        luz.track(BALL, threshold="0.5")
+    except luz.ArgumentTypeError as raised:
+        back = pickle.loads(pickle.dumps(raised))
+        assert type(back) is luz.ArgumentTypeError and str(back) == str(raised)
 
 
 def test_rust_error_kinds_map_to_their_classes(tmp_path):
@@ -246,6 +256,8 @@ def test_numpy_scalars_give_the_same_results():
     (lambda: luz.dask.track_and_normals(dask_volume(), radius=3.0), "radius"),
     (lambda: luz.dask.track_and_normals(dask_volume(), gray_range=(1.0, 0.0)), "gray_range"),
     (lambda: luz.dask.track_and_normals(dask_volume(), gray_range="01"), "gray_range"),
+    (lambda: luz.dask.track_and_normals(dask_volume(), treshold=0.5), "treshold"),
+    (lambda: luz.dask.track_and_normals(dask_volume(), min_chunks=8), "min_chunks"),
 ])
 def test_values_out_of_range_name_the_argument(call, arg):
     error, seconds = timed(call)

@@ -46,6 +46,8 @@ MIN_CHUNK = 32
 _TRACK = "luz.dask.track_and_normals"
 _HALO = "luz.dask.halo_for"
 _OPTIONS = {"alpha": "real?", "radius": "real?", "support": "real?"}
+_TRACK_ARGUMENTS = ["array", "threshold", "method", "connectivity", "alpha", "radius",
+                    "support", "halo", "surface", "gray_range", "min_chunk"]
 
 
 def _options(func: str, options: dict) -> dict:
@@ -231,9 +233,21 @@ def track_and_normals(
     luz.NoSurface (ValueError)
         A constant array without a threshold, or a threshold selecting no voxel.
     """
+    import difflib
+
     import dask
 
     from .errors import LimitExceeded, NoSurface
+
+    # Keywords go on to dask.compute, which ignores those it does not know: one that is a
+    # misspelt argument of this function would be dropped silently.
+    for key in compute_kwargs:
+        close = difflib.get_close_matches(key, _TRACK_ARGUMENTS, n=1, cutoff=0.75)
+        if close:
+            raise InvalidArgument(
+                f"{_TRACK}: {key} = {compute_kwargs[key]!r}: unknown argument (did you mean "
+                f"{close[0]}?); other keywords go to dask.compute"
+            )
 
     if (
         getattr(array, "ndim", None) != 3
