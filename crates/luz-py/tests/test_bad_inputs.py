@@ -280,9 +280,11 @@ def test_halo_for_huge_reach_does_not_wrap():
 
 def run_isolated(code, cwd, timeout=10.0):
     """Runs `code` in a fresh interpreter (so a hang or an abort cannot take the tests
-    with it), its address space bounded: the class names and message of what it raised
-    and the seconds the call took. A hang fails the test at `timeout`."""
+    with it) with its address space bounded to 4 GiB: the class names and message of what
+    it raised and the seconds the call took. A hang fails the test at `timeout`."""
     script = textwrap.dedent("""
+        import resource
+        resource.setrlimit(resource.RLIMIT_AS, (4 << 30, 4 << 30))
         import json, time
         import numpy as np
         import luz
@@ -296,15 +298,9 @@ def run_isolated(code, cwd, timeout=10.0):
         out["seconds"] = time.monotonic() - t
         print(json.dumps(out))
     """).replace("CODE", code)
-
-    def bound():
-        import resource
-
-        resource.setrlimit(resource.RLIMIT_AS, (4 << 30, 4 << 30))
-
     try:
         done = subprocess.run([sys.executable, "-c", script], cwd=cwd, capture_output=True,
-                              text=True, timeout=timeout, preexec_fn=bound)
+                              text=True, timeout=timeout)
     except subprocess.TimeoutExpired:
         pytest.fail(f"{code!r} was still running after {timeout} s")
     assert done.returncode == 0, (code, done.returncode, done.stderr[-2000:])
@@ -313,9 +309,10 @@ def run_isolated(code, cwd, timeout=10.0):
 
 def refuse_file(out, path, os_error=True):
     """The call raised a LuzError naming `path` within the deadline; with `os_error` a
-    FileError (an OSError). Errors that reach the binding only as text (a volume shape of
-    a scene, the SMAN coefficients, a pattern's aperture file) are LuzErrors naming the
-    path, of the class their own crate gives them."""
+    FileError (an OSError). The scene cases ask only for a LuzError naming the path: the
+    scene reader reports a file of a shape through its own error kinds (a mesh that could
+    not be loaded, a volume shape's message), and so do the SMAN estimator and the
+    pattern's aperture parser."""
     assert out["error"] is not None, out
     assert "LuzError" in out["mro"], out
     if os_error:
@@ -367,10 +364,14 @@ def test_read_volume_refuses_dev_zero(tmp_path):
     refuse_file(run_isolated("luz.read_volume('/dev/zero')", tmp_path), "/dev/zero")
 
 
+# The render cases below need luz-trace's scene, mesh and material readers to refuse
+# non-regular files and to bound what they read as they read it (as luz-io's readers do).
+
+
 @needs_fifo
 def test_render_refuses_a_fifo_scene(fifo, tmp_path):
     p = fifo("s.toml")
-    refuse_file(run_isolated(f"luz.render({str(p)!r})", tmp_path), p)
+    refuse_file(run_isolated(f"luz.render({str(p)!r})", tmp_path), p, os_error=False)
 
 
 @needs_fifo
@@ -381,7 +382,7 @@ def test_render_refuses_a_fifo_scene(fifo, tmp_path):
 def test_render_refuses_a_fifo_named_by_a_shape(fifo, tmp_path, shape):
     p = fifo("m.obj" if "mesh" in shape else "v.nrrd")
     text = scene_with(shape.format(p=p))
-    refuse_file(run_isolated(f"luz.render({text!r})", tmp_path), p, os_error="mesh" in shape)
+    refuse_file(run_isolated(f"luz.render({text!r})", tmp_path), p, os_error=False)
 
 
 @needs_fifo
@@ -389,7 +390,7 @@ def test_render_refuses_a_fifo_mtllib(fifo, tmp_path):
     p = fifo("m.mtl")
     (tmp_path / "m.obj").write_text(f"mtllib {p.name}\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
     text = scene_with(f'type = "mesh"\nfile = "{tmp_path / "m.obj"}"')
-    refuse_file(run_isolated(f"luz.render({text!r})", tmp_path), p)
+    refuse_file(run_isolated(f"luz.render({text!r})", tmp_path), p, os_error=False)
 
 
 @pytest.mark.skipif(not os.path.exists("/dev/zero"), reason="no /dev/zero")
@@ -399,7 +400,7 @@ def test_render_refuses_a_fifo_mtllib(fifo, tmp_path):
 ])
 def test_render_refuses_dev_zero_named_by_a_shape(tmp_path, shape):
     refuse_file(run_isolated(f"luz.render({scene_with(shape)!r})", tmp_path), "/dev/zero",
-                os_error="mesh" in shape)
+                os_error=False)
 
 
 @needs_fifo
