@@ -297,7 +297,7 @@ pub fn normals_array<'py>(py: Python<'py>, n: &[DVec3]) -> Bound<'py, PyArray2<f
 ///     The phantom the volume is: ("torus", D[, margin]) or {"kind", "size", "margin",
 ///     "tube"}; then `stats` holds the error fields (at the vertices where they are).
 /// repeat : int
-///     Runs; the best wall time is reported.
+///     Runs, 1 to 1000 (luz.LimitExceeded above); the best wall time is reported.
 ///
 /// Returns
 /// -------
