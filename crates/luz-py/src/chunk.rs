@@ -87,9 +87,9 @@ fn reach(method: &Method) -> PyResult<Option<f64>> {
 
 /// The halo (voxels) a chunk needs for `method` on a `surface` surface: the method's reach
 /// from a vertex, rounded up, plus one voxel for tracking and one for the vertex's
-/// half-voxel offset; on the smooth surface at least the placement's halo (R + 6 = 12,
-/// `placement_halo`). `luz.InvalidArgument` for methods that are not local (SMAN) and for a bad
-/// `surface`.
+/// half-voxel offset; on the smooth surface at least the placement's halo (R + 6 = 16
+/// with the gray blob's R = 10, `placement_halo`). `luz.InvalidArgument` for methods that
+/// are not local (SMAN) and for a bad `surface`.
 #[pyfunction]
 #[pyo3(signature = (method, alpha=None, radius=None, support=None, surface="voxel"))]
 pub fn _halo(

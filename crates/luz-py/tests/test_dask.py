@@ -108,14 +108,14 @@ def test_smooth_surface_with_other_methods_equals_in_memory():
 
 
 def test_smooth_halo_covers_the_placement():
-    # The placement blob reaches 6 voxels (gray and binary); its fold guard links vertices
-    # up to 6 quad rings apart: 12 voxels, or the method's own halo if that is larger.
+    # The gray placement blob reaches 10 voxels (the binary one 6); its fold guard links
+    # vertices up to 6 quad rings apart: 16 voxels, or the method's own halo if larger.
     assert luz.dask.halo_for("gman") == 7
-    assert luz.dask.halo_for("gman", surface="smooth") == 12
-    assert luz.dask.halo_for("face-average", "smooth") == 12
-    assert luz.dask.halo_for("ii", "smooth", radius=12.0) == luz.dask.halo_for("ii", radius=12.0)
+    assert luz.dask.halo_for("gman", surface="smooth") == 16
+    assert luz.dask.halo_for("face-average", "smooth") == 16
+    assert luz.dask.halo_for("ii", "smooth", radius=16.0) == luz.dask.halo_for("ii", radius=16.0)
     v = da.from_array(scene(), chunks=20)
-    with pytest.raises(ValueError, match="halo = 8: .* smooth surface reads 12"):
+    with pytest.raises(ValueError, match="halo = 8: .* smooth surface reads 16"):
         luz.dask.track_and_normals(v, surface="smooth", halo=8)
     with pytest.raises(ValueError, match=r"surface = smoth: expected voxel .* or smooth"):
         luz.dask.track_and_normals(v, surface="smoth")

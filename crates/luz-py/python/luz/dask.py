@@ -4,8 +4,8 @@ Each chunk is read with a halo of neighbouring voxels (as ``dask.array.map_overl
 them, with ``boundary="none"``: no padding past the volume's faces), tracked on its own,
 and keeps the quads whose inside voxel lies in the chunk itself; the halo is one voxel
 for the tracker plus the method's reach (the blob radius of GMAN, the ball of ii, ...),
-and for the smooth surface at least what its placement reads (12 voxels: the placement
-blob's reach of 6 around the vertices up to six quad rings away, which its fold guard
+and for the smooth surface at least what its placement reads (16 voxels: the gray
+placement blob's reach of 10 around the vertices up to six quad rings away, which its fold guard
 links), so every kept quad, every vertex position and every normal at its vertices is
 what the whole volume gives. The chunks' quads are then stitched into one surface by
 global vertex keys (the voxel corner and which of the surfaces meeting there the vertex
