@@ -48,17 +48,16 @@
 //! | mesh | band | interior | mean \|ΔI\| |
 //! |---|---|---|---|
 //! | voxel + GMAN, gray | 25.3 % | 5.34 % | 0.0041 |
-//! | smooth, gray | 0.79 % | 2.32 % | 0.0021 |
+//! | smooth, gray | 0.50 % | 0.155 % | 0.0009 |
 //! | voxel + GMAN, binary | 29.7 % | 38.4 % | 0.0280 |
-//! | smooth, binary | 3.87 % | 12.0 % | 0.0084 |
+//! | smooth, binary | 3.81 % | 12.0 % | 0.0084 |
 //! | voxel + analytic normals | 25.3 % | 1.70 % | 0.0026 |
-//! | smooth (gray) + analytic normals | 0.73 % | 0.000 % | 0.0002 |
+//! | smooth (gray) + analytic normals | 0.52 % | 0.000 % | 0.0002 |
 //!
 //! The smooth surface's outline is right (under 1 % of the band off, against a quarter for
-//! the voxel surface), and with analytic normals its interior matches the reference; what
-//! its own normals leave (mean error 0.34°) is off along the terminators, where I_ref <
-//! 0.05 makes the tolerance 0.005 and a third of a degree is already 0.8 · 0.006 ≈ 0.005.
-//! With `--floor 0.1` the smooth gray interior is 1.07 % off, with `--floor 0.2` 0.006 %.
+//! the voxel surface), and so is its interior: what its own normals leave (mean error
+//! 0.14°) is off along the terminators, where I_ref < 0.05 makes the tolerance 0.005. With
+//! the α = 35 placement blob alone (normal mean 0.34°) the interior was 2.32 % off.
 //!
 //! ```text
 //! cargo run --release -p luz-pipeline --example surface_render_error
