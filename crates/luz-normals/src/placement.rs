@@ -243,31 +243,93 @@ impl SubVoxel {
         level: f64,
     ) -> Result<Placement, NormalsError> {
         check_mesh(mesh, source.dims())?;
-        if !(level > 0.0 && level < 1.0) {
-            return Err(NormalsError::BadParameter {
-                name: "level",
-                value: level.to_string(),
-                rule: "the normalised iso-level must lie strictly between 0 and 1",
-            });
+        check_level(level)?;
+        let (jets, searched) = self.search_plain(source, mesh, level)?;
+        self.place_on(mesh, jets, searched, (source, level))
+    }
+
+    /// The normals of this placement's field at the vertices of `mesh` where they are now
+    /// (a surface placed on `source` at the normalised `level`, or any mesh tracked on its
+    /// grid): the gradient of the quadratic model of the blob that places each vertex —
+    /// the narrower one at thin parts, decided as [`SubVoxel::place`] decides — at the
+    /// vertex. On the surface `place` made from the same source and level these are its
+    /// normals (to the rounding of the vertices' world coordinates).
+    pub fn normals_at(
+        &self,
+        source: &Source<'_>,
+        mesh: &QuadMesh,
+        level: f64,
+    ) -> Result<VertexNormals, NormalsError> {
+        check_mesh(mesh, source.dims())?;
+        check_level(level)?;
+        let (jets, _) = self.search_plain(source, mesh, level)?;
+        let gradients: Vec<DVec3> = jets
+            .iter()
+            .enumerate()
+            .map(|(i, jet)| {
+                let corner = corner_position(mesh, i);
+                let p = (mesh.vertices[i] - mesh.origin) / mesh.spacing;
+                model(jet, p - corner).1
+            })
+            .collect();
+        normals_from_gradients(mesh, &gradients, 1e-9 * self.blob.integral())
+    }
+
+    /// The jets at `mesh`'s corners and the search's result for the plain (one-object)
+    /// field of `source` at the normalised `level`, with the thin-part retry: the jets of
+    /// the blob that places each vertex, and how many the narrower blob placed.
+    fn search_plain(
+        &self,
+        source: &Source<'_>,
+        mesh: &QuadMesh,
+        level: f64,
+    ) -> Result<(Vec<Jet>, Searched), NormalsError> {
+        let mut jets = JetKernel::new(&self.blob)?.jets(source.field(), source.dims(), mesh);
+        let mut searched = self.search(mesh, &jets, level * self.blob.integral(), &self.blob);
+        if let Some(thin) = &self.thin {
+            // The vertices out of the wide level's reach, or so curved for its width that
+            // its first-order correction stops being small, again with the narrow blob.
+            let s = self.spread(&self.blob);
+            let off: Vec<usize> = (0..jets.len())
+                .filter(|&i| searched.placed[i].2 || s * curvedness(&jets[i]) > THIN_CURVATURE)
+                .collect();
+            let corners: Vec<[i32; 3]> = off.iter().map(|&i| mesh.corners[i]).collect();
+            let narrow = JetKernel::new(thin)?.jets_at(source.field(), source.dims(), &corners);
+            let (unit, s) = (thin.integral(), self.spread(thin));
+            for (&i, jet) in off.iter().zip(narrow) {
+                let again = place_one(&jet, corner_position(mesh, i), level * unit, unit, s);
+                if !again.2 {
+                    searched.placed[i] = again;
+                    jets[i] = jet;
+                    searched.thin_parts += 1;
+                }
+            }
+            searched.thin_tried = true;
         }
-        let jets = JetKernel::new(&self.blob)?.jets(source.field(), source.dims(), mesh);
-        let thin = match &self.thin {
-            Some(blob) => Some((JetKernel::new(blob)?, *blob)),
-            None => None,
-        };
-        let thin = thin.as_ref().map(|(kernel, blob)| Thin {
-            kernel,
-            blob,
-            source,
-            level,
-        });
-        self.place_on(
-            mesh,
-            jets,
-            level * self.blob.integral(),
-            (source, level),
-            thin,
-        )
+        Ok((jets, searched))
+    }
+
+    /// σ² of the curvature correction for `blob`: its spread, plus 1/12 for partial-volume
+    /// gray levels.
+    fn spread(&self, blob: &Blob) -> f64 {
+        crate::field::spread(blob) + if self.partial_volume { 1.0 / 12.0 } else { 0.0 }
+    }
+
+    /// The Newton search of every vertex on the jets of `blob`'s field at the corners,
+    /// towards the level `level` (module docs).
+    fn search(&self, mesh: &QuadMesh, jets: &[Jet], level: f64, blob: &Blob) -> Searched {
+        let (unit, s) = (blob.integral(), self.spread(blob));
+        let placed = jets
+            .par_iter()
+            .enumerate()
+            .with_min_len(256)
+            .map(|(i, jet)| place_one(jet, corner_position(mesh, i), level, unit, s))
+            .collect();
+        Searched {
+            placed,
+            thin_parts: 0,
+            thin_tried: false,
+        }
     }
 
     /// Places the vertices of one label's surface between that label and the labels it
@@ -322,54 +384,27 @@ impl SubVoxel {
                 };
             }
         }
-        self.place_on(mesh, jets, 0.0, (inside, 0.5), None)
+        let searched = self.search(mesh, &jets, 0.0, &self.blob);
+        self.place_on(mesh, jets, searched, (inside, 0.5))
     }
 
-    /// The placement from the jets of a field f at the corners, on the level `level`
-    /// (the Newton search, the fold guard, the normals).
-    /// `raw` is the source and normalised level whose edge crossings place the vertices
-    /// the level set does not reach (module docs, "What is held back").
+    /// The placement from the jets of a field f at the corners and the search's result
+    /// on them (the fold guard, the normals). `raw` is the source and normalised level
+    /// whose edge crossings place the vertices the level set does not reach (module docs,
+    /// "What is held back").
     fn place_on(
         &self,
         mesh: &QuadMesh,
-        mut jets: Vec<Jet>,
-        level: f64,
+        jets: Vec<Jet>,
+        searched: Searched,
         raw: (&Source<'_>, f64),
-        thin: Option<Thin<'_>>,
     ) -> Result<Placement, NormalsError> {
         let unit = self.blob.integral();
-        let spread = |blob: &Blob| {
-            crate::field::spread(blob) + if self.partial_volume { 1.0 / 12.0 } else { 0.0 }
-        };
-        let s = spread(&self.blob);
-        let mut placed: Vec<(DVec3, DVec3, bool)> = jets
-            .par_iter()
-            .enumerate()
-            .with_min_len(256)
-            .map(|(i, jet)| place_one(jet, corner_position(mesh, i), level, unit, s))
-            .collect();
-        let mut thin_parts = 0;
-        let thin_tried = thin.is_some();
-        if let Some(t) = thin {
-            // The vertices out of the wide level's reach, or so curved for its width that
-            // its first-order correction stops being small, again with the narrow blob.
-            let off: Vec<usize> = (0..placed.len())
-                .filter(|&i| placed[i].2 || s * curvedness(&jets[i]) > THIN_CURVATURE)
-                .collect();
-            let corners: Vec<[i32; 3]> = off.iter().map(|&i| mesh.corners[i]).collect();
-            let narrow = t
-                .kernel
-                .jets_at(t.source.field(), t.source.dims(), &corners);
-            let (unit, s) = (t.blob.integral(), spread(t.blob));
-            for (&i, jet) in off.iter().zip(narrow) {
-                let again = place_one(&jet, corner_position(mesh, i), t.level * unit, unit, s);
-                if !again.2 {
-                    placed[i] = again;
-                    jets[i] = jet;
-                    thin_parts += 1;
-                }
-            }
-        }
+        let Searched {
+            placed,
+            thin_parts,
+            thin_tried,
+        } = searched;
         let mut positions: Vec<DVec3> = placed.iter().map(|p| p.0).collect();
         let mut gradients: Vec<DVec3> = placed.iter().map(|p| p.1).collect();
         let off_level = placed.iter().filter(|p| p.2).count();
@@ -404,13 +439,25 @@ impl SubVoxel {
     }
 }
 
-/// The narrower blob of [`SubVoxel::with_thin_parts`], ready to place: its kernel, the
-/// source and the normalised level.
-struct Thin<'a> {
-    kernel: &'a JetKernel,
-    blob: &'a Blob,
-    source: &'a Source<'a>,
-    level: f64,
+/// Fails unless the normalised iso-level lies strictly between 0 and 1.
+fn check_level(level: f64) -> Result<(), NormalsError> {
+    if level > 0.0 && level < 1.0 {
+        Ok(())
+    } else {
+        Err(NormalsError::BadParameter {
+            name: "level",
+            value: level.to_string(),
+            rule: "the normalised iso-level must lie strictly between 0 and 1",
+        })
+    }
+}
+
+/// What the Newton search gave: per vertex the position, the gradient there and whether
+/// it is off level; how many vertices the thin-part blob placed, and whether it was tried.
+struct Searched {
+    placed: Vec<(DVec3, DVec3, bool)>,
+    thin_parts: usize,
+    thin_tried: bool,
 }
 
 /// What lies outside a label's surface at some of its vertices (see

@@ -268,3 +268,29 @@ proptest! {
         prop_assert!(normals.iter().all(|n| (n.length() - 1.0).abs() < 1e-9));
     }
 }
+
+#[test]
+fn normals_at_the_placed_vertices_are_the_placements_own_with_thin_parts() {
+    // A torus thin enough that part of it is placed with the narrower blob.
+    for (size, tube) in [(25, 2.5), (41, 9.0)] {
+        let phantom = Phantom::new(PhantomKind::Torus, size)
+            .unwrap()
+            .with_tube(tube)
+            .unwrap();
+        let binary = phantom.binary().unwrap();
+        let gray = phantom.gray().unwrap();
+        let source = Source::with_gray(&binary, &gray).unwrap();
+        let mut mesh = track(&binary, Connectivity::Six).unwrap();
+        let sub = SubVoxel::for_source(&source).unwrap();
+        let placement = sub.place(&source, &mesh, 0.5).unwrap();
+        placement.apply(&mut mesh).unwrap();
+        if tube < 3.0 {
+            assert!(placement.thin_parts > 0, "{}", placement.thin_parts);
+        }
+        let again = sub.normals_at(&source, &mesh, 0.5).unwrap();
+        // Equal up to the rounding of the vertices' trip through world coordinates.
+        for (a, b) in again.normals.iter().zip(&placement.normals.normals) {
+            assert!((*a - *b).length() < 1e-12, "{a} {b}");
+        }
+    }
+}

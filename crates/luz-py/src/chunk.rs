@@ -337,7 +337,7 @@ pub fn _track_chunk<'py>(
             kind,
             &source,
             &mesh,
-            placed.as_ref().map(|p| &p.0.normals),
+            (placed.as_ref().map(|p| &p.0.normals), level),
         )?;
         let keys = vertex_keys(&mesh, offset).map_err(|e| PipelineError::invalid("block", "offset", e))?;
         Ok(Some((mesh, keys, normals.normals, placed.map_or(0.0, |p| p.1))))

@@ -10,8 +10,8 @@ use crate::volumes::make_phantom;
 use crate::with_view;
 use glam::DVec3;
 use luz_normals::{
-    BlobField, ErrorStats, Gman, JetKernel, NormalEstimator, NormalsError, Source, SubVoxel,
-    VertexNormals, check_mesh, field_normals, normals_from_gradients,
+    BlobField, ErrorStats, Gman, NormalEstimator, NormalsError, Source, SubVoxel, VertexNormals,
+    check_mesh, field_normals,
 };
 use luz_pipeline::{FitSettings, Method, MethodOptions, SmanFromVoxels, SurfaceKind, cpu_seconds};
 use luz_surface::{AnalyticShape, BinaryVolume, Phantom, QuadMesh, Volume};
@@ -169,49 +169,26 @@ pub fn positions(mesh: &QuadMesh) -> Vec<DVec3> {
         .collect()
 }
 
-/// The normals of the placement's own field (`SubVoxel::for_source(source)`) at the placed
-/// vertices of `mesh`: the gradient of its quadratic model around each corner, at the
-/// vertex, as `SubVoxel::place` computes its normals. On the values a surface was placed
-/// on, these are the placement's normals (what `luz normals --surface smooth` reports for
-/// gman); on other values, that field's normals at the same vertices.
-pub fn placement_normals(
-    sub: &SubVoxel,
-    source: &Source<'_>,
-    mesh: &QuadMesh,
-) -> Result<VertexNormals, NormalsError> {
-    check_mesh(mesh, source.dims())?;
-    let jets = JetKernel::new(sub.blob())?.jets(source.field(), source.dims(), mesh);
-    let gradients: Vec<DVec3> = jets
-        .iter()
-        .zip(positions(mesh))
-        .zip(&mesh.corners)
-        .map(|((jet, p), &[x, y, z])| {
-            let corner = DVec3::new(f64::from(x), f64::from(y), f64::from(z)) - DVec3::splat(0.5);
-            jet.gradient + jet.hessian * (p - corner)
-        })
-        .collect();
-    normals_from_gradients(mesh, &gradients, 1e-9 * sub.blob().integral())
-}
-
 /// One run of `method` (`estimator` built from it) on `mesh`, a `kind` surface, reading
 /// `source`: its name and normals, as luz-pipeline's `Dataset::normals` gives them. On the
 /// smooth surface `gman` is the placement's own field at the placed vertices (`placed`: the
-/// placement's normals when they were computed on this very source), `gman:ALPHA` that
-/// blob's expansion there; every other method reads the mesh as on the voxel surface.
+/// placement's normals when they were computed on this very source; otherwise that field's
+/// normals at the vertices, `SubVoxel::normals_at` on the normalised `level`), `gman:ALPHA`
+/// that blob's expansion there; every other method reads the mesh as on the voxel surface.
 pub fn normals_on(
     method: &Method,
     estimator: &dyn NormalEstimator,
     kind: SurfaceKind,
     source: &Source<'_>,
     mesh: &QuadMesh,
-    placed: Option<&VertexNormals>,
+    (placed, level): (Option<&VertexNormals>, f64),
 ) -> Result<(String, VertexNormals), NormalsError> {
     match (kind, method) {
         (SurfaceKind::Smooth, Method::Gman(None)) => {
             let sub = SubVoxel::for_source(source)?;
             let n = match placed {
                 Some(n) => n.clone(),
-                None => placement_normals(&sub, source, mesh)?,
+                None => sub.normals_at(source, mesh, level)?,
             };
             Ok((format!("gman at placed vertices, {}", sub.name()), n))
         }
@@ -432,13 +409,15 @@ pub fn normals<'py>(
             }
         };
         let gray: Volume<f32>;
-        let source = if is_bool {
-            Source::binary(binary)
+        let (source, level) = if is_bool {
+            (Source::binary(binary), 0.5)
         } else {
             gray = gray_view(v)?;
-            Source::with_gray(binary, &gray)?
+            let level = crate::surface::normalised_level(surface.threshold, gray.min_max());
+            (Source::with_gray(binary, &gray)?, level)
         };
-        run(repeat, || normals_on(&method, estimator.as_ref(), surface.kind, &source, mesh, None))
+        let on = (None, level);
+        run(repeat, || normals_on(&method, estimator.as_ref(), surface.kind, &source, mesh, on))
             .map_err(luz_pipeline::PipelineError::from)
     }))
     .or_py()?;
