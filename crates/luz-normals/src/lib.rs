@@ -66,8 +66,8 @@ pub use jet::{Jet, JetKernel};
 pub use kernel::VertexKernel;
 pub use metrics::{ErrorStats, analytic_normals};
 pub use placement::{
-    BINARY_A, BINARY_ALPHA, Competitor, FOLD_ROUNDS, GRAY_ALPHA, GRAY_THIN_ALPHA, HeldBack,
-    Placement, SubVoxel, field_normals,
+    BINARY_A, BINARY_ALPHA, BINARY_WIDE_A, Competitor, FOLD_ROUNDS, GRAY_ALPHA, GRAY_THIN_ALPHA,
+    HeldBack, Placement, SubVoxel, field_normals,
 };
 pub use simd::SimdLevel;
 pub use sman::Sman;

@@ -12,9 +12,11 @@
 //! part is too thin for it — its level does not reach the vertex's cell, or its curvature
 //! correction stops being small, σ²√(κ₁² + κ₂²) > [`THIN_CURVATURE`] — the vertex is placed
 //! again with α = [`GRAY_THIN_ALPHA`] = 35 ([`SubVoxel::with_thin_parts`],
-//! [`Placement::thin_parts`]). For a binary indicator the blob is [`BINARY_ALPHA`],
-//! [`BINARY_A`], because the 0/1 staircase needs more smoothing than partial-volume gray
-//! levels before its level sets lose their terraces.
+//! [`Placement::thin_parts`]). For a binary indicator the blob is wider still,
+//! α = [`BINARY_ALPHA`], a = [`BINARY_WIDE_A`], with a = [`BINARY_A`] at thin parts,
+//! because the 0/1 staircase needs more smoothing than partial-volume gray levels before
+//! its level sets lose their terraces. Label maps ([`SubVoxel::place_between`]) use the
+//! thin-part blob everywhere, so that both sides of a shared boundary agree.
 //!
 //! **The level.** A threshold `t` on the normalised values is the level `t · ∫b` of the
 //! expansion (a constant field of 1 expands to ∫b). Smoothing moves level sets towards
@@ -85,6 +87,9 @@ pub const GRAY_ALPHA: f64 = 60.0;
 pub const GRAY_THIN_ALPHA: f64 = 35.0;
 /// Taper α of the blob that places the vertices of a binary volume.
 pub const BINARY_ALPHA: f64 = 6.0;
+/// Radius a (voxels) of the blob that places the vertices of a binary volume where it is
+/// thick enough: α = [`BINARY_ALPHA`], a = 8.
+pub const BINARY_WIDE_A: f64 = 8.0;
 /// Radius a (voxels) of the blob that places the vertices of a binary volume.
 pub const BINARY_A: f64 = 6.0;
 
@@ -213,7 +218,8 @@ impl SubVoxel {
             };
             SubVoxel::new(blob(GRAY_ALPHA)?, true).with_thin_parts(blob(GRAY_THIN_ALPHA)?)
         } else {
-            SubVoxel::new(Blob::new(GMAN_ORDER, BINARY_ALPHA, BINARY_A)?, false)
+            SubVoxel::new(Blob::new(GMAN_ORDER, BINARY_ALPHA, BINARY_WIDE_A)?, false)
+                .with_thin_parts(Blob::new(GMAN_ORDER, BINARY_ALPHA, BINARY_A)?)
         })
     }
 
@@ -337,8 +343,25 @@ impl SubVoxel {
     /// (module docs, "Label maps"). `inside` is the label's indicator; each competitor is
     /// the indicator of what lies outside at a list of vertices (another label, or the
     /// union of all labels standing for the background as `C − v`); vertices on no list
-    /// face the background of a plain object (the complement of `inside`).
+    /// face the background of a plain object (the complement of `inside`). One blob
+    /// places every vertex, the narrower one when the placement has two
+    /// ([`SubVoxel::with_thin_parts`]): label maps are full of thin parts, and a boundary
+    /// placed with two blobs would differ between its two sides.
     pub fn place_between(
+        &self,
+        inside: &Source<'_>,
+        competitors: &[Competitor<'_>],
+        mesh: &QuadMesh,
+    ) -> Result<Placement, NormalsError> {
+        SubVoxel::new(self.thin.unwrap_or(self.blob), self.partial_volume).place_between_one_blob(
+            inside,
+            competitors,
+            mesh,
+        )
+    }
+
+    /// [`SubVoxel::place_between`] with this placement's own blob.
+    fn place_between_one_blob(
         &self,
         inside: &Source<'_>,
         competitors: &[Competitor<'_>],

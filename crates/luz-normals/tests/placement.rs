@@ -170,10 +170,10 @@ fn shared_label_boundaries_are_placed_alike() {
     let place = |b: &BinaryVolume| {
         let source = Source::binary(b);
         let mut mesh = track(b, Connectivity::Six).unwrap();
-        let p = SubVoxel::for_source(&source)
-            .unwrap()
-            .place(&source, &mesh, 0.5)
-            .unwrap();
+        // One blob for every vertex, as SubVoxel::place_between uses for labels.
+        let default = SubVoxel::for_source(&source).unwrap();
+        let one = SubVoxel::new(*default.thin_blob().unwrap(), false);
+        let p = one.place(&source, &mesh, 0.5).unwrap();
         p.apply(&mut mesh).unwrap();
         mesh
     };
