@@ -6,13 +6,15 @@
 //! and `d = f₊ − f₋` for each pair, output `o` is `Σ w_o · s` for the first `EVEN` outputs
 //! and `Σ w_o · d` for the rest.
 //!
-//! **Lanes.** Each row is cut into chunks of [`LANES`] = 16 pairs; the weights of a chunk
-//! are stored output by output, sixteen `f32` each, zero past the row's end. Pair `t` of
-//! a row goes to lane `t mod 16`, and each lane keeps its own `f32` sum per output, added
-//! with one fused multiply-add per pair. The sixteen lane sums are added at the end, in
-//! `f64` and in lane order. The three levels of [`SimdLevel`] do exactly these operations
-//! — AVX-512 one chunk per register, AVX2 its two halves in two passes, scalar one lane at
-//! a time — so their sums are bit-identical, and `LUZ_SIMD` changes only the speed.
+//! **Lanes.** Each row is cut into chunks of eight pairs, and consecutive chunks are
+//! paired into groups of [`LANES`] = 16 lanes (rows are short: a blob of radius 10 has
+//! rows of 7 pairs on average, so sixteen-pair chunks would leave most lanes empty). The
+//! weights of a group are stored output by output, sixteen `f32` each, zero in unused
+//! lanes. Each lane keeps its own `f32` sum per output, added with one fused multiply-add
+//! per pair, and the sixteen lane sums are added at the end, in `f64` and in lane order.
+//! The three levels of [`SimdLevel`] do exactly these operations — AVX-512 one group per
+//! register, AVX2 the groups' first and second chunks in two passes, scalar one lane at a
+//! time — so their sums are bit-identical, and `LUZ_SIMD` changes only the speed.
 //!
 //! **Precision.** Values enter as `f32` after subtracting the field's background `lo`
 //! (so a field like 10000 + ε keeps its ε), and each lane adds a few dozen products: the
@@ -125,53 +127,70 @@ impl LaneValue for u8 {
     }
 }
 
-/// One row of pairs: `len` pairs in `chunks` chunks, whose weights start at `weights`.
+/// Eight pairs of one row, at most: pairs `t0 .. t0 + valid` of row `row`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct LaneRow {
-    len: usize,
-    chunks: usize,
-    weights: usize,
+struct Chunk {
+    row: usize,
+    t0: usize,
+    valid: usize,
 }
 
 /// `N` outputs over the pairs of a kernel's rows (module docs).
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct LaneKernel<const N: usize, const EVEN: usize> {
-    rows: Vec<LaneRow>,
+    /// Row lengths (for the bounds check).
+    lengths: Vec<usize>,
+    /// The chunks in order; chunks `2g` and `2g + 1` fill lanes 0–7 and 8–15 of group g
+    /// (an odd count ends with an empty chunk).
+    chunks: Vec<Chunk>,
+    /// Per group, output by output, sixteen weights (zero in unused lanes).
     weights: Vec<f32>,
 }
+
+/// Pairs per chunk: half a group of [`LANES`].
+const HALF: usize = LANES / 2;
 
 impl<const N: usize, const EVEN: usize> LaneKernel<N, EVEN> {
     /// The kernel of `rows`, pair `j` (row.start + t) weighted by `weight(j)`; the first
     /// `EVEN` outputs multiply the pair sum, the others the pair difference.
     pub(crate) fn new(rows: &[Row], weight: impl Fn(usize) -> [f64; N]) -> Self {
-        let mut out = Vec::with_capacity(rows.len());
-        let mut weights = Vec::new();
-        for row in rows {
-            let chunks = row.len.div_ceil(LANES);
-            out.push(LaneRow {
-                len: row.len,
-                chunks,
-                weights: weights.len(),
+        let mut chunks = Vec::new();
+        for (r, row) in rows.iter().enumerate() {
+            for t0 in (0..row.len).step_by(HALF) {
+                chunks.push(Chunk {
+                    row: r,
+                    t0,
+                    valid: (row.len - t0).min(HALF),
+                });
+            }
+        }
+        if chunks.len() % 2 == 1 {
+            chunks.push(Chunk {
+                row: 0,
+                t0: 0,
+                valid: 0,
             });
-            for c in 0..chunks {
-                let base = weights.len();
-                weights.resize(base + N * LANES, 0.0);
-                for lane in 0..LANES.min(row.len - c * LANES) {
-                    let w = weight(row.start + c * LANES + lane);
-                    for (o, wo) in w.iter().enumerate() {
-                        weights[base + o * LANES + lane] = *wo as f32;
-                    }
+        }
+        let mut weights = vec![0.0f32; chunks.len() / 2 * N * LANES];
+        for (c, chunk) in chunks.iter().enumerate() {
+            let (group, half) = (c / 2, c % 2);
+            for t in 0..chunk.valid {
+                let w = weight(rows[chunk.row].start + chunk.t0 + t);
+                for (o, wo) in w.iter().enumerate() {
+                    weights[group * N * LANES + o * LANES + half * HALF + t] = *wo as f32;
                 }
             }
         }
-        LaneKernel { rows: out, weights }
+        LaneKernel {
+            lengths: rows.iter().map(|r| r.len).collect(),
+            chunks,
+            weights,
+        }
     }
 
     /// The `N` sums at one corner. Row r's plus run starts at `data[plus + offsets[r]]`
-    /// going up, its minus run at `data[minus − offsets[r]]` going down.
-    ///
-    /// Panics (in the caller's bounds check, not here) are the caller's: every run must
-    /// lie inside `data`, which [`Self::runs_inside`] checks.
+    /// going up, its minus run at `data[minus − offsets[r]]` going down. Panics unless
+    /// every run lies inside `data` ([`Self::runs_inside`]).
     pub(crate) fn sums<T: LaneValue>(
         &self,
         level: SimdLevel,
@@ -208,12 +227,19 @@ impl<const N: usize, const EVEN: usize> LaneKernel<N, EVEN> {
         offsets: &[isize],
     ) -> bool {
         let len = len as isize;
-        offsets.len() == self.rows.len()
-            && self.rows.iter().zip(offsets).all(|(row, &off)| {
-                let n = row.len as isize;
+        offsets.len() == self.lengths.len()
+            && self.lengths.iter().zip(offsets).all(|(&n, &off)| {
+                let n = n as isize;
                 let (p0, m0) = (plus + off, minus - off);
-                p0 >= 0 && p0 + n <= len && m0 < len && m0 + 1 - n >= 0
+                n == 0 || (p0 >= 0 && p0 + n <= len && m0 < len && m0 + 1 - n >= 0)
             })
+    }
+
+    /// Where chunk `c`'s plus run starts and its minus run ends (the highest voxel).
+    #[inline(always)]
+    fn ends(&self, c: &Chunk, plus: isize, minus: isize, offsets: &[isize]) -> (isize, isize) {
+        let off = offsets[c.row] + c.t0 as isize;
+        (plus + off, minus - off)
     }
 
     /// The lane sums, one lane at a time.
@@ -226,34 +252,32 @@ impl<const N: usize, const EVEN: usize> LaneKernel<N, EVEN> {
         offsets: &[isize],
     ) -> [[f32; LANES]; N] {
         let mut acc = [[0.0f32; LANES]; N];
-        for (row, &off) in self.rows.iter().zip(offsets) {
-            let (p0, m0) = (plus + off, minus - off);
-            for c in 0..row.chunks {
-                let t0 = c * LANES;
-                let valid = (row.len - t0).min(LANES);
-                let w = &self.weights[row.weights + c * N * LANES..][..N * LANES];
-                for lane in 0..LANES {
-                    let (fp, fm) = if lane < valid {
-                        let t = (t0 + lane) as isize;
-                        (
-                            data[(p0 + t) as usize].to_f32() - lo,
-                            data[(m0 - t) as usize].to_f32() - lo,
-                        )
-                    } else {
-                        (0.0, 0.0)
-                    };
-                    let (s, d) = (fp + fm, fp - fm);
-                    for (o, acc) in acc.iter_mut().enumerate() {
-                        let x = if o < EVEN { s } else { d };
-                        acc[lane] = w[o * LANES + lane].mul_add(x, acc[lane]);
-                    }
+        for (g, pair) in self.chunks.chunks_exact(2).enumerate() {
+            let w = &self.weights[g * N * LANES..][..N * LANES];
+            for lane in 0..LANES {
+                let c = &pair[lane / HALF];
+                let t = lane % HALF;
+                let (fp, fm) = if t < c.valid {
+                    let (p0, m0) = self.ends(c, plus, minus, offsets);
+                    let t = t as isize;
+                    (
+                        data[(p0 + t) as usize].to_f32() - lo,
+                        data[(m0 - t) as usize].to_f32() - lo,
+                    )
+                } else {
+                    (0.0, 0.0)
+                };
+                let (s, d) = (fp + fm, fp - fm);
+                for (o, acc) in acc.iter_mut().enumerate() {
+                    let x = if o < EVEN { s } else { d };
+                    acc[lane] = w[o * LANES + lane].mul_add(x, acc[lane]);
                 }
             }
         }
         acc
     }
 
-    /// The lane sums, one chunk per AVX-512 register.
+    /// The lane sums, one group of two chunks per AVX-512 register.
     ///
     /// # Safety
     /// The CPU has AVX-512 F, BW and VL; every run lies inside `data`.
@@ -268,43 +292,48 @@ impl<const N: usize, const EVEN: usize> LaneKernel<N, EVEN> {
         offsets: &[isize],
     ) -> [[f32; LANES]; N] {
         use std::arch::x86_64::{
-            __m512, _mm512_add_ps, _mm512_fmadd_ps, _mm512_loadu_ps, _mm512_maskz_sub_ps,
-            _mm512_permutexvar_ps, _mm512_set_epi32, _mm512_set1_ps, _mm512_setzero_ps,
-            _mm512_storeu_ps, _mm512_sub_ps,
+            __m256, __m512, _mm256_castps_pd, _mm256_permutevar8x32_ps, _mm256_setr_epi32,
+            _mm512_add_ps, _mm512_castpd_ps, _mm512_castps_pd, _mm512_castps256_ps512,
+            _mm512_castps512_ps256, _mm512_fmadd_ps, _mm512_insertf64x4, _mm512_loadu_ps,
+            _mm512_maskz_sub_ps, _mm512_set1_ps, _mm512_setzero_ps, _mm512_storeu_ps,
+            _mm512_sub_ps,
         };
         let base = data.as_ptr();
         let lo = _mm512_set1_ps(lo);
-        // Lane i takes element 15 − i: the minus run read upwards from its lowest address.
-        let reverse = _mm512_set_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+        let reverse = _mm256_setr_epi32(7, 6, 5, 4, 3, 2, 1, 0);
+        let join = |a: __m256, b: __m256| -> __m512 {
+            _mm512_castpd_ps(_mm512_insertf64x4::<1>(
+                _mm512_castps_pd(_mm512_castps256_ps512(a)),
+                _mm256_castps_pd(b),
+            ))
+        };
+        // Chunk c's plus lanes and its minus lanes (reversed), zero past `valid`.
+        let load = |c: &Chunk| -> (__m256, __m256) {
+            let (p0, m0) = self.ends(c, plus, minus, offsets);
+            let up = ((1u32 << c.valid) - 1) as u16;
+            let down = (up << (HALF - c.valid)) & 0xff;
+            // SAFETY: lane t < valid reads data[p0 + t] and data[m0 − t], inside `data`
+            // by the caller's contract; other lanes are masked off and their addresses,
+            // formed with wrapping arithmetic, are never read.
+            unsafe {
+                let fp = _mm512_castps512_ps256(T::load16(base.wrapping_offset(p0), up));
+                let fm = _mm512_castps512_ps256(T::load16(base.wrapping_offset(m0 - 7), down));
+                (fp, _mm256_permutevar8x32_ps(fm, reverse))
+            }
+        };
         let mut acc: [__m512; N] = [_mm512_setzero_ps(); N];
-        for (row, &off) in self.rows.iter().zip(offsets) {
-            let (p0, m0) = (plus + off, minus - off);
-            for c in 0..row.chunks {
-                let t0 = (c * LANES) as isize;
-                let valid = (row.len - c * LANES).min(LANES);
-                let mask = (((1u32 << valid) - 1) & 0xffff) as u16;
-                let mask_down = ((u32::from(mask) << (LANES - valid)) & 0xffff) as u16;
-                // SAFETY: lane i < valid reads data[p0 + t0 + i] and data[m0 − t0 − i],
-                // inside `data` by the caller's contract; other lanes are masked off and
-                // their addresses are formed with wrapping arithmetic, never read.
-                let (fp, fm) = unsafe {
-                    (
-                        T::load16(base.wrapping_offset(p0 + t0), mask),
-                        T::load16(base.wrapping_offset(m0 - t0 - 15), mask_down),
-                    )
-                };
-                let fm = _mm512_permutexvar_ps(reverse, fm);
-                let (fp, fm) = (
-                    _mm512_maskz_sub_ps(mask, fp, lo),
-                    _mm512_maskz_sub_ps(mask, fm, lo),
-                );
-                let (s, d) = (_mm512_add_ps(fp, fm), _mm512_sub_ps(fp, fm));
-                let w = self.weights[row.weights + c * N * LANES..][..N * LANES].as_ptr();
-                for (o, acc) in acc.iter_mut().enumerate() {
-                    let x = if o < EVEN { s } else { d };
-                    // SAFETY: the chunk holds N × 16 weights; this reads the o-th sixteen.
-                    *acc = _mm512_fmadd_ps(unsafe { _mm512_loadu_ps(w.add(o * LANES)) }, x, *acc);
-                }
+        for (g, pair) in self.chunks.chunks_exact(2).enumerate() {
+            let ((pa, ma), (pb, mb)) = (load(&pair[0]), load(&pair[1]));
+            let mask =
+                (((1u32 << pair[0].valid) - 1) | (((1u32 << pair[1].valid) - 1) << HALF)) as u16;
+            let fp = _mm512_maskz_sub_ps(mask, join(pa, pb), lo);
+            let fm = _mm512_maskz_sub_ps(mask, join(ma, mb), lo);
+            let (s, d) = (_mm512_add_ps(fp, fm), _mm512_sub_ps(fp, fm));
+            let w = self.weights[g * N * LANES..][..N * LANES].as_ptr();
+            for (o, acc) in acc.iter_mut().enumerate() {
+                let x = if o < EVEN { s } else { d };
+                // SAFETY: the group holds N × 16 weights; this reads the o-th sixteen.
+                *acc = _mm512_fmadd_ps(unsafe { _mm512_loadu_ps(w.add(o * LANES)) }, x, *acc);
             }
         }
         let mut out = [[0.0f32; LANES]; N];
@@ -315,7 +344,8 @@ impl<const N: usize, const EVEN: usize> LaneKernel<N, EVEN> {
         out
     }
 
-    /// The lane sums, each chunk's two halves in two passes of AVX2 registers.
+    /// The lane sums in AVX2 registers: the first chunk of every group in one pass, the
+    /// second in another.
     ///
     /// # Safety
     /// The CPU has AVX2 and FMA; every run lies inside `data`.
@@ -341,41 +371,37 @@ impl<const N: usize, const EVEN: usize> LaneKernel<N, EVEN> {
         let mut out = [[0.0f32; LANES]; N];
         for half in 0..2 {
             let mut acc: [__m256; N] = [_mm256_setzero_ps(); N];
-            for (row, &off) in self.rows.iter().zip(offsets) {
-                let (p0, m0) = (plus + off, minus - off);
-                for c in 0..row.chunks {
-                    let t0 = (c * LANES + 8 * half) as isize;
-                    let valid = (row.len as isize - t0).clamp(0, 8) as usize;
-                    let keep = _mm256_castsi256_ps(_mm256_cmpgt_epi32(
-                        _mm256_set1_epi32(valid as i32),
-                        lane_index,
-                    ));
-                    // SAFETY: lane i < valid reads data[p0 + t0 + i] and, reversed,
-                    // data[m0 − t0 − i]: inside `data` by the caller's contract. Other
-                    // lanes are not read.
-                    let (fp, fm) = unsafe {
-                        (
-                            T::load8(base.wrapping_offset(p0 + t0), 0, valid),
-                            T::load8(base.wrapping_offset(m0 - t0 - 7), 8 - valid, 8),
-                        )
-                    };
-                    let fm = _mm256_permutevar8x32_ps(fm, reverse);
-                    let fp = _mm256_and_ps(_mm256_sub_ps(fp, lo), keep);
-                    let fm = _mm256_and_ps(_mm256_sub_ps(fm, lo), keep);
-                    let (s, d) = (_mm256_add_ps(fp, fm), _mm256_sub_ps(fp, fm));
-                    let w = self.weights[row.weights + c * N * LANES..][..N * LANES].as_ptr();
-                    for (o, acc) in acc.iter_mut().enumerate() {
-                        let x = if o < EVEN { s } else { d };
-                        // SAFETY: the chunk holds N × 16 weights; this reads eight of the
-                        // o-th sixteen.
-                        let wo = unsafe { _mm256_loadu_ps(w.add(o * LANES + 8 * half)) };
-                        *acc = _mm256_fmadd_ps(wo, x, *acc);
-                    }
+            for (g, pair) in self.chunks.chunks_exact(2).enumerate() {
+                let c = &pair[half];
+                let (p0, m0) = self.ends(c, plus, minus, offsets);
+                let keep = _mm256_castsi256_ps(_mm256_cmpgt_epi32(
+                    _mm256_set1_epi32(c.valid as i32),
+                    lane_index,
+                ));
+                // SAFETY: lane t < valid reads data[p0 + t] and, reversed, data[m0 − t]:
+                // inside `data` by the caller's contract. Other lanes are not read.
+                let (fp, fm) = unsafe {
+                    (
+                        T::load8(base.wrapping_offset(p0), 0, c.valid),
+                        T::load8(base.wrapping_offset(m0 - 7), HALF - c.valid, HALF),
+                    )
+                };
+                let fm = _mm256_permutevar8x32_ps(fm, reverse);
+                let fp = _mm256_and_ps(_mm256_sub_ps(fp, lo), keep);
+                let fm = _mm256_and_ps(_mm256_sub_ps(fm, lo), keep);
+                let (s, d) = (_mm256_add_ps(fp, fm), _mm256_sub_ps(fp, fm));
+                let w = self.weights[g * N * LANES..][..N * LANES].as_ptr();
+                for (o, acc) in acc.iter_mut().enumerate() {
+                    let x = if o < EVEN { s } else { d };
+                    // SAFETY: the group holds N × 16 weights; this reads eight of the
+                    // o-th sixteen.
+                    let wo = unsafe { _mm256_loadu_ps(w.add(o * LANES + HALF * half)) };
+                    *acc = _mm256_fmadd_ps(wo, x, *acc);
                 }
             }
             for (o, acc) in acc.iter().enumerate() {
                 // SAFETY: writes lanes 8·half..8·half + 8 of the sixteen of `out[o]`.
-                unsafe { _mm256_storeu_ps(out[o].as_mut_ptr().add(8 * half), *acc) };
+                unsafe { _mm256_storeu_ps(out[o].as_mut_ptr().add(HALF * half), *acc) };
             }
         }
         out
