@@ -39,8 +39,7 @@ pub fn list() -> anyhow::Result<Vec<BuiltIn>> {
 
 /// The `[about]` of one scene file.
 fn about(path: PathBuf) -> anyhow::Result<BuiltIn> {
-    let text =
-        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    let text = luz_io::read_to_string_limited(&path, luz_trace::scene_file::MAX_SCENE_BYTES)?;
     let table: toml::Table =
         toml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
     let field = |key: &str| {

@@ -309,16 +309,23 @@ impl Aperture {
     /// ([`luz_io::check_memory`]). A directory is reported as such.
     pub fn from_image_file(path: &Path, pitch: f64) -> Result<Self> {
         check_pitch(pitch)?;
-        luz_io::check_input_file(path)?;
+        // Read through luz-io (a regular file only, bounded by the memory as it is read),
+        // then decoded from memory.
+        let bytes = luz_io::read(path)?;
         let image_err = |source| FraunhoferError::Image {
             path: path.display().to_string(),
             source,
         };
-        let reader = || -> Result<image::ImageReader<std::io::BufReader<std::fs::File>>> {
-            image::ImageReader::open(path)
-                .map_err(|e| luz_io::IoError::io("open", path, e))?
+        let reader = || -> Result<image::ImageReader<std::io::Cursor<&[u8]>>> {
+            let mut r = image::ImageReader::new(std::io::Cursor::new(&bytes[..]))
                 .with_guessed_format()
-                .map_err(|e| FraunhoferError::from(luz_io::IoError::io("read", path, e)))
+                .map_err(|e| FraunhoferError::from(luz_io::IoError::io("read", path, e)))?;
+            if r.format().is_none()
+                && let Ok(format) = image::ImageFormat::from_path(path)
+            {
+                r.set_format(format);
+            }
+            Ok(r)
         };
         let (w, h) = reader()?.into_dimensions().map_err(image_err)?;
         if w > MAX_APERTURE_SIDE || h > MAX_APERTURE_SIDE {

@@ -54,6 +54,33 @@ pub fn aperture(
     let required = |i: usize, what: &str, form: &str| {
         arg(i).ok_or_else(|| bad(spec, format!("{} needs a {what}: {form}", parts[0])))
     };
+    // The most parameters each shape takes (its name included): more are refused, not
+    // dropped.
+    let most = match parts[0] {
+        "cd-pit" => Some((1, "cd-pit")),
+        "circle" => Some((2, "circle[:R]")),
+        "hexagon" => Some((2, "hexagon[:R]")),
+        "cd-tracks" => Some((2, "cd-tracks[:SEED]")),
+        "slit" => Some((2, "slit[:W]")),
+        "polygon" => Some((3, "polygon:N[:R]")),
+        "grating" => Some((4, "grating:N[:W[:SPACING]]")),
+        "grating2d" => Some((4, "grating2d:N[:HOLE[:SPACING]]")),
+        _ => None,
+    };
+    if let Some((most, form)) = most
+        && parts.len() > most
+    {
+        return Err(bad(
+            spec,
+            format!(
+                "{} takes at most {} parameter{} ({form}): `{}` does not apply",
+                parts[0],
+                most - 1,
+                if most == 2 { "" } else { "s" },
+                parts[most..].join(":")
+            ),
+        ));
+    }
     Ok(match parts[0] {
         "circle" => Aperture::circle(n, radius(1)?, pitch(1e-6), s)?,
         "hexagon" => Aperture::hexagon(n, radius(1)?, pitch(1e-6), s)?,
@@ -103,7 +130,9 @@ pub fn aperture(
         }
         _ => {
             let path = Path::new(spec);
-            if !path.is_file() {
+            // Anything that exists goes to the reader, which names a directory, a FIFO
+            // or a device as such.
+            if !path.exists() {
                 return Err(bad(
                     spec,
                     format!("neither a built-in shape ({SHAPES}) nor a readable file"),
@@ -137,6 +166,10 @@ mod tests {
             ("polygon", "side count"),
             ("polygon:0", "positive integer"),
             ("no-such-shape", "built-in shape"),
+            ("circle:1:2:3", "`2:3` does not apply"),
+            ("cd-pit:4", "at most 0 parameters"),
+            ("polygon:5:3:1", "`1` does not apply"),
+            ("grating:3:1:4:9", "`9` does not apply"),
         ] {
             let e = aperture(bad, 32, None, 2).unwrap_err().to_string();
             assert!(e.contains(rule), "{bad}: {e}");

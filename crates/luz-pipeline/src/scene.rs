@@ -22,10 +22,9 @@ use crate::method::Method;
 use crate::sman::SmanFromVoxels;
 use crate::surface::SurfaceKind;
 use luz_surface::{Phantom, PhantomKind};
-use luz_trace::scene_file::{self, ShapeExtension};
+use luz_trace::scene_file::{self, Keys, ShapeExtension};
 use luz_trace::{Mesh, Scene, TraceError};
-use serde::Deserialize;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// A voxel surface to render: the data, the surface and the normal method its vertices
 /// get.
@@ -49,8 +48,7 @@ impl VolumeShape {
 }
 
 /// `phantom = { … }` of a volume shape.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone)]
 struct PhantomDesc {
     kind: String,
     size: usize,
@@ -60,8 +58,7 @@ struct PhantomDesc {
 }
 
 /// `sman = { … }` of a volume shape.
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Default)]
 struct SmanDesc {
     iterations: Option<usize>,
     lambda: Option<f64>,
@@ -70,8 +67,7 @@ struct SmanDesc {
 }
 
 /// The fields of a `type = "volume"` shape (besides the placement fields).
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone)]
 struct VolumeDesc {
     file: Option<String>,
     phantom: Option<PhantomDesc>,
@@ -81,14 +77,125 @@ struct VolumeDesc {
     sman: Option<SmanDesc>,
 }
 
+/// The widest band of an SMAN fit to voxels (`sman.band`), in voxels.
+pub const MAX_SMAN_BAND: usize = 64;
+
+/// The largest smoothing radius of an SMAN fit (`sman.smooth`), in voxels.
+pub const MAX_SMAN_SMOOTH: f64 = 64.0;
+
+impl VolumeDesc {
+    /// Reads the entry key by key (luz-trace's [`Keys`]): a wrong type, an unknown key
+    /// or a value out of range is an error naming the key as the file writes it.
+    fn read(fields: toml::Table, field: &str) -> std::result::Result<Self, TraceError> {
+        let mut k = Keys::of(fields, field);
+        k.accept("type");
+        for key in scene_file::Placement::FIELDS {
+            k.accept(key);
+        }
+        let phantom = match k.table("phantom")? {
+            Some(mut p) => {
+                let d = PhantomDesc {
+                    kind: p.require("kind")?,
+                    size: p.require("size")?,
+                    tube: p.get("tube")?,
+                    margin: p.get("margin")?,
+                    gray: p.get("gray")?,
+                };
+                p.finish()?;
+                Some(d)
+            }
+            None => None,
+        };
+        let sman = match k.table("sman")? {
+            Some(mut m) => {
+                let d = SmanDesc {
+                    iterations: m.get("iterations")?,
+                    lambda: m.get("lambda")?,
+                    band: m.get("band")?,
+                    smooth: m.get("smooth")?,
+                };
+                let path = m.path().to_string();
+                m.finish()?;
+                d.check(&path)?;
+                Some(d)
+            }
+            None => None,
+        };
+        let d = VolumeDesc {
+            file: k.get("file")?,
+            phantom,
+            threshold: k.get("threshold")?,
+            normals: k.get("normals")?,
+            surface: k.get("surface")?,
+            sman,
+        };
+        if let Some(t) = d.threshold
+            && !t.is_finite()
+        {
+            return Err(TraceError::invalid(
+                format!("{field}.threshold"),
+                t,
+                "must be finite",
+            ));
+        }
+        k.finish()?;
+        Ok(d)
+    }
+}
+
+impl SmanDesc {
+    /// Checks each value with its key before it reaches the fit (where it would be
+    /// named by the solver's or the blob's own names).
+    fn check(&self, field: &str) -> std::result::Result<(), TraceError> {
+        let f = |key: &str| format!("{field}.{key}");
+        if let Some(i) = self.iterations
+            && !(1..=luz_art::solver::MAX_ITERATIONS).contains(&i)
+        {
+            return Err(TraceError::invalid(
+                f("iterations"),
+                i,
+                &format!(
+                    "must lie in 1..={} (ART sweeps)",
+                    luz_art::solver::MAX_ITERATIONS
+                ),
+            ));
+        }
+        if let Some(l) = self.lambda
+            && !(l > 0.0 && l < 2.0)
+        {
+            return Err(TraceError::invalid(
+                f("lambda"),
+                l,
+                "must lie in (0, 2) (the ART relaxation)",
+            ));
+        }
+        if let Some(b) = self.band
+            && b > MAX_SMAN_BAND
+        {
+            return Err(TraceError::invalid(
+                f("band"),
+                b,
+                &format!("must lie in 0..={MAX_SMAN_BAND} voxels (0: every voxel)"),
+            ));
+        }
+        if let Some(r) = self.smooth
+            && !(r.is_finite() && (0.0..=MAX_SMAN_SMOOTH).contains(&r))
+        {
+            return Err(TraceError::invalid(
+                f("smooth"),
+                r,
+                &format!("must lie in [0, {MAX_SMAN_SMOOTH}] voxels (0: no smoothing)"),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// The `type = "volume"` extension of luz-trace's scene files.
 pub struct VolumeShapes;
 
 impl VolumeShapes {
-    fn build(fields: toml::Table, base: &Path, field: &str) -> Result<Mesh> {
-        let d: VolumeDesc = fields.try_into().map_err(|e: toml::de::Error| {
-            PipelineError::invalid(field, "volume shape", e.to_string())
-        })?;
+    fn build(d: VolumeDesc, base: &Path, field: &str) -> Result<Mesh> {
         let data = match (&d.file, &d.phantom) {
             (Some(file), None) => Dataset::read(&base.join(file), d.threshold)?,
             (None, Some(p)) => {
@@ -176,10 +283,26 @@ impl ShapeExtension for VolumeShapes {
         base: &Path,
         field: &str,
     ) -> std::result::Result<Mesh, TraceError> {
-        VolumeShapes::build(fields, base, field).map_err(|e| TraceError::Extension {
+        let d = VolumeDesc::read(fields, field)?;
+        VolumeShapes::build(d, base, field).map_err(|e| TraceError::Extension {
             field: field.to_string(),
             message: e.to_string(),
         })
+    }
+
+    fn inputs(&self, fields: &toml::Table, base: &Path) -> Vec<PathBuf> {
+        let mut files = Vec::new();
+        if let Some(file) = fields.get("file").and_then(toml::Value::as_str) {
+            let path = base.join(file);
+            files.push(luz_surface::io::sidecar_path(&path));
+            files.insert(0, path);
+        }
+        if let Some(spec) = fields.get("normals").and_then(toml::Value::as_str)
+            && let Ok(Method::SmanFile(path)) = Method::parse(spec, "normals")
+        {
+            files.push(base.join(path));
+        }
+        files
     }
 }
 

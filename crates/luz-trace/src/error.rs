@@ -5,6 +5,17 @@ use std::path::PathBuf;
 /// Everything that can go wrong while building, loading or writing a scene or image.
 #[derive(Debug, thiserror::Error)]
 pub enum TraceError {
+    /// A file could not be read: missing, not a regular file (a FIFO, a device), longer
+    /// than its limit or beyond the memory; the message names the path.
+    #[error("{field}: {message}")]
+    Read {
+        /// The key or argument that named the file (`shapes[2].file`).
+        field: String,
+        /// The path.
+        path: PathBuf,
+        /// What went wrong (luz-io's message, which names the path).
+        message: String,
+    },
     /// A scene value breaks a rule; `field` is the path of the value (e.g. `shapes[2].radius`).
     #[error("{field}: {value} is invalid: {rule}")]
     Invalid {
@@ -63,6 +74,15 @@ pub enum TraceError {
         /// What went wrong, from the extension.
         message: String,
     },
+    /// A scene-file value has the wrong type or shape, or a required key is missing;
+    /// `field` is the key's path (e.g. `shapes[2].smooth`).
+    #[error("{field}: {message}")]
+    Schema {
+        /// The key's path.
+        field: String,
+        /// What is wrong and what was expected.
+        message: String,
+    },
     /// An image could not be decoded or encoded.
     #[error("{field}: image `{path}`: {message}")]
     Image {
@@ -82,6 +102,17 @@ impl TraceError {
             field: field.into(),
             value: value.to_string(),
             rule: rule.into(),
+        }
+    }
+}
+
+impl TraceError {
+    /// A [`TraceError::Read`] of `path`, named by `field`, from luz-io's error.
+    pub fn read(field: impl Into<String>, path: &std::path::Path, e: luz_io::IoError) -> Self {
+        TraceError::Read {
+            field: field.into(),
+            path: path.to_path_buf(),
+            message: e.to_string(),
         }
     }
 }

@@ -194,9 +194,15 @@ pub const MAX_EXR_SIDE: usize = 16384;
 /// The header is read first: a layer over [`MAX_EXR_SIDE`] texels a side, or one whose
 /// texels do not fit the available memory, is refused before any pixel is decoded.
 pub fn read_exr_rgb(path: &Path) -> std::result::Result<PatternTexture, String> {
+    let bytes = luz_io::read(path).map_err(|e| e.to_string())?;
+    exr_rgb_from_bytes(&bytes)
+}
+
+/// [`read_exr_rgb`] of an EXR file's bytes already in memory.
+pub fn exr_rgb_from_bytes(bytes: &[u8]) -> std::result::Result<PatternTexture, String> {
     use exr::prelude::*;
-    luz_io::check_input_file(path).map_err(|e| e.to_string())?;
-    let meta = exr::meta::MetaData::read_from_file(path, false).map_err(|e| e.to_string())?;
+    let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false)
+        .map_err(|e| e.to_string())?;
     for h in &meta.headers {
         let (w, hh) = (h.layer_size.width(), h.layer_size.height());
         if w > MAX_EXR_SIDE || hh > MAX_EXR_SIDE {
@@ -211,16 +217,23 @@ pub fn read_exr_rgb(path: &Path) -> std::result::Result<PatternTexture, String> 
         )
         .map_err(|e| e.to_string())?;
     }
-    let image = read_first_rgba_layer_from_file(
-        path,
-        |res: Vec2<usize>, _| (res, vec![Vec3::ZERO; res.width() * res.height()]),
-        |(res, px): &mut (Vec2<usize>, Vec<Vec3>),
-         pos: Vec2<usize>,
-         (r, g, b, _a): (f32, f32, f32, f32)| {
-            px[pos.y() * res.width() + pos.x()] = Vec3::new(r, g, b);
-        },
-    )
-    .map_err(|e| e.to_string())?;
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .rgba_channels(
+            |res: Vec2<usize>, _: &RgbaChannels| {
+                (res, vec![Vec3::ZERO; res.width() * res.height()])
+            },
+            |(res, px): &mut (Vec2<usize>, Vec<Vec3>),
+             pos: Vec2<usize>,
+             (r, g, b, _a): (f32, f32, f32, f32)| {
+                px[pos.y() * res.width() + pos.x()] = Vec3::new(r, g, b);
+            },
+        )
+        .first_valid_layer()
+        .all_attributes()
+        .from_buffered(std::io::Cursor::new(bytes))
+        .map_err(|e| e.to_string())?;
     let (res, px) = image.layer_data.channel_data.pixels;
     PatternTexture::new(res.width(), res.height(), px).map_err(|e| e.to_string())
 }

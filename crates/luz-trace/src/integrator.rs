@@ -11,8 +11,8 @@ use crate::radiance::{Radiance, Specular};
 use crate::ray::{Ray, perpendicular, reflect, refract};
 use crate::sampler::Sampler;
 use crate::scene::{
-    FilterHit, HitLanes, IntegratorKind, Interaction, LANES, Lanes, PacketHits, RayQuery,
-    RecordLanes, Scene, SelfShadow, ShadowQueue, ShadowRay, V8, for_lanes,
+    FILTER_DEPTH, FilterHit, HitLanes, IntegratorKind, Interaction, LANES, Lanes, MAX_DEPTH,
+    PacketHits, RayQuery, RecordLanes, Scene, SelfShadow, ShadowQueue, ShadowRay, V8, for_lanes,
 };
 use glam::Vec3;
 use num_complex::Complex64;
@@ -41,6 +41,10 @@ pub struct Context {
     lit: Option<Box<LitLanes>>,
     /// The current packet's hit records.
     hits: Option<Box<HitLanes>>,
+    /// The lowest stack address a recursion level reached (tests measure the stack one
+    /// bounce takes with it).
+    #[cfg(test)]
+    stack_low: usize,
 }
 
 /// What a waiting shadow ray adds, when unblocked, to the direct light of camera ray
@@ -787,6 +791,14 @@ fn li<R: Radiance>(
     ctx: &mut Context,
 ) -> R {
     ctx.rays += 1;
+    #[cfg(test)]
+    {
+        let here = 0u8;
+        let addr = std::hint::black_box(std::ptr::addr_of!(here)) as usize;
+        if ctx.stack_low == 0 || addr < ctx.stack_low {
+            ctx.stack_low = addr;
+        }
+    }
     if !scene.has_filters() {
         return shade(
             scene,
@@ -825,7 +837,8 @@ fn shade<R: Radiance>(
     };
     let materials = scene.materials();
     let m = &materials[hit.material as usize];
-    let max_depth = scene.settings.max_depth;
+    // Settings changed after the scene was built are held to the limit here too.
+    let max_depth = scene.settings.max_depth.min(MAX_DEPTH);
     // Geometric and shading normals on the viewer's side.
     let (ng, ns) = facing(&hit, wo);
     match m {
@@ -834,7 +847,7 @@ fn shade<R: Radiance>(
             mask,
             transmittance,
         } => {
-            if depth >= max_depth + 8 {
+            if depth >= max_depth + FILTER_DEPTH {
                 return R::zero();
             }
             let behind = Ray::new(offset(hit.point, -ng), ray.dir);
@@ -843,7 +856,7 @@ fn shade<R: Radiance>(
             l.polarizer(axis, *mask, *transmittance)
         }
         Material::Retarder { angle_deg, .. } | Material::Diattenuator { angle_deg, .. } => {
-            if depth >= max_depth + 8 {
+            if depth >= max_depth + FILTER_DEPTH {
                 return R::zero();
             }
             let behind = Ray::new(offset(hit.point, -ng), ray.dir);
@@ -1595,6 +1608,94 @@ material = "mirror"
                     assert!(l.is_finite());
                 }
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod stack {
+    use super::*;
+    use crate::polarized::PolarizedRgb;
+    use crate::radiance::Rgb;
+    use std::path::Path;
+
+    /// A ray into a glass sphere (reflected inside at every bounce), a polarizer in front.
+    fn glass(depth: u32) -> Scene {
+        let text = format!(
+            r#"
+[camera]
+position = [0.0, 0.0, 5.0]
+look_at = [0.0, 0.0, 0.0]
+width = 4
+height = 4
+[render]
+max_depth = {depth}
+[materials.glass]
+type = "glass"
+ior = 1.5
+[materials.pol]
+type = "polarizer"
+angle = 10.0
+[[shapes]]
+type = "sphere"
+center = [0.0, 0.0, 0.0]
+radius = 1.0
+material = "glass"
+[[shapes]]
+type = "sphere"
+center = [0.0, 0.0, 0.0]
+radius = 2.0
+material = "pol"
+[[lights]]
+type = "point"
+position = [2.0, 4.0, 3.0]
+intensity = [20.0, 20.0, 20.0]
+"#
+        );
+        crate::scene_file::parse(&text, Path::new(".")).expect("a valid scene")
+    }
+
+    /// Stack bytes between the shallowest and deepest frame of one path at `depth`.
+    fn stack_of<R: Radiance>(depth: u32) -> usize {
+        let scene = glass(depth);
+        let ray = Ray::new(
+            Vec3::new(0.0, 0.0, 5.0),
+            Vec3::new(0.3, 0.2, -5.0).normalize(),
+        );
+        std::thread::Builder::new()
+            .stack_size(64 << 20)
+            .spawn(move || {
+                let mut ctx = Context::default();
+                let mut sampler = Sampler::new(0, 0);
+                let top = {
+                    let here = 0u8;
+                    std::hint::black_box(std::ptr::addr_of!(here)) as usize
+                };
+                let _: R = radiance(&scene, &ray, &mut sampler, &mut ctx);
+                top - ctx.stack_low
+            })
+            .expect("a thread")
+            .join()
+            .expect("no panic")
+    }
+
+    /// The stack of one recursion level stays under [`crate::scene::STACK_PER_LEVEL`], for
+    /// both radiance types, so that the render's threads hold [`crate::scene::MAX_DEPTH`].
+    #[test]
+    fn one_bounce_takes_less_stack_than_the_stated_bound() {
+        for (name, per_level) in [
+            ("rgb", (stack_of::<Rgb>(400) - stack_of::<Rgb>(200)) / 200),
+            (
+                "polarized",
+                (stack_of::<PolarizedRgb>(400) - stack_of::<PolarizedRgb>(200)) / 200,
+            ),
+        ] {
+            eprintln!("{name}: {per_level} bytes per level");
+            assert!(per_level > 0, "{name}: the path did not recurse");
+            assert!(
+                per_level <= crate::scene::STACK_PER_LEVEL,
+                "{name}: {per_level} bytes per level"
+            );
         }
     }
 }

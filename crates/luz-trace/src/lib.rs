@@ -55,6 +55,7 @@ pub use ray::Ray;
 pub use render::{RenderStats, render, render_as, render_with_progress};
 pub use sampler::Sampler;
 pub use scene::{
-    Filter, FilterHit, IntegratorKind, MaterialId, PolarizationMode, Primitive, RayQuery,
-    RenderSettings, Scene, SceneBuilder, SelfShadow, ShadowRay,
+    FILTER_DEPTH, Filter, FilterHit, IntegratorKind, MAX_AREA_SAMPLES, MAX_CAMERA_SAMPLES,
+    MAX_DEPTH, MAX_SPP, MaterialId, PolarizationMode, Primitive, RayQuery, RenderSettings, Scene,
+    SceneBuilder, SelfShadow, ShadowRay, check_camera_samples, render_stack_size,
 };

@@ -8,7 +8,10 @@
 
 use crate::error::{Result, TraceError};
 use glam::{Mat4, Vec3};
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+/// The longest material library (`mtllib`) an OBJ file may name, in bytes (16 MiB).
+pub const MAX_MTL_BYTES: u64 = 16 << 20;
 
 /// A mesh of triangles and quads over shared vertices.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -88,40 +91,62 @@ impl Mesh {
     /// Loads every object of an OBJ file into one mesh (triangulated, single index);
     /// vertex normals are kept when the file has them. `field` names the file in errors.
     pub fn load_obj(path: &Path, field: &str) -> Result<Self> {
-        let io = |source| TraceError::Io {
+        Ok(Mesh::load_obj_reporting(path, field)?.0)
+    }
+
+    /// [`Mesh::load_obj`], and the files it read: the OBJ file and the material libraries
+    /// (`mtllib`) it names that exist. Every file is read through luz-io's readers: a
+    /// FIFO, a device or a directory is refused at once, the OBJ text is bounded by the
+    /// memory as it is read, and each material library by [`MAX_MTL_BYTES`].
+    pub fn load_obj_reporting(path: &Path, field: &str) -> Result<(Self, Vec<PathBuf>)> {
+        let mesh_error = |message: String| TraceError::Mesh {
             field: field.into(),
             path: path.into(),
-            source,
+            message,
         };
-        let meta = std::fs::metadata(path).map_err(io)?;
-        if meta.is_dir() {
-            return Err(io(std::io::Error::new(
-                std::io::ErrorKind::IsADirectory,
-                "is a directory, expected an OBJ file",
-            )));
-        }
-        // The parsed mesh takes about as many bytes as the text (f32 per number, u32 per
-        // index, plus the normals it may compute): refuse a file the memory cannot hold.
+        let bytes = luz_io::read(path).map_err(|e| TraceError::read(field, path, e))?;
+        // The parsed mesh takes about as many bytes again as the text (f32 per number,
+        // u32 per index, plus the normals it may compute): refuse a file the memory
+        // cannot hold.
         luz_io::check_memory(
             &format!("{field}: mesh {}", path.display()),
-            meta.len().saturating_mul(3),
+            (bytes.len() as u64).saturating_mul(3),
         )
-        .map_err(|e| TraceError::Mesh {
-            field: field.into(),
-            path: path.into(),
-            message: e.to_string(),
-        })?;
+        .map_err(|e| mesh_error(e.to_string()))?;
         let opts = tobj::LoadOptions {
             single_index: true,
             triangulate: true,
             ignore_points: true,
             ignore_lines: true,
         };
-        let (models, _materials) = tobj::load_obj(path, &opts).map_err(|e| TraceError::Mesh {
-            field: field.into(),
-            path: path.into(),
-            message: e.to_string(),
-        })?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let read = std::cell::RefCell::new(vec![path.to_path_buf()]);
+        let failed = std::cell::RefCell::new(None);
+        let loaded = tobj::load_obj_buf(&mut &bytes[..], &opts, |name| {
+            let lib = dir.join(name);
+            match luz_io::read_limited(&lib, MAX_MTL_BYTES) {
+                Ok(text) => {
+                    read.borrow_mut().push(lib);
+                    tobj::load_mtl_buf(&mut &text[..])
+                }
+                // Materials are not used: a library that is not there is no error.
+                Err(e) if e.kind() == Some(std::io::ErrorKind::NotFound) => {
+                    Err(tobj::LoadError::OpenFileFailed)
+                }
+                Err(e) => {
+                    failed.borrow_mut().get_or_insert(TraceError::Read {
+                        field: format!("{field} (mtllib {})", name.display()),
+                        path: lib,
+                        message: e.to_string(),
+                    });
+                    Err(tobj::LoadError::OpenFileFailed)
+                }
+            }
+        });
+        if let Some(e) = failed.into_inner() {
+            return Err(e);
+        }
+        let (models, _materials) = loaded.map_err(|e| mesh_error(e.to_string()))?;
         let mut mesh = Mesh::default();
         let mut all_normals = true;
         let mut normals = Vec::new();
@@ -149,17 +174,13 @@ impl Mesh {
             );
         }
         if mesh.triangles.is_empty() {
-            return Err(TraceError::Mesh {
-                field: field.into(),
-                path: path.into(),
-                message: "the file holds no faces".into(),
-            });
+            return Err(mesh_error("the file holds no faces".into()));
         }
         if all_normals && !normals.is_empty() {
             mesh.normals = Some(normals);
         }
         mesh.validate(field)?;
-        Ok(mesh)
+        Ok((mesh, read.into_inner()))
     }
 
     /// Replaces the normals by area-weighted averages of the adjacent face normals

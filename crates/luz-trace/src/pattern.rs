@@ -56,29 +56,32 @@ impl PatternTexture {
         PatternTexture::new(width, height, texels)
     }
 
-    /// Loads a PNG (8 or 16 bit; sRGB decoded to linear) or an EXR (linear) file.
+    /// Loads a PNG (8 or 16 bit; sRGB decoded to linear) or an EXR (linear) file, read
+    /// through luz-io (a regular file, bounded by the memory as it is read) and decoded
+    /// from memory.
     pub fn load(path: &Path, field: &str) -> Result<Self> {
         let err = |message: String| TraceError::Image {
             field: field.into(),
             path: path.into(),
             message,
         };
-        if !path.is_file() {
-            return Err(TraceError::Io {
-                field: field.into(),
-                path: path.into(),
-                source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
-            });
-        }
-        let is_exr = path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
+        let bytes = luz_io::read(path).map_err(|e| TraceError::read(field, path, e))?;
+        let is_exr = bytes.starts_with(&[0x76, 0x2f, 0x31, 0x01])
+            || path
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
         if is_exr {
-            crate::film::read_exr_rgb(path).map_err(|e| err(e.to_string()))
+            crate::film::exr_rgb_from_bytes(&bytes).map_err(err)
         } else {
-            let img = image::open(path)
-                .map_err(|e| err(e.to_string()))?
-                .to_rgb32f();
+            let mut reader = image::ImageReader::new(std::io::Cursor::new(&bytes[..]))
+                .with_guessed_format()
+                .map_err(|e| err(e.to_string()))?;
+            if reader.format().is_none() {
+                reader.set_format(
+                    image::ImageFormat::from_path(path).map_err(|e| err(e.to_string()))?,
+                );
+            }
+            let img = reader.decode().map_err(|e| err(e.to_string()))?.to_rgb32f();
             let (w, h) = img.dimensions();
             let texels = img
                 .pixels()
@@ -90,7 +93,7 @@ impl PatternTexture {
                     )
                 })
                 .collect();
-            PatternTexture::new(w as usize, h as usize, texels)
+            PatternTexture::new(w as usize, h as usize, texels).map_err(|e| err(e.to_string()))
         }
     }
 

@@ -77,8 +77,44 @@ pub fn render_with_progress(
     }
 }
 
+/// Stack that rayon's worker threads are trusted to hold: half of their default 2 MiB.
+const TRUSTED_STACK: usize = 1 << 20;
+
 /// Renders with an explicit radiance type (e.g. to compare the two paths).
+///
+/// The integrators recurse once per bounce. A scene whose `max_depth` needs more stack
+/// than [`TRUSTED_STACK`] ([`crate::scene::render_stack_size`]) is rendered on a pool of
+/// its own, as many threads as the current one, each with the stack it needs; depths
+/// above [`crate::scene::MAX_DEPTH`] (settings changed after the scene was built) are
+/// rendered at that limit.
 pub fn render_as<R: Radiance>(
+    scene: &Scene,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> (Image, RenderStats) {
+    let stack = crate::scene::render_stack_size(scene.settings.max_depth);
+    if stack > TRUSTED_STACK {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(rayon::current_num_threads())
+            .stack_size(stack)
+            .build();
+        return match pool {
+            Ok(pool) => pool.install(|| render_in_pool::<R>(scene, progress)),
+            Err(_) => {
+                // No threads of our own: the deepest paths the trusted stack holds.
+                let mut shallower = scene.clone();
+                shallower.settings.max_depth = (0..scene.settings.max_depth)
+                    .rev()
+                    .find(|&d| crate::scene::render_stack_size(d) <= TRUSTED_STACK)
+                    .unwrap_or(0);
+                render_in_pool::<R>(&shallower, progress)
+            }
+        };
+    }
+    render_in_pool::<R>(scene, progress)
+}
+
+/// [`render_as`] on the current rayon pool.
+fn render_in_pool<R: Radiance>(
     scene: &Scene,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> (Image, RenderStats) {

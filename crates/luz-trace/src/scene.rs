@@ -44,6 +44,43 @@ pub enum PolarizationMode {
     Off,
 }
 
+/// The largest `max_depth` a scene may ask for: the integrators recurse once per specular
+/// bounce (plus [`FILTER_DEPTH`] through thin filters), so the depth bounds the stack a
+/// path takes. Renders that need more stack than rayon's default worker threads hold run
+/// on threads of their own with the stack they need ([`render_stack_size`]).
+pub const MAX_DEPTH: u32 = 1024;
+
+/// Levels that thin filters (polarizers, retarders, diattenuators) may add beyond
+/// `max_depth`: light passes through them without counting as a bounce, up to this many.
+pub const FILTER_DEPTH: u32 = 8;
+
+/// The stack reserved for one recursion level of the integrators, in bytes: four times
+/// and more the 2.3 KiB (RGB) and 3.5 KiB (polarized) one level takes in a release build,
+/// as the test `integrator::stack::one_bounce_takes_less_stack_than_the_stated_bound`
+/// measures, for the larger frames of other builds.
+pub const STACK_PER_LEVEL: usize = 16 << 10;
+
+/// Stack beneath the first recursion level: the render loop, packets, rayon's frames.
+pub const STACK_BASE: usize = 512 << 10;
+
+/// The largest samples per pixel (`spp`) a scene or option may ask for.
+pub const MAX_SPP: u32 = 65_536;
+
+/// The largest number of samples per area light and shading point (`area_samples`).
+pub const MAX_AREA_SAMPLES: u32 = 4096;
+
+/// The most camera samples one render may take (width × height × spp), about a billion:
+/// at tens of millions of rays per second, minutes to an hour of work.
+pub const MAX_CAMERA_SAMPLES: u64 = 1 << 30;
+
+/// The stack a render thread needs for paths of `max_depth` bounces (at most
+/// [`MAX_DEPTH`]): [`STACK_BASE`] plus [`STACK_PER_LEVEL`] for every level, filters
+/// included.
+pub fn render_stack_size(max_depth: u32) -> usize {
+    let levels = max_depth.min(MAX_DEPTH) as usize + FILTER_DEPTH as usize + 1;
+    STACK_BASE + levels * STACK_PER_LEVEL
+}
+
 /// Render settings stored with the scene.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RenderSettings {
@@ -78,6 +115,65 @@ impl Default for RenderSettings {
             polarization: PolarizationMode::Auto,
         }
     }
+}
+
+impl RenderSettings {
+    /// Checks the counts against their limits ([`MAX_DEPTH`], [`MAX_SPP`],
+    /// [`MAX_AREA_SAMPLES`]) and the background colour; `field` prefixes the names in
+    /// errors (`render` in scene files).
+    pub fn validate(&self, field: &str) -> Result<()> {
+        let over = |key: &str, value: u64, min: u64, max: u64, why: &str| {
+            if (min..=max).contains(&value) {
+                Ok(())
+            } else {
+                Err(TraceError::invalid(
+                    format!("{field}.{key}"),
+                    value,
+                    &format!("must lie in {min}..={max} ({why})"),
+                ))
+            }
+        };
+        over(
+            "max_depth",
+            self.max_depth.into(),
+            0,
+            MAX_DEPTH.into(),
+            "the recursion limit of the integrators",
+        )?;
+        over(
+            "spp",
+            self.spp.into(),
+            1,
+            MAX_SPP.into(),
+            "the limit of samples per pixel",
+        )?;
+        over(
+            "area_samples",
+            self.area_samples.into(),
+            1,
+            MAX_AREA_SAMPLES.into(),
+            "the limit of samples per area light",
+        )?;
+        crate::error::colour(&format!("{field}.background"), self.background)?;
+        Ok(())
+    }
+}
+
+/// Checks that a render of `width × height` pixels at `spp` samples stays within
+/// [`MAX_CAMERA_SAMPLES`]; `field` names the sample count in the error.
+pub fn check_camera_samples(width: u32, height: u32, spp: u32, field: &str) -> Result<()> {
+    let n = u64::from(width) * u64::from(height) * u64::from(spp);
+    if n > MAX_CAMERA_SAMPLES {
+        return Err(TraceError::invalid(
+            field,
+            spp,
+            &format!(
+                "{width} × {height} pixels at {spp} samples are {n} camera samples, over the \
+                 limit of {MAX_CAMERA_SAMPLES} per render"
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Handle of a material in a [`SceneBuilder`].
@@ -568,6 +664,12 @@ impl SceneBuilder {
         Ok(MaterialId(self.materials.len() as u32 - 1))
     }
 
+    /// The number of shapes added so far (the next shape is `shapes[shape_count]` in
+    /// errors).
+    pub fn shape_count(&self) -> usize {
+        self.shapes.len()
+    }
+
     /// Adds a shape made of material `m`; `axis` overrides the object's reference axis
     /// (default: a quad's `u` edge, else world x).
     pub fn shape(&mut self, shape: Primitive, m: MaterialId, axis: Option<Vec3>) -> Result<()> {
@@ -624,6 +726,13 @@ impl SceneBuilder {
 
     /// Builds the BVH and the light list.
     pub fn build(self) -> Result<Scene> {
+        self.settings.validate("render")?;
+        check_camera_samples(
+            self.camera.width,
+            self.camera.height,
+            self.settings.spp,
+            "render.spp",
+        )?;
         let mut objects = Vec::new();
         let mut meshes = Vec::new();
         let mut prims = Vec::new();

@@ -71,43 +71,42 @@ use crate::scene::{
     IntegratorKind, MaterialId, PolarizationMode, Primitive, RenderSettings, Scene, SceneBuilder,
 };
 use glam::{EulerRot, Mat4, Quat, Vec3};
-use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::f32::consts::PI;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+mod keys;
+pub use keys::{Keys, kind_of, schema_error};
+
 /// The whole file.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone)]
 pub struct SceneFile {
     /// What the scene shows (name, one-line description, caption): for scene lists and
     /// galleries; not used to render.
-    #[serde(default)]
     pub about: AboutDesc,
     /// The camera.
     pub camera: CameraDesc,
     /// Render settings.
-    #[serde(default)]
     pub render: RenderDesc,
     /// Materials by name.
-    #[serde(default)]
     pub materials: BTreeMap<String, MaterialDesc>,
     /// Shapes.
-    #[serde(default)]
     pub shapes: Vec<ShapeDesc>,
     /// Lights.
-    #[serde(default)]
     pub lights: Vec<LightDesc>,
     /// Shapes of types that a [`ShapeExtension`] built (index in `[[shapes]]`, placement
     /// fields, object-space mesh); filled by [`parse_with`], empty otherwise.
-    #[serde(skip)]
     pub extension_shapes: Vec<ExtensionShape>,
+    /// The index in the file's `[[shapes]]` of each entry of `shapes` (extension shapes
+    /// stand between them), for messages.
+    pub shape_index: Vec<usize>,
+    /// The files read so far: the scene file ([`read`]) and what extension shapes read.
+    pub inputs: Vec<PathBuf>,
 }
 
 /// `[about]`: what a scene shows, for `luz render --list` and the demo gallery.
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Default)]
 pub struct AboutDesc {
     /// The scene's name (default: the file stem).
     pub name: Option<String>,
@@ -119,8 +118,7 @@ pub struct AboutDesc {
 
 /// Where a mesh goes in the world: the placement fields shared by `mesh` shapes and the
 /// shapes of extensions (theory §8 scenes; applied as scale, then rotation, then translation).
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Default)]
 pub struct Placement {
     /// Material name.
     pub material: String,
@@ -163,6 +161,12 @@ pub trait ShapeExtension {
     /// fields and `type` are taken out first). Relative paths resolve against `base`;
     /// `field` (e.g. `shapes[2]`) is the entry, for messages. Unknown fields must be errors.
     fn mesh(&self, fields: toml::Table, base: &Path, field: &str) -> Result<Mesh>;
+    /// The files the entry with `fields` reads (relative paths resolved against `base`),
+    /// so that callers can refuse to write over them; none by default.
+    fn inputs(&self, fields: &toml::Table, base: &Path) -> Vec<PathBuf> {
+        let _ = (fields, base);
+        Vec::new()
+    }
 }
 
 fn default_up() -> [f32; 3] {
@@ -185,30 +189,24 @@ fn ones() -> [f32; 3] {
 }
 
 /// `[camera]`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone)]
 pub struct CameraDesc {
     /// Eye position.
     pub position: [f32; 3],
     /// Point looked at.
     pub look_at: [f32; 3],
     /// Up direction (default +y).
-    #[serde(default = "default_up")]
     pub up: [f32; 3],
     /// Vertical field of view, degrees (default 40).
-    #[serde(default = "default_fov")]
     pub fov: f32,
     /// Width in pixels (default 640).
-    #[serde(default = "default_width")]
     pub width: u32,
     /// Height in pixels (default 420).
-    #[serde(default = "default_height")]
     pub height: u32,
 }
 
 /// `[render]`.
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Default)]
 pub struct RenderDesc {
     /// `"whitted"` (default) or `"local"`.
     pub integrator: Option<String>,
@@ -229,8 +227,7 @@ pub struct RenderDesc {
 }
 
 /// A pattern source: an image file, or an analytic pattern.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(untagged)]
+#[derive(Debug, Clone)]
 pub enum PatternDesc {
     /// PNG or EXR file (relative to the scene file), corner-centred.
     File(String),
@@ -288,8 +285,7 @@ const DISC_RING: f32 = 0.08;
 const AIRY_RING_SINE: f32 = 1.219_67;
 
 /// `[materials.NAME]`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(tag = "type", rename_all = "lowercase", deny_unknown_fields)]
+#[derive(Debug, Clone)]
 pub enum MaterialDesc {
     /// Lambertian.
     Matte {
@@ -315,7 +311,6 @@ pub enum MaterialDesc {
     /// Ideal mirror.
     Mirror {
         /// Reflectance.
-        #[serde(default = "ones")]
         reflectance: [f32; 3],
     },
     /// Dielectric.
@@ -323,7 +318,6 @@ pub enum MaterialDesc {
         /// Index of refraction.
         ior: f32,
         /// Transmission colour.
-        #[serde(default = "ones")]
         color: [f32; 3],
     },
     /// Thin linear polarizer.
@@ -333,7 +327,6 @@ pub enum MaterialDesc {
         /// Polarized channels, a subset of "rgb" (default all).
         channels: Option<String>,
         /// Transmittance along the axis (default 1).
-        #[serde(default = "one")]
         transmittance: f32,
     },
     /// Diffraction material (theory §8).
@@ -343,17 +336,14 @@ pub enum MaterialDesc {
         /// The pattern.
         pattern: PatternDesc,
         /// Pattern scale.
-        #[serde(default = "one")]
         scale: f32,
         /// Pattern strength.
-        #[serde(default = "one")]
         strength: f32,
         /// Falloff start.
         inner: Option<f32>,
         /// Falloff end.
         outer: Option<f32>,
         /// Per-channel coordinate scales.
-        #[serde(default = "ones")]
         channel_scales: [f32; 3],
         /// Stam's physical mapping: the aperture pixel pitch of the pattern in µm
         /// (implied by `grating` and `disc` patterns).
@@ -381,7 +371,6 @@ pub enum MaterialDesc {
         /// Fast axis angle from the object's reference axis, degrees.
         angle: f32,
         /// Retardance in degrees (default 90: quarter-wave; 180: half-wave).
-        #[serde(default = "quarter_wave")]
         retardance: f32,
     },
     /// Thin linear diattenuator.
@@ -394,7 +383,6 @@ pub enum MaterialDesc {
         t_y: f32,
     },
     /// Reflective wire-grid polarizer.
-    #[serde(rename = "wire-grid")]
     WireGrid {
         /// Wire direction from the object's reference axis in the surface, degrees.
         angle: f32,
@@ -406,16 +394,14 @@ fn quarter_wave() -> f32 {
 }
 
 /// `polarization = { angle = … }` of an emitter.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone)]
 pub struct EmitterPolarizationDesc {
     /// Angle in degrees from the object's reference axis.
     pub angle: f32,
 }
 
 /// `[[shapes]]`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(tag = "type", rename_all = "lowercase", deny_unknown_fields)]
+#[derive(Debug, Clone)]
 pub enum ShapeDesc {
     /// Sphere.
     Sphere {
@@ -459,7 +445,6 @@ pub enum ShapeDesc {
         /// Material name.
         material: String,
         /// Uniform scale (default 1).
-        #[serde(default = "one")]
         scale: f32,
         /// Rotation in degrees about x, y, z (applied in that order).
         rotate: Option<[f32; 3]>,
@@ -475,8 +460,7 @@ pub enum ShapeDesc {
 }
 
 /// `[[lights]]`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(tag = "type", rename_all = "lowercase", deny_unknown_fields)]
+#[derive(Debug, Clone)]
 pub enum LightDesc {
     /// Point light.
     Point {
@@ -490,14 +474,16 @@ pub enum LightDesc {
 }
 
 /// `polarization = { angle = …, axis = […] }`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone)]
 pub struct PolarizationDesc {
     /// Angle in degrees from the axis.
     pub angle: f32,
     /// Reference axis (default world x).
     pub axis: Option<[f32; 3]>,
 }
+
+/// The longest scene file read, in bytes (16 MiB): scene files are short texts.
+pub const MAX_SCENE_BYTES: u64 = 16 << 20;
 
 /// Loads and builds a scene file.
 pub fn load(path: &Path) -> Result<Scene> {
@@ -506,24 +492,74 @@ pub fn load(path: &Path) -> Result<Scene> {
 
 /// Loads and builds a scene file whose `[[shapes]]` may use the types of `extensions`.
 pub fn load_with(path: &Path, extensions: &[&dyn ShapeExtension]) -> Result<Scene> {
-    read(path, extensions)?.build(path.parent().unwrap_or(Path::new(".")))
+    Ok(load_reporting(path, extensions)?.0)
 }
 
-/// Reads a scene file (without building it), building the shapes of `extensions`.
-pub fn read(path: &Path, extensions: &[&dyn ShapeExtension]) -> Result<SceneFile> {
-    let text = std::fs::read_to_string(path).map_err(|source| TraceError::Io {
-        field: "scene".into(),
-        path: path.into(),
-        source,
-    })?;
+/// [`load_with`], and every file the scene read: the scene file first, then its meshes,
+/// their material libraries, pattern textures and what the extensions' shapes read
+/// (volumes, coefficient files). A caller that writes a file refuses one of these as its
+/// output before it starts.
+pub fn load_reporting(
+    path: &Path,
+    extensions: &[&dyn ShapeExtension],
+) -> Result<(Scene, Vec<PathBuf>)> {
+    let file = read(path, extensions)?;
+    let mut inputs = file.inputs.clone();
+    let scene = file.build_reporting(path.parent().unwrap_or(Path::new(".")), &mut inputs)?;
+    Ok((scene, inputs))
+}
+
+/// The files a scene file names, found without building anything: the scene file
+/// itself, mesh files, pattern textures and what the shapes of `extensions` read
+/// ([`ShapeExtension::inputs`]). A writer checks its output against these before any work
+/// starts, and against the full list of [`load_reporting`] (which adds the material
+/// libraries the meshes name) before it writes. Entries that do not parse are skipped:
+/// the loader reports them.
+pub fn named_inputs(path: &Path, extensions: &[&dyn ShapeExtension]) -> Result<Vec<PathBuf>> {
+    let text = luz_io::read_to_string_limited(path, MAX_SCENE_BYTES)
+        .map_err(|e| TraceError::read("scene", path, e))?;
     let base = path.parent().unwrap_or(Path::new("."));
-    parse_file(&text, base, extensions).map_err(|e| match e {
+    let mut files = vec![path.to_path_buf()];
+    let Ok(table) = toml::from_str::<toml::Table>(&text) else {
+        return Ok(files);
+    };
+    let str_of =
+        |t: &toml::Table, key: &str| t.get(key).and_then(toml::Value::as_str).map(str::to_string);
+    if let Some(toml::Value::Table(materials)) = table.get("materials") {
+        for m in materials.values().filter_map(toml::Value::as_table) {
+            if let Some(f) = str_of(m, "pattern") {
+                files.push(base.join(f));
+            }
+        }
+    }
+    if let Some(toml::Value::Array(shapes)) = table.get("shapes") {
+        for shape in shapes.iter().filter_map(toml::Value::as_table) {
+            let kind = str_of(shape, "type").unwrap_or_default();
+            if kind == "mesh" {
+                files.extend(str_of(shape, "file").map(|f| base.join(f)));
+            } else if let Some(ext) = extensions.iter().find(|e| e.kind() == kind) {
+                files.extend(ext.inputs(shape, base));
+            }
+        }
+    }
+    Ok(files)
+}
+
+/// Reads a scene file (without building it), building the shapes of `extensions`. The
+/// file must be a regular file of at most [`MAX_SCENE_BYTES`].
+pub fn read(path: &Path, extensions: &[&dyn ShapeExtension]) -> Result<SceneFile> {
+    let text = luz_io::read_to_string_limited(path, MAX_SCENE_BYTES)
+        .map_err(|e| TraceError::read("scene", path, e))?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    let mut file = parse_file(&text, base, extensions).map_err(|e| match e {
         TraceError::Parse { message, .. } => TraceError::Parse {
             path: path.into(),
             message,
         },
         other => other,
-    })
+    })?;
+    file.inputs.insert(0, path.to_path_buf());
+    Ok(file)
 }
 
 /// Parses scene text; relative paths are resolved against `base`.
@@ -536,64 +572,430 @@ pub fn parse_with(text: &str, base: &Path, extensions: &[&dyn ShapeExtension]) -
     parse_file(text, base, extensions)?.build(base)
 }
 
-/// Parses scene text into a [`SceneFile`], building the shapes of `extensions`.
+/// Parses scene text into a [`SceneFile`], building the shapes of `extensions`. Every
+/// table is read key by key: a value of the wrong type names its key's path
+/// (`shapes[2].smooth`), an unknown key is an error listing the keys its table accepts,
+/// and shapes keep their index in the text's `[[shapes]]` whatever their type.
 pub fn parse_file(
     text: &str,
     base: &Path,
     extensions: &[&dyn ShapeExtension],
 ) -> Result<SceneFile> {
-    let parse_error = |message: String| TraceError::Parse {
+    let table: toml::Table = toml::from_str(text).map_err(|e| TraceError::Parse {
         path: "<text>".into(),
-        message,
+        message: e.to_string(),
+    })?;
+    let mut top = Keys::of(table, "");
+    let about = match top.table("about")? {
+        Some(k) => AboutDesc::read(k)?,
+        None => AboutDesc::default(),
     };
-    let mut table: toml::Table = toml::from_str(text).map_err(|e| parse_error(e.to_string()))?;
-    let is_extension = |v: &toml::Value| {
-        let kind = v.get("type").and_then(toml::Value::as_str);
-        extensions.iter().any(|e| Some(e.kind()) == kind)
+    let camera = match top.table("camera")? {
+        Some(k) => CameraDesc::read(k)?,
+        None => return Err(schema_error("camera", "missing (a scene needs a [camera])")),
     };
-    let has_extension_shapes = matches!(table.get("shapes"),
-        Some(toml::Value::Array(a)) if a.iter().any(is_extension));
-    if !has_extension_shapes {
-        // Straight from the text, so that messages carry the line and column.
-        return toml::from_str(text).map_err(|e| parse_error(e.to_string()));
+    let render = match top.table("render")? {
+        Some(k) => RenderDesc::read(k)?,
+        None => RenderDesc::default(),
+    };
+    let mut materials = BTreeMap::new();
+    if let Some(k) = top.table("materials")? {
+        for (name, value) in k.into_table() {
+            let field = format!("materials.{name}");
+            materials.insert(name, MaterialDesc::read(Keys::new(value, field)?)?);
+        }
     }
-    let mut extension_shapes = Vec::new();
-    if let Some(toml::Value::Array(shapes)) = table.get_mut("shapes") {
-        let mut kept = Vec::with_capacity(shapes.len());
-        for (index, entry) in std::mem::take(shapes).into_iter().enumerate() {
-            let kind = entry.get("type").and_then(toml::Value::as_str);
-            let Some(ext) = extensions.iter().find(|e| Some(e.kind()) == kind) else {
-                kept.push(entry);
-                continue;
-            };
-            let field = format!("shapes[{index}]");
-            let toml::Value::Table(mut fields) = entry else {
-                return Err(parse_error(format!("{field} must be a table")));
-            };
-            fields.remove("type");
-            let mut placed = toml::Table::new();
+    let mut file = SceneFile {
+        about,
+        camera,
+        render,
+        materials,
+        shapes: Vec::new(),
+        lights: Vec::new(),
+        extension_shapes: Vec::new(),
+        shape_index: Vec::new(),
+        inputs: Vec::new(),
+    };
+    for (index, entry) in array(top.value("shapes"), "shapes")?
+        .into_iter()
+        .enumerate()
+    {
+        let field = format!("shapes[{index}]");
+        let mut k = Keys::new(entry, field.clone())?;
+        let mut known: Vec<&str> = SHAPES.to_vec();
+        known.extend(extensions.iter().map(|e| e.kind()));
+        let kind = k.kind("type", &known)?;
+        if let Some(ext) = extensions.iter().find(|e| e.kind() == kind) {
+            let mut placed = Keys::of(toml::Table::new(), field.clone());
             for key in Placement::FIELDS {
-                if let Some(v) = fields.remove(key) {
-                    placed.insert(key.to_string(), v);
+                if let Some(v) = k.value(key) {
+                    placed.insert(key, v);
                 }
             }
-            let placement: Placement = placed
-                .try_into()
-                .map_err(|e: toml::de::Error| parse_error(format!("{field}: {e}")))?;
+            let placement = Placement::read(placed)?;
+            let fields = k.into_table();
+            file.inputs.extend(ext.inputs(&fields, base));
             let mesh = ext.mesh(fields, base, &field)?;
-            extension_shapes.push(ExtensionShape {
+            file.extension_shapes.push(ExtensionShape {
                 index,
                 placement,
                 mesh,
             });
+            continue;
         }
-        *shapes = kept;
+        file.shapes.push(ShapeDesc::read(&kind, k, extensions)?);
+        file.shape_index.push(index);
     }
-    let mut file: SceneFile = table
-        .try_into()
-        .map_err(|e: toml::de::Error| parse_error(e.to_string()))?;
-    file.extension_shapes = extension_shapes;
+    for (index, entry) in array(top.value("lights"), "lights")?
+        .into_iter()
+        .enumerate()
+    {
+        let mut k = Keys::new(entry, format!("lights[{index}]"))?;
+        file.lights.push(LightDesc::read(&mut k)?);
+        k.finish()?;
+    }
+    top.finish()?;
     Ok(file)
+}
+
+/// The array at `field`, empty when absent.
+fn array(v: Option<toml::Value>, field: &str) -> Result<Vec<toml::Value>> {
+    match v {
+        None => Ok(Vec::new()),
+        Some(toml::Value::Array(a)) => Ok(a),
+        Some(other) => Err(schema_error(
+            field,
+            format!(
+                "expected an array of tables ([[{field}]]), found {}",
+                keys::kind_of(&other)
+            ),
+        )),
+    }
+}
+
+/// `type = "…"` value that names none of `known`.
+fn unknown_type(k: &Keys, name: &str, known: &[&str]) -> TraceError {
+    TraceError::Unknown {
+        field: k.path_of("type"),
+        kind: "type",
+        name: name.to_string(),
+        known: known.join(", "),
+    }
+}
+
+impl AboutDesc {
+    fn read(mut k: Keys) -> Result<Self> {
+        let d = AboutDesc {
+            name: k.get("name")?,
+            description: k.get("description")?,
+            caption: k.get("caption")?,
+        };
+        k.finish()?;
+        Ok(d)
+    }
+}
+
+impl Placement {
+    fn read(mut k: Keys) -> Result<Self> {
+        let d = Placement {
+            material: k.require("material")?,
+            scale: k.get("scale")?,
+            rotate: k.get("rotate")?,
+            translate: k.get("translate")?,
+            center: k.get("center")?,
+            axis: k.get("axis")?,
+        };
+        k.finish()?;
+        Ok(d)
+    }
+}
+
+impl CameraDesc {
+    fn read(mut k: Keys) -> Result<Self> {
+        let d = CameraDesc {
+            position: k.require("position")?,
+            look_at: k.require("look_at")?,
+            up: k.get("up")?.unwrap_or_else(default_up),
+            fov: k.get("fov")?.unwrap_or_else(default_fov),
+            width: k.get("width")?.unwrap_or_else(default_width),
+            height: k.get("height")?.unwrap_or_else(default_height),
+        };
+        k.finish()?;
+        Ok(d)
+    }
+}
+
+impl RenderDesc {
+    fn read(mut k: Keys) -> Result<Self> {
+        let d = RenderDesc {
+            integrator: k.get("integrator")?,
+            max_depth: k.get("max_depth")?,
+            spp: k.get("spp")?,
+            area_samples: k.get("area_samples")?,
+            shadows: k.get("shadows")?,
+            seed: k.get("seed")?,
+            background: k.get("background")?,
+            polarization: k.get("polarization")?,
+        };
+        k.finish()?;
+        Ok(d)
+    }
+}
+
+/// The analytic patterns, by the key that names each, with the keys each also takes.
+const PATTERNS: [(&str, &[&str]); 4] = [
+    ("airy", &["size"]),
+    ("gaussian", &["size"]),
+    ("grating", &["size", "duty", "width"]),
+    ("disc", &["size"]),
+];
+
+impl PatternDesc {
+    /// `pattern = "file.png"` or `pattern = { airy = … }` (one of [`PATTERNS`]).
+    fn read(v: toml::Value, field: &str) -> Result<Self> {
+        let forms = "a PNG/EXR file name, or one of { airy = RING }, { gaussian = SIGMA }, \
+                     { grating = PERIOD_UM }, { disc = DIAMETER_UM } (each with an optional \
+                     size; grating also duty and width)";
+        let mut k = match v {
+            toml::Value::String(f) => return Ok(PatternDesc::File(f)),
+            toml::Value::Table(t) => Keys::of(t, field),
+            other => {
+                return Err(schema_error(
+                    field,
+                    format!("expected {forms}; found {}", keys::kind_of(&other)),
+                ));
+            }
+        };
+        let named: Vec<&str> = PATTERNS
+            .iter()
+            .map(|(n, _)| *n)
+            .filter(|n| k.has(n))
+            .collect();
+        let (name, extra) = match named.as_slice() {
+            [one] => PATTERNS
+                .iter()
+                .find(|(n, _)| n == one)
+                .copied()
+                .unwrap_or(PATTERNS[0]),
+            [] => {
+                let given: Vec<&str> = k.remaining().collect();
+                return Err(schema_error(
+                    field,
+                    format!(
+                        "no pattern named by {{ {} }}: expected {forms}",
+                        given.join(", ")
+                    ),
+                ));
+            }
+            several => {
+                return Err(schema_error(
+                    field,
+                    format!(
+                        "names several patterns ({}): give exactly one of {forms}",
+                        several.join(", ")
+                    ),
+                ));
+            }
+        };
+        for key in extra {
+            k.accept(key);
+        }
+        let d = match name {
+            "airy" => PatternDesc::Airy {
+                airy: k.require("airy")?,
+                size: k.get("size")?,
+            },
+            "gaussian" => PatternDesc::Gaussian {
+                gaussian: k.require("gaussian")?,
+                size: k.get("size")?,
+            },
+            "grating" => PatternDesc::Grating {
+                grating: k.require("grating")?,
+                size: k.get("size")?,
+                duty: k.get("duty")?,
+                width: k.get("width")?,
+            },
+            _ => PatternDesc::Disc {
+                disc: k.require("disc")?,
+                size: k.get("size")?,
+            },
+        };
+        k.finish()?;
+        Ok(d)
+    }
+}
+
+/// The material types, as `type` names them.
+const MATERIALS: [&str; 11] = [
+    "matte",
+    "plastic",
+    "conductor",
+    "mirror",
+    "glass",
+    "polarizer",
+    "diffraction",
+    "emissive",
+    "retarder",
+    "diattenuator",
+    "wire-grid",
+];
+
+impl MaterialDesc {
+    fn read(mut k: Keys) -> Result<Self> {
+        let kind = k.kind("type", &MATERIALS)?;
+        let d = match kind.as_str() {
+            "matte" => MaterialDesc::Matte {
+                albedo: k.require("albedo")?,
+            },
+            "plastic" => MaterialDesc::Plastic {
+                diffuse: k.require("diffuse")?,
+                specular: k.require("specular")?,
+                exponent: k.require("exponent")?,
+            },
+            "conductor" => MaterialDesc::Conductor {
+                eta: k.require("eta")?,
+                k: k.require("k")?,
+            },
+            "mirror" => MaterialDesc::Mirror {
+                reflectance: k.get("reflectance")?.unwrap_or_else(ones),
+            },
+            "glass" => MaterialDesc::Glass {
+                ior: k.require("ior")?,
+                color: k.get("color")?.unwrap_or_else(ones),
+            },
+            "polarizer" => MaterialDesc::Polarizer {
+                angle: k.require("angle")?,
+                channels: k.get("channels")?,
+                transmittance: k.get("transmittance")?.unwrap_or_else(one),
+            },
+            "diffraction" => {
+                let field = k.path_of("pattern");
+                let base = k.require("base")?;
+                let pattern = match k.value("pattern") {
+                    Some(v) => PatternDesc::read(v, &field)?,
+                    None => {
+                        return Err(schema_error(
+                            field,
+                            "missing (this key is required: a file name or { airy = … })",
+                        ));
+                    }
+                };
+                MaterialDesc::Diffraction {
+                    base,
+                    pattern,
+                    scale: k.get("scale")?.unwrap_or_else(one),
+                    strength: k.get("strength")?.unwrap_or_else(one),
+                    inner: k.get("inner")?,
+                    outer: k.get("outer")?,
+                    channel_scales: k.get("channel_scales")?.unwrap_or_else(ones),
+                    pitch_um: k.get("pitch_um")?,
+                    wavelengths_nm: k.get("wavelengths_nm")?,
+                    tracks_center: k.get("tracks_center")?,
+                    fresnel_radius_um: k.get("fresnel_radius_um")?,
+                    spectral_samples: k.get("spectral_samples")?,
+                }
+            }
+            "emissive" => MaterialDesc::Emissive {
+                radiance: k.require("radiance")?,
+                polarization: match k.table("polarization")? {
+                    Some(mut p) => {
+                        let d = EmitterPolarizationDesc {
+                            angle: p.require("angle")?,
+                        };
+                        p.finish()?;
+                        Some(d)
+                    }
+                    None => None,
+                },
+            },
+            "retarder" => MaterialDesc::Retarder {
+                angle: k.require("angle")?,
+                retardance: k.get("retardance")?.unwrap_or_else(quarter_wave),
+            },
+            "diattenuator" => MaterialDesc::Diattenuator {
+                angle: k.require("angle")?,
+                t_x: k.require("t_x")?,
+                t_y: k.require("t_y")?,
+            },
+            "wire-grid" => MaterialDesc::WireGrid {
+                angle: k.require("angle")?,
+            },
+            other => return Err(unknown_type(&k, other, &MATERIALS)),
+        };
+        k.finish()?;
+        Ok(d)
+    }
+}
+
+/// The shape types luz-trace knows, as `type` names them.
+const SHAPES: [&str; 4] = ["sphere", "quad", "plane", "mesh"];
+
+impl ShapeDesc {
+    fn read(kind: &str, mut k: Keys, extensions: &[&dyn ShapeExtension]) -> Result<Self> {
+        let d = match kind {
+            "sphere" => ShapeDesc::Sphere {
+                center: k.require("center")?,
+                radius: k.require("radius")?,
+                material: k.require("material")?,
+                axis: k.get("axis")?,
+            },
+            "quad" => ShapeDesc::Quad {
+                corner: k.require("corner")?,
+                u: k.require("u")?,
+                v: k.require("v")?,
+                material: k.require("material")?,
+                axis: k.get("axis")?,
+            },
+            "plane" => ShapeDesc::Plane {
+                point: k.require("point")?,
+                normal: k.require("normal")?,
+                size: k.require("size")?,
+                material: k.require("material")?,
+            },
+            "mesh" => ShapeDesc::Mesh {
+                file: k.require("file")?,
+                material: k.require("material")?,
+                scale: k.get("scale")?.unwrap_or_else(one),
+                rotate: k.get("rotate")?,
+                translate: k.get("translate")?,
+                smooth: k.get("smooth")?,
+                center: k.get("center")?,
+                axis: k.get("axis")?,
+            },
+            other => {
+                let mut known: Vec<&str> = SHAPES.to_vec();
+                known.extend(extensions.iter().map(|e| e.kind()));
+                return Err(unknown_type(&k, other, &known));
+            }
+        };
+        k.accept("type");
+        k.finish()?;
+        Ok(d)
+    }
+}
+
+impl LightDesc {
+    fn read(k: &mut Keys) -> Result<Self> {
+        let kind = k.kind("type", &["point"])?;
+        match kind.as_str() {
+            "point" => Ok(LightDesc::Point {
+                position: k.require("position")?,
+                intensity: k.require("intensity")?,
+                polarization: match k.table("polarization")? {
+                    Some(mut p) => {
+                        let d = PolarizationDesc {
+                            angle: p.require("angle")?,
+                            axis: p.get("axis")?,
+                        };
+                        p.finish()?;
+                        Some(d)
+                    }
+                    None => None,
+                },
+            }),
+            other => Err(unknown_type(k, other, &["point"])),
+        }
+    }
 }
 
 /// Places `mesh` as `p` says (scale, rotation, translation, centring) and returns it with
@@ -638,6 +1040,12 @@ fn v3(a: [f32; 3]) -> Vec3 {
 impl SceneFile {
     /// Builds the scene (validating every value).
     pub fn build(&self, base: &Path) -> Result<Scene> {
+        self.build_reporting(base, &mut Vec::new())
+    }
+
+    /// [`SceneFile::build`], adding the files it reads (meshes, their material libraries,
+    /// pattern textures) to `inputs`.
+    pub fn build_reporting(&self, base: &Path, inputs: &mut Vec<PathBuf>) -> Result<Scene> {
         let c = &self.camera;
         let camera = Camera::look_at(
             v3(c.position),
@@ -648,7 +1056,9 @@ impl SceneFile {
             c.height,
         )?;
         let mut b = SceneBuilder::new(camera);
-        *b.settings_mut() = self.render.settings()?;
+        let settings = self.render.settings()?;
+        crate::scene::check_camera_samples(c.width, c.height, settings.spp, "render.spp")?;
+        *b.settings_mut() = settings;
         // Materials: bases first, so diffraction can refer to them.
         let mut ids: BTreeMap<&str, MaterialId> = BTreeMap::new();
         let known = || {
@@ -695,14 +1105,26 @@ impl SceneFile {
                     name: base_name.clone(),
                     known: known(),
                 })?;
-            let base_mat = simple_material(base_desc, &format!("{field}.base")).map_err(|_| {
-                TraceError::invalid(
+            if !matches!(
+                base_desc,
+                MaterialDesc::Matte { .. } | MaterialDesc::Plastic { .. }
+            ) {
+                let kind = simple_material(base_desc, &format!("{field}.base"))
+                    .map(|m| m.kind())
+                    .unwrap_or("diffraction");
+                return Err(TraceError::invalid(
                     format!("{field}.base"),
-                    base_name,
+                    format!("\"{base_name}\" (a {kind} material)"),
                     "must name a matte or plastic material",
-                )
-            })?;
-            let texture = load_pattern(pattern, base, &format!("{field}.pattern"))?;
+                ));
+            }
+            let base_mat = simple_material(base_desc, &format!("{field}.base"))?;
+            check_diffraction(m, &field)?;
+            let pattern_field = format!("{field}.pattern");
+            if let PatternDesc::File(f) = pattern {
+                inputs.push(base.join(f));
+            }
+            let texture = load_pattern(pattern, base, &pattern_field)?;
             let mut d = Diffraction::new(base_mat, Arc::new(texture), 1.0)?;
             d.scale = *scale;
             d.strength = *strength;
@@ -751,8 +1173,10 @@ impl SceneFile {
                 known: known(),
             })
         };
+        // The builder's name of each shape and its key in the file.
+        let mut names: Vec<(String, String)> = Vec::new();
         for (i, s) in self.shapes.iter().enumerate() {
-            let field = format!("shapes[{i}]");
+            let field = format!("shapes[{}]", self.shape_index.get(i).copied().unwrap_or(i));
             let (shape, material, axis) = match s {
                 ShapeDesc::Sphere {
                     center,
@@ -812,7 +1236,9 @@ impl SceneFile {
                     center,
                     axis,
                 } => {
-                    let mut mesh = Mesh::load_obj(&base.join(file), &format!("{field}.file"))?;
+                    let (mut mesh, read) =
+                        Mesh::load_obj_reporting(&base.join(file), &format!("{field}.file"))?;
+                    inputs.extend(read);
                     if mesh.normals.is_none() && smooth.unwrap_or(true) {
                         mesh.compute_vertex_normals();
                     }
@@ -832,14 +1258,19 @@ impl SceneFile {
                     )
                 }
             };
+            let built = format!("shapes[{}]", b.shape_count());
             b.shape(shape, material, axis)
-                .map_err(|e| rename_field(e, &format!("shapes[{}]", i), &field))?;
+                .map_err(|e| rename_field(e, &built, &field))?;
+            names.push((built, field));
         }
         for e in &self.extension_shapes {
             let field = format!("shapes[{}]", e.index);
             let (mesh, axis) = place(e.mesh.clone(), &e.placement, &field)?;
             let material = lookup(&e.placement.material, format!("{field}.material"))?;
-            b.shape(Primitive::Mesh(mesh), material, Some(axis))?;
+            let built = format!("shapes[{}]", b.shape_count());
+            b.shape(Primitive::Mesh(mesh), material, Some(axis))
+                .map_err(|e| rename_field(e, &built, &field))?;
+            names.push((built, field));
         }
         for (i, l) in self.lights.iter().enumerate() {
             let field = format!("lights[{i}]");
@@ -852,12 +1283,14 @@ impl SceneFile {
                 PointLight::new(v3(*position), v3(*intensity)).map_err(|e| prefix(e, &field))?;
             if let Some(p) = polarization {
                 let pol = LinearPolarization::new(v3(p.axis.unwrap_or([1.0, 0.0, 0.0])), p.angle)
-                    .map_err(|e| prefix(e, &field))?;
+                    .map_err(|e| {
+                    rename_field(e, "polarization", &format!("{field}.polarization"))
+                })?;
                 light = light.polarized(pol);
             }
             b.point_light(light);
         }
-        b.build()
+        b.build().map_err(|e| rename_fields(e, &names))
     }
 }
 
@@ -920,6 +1353,7 @@ impl RenderDesc {
         if let Some(bg) = self.background {
             s.background = crate::error::colour("render.background", v3(bg))?;
         }
+        s.validate("render")?;
         Ok(s)
     }
 }
@@ -943,8 +1377,103 @@ fn prefix(e: TraceError, field: &str) -> TraceError {
     }
 }
 
-fn rename_field(e: TraceError, _from: &str, _to: &str) -> TraceError {
-    e
+/// `e` with the leading `from` of its field (a builder's name) replaced by `to` (the
+/// key in the file).
+fn rename_field(e: TraceError, from: &str, to: &str) -> TraceError {
+    rename_fields(e, &[(from.to_string(), to.to_string())])
+}
+
+/// `e` with its field renamed by the first pair `(from, to)` of `names` that matches it.
+fn rename_fields(e: TraceError, names: &[(String, String)]) -> TraceError {
+    let rename = |f: String| {
+        for (from, to) in names {
+            if let Some(rest) = f.strip_prefix(from.as_str())
+                && (rest.is_empty() || rest.starts_with('.'))
+            {
+                return format!("{to}{rest}");
+            }
+        }
+        f
+    };
+    match e {
+        TraceError::Invalid { field, value, rule } => TraceError::Invalid {
+            field: rename(field),
+            value,
+            rule,
+        },
+        TraceError::Unknown {
+            field,
+            kind,
+            name,
+            known,
+        } => TraceError::Unknown {
+            field: rename(field),
+            kind,
+            name,
+            known,
+        },
+        other => other,
+    }
+}
+
+/// `value` at `field` lies in `lo..=hi`, or an error stating the range and `why`.
+fn within(field: &str, value: f32, lo: f32, hi: f32, why: &str) -> Result<()> {
+    if value.is_finite() && (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        Err(TraceError::invalid(
+            field,
+            value,
+            &format!("must lie in [{lo}, {hi}] ({why})"),
+        ))
+    }
+}
+
+/// The values of a diffraction material that are converted or divided before use,
+/// checked with their keys so that none becomes 0, infinite or NaN on the way.
+fn check_diffraction(m: &MaterialDesc, field: &str) -> Result<()> {
+    let MaterialDesc::Diffraction {
+        scale,
+        strength,
+        channel_scales,
+        pitch_um,
+        wavelengths_nm,
+        fresnel_radius_um,
+        ..
+    } = m
+    else {
+        return Ok(());
+    };
+    let f = |key: &str| format!("{field}.{key}");
+    within(&f("scale"), *scale, 1e-6, 1e6, "a pattern scale")?;
+    within(&f("strength"), *strength, 0.0, 1e6, "a pattern strength")?;
+    for (i, c) in channel_scales.iter().enumerate() {
+        within(
+            &format!("{}[{i}]", f("channel_scales")),
+            *c,
+            1e-6,
+            1e6,
+            "a scale",
+        )?;
+    }
+    if let Some(p) = pitch_um {
+        within(&f("pitch_um"), *p, 1e-3, 1e4, "a pixel pitch in µm")?;
+    }
+    if let Some(w) = wavelengths_nm {
+        for (i, l) in w.iter().enumerate() {
+            within(
+                &format!("{}[{i}]", f("wavelengths_nm")),
+                *l,
+                100.0,
+                1e4,
+                "a wavelength in nm",
+            )?;
+        }
+    }
+    if let Some(a) = fresnel_radius_um {
+        within(&f("fresnel_radius_um"), *a, 1e-3, 1e6, "a radius in µm")?;
+    }
+    Ok(())
 }
 
 fn simple_material(m: &MaterialDesc, field: &str) -> Result<Material> {
@@ -1034,8 +1563,9 @@ pub fn load_pattern(p: &PatternDesc, base: &Path, field: &str) -> Result<Pattern
     match p {
         PatternDesc::File(f) => Ok(PatternTexture::load(&base.join(f), field)?.normalized()),
         PatternDesc::Airy { airy, size } => {
-            crate::error::positive(&format!("{field}.airy"), *airy)?;
-            airy_pattern(size.unwrap_or(256), *airy, field)
+            let n = check_size(size.unwrap_or(256), field)?;
+            within_texels(&format!("{field}.airy"), *airy, n)?;
+            airy_pattern(n, *airy, field)
         }
         PatternDesc::Grating {
             grating,
@@ -1043,7 +1573,13 @@ pub fn load_pattern(p: &PatternDesc, base: &Path, field: &str) -> Result<Pattern
             duty,
             width,
         } => {
-            crate::error::positive(&format!("{field}.grating"), *grating)?;
+            within(
+                &format!("{field}.grating"),
+                *grating,
+                0.016,
+                1e5,
+                "a period in µm",
+            )?;
             grating_pattern(
                 size.unwrap_or(1024),
                 duty.unwrap_or(0.3),
@@ -1052,18 +1588,36 @@ pub fn load_pattern(p: &PatternDesc, base: &Path, field: &str) -> Result<Pattern
             )
         }
         PatternDesc::Disc { disc, size } => {
-            crate::error::positive(&format!("{field}.disc"), *disc)?;
+            within(
+                &format!("{field}.disc"),
+                *disc,
+                0.01,
+                1e5,
+                "a diameter in µm",
+            )?;
             airy_pattern(size.unwrap_or(1024), DISC_RING, field)
         }
         PatternDesc::Gaussian { gaussian, size } => {
-            crate::error::positive(&format!("{field}.gaussian"), *gaussian)?;
             let n = check_size(size.unwrap_or(256), field)?;
+            within_texels(&format!("{field}.gaussian"), *gaussian, n)?;
             let s = gaussian * n as f32;
             PatternTexture::from_fn(n, n, |x, y| {
                 Vec3::splat((-(x * x + y * y) / (2.0 * s * s)).exp())
             })
         }
     }
+}
+
+/// A length in texture widths that is at least half a texel of an `n`-texel texture (so
+/// that the pattern is sampled, and nothing divides by zero) and at most 10⁶ widths.
+fn within_texels(field: &str, value: f32, n: usize) -> Result<()> {
+    within(
+        field,
+        value,
+        0.5 / n as f32,
+        1e6,
+        &format!("in texture widths: at least half a texel of the {n}-texel texture"),
+    )
 }
 
 fn check_size(n: usize, field: &str) -> Result<usize> {
@@ -1094,7 +1648,13 @@ pub fn grating_pattern(size: usize, duty: f32, width: f32, field: &str) -> Resul
             "must lie in (0, 1)",
         ));
     }
-    crate::error::positive(&format!("{field}.width"), width)?;
+    within(
+        &format!("{field}.width"),
+        width,
+        0.1,
+        n as f32,
+        "a width in texels",
+    )?;
     let spacing = n as f32 / GRATING_PIXELS;
     let sinc = |x: f32| if x.abs() < 1e-6 { 1.0 } else { x.sin() / x };
     let first = sinc(PI * duty);

@@ -114,6 +114,11 @@ fn build_aperture(args: &Args) -> anyhow::Result<Aperture> {
 
 fn parse_form(s: &str) -> anyhow::Result<Form> {
     let (name, w) = s.split_once(':').map_or((s, None), |(a, b)| (a, Some(b)));
+    if let (Some(w), "modulus" | "squared") = (w, name) {
+        bail!(
+            "form {s:?}: {name} takes no parameter (`:{w}` does not apply); only log-squared[:W] does"
+        );
+    }
     Ok(match name {
         "modulus" => Form::Modulus,
         "squared" => Form::Squared,
@@ -202,8 +207,9 @@ pub fn job(args: &Args) -> anyhow::Result<(Summary, Pattern)> {
             "--pitch-um {p}: must be a finite pixel pitch > 0"
         );
     }
+    // An aperture that is a file (anything not a built-in shape) is an input.
     let aperture_file = Path::new(&args.aperture);
-    if aperture_file.is_file() {
+    if aperture_file.exists() {
         luz_io::check_not_input(&args.out, [aperture_file])?;
     }
     anyhow::ensure!(

@@ -8,6 +8,7 @@ use anyhow::{Context as _, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use luz_pipeline::Method;
 use luz_pipeline::comparison::{View, render_panels};
+use luz_trace::scene_file::{self, ShapeExtension};
 use luz_trace::{RenderStats, ToneMap};
 use std::path::{Path, PathBuf};
 
@@ -83,17 +84,27 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         return render_volume(&args);
     }
     check_output(&args.out, true)?;
-    if let Some(scene) = &args.scene {
-        luz_io::check_not_input(&args.out, [scene])?;
-    }
-    let mut scene = match (&args.scene, &args.example) {
-        (Some(path), None) => luz_pipeline::load_scene(path)?,
-        (None, Some(name)) => crate::scenes::load(name)?,
+    let path = match (&args.scene, &args.example) {
+        (Some(path), None) => path.clone(),
+        (None, Some(name)) => crate::scenes::find(name)?.path,
         (Some(_), Some(_)) => bail!("give either a scene file or --example, not both"),
         (None, None) => bail!("give a scene file, --example NAME, --volume FILE or --list"),
     };
     if let Some(spp) = args.spp {
-        anyhow::ensure!(spp >= 1, "--spp {spp}: must be >= 1");
+        anyhow::ensure!(
+            (1..=luz_trace::MAX_SPP).contains(&spp),
+            "--spp {spp}: must lie in 1..={} (the limit of samples per pixel)",
+            luz_trace::MAX_SPP
+        );
+    }
+    // Every file the scene names, before any work; the material libraries its meshes name
+    // are known once they are read, and checked before the render starts.
+    let extensions: [&dyn ShapeExtension; 1] = [&luz_pipeline::VolumeShapes];
+    luz_io::check_not_input(&args.out, scene_file::named_inputs(&path, &extensions)?)?;
+    let (mut scene, inputs) = scene_file::load_reporting(&path, &extensions)?;
+    luz_io::check_not_input(&args.out, &inputs)?;
+    if let Some(spp) = args.spp {
+        luz_trace::check_camera_samples(scene.camera.width, scene.camera.height, spp, "--spp")?;
         scene.settings.spp = spp;
     }
     if let Some(seed) = args.seed {
