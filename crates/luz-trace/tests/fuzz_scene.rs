@@ -343,3 +343,103 @@ fn a_huge_finite_sphere_radius_is_an_error() {
     let text = SCENE.replace("radius = 1.0", "radius = 1e19");
     assert!(parse(&text, &dir()).is_err());
 }
+
+/// Stands in for luz-pipeline's `type = "volume"` shapes (one quad), to put shapes of an
+/// extension between the others.
+struct VolumeStandIn;
+
+impl luz_trace::scene_file::ShapeExtension for VolumeStandIn {
+    fn kind(&self) -> &str {
+        "volume"
+    }
+    fn mesh(
+        &self,
+        fields: toml::Table,
+        _: &Path,
+        field: &str,
+    ) -> Result<luz_trace::Mesh, luz_trace::TraceError> {
+        luz_trace::scene_file::Keys::of(fields, field).finish()?;
+        let p = [
+            glam::Vec3::ZERO,
+            glam::Vec3::X,
+            glam::Vec3::new(1.0, 1.0, 0.0),
+            glam::Vec3::Y,
+        ];
+        luz_trace::Mesh::new(p.to_vec(), None, Vec::new(), vec![[0, 1, 2, 3]])
+    }
+}
+
+/// The lines of [`SCENE`] after which a key of the table they belong to may stand, with
+/// the table's path as errors name it.
+const TABLES: [(&str, &str); 8] = [
+    ("height = 24", "camera"),
+    ("spp = 1", "render"),
+    ("albedo = [0.8, 0.8, 0.8]", "materials.white"),
+    ("base = \"white\"", "materials.disc"),
+    ("channels = \"r\"", "materials.filter"),
+    ("radius = 1.0", "shapes[0]"),
+    ("scale = 2.0", "shapes[1]"),
+    ("intensity = [20.0, 20.0, 20.0]", "lights[0]"),
+];
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    /// An unknown key in any table is an error naming the table and the key.
+    #[test]
+    fn unknown_keys_in_any_table_are_named(
+        table in 0..TABLES.len(),
+        key in "[a-z]{3,8}",
+        value in evil_number(),
+    ) {
+        let (anchor, path) = TABLES[table];
+        let known = ["type", "size", "scale", "axis", "rotate", "translate", "center",
+            "smooth", "seed", "shadows", "background", "integrator", "polarization", "up",
+            "fov", "width", "strength", "inner", "outer", "duty", "spp", "angle"];
+        prop_assume!(!known.contains(&key.as_str()) && !SCENE.contains(&format!("{key} =")));
+        let text = SCENE.replacen(anchor, &format!("{anchor}\n{key} = {value}"), 1);
+        let e = error_of(&text);
+        prop_assert!(e.starts_with(path) && e.contains(&format!("`{key}`")), "{e}");
+    }
+
+    /// Any `max_depth`: accepted up to the limit, an error naming it past the limit.
+    #[test]
+    fn any_depth_is_accepted_or_named(depth in prop_oneof![0u32..2000, Just(u32::MAX)]) {
+        let text = SCENE.replace("spp = 1", &format!("spp = 1\nmax_depth = {depth}"));
+        match parse(&text, &dir()) {
+            Ok(s) => prop_assert!(depth <= luz_trace::MAX_DEPTH && s.settings.max_depth == depth),
+            Err(e) => {
+                let e = e.to_string();
+                prop_assert!(depth > luz_trace::MAX_DEPTH && e.contains("render.max_depth"), "{e}");
+            }
+        }
+    }
+
+    /// Extension shapes anywhere in `[[shapes]]`: a bad value of a later shape is named by
+    /// its index in the file.
+    #[test]
+    fn shapes_after_extension_shapes_keep_their_index(
+        volumes in proptest::collection::vec(any::<bool>(), 1..6),
+    ) {
+        let volume = "\n[[shapes]]\ntype = \"volume\"\nmaterial = \"white\"\n";
+        let bad = "\n[[shapes]]\ntype = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\n\
+                   radius = -1.0\nmaterial = \"white\"\n";
+        let head = SCENE.split("[[shapes]]").next().unwrap_or_default();
+        let mut text = head.to_string();
+        for &v in &volumes {
+            text.push_str(if v { volume } else { bad });
+            if !v {
+                break;
+            }
+        }
+        let first_bad = volumes.iter().position(|v| !v);
+        let r = luz_trace::scene_file::parse_with(&text, &dir(), &[&VolumeStandIn]);
+        match first_bad {
+            None => prop_assert!(r.is_ok(), "{:?}", r.err()),
+            Some(i) => {
+                let e = r.err().map(|e| e.to_string()).unwrap_or_default();
+                prop_assert!(e.contains(&format!("shapes[{i}].radius")), "{e}");
+            }
+        }
+    }
+}
