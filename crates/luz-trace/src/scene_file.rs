@@ -1,4 +1,4 @@
-//! TOML scene files (serde): every field of a camera, the render settings, named
+//! TOML scene files, read key by key: every field of a camera, the render settings, named
 //! materials, shapes and lights. Unknown fields, unknown types and unknown material names
 //! are errors that name the field; file paths are relative to the scene file.
 //!
@@ -791,7 +791,7 @@ impl PatternDesc {
                 return Err(schema_error(
                     field,
                     format!(
-                        "names several patterns ({}): give exactly one of {forms}",
+                        "names several patterns ({}): give exactly one; accepted: {forms}",
                         several.join(", ")
                     ),
                 ));
