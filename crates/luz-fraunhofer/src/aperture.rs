@@ -495,8 +495,12 @@ impl Aperture {
         pitch: f64,
         supersample: usize,
     ) -> Result<Self> {
-        if n == 0 {
-            return Err(invalid("slit count", n, "must be at least 1"));
+        if n == 0 || n > size {
+            return Err(invalid(
+                "slit count",
+                n,
+                "must lie in 1..=N for an N-pixel aperture (at most one slit per pixel column)",
+            ));
         }
         if !(spacing.is_finite() && spacing >= width) {
             return Err(invalid(
@@ -531,11 +535,11 @@ impl Aperture {
         pitch: f64,
         supersample: usize,
     ) -> Result<Self> {
-        if nx == 0 || ny == 0 {
+        if nx == 0 || ny == 0 || nx > size || ny > size {
             return Err(invalid(
                 "hole count",
                 format!("{nx}×{ny}"),
-                "must be at least 1×1",
+                "must lie in 1×1..=N×N for an N-pixel aperture (at most one hole per pixel)",
             ));
         }
         if !(spacing.is_finite() && spacing >= hole) {

@@ -170,6 +170,8 @@ mod tests {
             ("cd-pit:4", "at most 0 parameters"),
             ("polygon:5:3:1", "`1` does not apply"),
             ("grating:3:1:4:9", "`9` does not apply"),
+            ("grating:1000000000000", "at most one slit"),
+            ("grating2d:100000", "at most one hole"),
         ] {
             let e = aperture(bad, 32, None, 2).unwrap_err().to_string();
             assert!(e.contains(rule), "{bad}: {e}");
