@@ -107,12 +107,22 @@ impl TraceError {
 }
 
 impl TraceError {
-    /// A [`TraceError::Read`] of `path`, named by `field`, from luz-io's error.
+    /// The error of reading `path`, named by `field`, from luz-io's error: the
+    /// operating system's errors (a missing file, no permission) as [`TraceError::Io`],
+    /// luz-io's refusals (not a regular file, too long, beyond the memory) as
+    /// [`TraceError::Read`].
     pub fn read(field: impl Into<String>, path: &std::path::Path, e: luz_io::IoError) -> Self {
-        TraceError::Read {
-            field: field.into(),
-            path: path.to_path_buf(),
-            message: e.to_string(),
+        match e {
+            luz_io::IoError::Io { source, .. } => TraceError::Io {
+                field: field.into(),
+                path: path.to_path_buf(),
+                source,
+            },
+            other => TraceError::Read {
+                field: field.into(),
+                path: path.to_path_buf(),
+                message: other.to_string(),
+            },
         }
     }
 }

@@ -134,11 +134,10 @@ impl Mesh {
                     Err(tobj::LoadError::OpenFileFailed)
                 }
                 Err(e) => {
-                    failed.borrow_mut().get_or_insert(TraceError::Read {
-                        field: format!("{field} (mtllib {})", name.display()),
-                        path: lib,
-                        message: e.to_string(),
-                    });
+                    let named = format!("{field} (mtllib {})", name.display());
+                    failed
+                        .borrow_mut()
+                        .get_or_insert(TraceError::read(named, &lib, e));
                     Err(tobj::LoadError::OpenFileFailed)
                 }
             }
