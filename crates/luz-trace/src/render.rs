@@ -85,12 +85,28 @@ const TRUSTED_STACK: usize = 1 << 20;
 /// The integrators recurse once per bounce. A scene whose `max_depth` needs more stack
 /// than [`TRUSTED_STACK`] ([`crate::scene::render_stack_size`]) is rendered on a pool of
 /// its own, as many threads as the current one, each with the stack it needs; depths
-/// above [`crate::scene::MAX_DEPTH`] (settings changed after the scene was built) are
-/// rendered at that limit.
+/// above [`crate::scene::MAX_DEPTH`], and counts over their limits
+/// ([`crate::scene::MAX_SPP`], [`crate::scene::MAX_AREA_SAMPLES`],
+/// [`crate::scene::MAX_CAMERA_SAMPLES`]), set after the scene was built, are rendered at
+/// those limits.
 pub fn render_as<R: Radiance>(
     scene: &Scene,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> (Image, RenderStats) {
+    let s = &scene.settings;
+    let pixels = u64::from(scene.camera.width) * u64::from(scene.camera.height);
+    let spp_limit = (crate::scene::MAX_CAMERA_SAMPLES / pixels.max(1))
+        .clamp(1, u64::from(crate::scene::MAX_SPP)) as u32;
+    if s.max_depth > crate::scene::MAX_DEPTH
+        || s.spp > spp_limit
+        || s.area_samples > crate::scene::MAX_AREA_SAMPLES
+    {
+        let mut held = scene.clone();
+        held.settings.max_depth = s.max_depth.min(crate::scene::MAX_DEPTH);
+        held.settings.spp = s.spp.min(spp_limit);
+        held.settings.area_samples = s.area_samples.min(crate::scene::MAX_AREA_SAMPLES);
+        return render_as::<R>(&held, progress);
+    }
     let stack = crate::scene::render_stack_size(scene.settings.max_depth);
     if stack > TRUSTED_STACK {
         let pool = rayon::ThreadPoolBuilder::new()

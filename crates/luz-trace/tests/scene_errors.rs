@@ -97,20 +97,31 @@ fn a_depth_over_the_limit_is_refused_naming_key_value_and_limit() {
 }
 
 #[test]
-fn a_depth_raised_after_building_renders_at_the_limit() {
+fn settings_raised_after_building_render_at_the_limits() {
+    let camera = |w| {
+        luz_trace::Camera::look_at(
+            glam::Vec3::new(0.0, 0.0, 5.0),
+            glam::Vec3::ZERO,
+            glam::Vec3::Y,
+            40.0,
+            w,
+            w,
+        )
+        .unwrap()
+    };
     let mut scene = parse(&glass_sphere(5, false), Path::new(".")).unwrap();
     scene.settings.max_depth = u32::MAX;
-    scene.camera = luz_trace::Camera::look_at(
-        glam::Vec3::new(0.0, 0.0, 5.0),
-        glam::Vec3::ZERO,
-        glam::Vec3::Y,
-        40.0,
-        4,
-        4,
-    )
-    .unwrap();
+    scene.camera = camera(4);
     let (image, _) = render(&scene);
     assert!(image.rgb.iter().all(|p| p.is_finite()));
+    // One pixel of a matte sphere: the samples are held to MAX_SPP.
+    let mut scene = parse(&format!("{HEAD}{SPHERE}"), Path::new(".")).unwrap();
+    scene.settings.spp = u32::MAX;
+    scene.settings.area_samples = u32::MAX;
+    scene.camera = camera(1);
+    let (image, stats) = render(&scene);
+    assert!(image.rgb[0].is_finite());
+    assert!(stats.rays <= 4 * u64::from(MAX_SPP), "{} rays", stats.rays);
 }
 
 #[test]
