@@ -8,6 +8,11 @@
 //! fails with `EFBIG` ("File too large"), which becomes an [`IoError`] naming the target
 //! and removes the temporary. A handler the program installed itself is left alone. An
 //! ignored signal stays ignored in child processes the program starts.
+//!
+//! **Interrupts.** `SIGINT`, `SIGTERM` and `SIGHUP` end a process without running
+//! destructors; [`AtomicFile::create`] also calls [`crate::clean_up_on_signals`], whose
+//! handler removes the temporaries of unfinished writes before the process ends by the
+//! signal (a handler the program installed itself is left alone).
 
 use crate::error::{IoError, Result};
 use std::fs::File;
@@ -51,6 +56,8 @@ pub struct AtomicFile {
     temp: PathBuf,
     writer: Option<BufWriter<File>>,
     direct: bool,
+    /// The temporary's entry in the table the signal handler cleans up.
+    registration: Option<crate::signals::Registration>,
 }
 
 impl AtomicFile {
@@ -59,6 +66,7 @@ impl AtomicFile {
     /// its target is replaced and the link stays.
     pub fn create(path: impl AsRef<Path>) -> Result<Self> {
         ignore_file_size_signal();
+        crate::signals::clean_up_on_signals();
         let given = path.as_ref();
         if given.as_os_str().is_empty() {
             return Err(IoError::io(
@@ -88,6 +96,7 @@ impl AtomicFile {
                 temp: PathBuf::new(),
                 writer: Some(BufWriter::with_capacity(BUFFER, file)),
                 direct: true,
+                registration: None,
             });
         }
         let is_link = std::fs::symlink_metadata(given).is_ok_and(|m| m.file_type().is_symlink());
@@ -111,15 +120,18 @@ impl AtomicFile {
             .unwrap_or_else(|| "out".into());
         static COUNTER: AtomicU64 = AtomicU64::new(0);
         let mut attempt = 0;
-        let (temp, file) = loop {
+        let (temp, file, registration) = loop {
             let n = COUNTER.fetch_add(1, Ordering::Relaxed);
             let temp = dir.join(format!(".{name}.{}-{n}.tmp", std::process::id()));
+            // Registered before it exists, so that no moment of the write leaves it
+            // behind on a signal; a name that turns out to be taken is unregistered.
+            let registration = crate::signals::Registration::new(&temp);
             match std::fs::OpenOptions::new()
                 .write(true)
                 .create_new(true)
                 .open(&temp)
             {
-                Ok(f) => break (temp, f),
+                Ok(f) => break (temp, f, registration),
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && attempt < 100 => {
                     attempt += 1;
                 }
@@ -135,6 +147,7 @@ impl AtomicFile {
             temp,
             writer: Some(BufWriter::with_capacity(BUFFER, file)),
             direct: false,
+            registration: Some(registration),
         })
     }
 
@@ -180,6 +193,7 @@ impl AtomicFile {
         std::fs::rename(&self.temp, &target).map_err(|e| IoError::io("rename", &target, e))?;
         // Committed: nothing to remove any more.
         self.temp = PathBuf::new();
+        self.registration = None;
         #[cfg(unix)]
         if let Some(dir) = target.parent() {
             let dir = if dir.as_os_str().is_empty() {

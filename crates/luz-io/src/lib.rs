@@ -6,7 +6,8 @@
 //!   all. The bytes go to a temporary file in the target's directory, which is flushed,
 //!   fsynced and renamed over the target; on any error (a full disk, a file-size limit, an
 //!   encoder failure, a panic) the temporary is removed and a previous file at the target
-//!   is left untouched.
+//!   is left untouched. An interrupt (`SIGINT`, `SIGTERM`, `SIGHUP`) removes the
+//!   temporaries of unfinished writes before the process ends ([`clean_up_on_signals`]).
 //! * [`check_not_input`], [`same_file`]: refuse an output that is the same file as an
 //!   input, after resolving both paths (symbolic links, `..`, hard links by device and
 //!   inode).
@@ -38,6 +39,7 @@ mod atomic;
 mod error;
 mod memory;
 mod paths;
+mod signals;
 
 pub use alloc::{try_reserve, try_vec, try_with_capacity};
 pub use atomic::{AtomicFile, ignore_file_size_signal, write_bytes, write_with};
@@ -49,3 +51,4 @@ pub use paths::{
     check_input_file, check_not_input, create_dir_all, open, read, read_limited, read_to_string,
     read_to_string_limited, resolve, same_file,
 };
+pub use signals::{PATH_BYTES as SIGNAL_PATH_BYTES, SLOTS as SIGNAL_SLOTS, clean_up_on_signals};

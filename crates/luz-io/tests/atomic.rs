@@ -221,3 +221,69 @@ fn devices_are_written_directly_and_never_replaced() {
         "/dev/null is still a device"
     );
 }
+
+/// The child of `an_interrupted_write_leaves_no_temporary`: starts an atomic write and
+/// never finishes it (the parent sends a signal meanwhile); exits 5 if nobody does.
+#[test]
+fn child_endless_write() {
+    if std::env::var(CHILD_ENV).as_deref() != Ok("child_endless_write") {
+        return;
+    }
+    let path = PathBuf::from(std::env::var(FILE_ENV).unwrap());
+    let _ = luz_io::write_with(&path, |w| {
+        w.write_all(b"ply\nformat binary_little_endian 1.0\n")?;
+        w.flush()?;
+        for _ in 0..1000 {
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
+        Ok(())
+    });
+    std::process::exit(5);
+}
+
+#[cfg(unix)]
+#[test]
+fn an_interrupted_write_leaves_no_temporary() {
+    use std::os::unix::process::ExitStatusExt;
+    for (signal, name) in [(libc::SIGINT, "int"), (libc::SIGTERM, "term")] {
+        let dir = scratch(&format!("signal-{name}"));
+        let path = dir.join("mesh.ply");
+        luz_io::write_bytes(&path, b"the previous mesh\n").unwrap();
+        let mut child = Command::new(std::env::current_exe().unwrap())
+            .args([
+                "--exact",
+                "child_endless_write",
+                "--nocapture",
+                "--test-threads=1",
+            ])
+            .env(CHILD_ENV, "child_endless_write")
+            .env(FILE_ENV, &path)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .expect("the child starts");
+        // Wait for the write to be under way: its temporary exists.
+        let start = std::time::Instant::now();
+        while temporaries(&dir).is_empty() && start.elapsed().as_secs() < 5 {
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        assert_eq!(temporaries(&dir).len(), 1, "the write started");
+        // SAFETY: kill sends a signal to the child this test started.
+        let sent = unsafe { libc::kill(child.id() as libc::pid_t, signal) };
+        assert_eq!(sent, 0);
+        let status = child.wait().unwrap();
+        assert_eq!(
+            status.signal(),
+            Some(signal),
+            "the child ends by the signal: {status:?}"
+        );
+        assert!(
+            temporaries(&dir).is_empty(),
+            "SIG{} leaves no temporary: {:?}",
+            name.to_uppercase(),
+            temporaries(&dir)
+        );
+        assert_eq!(std::fs::read(&path).unwrap(), b"the previous mesh\n");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}
