@@ -50,13 +50,15 @@ impl Dataset {
     }
 
     /// A volume segmented by the luz threshold rule ([`luz_surface::segment`]): object iff
-    /// value ≥ `threshold`, default midway between min and max.
+    /// value ≥ `threshold`, default midway between the smallest and largest finite value.
+    /// NaN and infinite voxels do not move that range; the estimators read them held at
+    /// its ends ([`luz_surface::finite_gray`]), so one `+inf` voxel is no error.
     pub fn volume(label: &str, volume: &AnyVolume, threshold: Option<f64>) -> Result<Self> {
         let (binary, t) = volume.segment(threshold)?;
         Ok(Dataset {
             label: label.to_string(),
             binary,
-            gray: Some(volume.to_f32()),
+            gray: Some(volume.finite_gray()?),
             threshold: t,
             phantom: None,
             labels: None,

@@ -185,34 +185,21 @@ impl<T: PartialOrd + Sync> Volume<T> {
 }
 
 impl<T: Copy + Into<f64> + Sync> Volume<T> {
-    /// The smallest and largest value (NaNs of float volumes are skipped; an all-NaN
-    /// volume gives `(NaN, NaN)`).
+    /// The smallest and largest finite value ([`crate::finite_range`]: NaN and ±inf voxels
+    /// are skipped, the one rule every threshold default uses); a volume with no finite
+    /// value gives `(NaN, NaN)`.
     pub fn min_max(&self) -> (f64, f64) {
-        let mut lo = f64::INFINITY;
-        let mut hi = f64::NEG_INFINITY;
-        for &v in self.as_slice() {
-            let v: f64 = v.into();
-            if v < lo {
-                lo = v;
-            }
-            if v > hi {
-                hi = v;
-            }
-        }
-        if lo > hi {
-            (f64::NAN, f64::NAN)
-        } else {
-            (lo, hi)
-        }
+        crate::finite_range(self.as_slice().iter().map(|&v| v.into()))
     }
 
-    /// The volume scaled linearly to [0, 1]: `(v − min) / (max − min)` (a constant volume
-    /// maps to all zeros), as the thesis scaled values before thresholding (theory §1).
+    /// The volume scaled linearly to [0, 1]: `(v − min) / (max − min)` over the finite
+    /// range (a constant volume maps to all zeros; +inf maps to 1, −inf to 0, NaN stays
+    /// NaN), as the thesis scaled values before thresholding (theory §1).
     pub fn normalized(&self) -> Volume<f32> {
         let (lo, hi) = self.min_max();
         let range = hi - lo;
         let scale = if range > 0.0 { 1.0 / range } else { 0.0 };
-        self.map(|&v| ((v.into() - lo) * scale) as f32)
+        self.map(|&v| ((v.into() - lo) * scale).clamp(0.0, 1.0) as f32)
     }
 }
 

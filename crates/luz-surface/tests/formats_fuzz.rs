@@ -320,6 +320,7 @@ fn nifti_limits() {
         b[40 + 2 * i..42 + 2 * i].copy_from_slice(&30000i16.to_le_bytes());
     }
     b[70..72].copy_from_slice(&64i16.to_le_bytes()); // float64
+    b[72..74].copy_from_slice(&64i16.to_le_bytes()); // its bitpix
     let p = d.join("huge.nii");
     std::fs::write(&p, &b).unwrap();
     assert!(

@@ -23,6 +23,7 @@
 use super::voxel::AnyVolume;
 use crate::error::{Result, SurfaceError};
 use crate::volume::Volume;
+use dicom_object::file::ReadPreamble;
 use dicom_object::mem::InMemElement;
 use dicom_object::{DefaultDicomObject, InMemDicomObject, OpenFileOptions, Tag};
 use dicom_pixeldata::{ConvertOptions, ModalityLutOption, PixelDecoder};
@@ -136,11 +137,17 @@ struct Header {
     stated_gap: Option<f64>,
 }
 
+/// The file at `path` through luz-io (a FIFO or a device is refused without blocking),
+/// buffered, for dicom-rs to parse from its 128-byte preamble on.
+fn source(path: &Path) -> Result<std::io::BufReader<std::fs::File>> {
+    Ok(std::io::BufReader::new(luz_io::open(path)?))
+}
+
 fn open_header(path: &Path) -> Result<DefaultDicomObject> {
-    luz_io::check_input_file(path)?;
     OpenFileOptions::new()
         .read_until(PIXEL_DATA.0)
-        .open_file(path)
+        .read_preamble(ReadPreamble::Always)
+        .from_reader(source(path)?)
         .map_err(|e| bad(path, format!("not a readable DICOM file: {e}")))
 }
 
@@ -366,9 +373,9 @@ fn check_same(first: &Header, h: &Header) -> Result<()> {
 /// rescale applied. Nothing of the volume's size is allocated before the pixel data is
 /// known to hold it (a header that lies about its size costs no memory).
 fn decode_frames(path: &Path, h: &Header) -> Result<Vec<f32>> {
-    luz_io::check_input_file(path)?;
     let obj = OpenFileOptions::new()
-        .open_file(path)
+        .read_preamble(ReadPreamble::Always)
+        .from_reader(source(path)?)
         .map_err(|e| bad(path, format!("not a readable DICOM file: {e}")))?;
     let spp = uint(&obj, path, SAMPLES_PER_PIXEL)?.unwrap_or(1);
     if spp != 1 {
@@ -408,6 +415,23 @@ fn decode_frames(path: &Path, h: &Header) -> Result<Vec<f32>> {
         .ok_or_else(|| missing(path, PIXEL_DATA))?;
     let needed = h.rows as u64 * h.columns as u64 * h.frames as u64 * (bits as u64 / 8);
     match pixels.value().to_bytes() {
+        // DICOM pads a value of odd length with one byte; anything longer means Rows,
+        // Columns, Number of Frames or Bits Allocated do not describe the pixel data.
+        Ok(bytes) if (bytes.len() as u64) > needed + needed % 2 => {
+            return Err(SurfaceError::WrongSize {
+                what: format!(
+                    "{}: {} ({} × {} × {} frames of {bits}-bit pixels)",
+                    path.display(),
+                    PIXEL_DATA.1,
+                    h.rows,
+                    h.columns,
+                    h.frames
+                ),
+                expected: needed,
+                found: bytes.len() as u64,
+                at_least: false,
+            });
+        }
         Ok(bytes) if (bytes.len() as u64) >= needed => {}
         Ok(bytes) => {
             return Err(SurfaceError::Truncated {
@@ -427,6 +451,16 @@ fn decode_frames(path: &Path, h: &Header) -> Result<Vec<f32>> {
         }
     }
     let slope = floats(&obj, path, RESCALE_SLOPE, 1)?.map_or(1.0, |v| v[0]);
+    if slope == 0.0 {
+        // Every voxel would be the intercept: the header contradicts its own pixel data.
+        return Err(bad(
+            path,
+            format!(
+                "tag {} = 0: a zero slope maps every stored value to the intercept",
+                RESCALE_SLOPE.1
+            ),
+        ));
+    }
     let intercept = floats(&obj, path, RESCALE_INTERCEPT, 1)?.map_or(0.0, |v| v[0]);
     let decoded = obj
         .decode_pixel_data()
@@ -462,13 +496,12 @@ fn assemble(h: &Header, values: Vec<f32>, nz: usize, gap: f64, origin: DVec3) ->
 }
 
 /// Whether `path` is a DICOM Part-10 file: the marker `DICM` after the 128-byte preamble.
+/// Anything but a regular file (a FIFO, a socket, a device) is refused by luz-io without
+/// blocking, so it is skipped like any other non-DICOM entry.
 fn has_dicom_marker(path: &Path) -> bool {
     use std::io::Read;
     let mut head = [0u8; 132];
-    std::fs::File::open(path)
-        .and_then(|mut f| f.read_exact(&mut head))
-        .is_ok()
-        && &head[128..] == b"DICM"
+    luz_io::open(path).is_ok_and(|mut f| f.read_exact(&mut head).is_ok()) && &head[128..] == b"DICM"
 }
 
 /// Reads a DICOM series: every DICOM Part-10 file (marker `DICM` at byte 128) of directory

@@ -211,6 +211,11 @@ struct Header {
     origin: DVec3,
     order: Option<ByteOrder>,
     compressed: bool,
+    /// `CompressedDataSize`: bytes of the zlib stream, when the header states them.
+    compressed_size: Option<u64>,
+    /// How many numbers `ElementSpacing`/`ElementSize` and `Offset` gave.
+    spacing_count: usize,
+    origin_count: usize,
     header_size: i64,
     data_file: Option<String>,
 }
@@ -286,8 +291,19 @@ fn parse_field(h: &mut Header, key: &str, value: &str, what: &str) -> Result<()>
         "ElementType" => h.t = Some(element_type(value, what)?),
         "ElementSpacing" | "ElementSize" if h.spacing.is_none() || key == "ElementSpacing" => {
             h.spacing = Some(vec3(value, key, what)?);
+            h.spacing_count = value.split_whitespace().count();
         }
-        "Offset" | "Origin" | "Position" => h.origin = vec3(value, key, what)?,
+        "Offset" | "Origin" | "Position" => {
+            h.origin = vec3(value, key, what)?;
+            h.origin_count = value.split_whitespace().count();
+        }
+        "CompressedDataSize" => {
+            h.compressed_size = Some(value.parse().map_err(|_| {
+                bad(format!(
+                    "CompressedDataSize {value:?}: expected a non-negative integer"
+                ))
+            })?);
+        }
         "TransformMatrix" | "Rotation" | "Orientation" => {
             let n = value.split_whitespace().count();
             if n == 4 {
@@ -426,6 +442,21 @@ pub fn read_metaimage(path: impl AsRef<Path>) -> Result<AnyVolume> {
             reason: format!("NDims {n} but DimSize has {} sizes", h.dim_count),
         });
     }
+    // Every per-axis field has one number per axis of DimSize.
+    for (field, count) in [
+        ("ElementSpacing", h.spacing_count),
+        ("Offset", h.origin_count),
+    ] {
+        if count != 0 && count != h.dim_count {
+            return Err(SurfaceError::BadHeader {
+                what,
+                reason: format!(
+                    "{field} has {count} numbers but DimSize has {} sizes",
+                    h.dim_count
+                ),
+            });
+        }
+    }
     let t = h.t.ok_or_else(|| missing("ElementType"))?;
     let spacing = h.spacing.unwrap_or(DVec3::ONE);
     crate::volume::check_spacing(spacing)?;
@@ -464,12 +495,29 @@ pub fn read_metaimage(path: impl AsRef<Path>) -> Result<AnyVolume> {
         }
     }
     let bytes = if h.compressed {
-        read_exact_len(
-            flate2::read::ZlibDecoder::new(data),
-            expected,
-            &data_what,
-            &data_path,
-        )?
+        match h.compressed_size {
+            None => read_exact_len(
+                flate2::read::ZlibDecoder::new(data),
+                expected,
+                &data_what,
+                &data_path,
+            )?,
+            Some(size) => {
+                // The stream must be exactly the bytes the header declares.
+                let mut z = flate2::read::ZlibDecoder::new((&mut data).take(size));
+                let bytes = read_exact_len(&mut z, expected, &data_what, &data_path)?;
+                if z.total_in() != size {
+                    return Err(SurfaceError::BadHeader {
+                        what: data_what,
+                        reason: format!(
+                            "CompressedDataSize {size}: the zlib stream has {} bytes",
+                            z.total_in()
+                        ),
+                    });
+                }
+                bytes
+            }
+        }
     } else {
         read_exact_len(data, expected, &data_what, &data_path)?
     };

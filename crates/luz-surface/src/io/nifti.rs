@@ -49,6 +49,7 @@ struct Nii {
     order: ByteOrder,
     dim: [i64; 8],
     datatype: i32,
+    bitpix: i32,
     pixdim: [f64; 8],
     vox_offset: f64,
     slope: f64,
@@ -86,6 +87,7 @@ fn nifti1(buf: &[u8], what: &str) -> Result<Nii> {
         order,
         dim,
         datatype: i32::from(h.datatype),
+        bitpix: i32::from(h.bitpix),
         pixdim: h.pixdim.map(f),
         vox_offset: f(h.vox_offset),
         slope: f(h.scl_slope),
@@ -132,6 +134,7 @@ fn nifti2(b: &[u8; 540], order: ByteOrder) -> Nii {
         order,
         dim,
         datatype: i32::from(i16_(12)),
+        bitpix: i32::from(i16_(14)),
         pixdim,
         vox_offset: i64_(168) as f64,
         slope: f64_(176),
@@ -348,6 +351,19 @@ pub fn read_nifti(path: impl AsRef<Path>) -> Result<AnyVolume> {
         }
     }
     let t = file_type(n.datatype, &what)?;
+    // bitpix repeats the datatype's size; a header where they disagree contradicts
+    // itself, and which one is right cannot be known (nibabel refuses it too).
+    if i64::from(n.bitpix) != 8 * t.size() as i64 {
+        return Err(bad(
+            &what,
+            format!(
+                "bitpix {}: datatype {} has {} bits per voxel (the header contradicts itself)",
+                n.bitpix,
+                n.datatype,
+                8 * t.size()
+            ),
+        ));
+    }
     let spacing = DVec3::new(n.pixdim[1].abs(), n.pixdim[2].abs(), n.pixdim[3].abs());
     let spacing = DVec3::new(
         if nd >= 1 { spacing.x } else { 1.0 },

@@ -229,7 +229,12 @@ impl AnyVolume {
         each!(self, v => crate::segment(v, given))
     }
 
-    /// The smallest and largest value.
+    /// The gray levels normal estimators read, all finite ([`crate::finite_gray`]).
+    pub fn finite_gray(&self) -> Result<Volume<f32>> {
+        each!(self, v => crate::finite_gray(v))
+    }
+
+    /// The smallest and largest finite value ([`crate::finite_range`]).
     pub fn min_max(&self) -> (f64, f64) {
         each!(self, v => v.min_max())
     }

@@ -317,16 +317,44 @@ fn inflate(
             bs
         };
         let before = out.len();
-        flate2::read::ZlibDecoder::new(block)
-            .take(want)
+        // One byte more than declared is read, so a block that inflates to more is an
+        // error instead of being cut silently; the stream must also fill exactly its
+        // declared compressed size.
+        let mut z = flate2::read::ZlibDecoder::new(block);
+        (&mut z)
+            .take(want + 1)
             .read_to_end(&mut out)
             .map_err(|e| bad(what, format!("zlib block {i}: {e}")))?;
-        if (out.len() - before) as u64 != want {
-            return Err(SurfaceError::Truncated {
-                what: format!("{what}: zlib block {i}"),
+        let got = (out.len() - before) as u64;
+        if got > want {
+            return Err(SurfaceError::WrongSize {
+                what: format!("{what}: zlib block {i} (declared block size)"),
                 expected: want,
-                found: (out.len() - before) as u64,
+                found: got,
+                at_least: true,
             });
+        }
+        if got < want {
+            return Err(SurfaceError::Truncated {
+                what: format!("{what}: zlib block {i} (declared block size)"),
+                expected: want,
+                found: got,
+            });
+        }
+        // The stream has ended here (nothing more to inflate); its bytes must be the
+        // compressed size the header declares.
+        let mut probe = [0u8; 1];
+        let more = z
+            .read(&mut probe)
+            .map_err(|e| bad(what, format!("zlib block {i}: {e}")))?;
+        if more != 0 || z.total_in() != c {
+            return Err(bad(
+                what,
+                format!(
+                    "zlib block {i}: the header declares {c} compressed bytes, the zlib stream has {}",
+                    z.total_in()
+                ),
+            ));
         }
     }
     Ok(out)
@@ -469,10 +497,8 @@ pub fn read_vti(path: impl AsRef<Path>) -> Result<AnyVolume> {
         });
     }
     super::check_memory_times([len.max(1) as usize, 1, 1], 1, 1)?;
-    let mut bytes: Vec<u8> = luz_io::try_with_capacity(&format!("{what}: file"), len as usize)?;
-    f.take(MAX_VTI_BYTES)
-        .read_to_end(&mut bytes)
-        .map_err(|e| SurfaceError::io(path, e))?;
+    // Read with the bound, whatever length the file reports (it could grow meanwhile).
+    let bytes = luz_io::read_limited(path, MAX_VTI_BYTES)?;
     let (xml, appended) = match find(&bytes, b"<AppendedData") {
         None => (&bytes[..], None),
         Some(p) => {
