@@ -710,3 +710,370 @@ fn negative_thresholds_need_no_equals_sign() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+// ---- Reliability, second round: inputs checked before the work, options that do not
+// ---- apply, negative values, non-regular files, non-finite voxels, interrupts ----------
+
+/// The stderr of a run that must fail.
+fn failure(args: &[&str]) -> String {
+    let out = luz(args);
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(
+        !out.status.success(),
+        "{args:?} succeeded: {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    stderr
+}
+
+/// A FIFO at `path`, or `false` where `mkfifo` is not available.
+fn mkfifo(path: &Path) -> bool {
+    Command::new("mkfifo")
+        .arg(path)
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
+#[test]
+fn options_that_do_not_apply_are_errors_not_dropped() {
+    let head = data("headsq_64x64x93_int16.raw");
+    for (args, culprit) in [
+        (
+            vec!["surface", "--phantom", "ball", "--threshold", "3"],
+            "--threshold",
+        ),
+        (vec!["surface", "--volume", &head, "--gray"], "--gray"),
+        (vec!["normals", "--volume", &head, "--size", "9"], "--size"),
+        (
+            vec!["surface", "--volume", &head, "--margin", "2"],
+            "--margin",
+        ),
+        (
+            vec!["normals", "--phantom", "ball", "--label", "1"],
+            "--label",
+        ),
+        (
+            vec![
+                "art",
+                "--phantom",
+                "ball",
+                "--size",
+                "9",
+                "--projections",
+                "10",
+            ],
+            "--projections",
+        ),
+        (
+            vec![
+                "art",
+                "--phantom",
+                "ball",
+                "--size",
+                "9",
+                "--detector",
+                "20",
+            ],
+            "--detector",
+        ),
+        (
+            vec![
+                "art",
+                "--phantom",
+                "ball",
+                "--size",
+                "9",
+                "--views-per-block",
+                "2",
+            ],
+            "--views-per-block",
+        ),
+        (
+            vec![
+                "art",
+                "--phantom",
+                "ball",
+                "--size",
+                "9",
+                "--solver",
+                "sirt",
+                "--order",
+                "spread",
+            ],
+            "--order",
+        ),
+        (
+            vec![
+                "art",
+                "--phantom",
+                "ball",
+                "--size",
+                "9",
+                "--gray",
+                "--source",
+                "projections",
+            ],
+            "--gray",
+        ),
+        (
+            vec![
+                "normals",
+                "--phantom",
+                "ball",
+                "--size",
+                "9",
+                "--alpha",
+                "2",
+                "--method",
+                "sobel-tricubic",
+            ],
+            "--alpha",
+        ),
+        (
+            vec!["bench", "sman", "--only", "voxels", "--max-size", "41"],
+            "--max-size",
+        ),
+        (
+            vec![
+                "art",
+                "--phantom",
+                "ball",
+                "--size",
+                "9",
+                "--source",
+                "projections",
+                "--band",
+                "3",
+            ],
+            "--band",
+        ),
+    ] {
+        let e = failure(&args);
+        assert!(e.contains(culprit), "{args:?}: {e}");
+    }
+}
+
+#[test]
+fn negative_values_are_values_for_every_numeric_option() {
+    // A negative value reaches the option's own check instead of reading as an option.
+    for (args, rule) in [
+        (vec!["blob", "params", "--a", "-1"], "must be > 0"),
+        (vec!["blob", "params", "--alpha", "-2"], "must be > 0"),
+        (
+            vec!["blob", "params", "--a", "2", "--spacing", "-1"],
+            "must be > 0",
+        ),
+        (
+            vec![
+                "normals",
+                "--phantom",
+                "ball",
+                "--size",
+                "9",
+                "--alpha",
+                "-3",
+            ],
+            "must be > 0",
+        ),
+        (
+            vec!["art", "--phantom", "ball", "--size", "9", "--lambda", "-1"],
+            "must be > 0",
+        ),
+        (
+            vec!["art", "--phantom", "ball", "--size", "9", "--smooth", "-1"],
+            "must be >= 0",
+        ),
+        (vec!["bench", "sman", "--max-size", "-5"], "-5"),
+        (vec!["surface", "--phantom", "ball", "--size", "-9"], "-9"),
+    ] {
+        let e = failure(&args);
+        assert!(!e.contains("unexpected argument"), "{args:?}: {e}");
+        assert!(e.contains(rule), "{args:?}: {e}");
+    }
+    let out = luz(&[
+        "polar", "fresnel", "--eta", "1.5", "--angle", "-30", "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn non_regular_inputs_are_refused_at_once_naming_the_path() {
+    let d = scratch("nonregular");
+    let start = std::time::Instant::now();
+    let fifo = d.join("v.nrrd");
+    if mkfifo(&fifo) {
+        let f = fifo.display().to_string();
+        for args in [
+            vec!["surface", "--volume", &f],
+            vec!["normals", "--volume", &f],
+            vec!["art", "--volume", &f],
+            vec!["normals", "--phantom", "ball", "--size", "9", "--method"],
+        ] {
+            let mut args = args;
+            let sman = format!("sman:{f}");
+            if args.last() == Some(&"--method") {
+                args.push(&sman);
+            }
+            let e = failure(&args);
+            assert!(
+                e.contains("v.nrrd") && e.contains("named pipe"),
+                "{args:?}: {e}"
+            );
+        }
+    }
+    if Path::new("/dev/zero").exists() {
+        for args in [
+            vec!["surface", "--volume", "/dev/zero"],
+            vec![
+                "normals",
+                "--phantom",
+                "ball",
+                "--size",
+                "9",
+                "--method",
+                "sman",
+                "--coefficients",
+                "/dev/zero",
+            ],
+        ] {
+            let e = failure(&args);
+            assert!(
+                e.contains("/dev/zero is a character device"),
+                "{args:?}: {e}"
+            );
+        }
+    }
+    assert!(start.elapsed().as_secs() < 20, "nothing blocked");
+}
+
+#[test]
+fn bench_inputs_are_checked_before_any_work() {
+    let d = scratch("bench-inputs");
+    let out = d.join("out").display().to_string();
+    let start = std::time::Instant::now();
+    let e = failure(&[
+        "bench",
+        "sman",
+        "--quick",
+        "--with",
+        "/nonexistent",
+        "--out",
+        &out,
+    ]);
+    assert!(e.contains("--with") && e.contains("/nonexistent"), "{e}");
+    let file = d.join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let f = file.display().to_string();
+    let e = failure(&["bench", "sman", "--quick", "--with", &f, "--out", &out]);
+    assert!(e.contains("is not a directory"), "{e}");
+    let empty = d.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let e = failure(&[
+        "bench",
+        "sman",
+        "--quick",
+        "--with",
+        &empty.display().to_string(),
+        "--out",
+        &out,
+    ]);
+    assert!(e.contains("sman_projections.csv"), "{e}");
+    let e = failure(&["bench", "sman", "--only", "convergence", "--with", &f]);
+    assert!(e.contains("--with does not apply"), "{e}");
+    assert!(start.elapsed().as_secs() < 20, "the checks come first");
+    assert!(!d.join("out").exists(), "nothing was written");
+}
+
+/// A 9³ float32 raw volume (with its sidecar) of a ball of 100 in 0, one voxel `odd`.
+fn ball_with(dir: &Path, odd: f32) -> String {
+    let mut bytes = Vec::new();
+    for z in 0..9i32 {
+        for y in 0..9i32 {
+            for x in 0..9i32 {
+                let r2 = (x - 4).pow(2) + (y - 4).pow(2) + (z - 4).pow(2);
+                let v = if (x, y, z) == (0, 0, 0) {
+                    odd
+                } else if r2 <= 9 {
+                    100.0
+                } else {
+                    0.0
+                };
+                bytes.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+    }
+    let raw = dir.join("ball.raw");
+    std::fs::write(&raw, bytes).unwrap();
+    std::fs::write(
+        dir.join("ball.json"),
+        r#"{"dims":[9,9,9],"dtype":"float32"}"#,
+    )
+    .unwrap();
+    raw.display().to_string()
+}
+
+#[test]
+fn one_infinite_voxel_keeps_the_finite_midpoint() {
+    let d = scratch("inf-voxel");
+    let ball = ball_with(&d, f32::INFINITY);
+    let j = json(&luz(&["surface", "--volume", &ball, "--json"]));
+    assert_eq!(j["threshold"], 50.0);
+    let j = json(&luz(&["normals", "--volume", &ball, "--json"]));
+    assert_eq!(j["threshold"], 50.0);
+    let j = json(&luz(&[
+        "normals",
+        "--volume",
+        &ball,
+        "--surface",
+        "smooth",
+        "--json",
+    ]));
+    assert_eq!(j["threshold"], 50.0);
+}
+
+#[cfg(unix)]
+#[test]
+fn an_interrupted_mesh_write_leaves_no_temporary() {
+    use std::os::unix::process::ExitStatusExt;
+    let d = scratch("sigint");
+    let out = d.join("ball.ply");
+    let temps = || {
+        std::fs::read_dir(&d)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+            .count()
+    };
+    // Interrupt the write once its temporary exists (a few tries: the write is short).
+    let mut interrupted = false;
+    for _ in 0..5 {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_luz"))
+            .args(["surface", "--phantom", "ball", "--size", "161", "--out"])
+            .arg(&out)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        while temps() == 0 && child.try_wait().unwrap().is_none() {
+            std::thread::yield_now();
+        }
+        if child.try_wait().unwrap().is_none() {
+            let _ = Command::new("kill")
+                .args(["-INT", &child.id().to_string()])
+                .status();
+        }
+        let status = child.wait().unwrap();
+        assert_eq!(temps(), 0, "no temporary after {status:?}");
+        if status.signal() == Some(2) {
+            interrupted = true;
+            break;
+        }
+    }
+    if !interrupted {
+        eprintln!("the write always finished before the interrupt: nothing left to check");
+    }
+}

@@ -1,5 +1,13 @@
 //! The input options that several commands share: a phantom or a volume file, and the one
-//! threshold rule (`luz_surface::segment`).
+//! threshold rule (`luz_surface::segment`); and the checks every command runs before its
+//! work starts: options that do not apply are errors ([`refuse_unused`]), input paths exist
+//! and are regular files or directories ([`check_input_file`], [`check_input_dir`]).
+//!
+//! Options of the phantom (`--size`, `--tube`, `--margin`, `--gray`) conflict with
+//! `--volume`, and those of a volume (`--threshold`, `--label`) with `--phantom`. The
+//! conflicts are stated both ways on purpose: clap counts a `requires` as met when the
+//! required option conflicts with one that is present, so `requires = "volume"` alone let
+//! `--phantom ball --threshold 3` through and dropped the threshold.
 
 use luz_pipeline::{Dataset, SurfaceKind};
 use luz_surface::{Phantom, PhantomKind};
@@ -23,28 +31,28 @@ pub struct InputArgs {
     #[arg(long, value_parser = phantom_kind, conflicts_with = "volume")]
     pub phantom: Option<PhantomKind>,
     /// Phantom size D: lattice points along the outer diameter.
-    #[arg(long, default_value_t = 61)]
+    #[arg(long, default_value_t = 61, conflicts_with = "volume")]
     pub size: usize,
     /// Torus tube radius r in voxels (then R = D/2 − r); default r = D/6, R = D/3.
-    #[arg(long, requires = "phantom", value_parser = positive)]
+    #[arg(long, requires = "phantom", conflicts_with = "volume", value_parser = positive)]
     pub tube: Option<f64>,
     /// Background voxels on every side of a phantom.
-    #[arg(long, default_value_t = Phantom::DEFAULT_MARGIN, requires = "phantom")]
+    #[arg(long, default_value_t = Phantom::DEFAULT_MARGIN, requires = "phantom", conflicts_with = "volume")]
     pub margin: usize,
     /// Use the partial-volume (gray-level) phantom, 8³ samples per voxel: estimators and
     /// fits read its gray levels on the voxel-centre surface (`luz surface` tracks it
     /// thresholded at 0.5).
-    #[arg(long, requires = "phantom")]
+    #[arg(long, requires = "phantom", conflicts_with = "volume")]
     pub gray: bool,
     #[arg(long, help = format!("Volume file: {}", luz_surface::io::VOLUME_FORMATS))]
     pub volume: Option<PathBuf>,
-    #[arg(long, help = THRESHOLD_HELP, requires = "volume", value_parser = finite)]
+    #[arg(long, help = THRESHOLD_HELP, requires = "volume", conflicts_with = "phantom", value_parser = finite)]
     pub threshold: Option<f64>,
     /// Label map input: the surface of the voxels equal to N (`--label 3`), or of every
     /// label other than 0, each as its own surface (`--label all`: `luz surface` and `luz
     /// normals`; outputs get `_labelN` before the extension). Estimators read the label's
     /// 0/1 indicator. Shared boundaries are meshed once per label, on the same faces.
-    #[arg(long, requires = "volume", conflicts_with = "threshold", value_parser = label_choice)]
+    #[arg(long, requires = "volume", conflicts_with_all = ["threshold", "phantom"], value_parser = label_choice)]
     pub label: Option<LabelChoice>,
 }
 
@@ -94,6 +102,20 @@ impl InputArgs {
         Ok(luz_io::check_not_input(out, self.files())?)
     }
 
+    /// Checks the input before any work: `--volume` exists and is a regular file or a
+    /// directory (a DICOM series), never a FIFO or a device, and the phantom options
+    /// describe a phantom.
+    pub fn check(&self) -> anyhow::Result<()> {
+        if let Some(v) = &self.volume {
+            match std::fs::metadata(v) {
+                Ok(m) if m.is_dir() => {}
+                _ => check_input_file("--volume", v)?,
+            }
+        }
+        self.phantom()?;
+        Ok(())
+    }
+
     /// The dataset: the phantom (gray levels with `--gray`) or the volume file segmented
     /// by the threshold rule.
     pub fn dataset(&self) -> anyhow::Result<Dataset> {
@@ -137,6 +159,29 @@ impl InputArgs {
             }
             _ => each(None, self.dataset()?),
         }
+    }
+}
+
+/// Fails when `option` was given although it does not apply; `why` says what it needs.
+/// Options are never dropped silently (docs/limits.md).
+pub fn refuse_unused(given: bool, option: &str, why: &str) -> anyhow::Result<()> {
+    anyhow::ensure!(!given, "{option} does not apply here: {why}");
+    Ok(())
+}
+
+/// Fails unless `path`, the value of `option`, is a regular file: it is missing, a
+/// directory, or a FIFO, socket or device (which could block or never end). Call it
+/// before any work starts.
+pub fn check_input_file(option: &str, path: &std::path::Path) -> anyhow::Result<()> {
+    luz_io::check_input_file(path).map_err(|e| anyhow::anyhow!("{option}: {e}"))
+}
+
+/// Fails unless `path`, the value of `option`, is a directory.
+pub fn check_input_dir(option: &str, path: &std::path::Path) -> anyhow::Result<()> {
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_dir() => Ok(()),
+        Ok(_) => anyhow::bail!("{option}: {} is not a directory", path.display()),
+        Err(e) => anyhow::bail!("{option}: cannot open {}: {e}", path.display()),
     }
 }
 

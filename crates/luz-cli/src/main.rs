@@ -59,6 +59,9 @@ fn main() {
     // A write past the file-size limit then fails with an error (its temporary file
     // removed, the previous file kept) instead of killing the process.
     luz_io::ignore_file_size_signal();
+    // An interrupt (Ctrl-C, SIGTERM, SIGHUP) removes the temporary files of unfinished
+    // atomic writes before the process ends by the signal.
+    luz_io::clean_up_on_signals();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Surface(a) => surface::run(a),

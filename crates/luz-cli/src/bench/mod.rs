@@ -8,8 +8,10 @@ pub mod sman;
 #[derive(clap::Subcommand)]
 pub enum Command {
     /// The normal-estimation experiments of docs/theory.md §4 (charts + CSV).
+    #[command(allow_negative_numbers = true)]
     Normals(normals::Args),
     /// SMAN rms vs D and ART convergence (charts + CSV).
+    #[command(allow_negative_numbers = true)]
     Sman(sman::Args),
 }
 

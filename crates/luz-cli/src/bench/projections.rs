@@ -301,10 +301,13 @@ pub fn sweep(
     Ok(points)
 }
 
+/// Largest `sman_projections.csv` read back: a sweep writes one short line per size.
+pub const MAX_CSV_BYTES: u64 = 16 << 20;
+
 /// The points of a `sman_projections.csv` written by [`sweep`] (the file of an earlier
 /// run); a malformed line is an error naming the file and the line.
 pub fn read_points(path: &Path) -> anyhow::Result<Vec<Point>> {
-    let text = luz_io::read_to_string(path)?;
+    let text = luz_io::read_to_string_limited(path, MAX_CSV_BYTES)?;
     let mut points = Vec::new();
     for (n, line) in text.lines().enumerate().skip(1) {
         let bad = || format!("{} line {}: not a sweep point", path.display(), n + 1);

@@ -3,6 +3,7 @@
 //! The demo's "ART and SMAN" part runs the same experiments at small sizes.
 
 use crate::chart::{Chart, Series, Style};
+use crate::input::{check_input_dir, check_input_file, refuse_unused};
 use anyhow::Context as _;
 use luz_art::{Coefficients, Order};
 use luz_normals::{Gman, Interpolation, NormalEstimator, Sman, Sobel};
@@ -28,12 +29,14 @@ pub struct Args {
     /// views), tens of CPU-minutes.
     #[arg(long, value_name = "D")]
     pub max_size: Option<usize>,
-    /// Smallest D of the sweep from projections (to run its largest sizes on their own).
-    #[arg(long, value_name = "D", default_value_t = 0)]
-    pub min_size: usize,
-    /// Row-action ART (one sweep) runs next to SART in the projection sweep up to this D.
-    #[arg(long, value_name = "D", default_value_t = 121)]
-    pub art_max_size: usize,
+    /// Smallest D of the sweep from projections (to run its largest sizes on their own;
+    /// default 0).
+    #[arg(long, value_name = "D")]
+    pub min_size: Option<usize>,
+    /// Row-action ART (one sweep) runs next to SART in the projection sweep up to this D
+    /// (default 121).
+    #[arg(long, value_name = "D")]
+    pub art_max_size: Option<usize>,
     /// Points of earlier projection sweeps to chart with this one: the `sman_projections.csv`
     /// in each DIR (e.g. the largest size run on its own with `--min-size`).
     #[arg(long = "with", value_name = "DIR")]
@@ -282,16 +285,54 @@ pub fn convergence(
     Ok(finals)
 }
 
+/// The points of the earlier sweeps of `--with`, read before any work starts, after the
+/// checks that every option applies and every input exists: a missing directory is an
+/// error at once, not after the sweep.
+fn earlier_points(
+    args: &Args,
+    projections: bool,
+) -> anyhow::Result<Vec<super::projections::Point>> {
+    let why = "it belongs to the projections part (add projections to --only)";
+    refuse_unused(!projections && !args.with.is_empty(), "--with", why)?;
+    refuse_unused(!projections && args.max_size.is_some(), "--max-size", why)?;
+    refuse_unused(!projections && args.min_size.is_some(), "--min-size", why)?;
+    refuse_unused(
+        !projections && args.art_max_size.is_some(),
+        "--art-max-size",
+        why,
+    )?;
+    let ours = args.out.join(CSV);
+    let mut earlier = Vec::new();
+    for dir in &args.with {
+        check_input_dir("--with", dir)?;
+        let csv = dir.join(CSV);
+        check_input_file("--with", &csv)?;
+        luz_io::check_not_input(&ours, [&csv])
+            .map_err(|e| anyhow::anyhow!("--with {}: {e}", dir.display()))?;
+        earlier.extend(super::projections::read_points(&csv)?);
+    }
+    Ok(earlier)
+}
+
+/// The CSV of the projection sweep, in `--out` and in each `--with` directory.
+const CSV: &str = "sman_projections.csv";
+
 /// Runs `luz bench sman`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    crate::paths::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
     let wants = |part: Part| args.only.is_empty() || args.only.contains(&part);
+    let earlier = earlier_points(&args, wants(Part::Projections))?;
     let max_size = args.max_size.unwrap_or(if args.quick { 41 } else { 121 });
+    let min_size = args.min_size.unwrap_or(0);
     let projection_sizes: Vec<usize> = super::projections::sizes_up_to(max_size)?
         .into_iter()
-        .filter(|&d| d >= args.min_size)
+        .filter(|&d| d >= min_size)
         .collect();
+    anyhow::ensure!(
+        !wants(Part::Projections) || !projection_sizes.is_empty(),
+        "--min-size {min_size} --max-size {max_size}: no size of the projection sweep lies between them"
+    );
+    crate::paths::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
     let mut log = String::new();
     let (sizes, proj, views, conv): (Vec<usize>, Vec<usize>, usize, usize) = if args.quick {
         (vec![41, 61, 81], vec![41, 61], 100, 31)
@@ -305,16 +346,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         sweep(&args.out, &sizes, &proj, views, 25, &mut log)?;
     }
     if wants(Part::Projections) {
-        let mut earlier = Vec::new();
-        for dir in &args.with {
-            earlier.extend(super::projections::read_points(
-                &dir.join("sman_projections.csv"),
-            )?);
-        }
         super::projections::sweep(
             &args.out,
             &projection_sizes,
-            args.art_max_size,
+            args.art_max_size.unwrap_or(121),
             earlier,
             &mut log,
         )?;

@@ -2,7 +2,7 @@
 //! voxels or projections of a phantom or a volume file, with SMAN normal errors for
 //! phantoms. The work is luz-pipeline's [`luz_pipeline::fit()`]; this module parses and prints.
 
-use crate::input::InputArgs;
+use crate::input::{InputArgs, refuse_unused};
 use luz_art::Order;
 use luz_pipeline::{FitSettings, Solver, fit, sman_for};
 use std::path::PathBuf;
@@ -36,10 +36,12 @@ pub struct Args {
     /// Data the coefficients are fitted to.
     #[arg(long, value_enum, default_value = "voxels")]
     pub source: SourceArg,
-    /// Number of projection directions (hemisphere, quasi-uniform).
-    #[arg(long, default_value_t = 200)]
-    pub projections: usize,
-    /// Detector width = height in unit pixels (default: the volume's largest side + 8).
+    /// Number of projection directions (hemisphere, quasi-uniform) of `--source
+    /// projections` (default 200).
+    #[arg(long)]
+    pub projections: Option<usize>,
+    /// Detector width = height in unit pixels of `--source projections` (default: the
+    /// volume's largest side + 8).
     #[arg(long)]
     pub detector: Option<usize>,
     /// Iterations (0 with --source voxels: the weighted-average initialisation only).
@@ -48,19 +50,20 @@ pub struct Args {
     /// Relaxation λ in (0, 2) (default 0.1 for voxels, 0.5 for projections, 0.25 for SART).
     #[arg(long, value_parser = crate::input::positive)]
     pub lambda: Option<f64>,
-    /// Equation order: sequential, random[:SEED] or spread.
-    #[arg(long, default_value = "spread")]
-    pub order: String,
+    /// Equation order of `--solver art` and `sart`: sequential, random[:SEED] or spread
+    /// (default spread; SIRT updates all equations at once).
+    #[arg(long)]
+    pub order: Option<String>,
     /// Solver.
     #[arg(long, value_enum, default_value = "art")]
     pub solver: SolverArg,
-    /// Views per block of --solver sart (1: SART; more: OS-SART).
-    #[arg(long, default_value_t = 1)]
-    pub views_per_block: usize,
-    /// Voxel source: solve only a band of this half-width (voxels) around the surface; 0 =
-    /// every voxel.
-    #[arg(long, default_value_t = FitSettings::DEFAULT_BAND)]
-    pub band: usize,
+    /// Views per block of --solver sart (1, the default: SART; more: OS-SART).
+    #[arg(long)]
+    pub views_per_block: Option<usize>,
+    /// `--source voxels`: solve only a band of this half-width (voxels) around the
+    /// surface; 0 = every voxel (default FitSettings::DEFAULT_BAND, 6).
+    #[arg(long)]
+    pub band: Option<usize>,
     /// Radius R of the lattice smoothing applied to the coefficients before SMAN (0 = none;
     /// docs/art.md). Default: 0 for the weighted average alone (--iterations 0), else 4.
     #[arg(long, value_parser = crate::input::non_negative)]
@@ -74,14 +77,46 @@ pub struct Args {
     pub json: bool,
 }
 
+/// Refuses options that the source or the solver does not use (they would be dropped
+/// silently otherwise).
+fn check_applicable(args: &Args) -> anyhow::Result<()> {
+    let voxels = args.source == SourceArg::Voxels;
+    let why = "it belongs to --source projections";
+    refuse_unused(voxels && args.projections.is_some(), "--projections", why)?;
+    refuse_unused(voxels && args.detector.is_some(), "--detector", why)?;
+    refuse_unused(
+        !voxels && args.band.is_some(),
+        "--band",
+        "it belongs to --source voxels (projections constrain every blob)",
+    )?;
+    refuse_unused(
+        args.solver != SolverArg::Sart && args.views_per_block.is_some(),
+        "--views-per-block",
+        "it belongs to --solver sart",
+    )?;
+    refuse_unused(
+        args.solver == SolverArg::Sirt && args.order.is_some(),
+        "--order",
+        "SIRT updates every equation at once (the order is of --solver art and sart)",
+    )?;
+    refuse_unused(
+        !voxels && args.input.gray,
+        "--gray",
+        "--source projections of a phantom are the exact chords of its solid (gray levels are of --source voxels)",
+    )?;
+    Ok(())
+}
+
 /// The fit settings of these arguments.
 pub fn settings_of(args: &Args) -> anyhow::Result<FitSettings> {
+    check_applicable(args)?;
     let mut s = match args.source {
-        SourceArg::Voxels => FitSettings::voxels(args.band, args.iterations),
+        SourceArg::Voxels => FitSettings::voxels(
+            args.band.unwrap_or(FitSettings::DEFAULT_BAND),
+            args.iterations,
+        ),
         SourceArg::Projections => {
-            let mut s = FitSettings::projections(args.projections, args.iterations);
-            s.band = args.band;
-            s
+            FitSettings::projections(args.projections.unwrap_or(200), args.iterations)
         }
     };
     s.detector = args.detector;
@@ -92,10 +127,11 @@ pub fn settings_of(args: &Args) -> anyhow::Result<FitSettings> {
         );
         s.params.lambda = l;
     }
-    s.params.order = args
-        .order
-        .parse::<Order>()
-        .map_err(|e| anyhow::anyhow!("--order {}: {e}", args.order))?;
+    if let Some(order) = &args.order {
+        s.params.order = order
+            .parse::<Order>()
+            .map_err(|e| anyhow::anyhow!("--order {order}: {e}"))?;
+    }
     s.solver = match args.solver {
         SolverArg::Art => Solver::Art,
         SolverArg::Sirt => Solver::Sirt,
@@ -104,17 +140,15 @@ pub fn settings_of(args: &Args) -> anyhow::Result<FitSettings> {
                 args.source == SourceArg::Projections,
                 "--solver sart works on projections: add --source projections"
             );
+            let views_per_block = args.views_per_block.unwrap_or(1);
             anyhow::ensure!(
-                args.views_per_block >= 1,
-                "--views-per-block {}: must be at least 1",
-                args.views_per_block
+                views_per_block >= 1,
+                "--views-per-block {views_per_block}: must be at least 1",
             );
             if args.lambda.is_none() {
                 s.params.lambda = 0.25;
             }
-            Solver::Sart {
-                views_per_block: args.views_per_block,
-            }
+            Solver::Sart { views_per_block }
         }
     };
     if let Some(r) = args.smooth {
@@ -128,6 +162,7 @@ pub fn settings_of(args: &Args) -> anyhow::Result<FitSettings> {
 
 /// Runs `luz art`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    args.input.check()?;
     let settings = settings_of(&args)?;
     if let Some(out) = &args.out {
         args.input.check_output(out)?;

@@ -9,9 +9,11 @@ use serde_json::json;
 pub enum Command {
     /// α from a (or a from α) so the first zero of b̂ sits on the nearest reciprocal
     /// lattice point (docs/theory.md §2, eqs 3.4 and 3.7).
+    #[command(allow_negative_numbers = true)]
     Params(ParamsArgs),
     /// Blob value and radial derivative at radii, Fourier transform at frequencies, X-ray
     /// transform at line distances.
+    #[command(allow_negative_numbers = true)]
     Eval(EvalArgs),
 }
 

@@ -46,7 +46,11 @@ pub fn method_of(args: &Args) -> anyhow::Result<Method> {
 
 /// Runs `luz normals`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    args.input.check()?;
     let method = method_of(&args)?;
+    if let Method::SmanFile(c) = &method {
+        crate::input::check_input_file("--method sman:FILE", c)?;
+    }
     if let Some(out) = &args.out {
         args.input.check_output(out)?;
         if let Method::SmanFile(c) = &method {

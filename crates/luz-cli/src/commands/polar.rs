@@ -9,8 +9,10 @@ use luz_polar::{Mueller, Stokes, fresnel};
 pub enum Command {
     /// Fresnel reflection and transmission of an interface: Mueller matrices, amplitudes,
     /// reflectances and transmittances.
+    #[command(allow_negative_numbers = true)]
     Fresnel(FresnelArgs),
     /// Apply a chain of optical elements (left to right) to a Stokes vector.
+    #[command(allow_negative_numbers = true)]
     Apply(ApplyArgs),
 }
 

@@ -109,6 +109,7 @@ pub fn timed_track(volume: &BinaryVolume, conn: Connectivity) -> anyhow::Result<
 
 /// Runs `luz surface`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    args.input.check()?;
     let conn = Connectivity::from_number(args.connectivity)?;
     if let Some(out) = &args.out {
         args.input.check_output(out)?;
