@@ -951,6 +951,38 @@ fn non_regular_inputs_are_refused_at_once_naming_the_path() {
 }
 
 #[test]
+fn outputs_in_missing_directories_are_refused_before_the_work() {
+    let d = scratch("out-dirs");
+    let missing = d.join("no/such/dir/mesh.ply").display().to_string();
+    let dir = d.display().to_string();
+    for args in [
+        vec![
+            "surface",
+            "--phantom",
+            "ball",
+            "--size",
+            "9",
+            "--out",
+            &missing,
+        ],
+        vec![
+            "normals",
+            "--phantom",
+            "ball",
+            "--size",
+            "9",
+            "--out",
+            &missing,
+        ],
+        vec!["art", "--phantom", "ball", "--size", "9", "--out", &missing],
+        vec!["surface", "--phantom", "ball", "--size", "9", "--out", &dir],
+    ] {
+        let e = failure(&args);
+        assert!(e.contains("--out"), "{args:?}: {e}");
+    }
+}
+
+#[test]
 fn bench_inputs_are_checked_before_any_work() {
     let d = scratch("bench-inputs");
     let out = d.join("out").display().to_string();

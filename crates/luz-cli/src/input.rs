@@ -97,8 +97,10 @@ impl InputArgs {
     }
 
     /// Refuses an output `out` that is one of the input files (after resolving links and
-    /// relative paths), before any work starts.
+    /// relative paths), a directory, or in a directory that does not exist, before any
+    /// work starts ([`check_output_path`]).
     pub fn check_output(&self, out: &std::path::Path) -> anyhow::Result<()> {
+        check_output_path("--out", out)?;
         Ok(luz_io::check_not_input(out, self.files())?)
     }
 
@@ -174,6 +176,27 @@ pub fn refuse_unused(given: bool, option: &str, why: &str) -> anyhow::Result<()>
 /// before any work starts.
 pub fn check_input_file(option: &str, path: &std::path::Path) -> anyhow::Result<()> {
     luz_io::check_input_file(path).map_err(|e| anyhow::anyhow!("{option}: {e}"))
+}
+
+/// Fails unless a file can be written at `path`, the value of `option`: it is not a
+/// directory, and its directory exists (so a long run does not end in "No such file or
+/// directory"). Writing itself stays atomic and may still fail (a full disk).
+pub fn check_output_path(option: &str, path: &std::path::Path) -> anyhow::Result<()> {
+    if path.is_dir() {
+        anyhow::bail!(
+            "{option}: {} is a directory, expected a file",
+            path.display()
+        );
+    }
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => std::path::Path::new("."),
+    };
+    match std::fs::metadata(dir) {
+        Ok(m) if m.is_dir() => Ok(()),
+        Ok(_) => anyhow::bail!("{option}: {} is not a directory", dir.display()),
+        Err(e) => anyhow::bail!("{option}: cannot write {}: {e}", path.display()),
+    }
 }
 
 /// Fails unless `path`, the value of `option`, is a directory.
