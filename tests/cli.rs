@@ -945,6 +945,9 @@ fn non_regular_inputs_are_refused_at_once_naming_the_path() {
                 e.contains("/dev/zero is a character device"),
                 "{args:?}: {e}"
             );
+            if args.contains(&"--coefficients") {
+                assert!(e.contains("--coefficients"), "{e}");
+            }
         }
     }
     assert!(start.elapsed().as_secs() < 20, "nothing blocked");

@@ -49,7 +49,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     args.input.check()?;
     let method = method_of(&args)?;
     if let Method::SmanFile(c) = &method {
-        crate::input::check_input_file("--method sman:FILE", c)?;
+        let option = match args.coefficients {
+            Some(_) => "--coefficients",
+            None => "--method sman:FILE",
+        };
+        crate::input::check_input_file(option, c)?;
     }
     if let Some(out) = &args.out {
         args.input.check_output(out)?;
