@@ -1,7 +1,8 @@
 //! Headers that contradict themselves or their data are errors naming the field, and
 //! every reader refuses what is not a regular file (a FIFO, a device) at once, for every
 //! format: NRRD (attached and detached), raw with its sidecar, MetaImage (.mha, .mhd and
-//! its data file), VTI, NIfTI, DICOM files and series directories.
+//! its data file), VTI, NIfTI, DICOM files and series directories. A generated case
+//! (proptest) lies about sizes in every way within a range: only the truth reads.
 
 use luz_surface::io::{read_dicom_file, read_dicom_series};
 use luz_surface::{AnyVolume, SurfaceError, read_volume};
@@ -104,12 +105,10 @@ fn vti_with_block(
     .to_vec();
     f.extend_from_slice(&data);
     f.extend_from_slice(b"\n  </AppendedData>\n</VTKFile>\n");
-    let p = tmp(&format!(
-        "vti-{declared}-{c}-{}-{}",
-        payload.len(),
-        trailing.len()
-    ))
-    .join("v.vti");
+    // One directory per call: tests run in parallel and build equal files.
+    static N: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let p = tmp(&format!("vti-{n}")).join("v.vti");
     std::fs::write(&p, &f).unwrap();
     p
 }
@@ -368,4 +367,35 @@ fn devices_are_refused_not_read_forever() {
     }
     let e = err_text(read_volume("/dev/zero"));
     assert!(e.contains("/dev/zero is a character device"), "{e}");
+}
+
+// ---- Generated lying headers -------------------------------------------------------
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 24, ..Default::default() })]
+
+    /// A size a header declares that is not the data's is refused, whatever the lie; the
+    /// truth reads.
+    #[test]
+    fn declared_sizes_that_lie_are_refused(
+        payload in 1usize..40,
+        bitpix in -64i16..130,
+        csize in 990u64..1030,
+    ) {
+        // VTI: one zlib block of `payload` bytes for a volume (and block) of 8.
+        let r = read_volume(vti_with_block(&vec![3; payload], 8, None, b""));
+        proptest::prop_assert_eq!(r.is_ok(), payload == 8);
+        // NIfTI-1 int16: bitpix must be 16.
+        let mut b = std::fs::read(formats("i16.nii")).unwrap();
+        b[72..74].copy_from_slice(&bitpix.to_le_bytes());
+        let f = tmp(&format!("gen-bitpix-{bitpix}")).join("b.nii");
+        std::fs::write(&f, &b).unwrap();
+        proptest::prop_assert_eq!(read_volume(&f).is_ok(), bitpix == 16);
+        // MetaImage: CompressedDataSize must be the stream's 1010 bytes.
+        let b = std::fs::read(formats("i16_z.mha")).unwrap();
+        let f = tmp(&format!("gen-csize-{csize}")).join("c.mha");
+        let line = format!("CompressedDataSize = {csize}");
+        std::fs::write(&f, replaced(&b, "CompressedDataSize = 1010", &line)).unwrap();
+        proptest::prop_assert_eq!(read_volume(&f).is_ok(), csize == 1010);
+    }
 }
