@@ -241,6 +241,21 @@ fn nrrd_sizes_that_do_not_match_the_data_are_errors() {
     assert!(e.contains("truncated"), "{e}");
 }
 
+#[test]
+fn nrrd_spacings_and_space_directions_together_are_an_error() {
+    let f = tmp("nrrd-spacing").join("both.nrrd");
+    let mut b = b"NRRD0004\ntype: uint8\ndimension: 3\nsizes: 1 1 1\nspacings: 1 1 1\n\
+space directions: (2,0,0) (0,2,0) (0,0,2)\nencoding: raw\n\n"
+        .to_vec();
+    b.push(5);
+    std::fs::write(&f, &b).unwrap();
+    let e = err_text(read_volume(&f));
+    assert!(
+        e.contains("space directions and spacings both give the spacing"),
+        "{e}"
+    );
+}
+
 // ---- DICOM -------------------------------------------------------------------------
 
 /// `bytes` with the value of the explicit-VR element `tag` (group, element, VR) replaced

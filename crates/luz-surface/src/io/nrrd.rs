@@ -47,6 +47,9 @@ struct Header {
     origin: DVec3,
     line_skip: usize,
     byte_skip: i64,
+    /// Which of `spacings` and `space directions` gave the spacing (the format allows
+    /// one of them).
+    spacing_field: Option<&'static str>,
 }
 
 fn parse_vector(s: &str) -> Option<DVec3> {
@@ -88,6 +91,7 @@ fn parse_header(
         origin: DVec3::ZERO,
         line_skip: 0,
         byte_skip: 0,
+        spacing_field: None,
     };
     for line in lines {
         let line = line.map_err(|e| SurfaceError::io(path, e))?;
@@ -153,6 +157,7 @@ fn parse_header(
                 if s.len() != 3 {
                     return Err(bad(format!("spacings {value:?}: expected three numbers")));
                 }
+                one_spacing_field(&mut h, "spacings", &bad)?;
                 h.spacing = DVec3::new(s[0], s[1], s[2]);
             }
             "space directions" => {
@@ -175,6 +180,7 @@ fn parse_header(
                         }
                     }
                 }
+                one_spacing_field(&mut h, "space directions", &bad)?;
                 h.spacing = DVec3::new(dirs[0].x.abs(), dirs[1].y.abs(), dirs[2].z.abs());
             }
             "space origin" => {
@@ -220,6 +226,21 @@ fn parse_header(
         }
     }
     Ok(h)
+}
+
+/// Records that `field` gave the spacing; a second spacing field contradicts the first
+/// (the NRRD format allows `spacings` or `space directions`, not both; teem refuses both).
+fn one_spacing_field(
+    h: &mut Header,
+    field: &'static str,
+    bad: &dyn Fn(String) -> SurfaceError,
+) -> Result<()> {
+    if let Some(first) = h.spacing_field.replace(field) {
+        return Err(bad(format!(
+            "{field} and {first} both give the spacing: the format allows one of them"
+        )));
+    }
+    Ok(())
 }
 
 /// Reads an NRRD volume (attached or detached header; raw or gzip data).
