@@ -46,7 +46,15 @@ pub fn method_of(args: &Args) -> anyhow::Result<Method> {
 
 /// Runs `luz normals`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    args.input.check()?;
     let method = method_of(&args)?;
+    if let Method::SmanFile(c) = &method {
+        let option = match args.coefficients {
+            Some(_) => "--coefficients",
+            None => "--method sman:FILE",
+        };
+        crate::input::check_input_file(option, c)?;
+    }
     if let Some(out) = &args.out {
         args.input.check_output(out)?;
         if let Method::SmanFile(c) = &method {
