@@ -165,21 +165,7 @@ pub fn check_voxels(what: &str, dims: [usize; 3], bytes: usize) -> PyResult<()> 
 /// The smallest and largest finite value of `v` (NaN, NaN when there is none), the range
 /// luz's threshold rule and gray normalisation use.
 pub fn finite_range<T: Voxel>(v: ArrayView3<'_, T>) -> (f64, f64) {
-    let (lo, hi) = v
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
-            let x = x.to_f64();
-            if x.is_finite() {
-                (lo.min(x), hi.max(x))
-            } else {
-                (lo, hi)
-            }
-        });
-    if lo <= hi {
-        (lo, hi)
-    } else {
-        (f64::NAN, f64::NAN)
-    }
+    luz_surface::finite_range(v.iter().map(|x| x.to_f64()))
 }
 
 /// Segments `v` by luz's threshold rule (docs/theory.md §1, `luz_surface::segment`): object iff value
@@ -212,11 +198,17 @@ pub fn segment_view<T: Voxel>(
     Ok((binary, t))
 }
 
-/// The gray levels of `v` as f32 in luz's standard layout.
+/// The gray levels of `v` as f32 in luz's standard layout, by luz-surface's non-finite rule
+/// (`finite_gray`): +inf as the largest finite value, −inf and NaN as the smallest; a
+/// volume with no finite value is `NoFiniteValue`.
 pub fn gray_view<T: Voxel>(v: ArrayView3<'_, T>) -> Result<Volume<f32>, SurfaceError> {
+    let range = finite_range(v);
+    if !(range.0.is_finite() && range.1.is_finite()) {
+        return Err(SurfaceError::NoFiniteValue);
+    }
     let mut data = Array3::from_elem(v.dim(), 0f32);
     Zip::from(&mut data)
         .and(&v)
-        .par_for_each(|g, &x| *g = x.to_f64() as f32);
+        .par_for_each(|g, &x| *g = luz_surface::finite_f32(x.to_f64(), range));
     Volume::new(data)
 }

@@ -157,7 +157,8 @@ fn surface_kind(e: &luz_surface::SurfaceError) -> Kind {
 fn trace_kind(e: &luz_trace::TraceError) -> Kind {
     use luz_trace::TraceError as T;
     match e {
-        T::Io { path, .. } => Kind::file(path),
+        // A file refused by luz-io's readers (not a regular file, too long, out of memory).
+        T::Io { path, .. } | T::Read { path, .. } => Kind::file(path),
         T::Parse { .. } | T::Mesh { .. } | T::Image { .. } => Kind::of(Class::Format),
         // A scene value breaking a rule, an unknown name, an extension's refusal.
         _ => Kind::of(Class::InvalidArgument),

@@ -42,7 +42,7 @@ pub use io::{
 pub use labels::{Label, MAX_LABELS, label_mask, label_union, labels};
 pub use mesh::{Component, Direction, QuadMesh, Surfel, fan_faces_out};
 pub use phantom::{Phantom, PhantomGrid, PhantomKind, PhantomShape, voxelize, voxelize_fraction};
-pub use segment::{finite_gray, finite_range, segment, threshold_for};
+pub use segment::{finite_f32, finite_gray, finite_range, segment, threshold_for};
 pub use shape::{AnalyticShape, Ball, Torus};
 pub use track::{Connectivity, track};
 pub use volume::{BinaryVolume, Volume};

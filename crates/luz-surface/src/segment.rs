@@ -45,17 +45,20 @@ where
     if !(lo.is_finite() && hi.is_finite()) {
         return Err(SurfaceError::NoFiniteValue);
     }
+    Ok(volume.map(|&v| finite_f32(v.into(), (lo, hi))))
+}
+
+/// One gray level by the rule of [`finite_gray`] on a volume whose finite range is
+/// `(lo, hi)`: finite values held within ±`f32::MAX`, +inf as `hi`, −inf and NaN as `lo`.
+pub fn finite_f32(v: f64, (lo, hi): (f64, f64)) -> f32 {
     let f32_of = |v: f64| v.clamp(-f64::from(f32::MAX), f64::from(f32::MAX)) as f32;
-    Ok(volume.map(|&v| {
-        let v: f64 = v.into();
-        if v.is_finite() {
-            f32_of(v)
-        } else if v == f64::INFINITY {
-            f32_of(hi)
-        } else {
-            f32_of(lo)
-        }
-    }))
+    if v.is_finite() {
+        f32_of(v)
+    } else if v == f64::INFINITY {
+        f32_of(hi)
+    } else {
+        f32_of(lo)
+    }
 }
 
 /// The threshold [`segment`] uses: `given`, or the midpoint of `(min, max)` (theory §1).

@@ -124,6 +124,7 @@ fn one_surface(
     if let Some(p) = &surface.placement {
         j["held_off_level"] = p.held.off_level.into();
         j["held_folds"] = p.held.folds.into();
+        j["thin_parts"] = p.thin_parts.into();
     }
     if let Some(s) = &r.stats {
         let o = j.as_object_mut().context("json object")?;

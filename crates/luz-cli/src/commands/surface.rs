@@ -58,6 +58,9 @@ pub struct Summary {
     /// Vertices the placement pulled back against folds (smooth surfaces).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub held_folds: Option<usize>,
+    /// Vertices placed with the narrower thin-part blob (smooth surfaces).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub thin_parts: Option<usize>,
 }
 
 impl Summary {
@@ -76,16 +79,19 @@ impl Summary {
             surface_seconds: 0.0,
             held_off_level: None,
             held_folds: None,
+            thin_parts: None,
         }
     }
 
-    /// The same counts for a smooth surface placed in `seconds` with `held` held back.
-    pub fn smooth(self, seconds: f64, held: HeldBack) -> Self {
+    /// The same counts for a smooth surface placed in `seconds` with `held` held back and
+    /// `thin_parts` vertices placed by the thin-part blob.
+    pub fn smooth(self, seconds: f64, held: HeldBack, thin_parts: usize) -> Self {
         Summary {
             surface: "smooth",
             surface_seconds: seconds,
             held_off_level: Some(held.off_level),
             held_folds: Some(held.folds),
+            thin_parts: Some(thin_parts),
             ..self
         }
     }
@@ -121,7 +127,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let placed = match args.surface.surface {
             SurfaceKind::Smooth => {
                 let (seconds, placement) = data.place(&mut mesh)?;
-                Some((seconds, placement.held))
+                Some((seconds, placement.held, placement.thin_parts))
             }
             SurfaceKind::Voxel => None,
         };
@@ -134,8 +140,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let mut s = Summary::of(&mesh, seconds);
         s.label = label;
         s.threshold = data.threshold;
-        if let Some((t, held)) = placed {
-            s = s.smooth(t, held);
+        if let Some((t, held, thin)) = placed {
+            s = s.smooth(t, held, thin);
         }
         if !args.json {
             print_summary(&s, out.as_deref());
@@ -163,8 +169,9 @@ fn print_summary(s: &Summary, out: Option<&std::path::Path>) {
     );
     if let (Some(off), Some(folds)) = (s.held_off_level, s.held_folds) {
         println!(
-            "smooth surface placed in {:.3} s ({off} vertices off level, {folds} held against folds)",
-            s.surface_seconds
+            "smooth surface placed in {:.3} s ({off} vertices off level, {folds} held against folds, {} placed as thin parts)",
+            s.surface_seconds,
+            s.thin_parts.unwrap_or(0)
         );
     }
     if let Some(out) = out {
