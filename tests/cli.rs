@@ -743,6 +743,14 @@ fn options_that_do_not_apply_are_errors_not_dropped() {
             "--threshold",
         ),
         (vec!["surface", "--volume", &head, "--gray"], "--gray"),
+        (
+            vec!["render", "--phantom", "ball", "--size", "9", "--spp", "0"],
+            "--spp",
+        ),
+        (
+            vec!["render", "--phantom", "ball", "--size", "9", "--seed", "3"],
+            "--seed",
+        ),
         (vec!["normals", "--volume", &head, "--size", "9"], "--size"),
         (
             vec!["surface", "--volume", &head, "--margin", "2"],

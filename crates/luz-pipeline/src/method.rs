@@ -43,12 +43,15 @@ impl Method {
             None => (spec, None),
         };
         let number = |what: &str| -> Result<Option<f64>> {
+            // Every parameter (GMAN's α, the radius of ii, the support of covariance-blob)
+            // is a positive length or taper: refused here under its own name, not later
+            // under an estimator's internal one.
             arg.map(|a| match a.parse::<f64>() {
-                Ok(v) if v.is_finite() => Ok(v),
+                Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
                 _ => Err(PipelineError::invalid(
                     option,
                     spec,
-                    format!("the {what} after `{name}:` must be a finite number"),
+                    format!("the {what} after `{name}:` must be a finite number > 0"),
                 )),
             })
             .transpose()
@@ -221,6 +224,12 @@ mod tests {
             ("gman:nan", "finite number"),
             ("face-average:3", "takes no parameter"),
             ("sman:", "coefficient file"),
+            (
+                "covariance-blob:0",
+                "support radius after `covariance-blob:` must be a finite number > 0",
+            ),
+            ("ii:-3", "radius after `ii:`"),
+            ("gman:0", "alpha after `gman:`"),
         ] {
             let e = Method::parse(spec, "--method").unwrap_err().to_string();
             assert!(e.contains("--method") && e.contains(rule), "{spec}: {e}");
@@ -261,7 +270,8 @@ mod tests {
 
     #[test]
     fn out_of_range_parameters_fail_when_the_estimator_is_built() {
-        assert!(Method::parse("ii:-1", "m").unwrap().estimator().is_err());
-        assert!(Method::parse("gman:0", "m").unwrap().estimator().is_err());
+        // Positive but out of an estimator's range: refused when it is built.
+        assert!(Method::parse("ii:1e9", "m").unwrap().estimator().is_err());
+        assert!(Method::parse("gman:1e9", "m").unwrap().estimator().is_err());
     }
 }

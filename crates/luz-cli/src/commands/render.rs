@@ -81,6 +81,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         if args.scene.is_some() || args.example.is_some() {
             bail!("give a scene file, --example NAME or --volume/--phantom, not several");
         }
+        // The volume comparison renders one sample at each pixel centre, with no sampler.
+        for (given, name) in [
+            (args.spp.is_some(), "--spp"),
+            (args.seed.is_some(), "--seed"),
+        ] {
+            if given {
+                bail!(
+                    "{name} applies to scene renders only: --volume/--phantom renders one \
+                     sample at each pixel centre"
+                );
+            }
+        }
         return render_volume(&args);
     }
     check_output(&args.out, true)?;
