@@ -284,5 +284,7 @@ def test_bad_inputs_raise_clear_exceptions(tmp_path):
     g[2:4, 2:4, 2:4] = 1.0
     g[0, 0, 0] = 0.0
     s = luz.track(g)
-    with pytest.raises(ValueError, match="finite"):
-        luz.normals(g, s)
+    # The tool's non-finite rule: NaN voxels read as the smallest finite value, so the
+    # normals are finite instead of an error (luz_surface::finite_gray).
+    n, _ = luz.normals(g, s)
+    assert np.isfinite(n).all()
