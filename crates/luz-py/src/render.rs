@@ -40,8 +40,17 @@ pub fn render<'py>(
     let spp_arg = &spp;
     let spp: Option<u32> = f.get("spp", spp_arg, None)?;
     let seed: Option<u64> = f.get("seed", &seed, None)?;
-    if let (Some(0), Some(obj)) = (spp, spp_arg.given()) {
-        return Err(f.range_error("spp", obj, "must be >= 1 (samples per pixel)"));
+    if let (Some(n), Some(obj)) = (spp, spp_arg.given())
+        && !(1..=luz_trace::MAX_SPP).contains(&n)
+    {
+        return Err(f.range_error(
+            "spp",
+            obj,
+            &format!(
+                "must lie in 1..={} (samples per pixel, luz_trace::MAX_SPP)",
+                luz_trace::MAX_SPP
+            ),
+        ));
     }
     let text: Option<String> = scene
         .extract::<String>()
@@ -63,6 +72,8 @@ pub fn render<'py>(
         }
     };
     if let Some(spp) = spp {
+        luz_trace::check_camera_samples(scene.camera.width, scene.camera.height, spp, "spp")
+            .or_py()?;
         scene.settings.spp = spp;
     }
     if let Some(seed) = seed {

@@ -241,6 +241,8 @@ def test_numpy_scalars_give_the_same_results():
     (lambda: luz.pattern(size=-16), "size"),
     (lambda: luz.render(SCENE, spp=-1), "spp"),
     (lambda: luz.render(SCENE, spp=0), "spp"),
+    (lambda: luz.render(SCENE, spp=10**6), "spp"),
+    (lambda: luz.render(SCENE, spp=2**32 - 1), "spp"),
     (lambda: luz.render(SCENE, seed=2**64), "seed"),
     (lambda: luz.normals(BALL, SURFACE, repeat=0), "repeat"),
     (lambda: luz.normals(BALL, SURFACE, repeat=10**9), "repeat"),
