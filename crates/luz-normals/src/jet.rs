@@ -21,7 +21,7 @@
 use crate::error::NormalsError;
 use crate::field::g_slope;
 use crate::kernel::{Row, check_blob_radius};
-use crate::lanes::{LaneKernel, LaneValue};
+use crate::lanes::{LaneKernel, LaneValue, Runs};
 use crate::simd::SimdLevel;
 use crate::source::Field;
 use glam::{DMat3, DVec3};
@@ -52,20 +52,20 @@ pub struct JetKernel {
     weights: Vec<Weights>,
     /// Σ of the even weights over all pairs (what a constant field gives, halved).
     even_sum: Weights,
-    /// The same weights in sixteen-pair chunks: value, the six Hessian entries (even),
-    /// the gradient (odd).
+    /// The same weights in sixteen-lane groups (crate::lanes): value, the six Hessian
+    /// entries (even), the gradient (odd).
     lanes: LaneKernel<10, 7>,
 }
 
 /// What [`JetKernel::jet_at`] reads: the field `(data[i] − lo) · scale` of a volume of
-/// `dims` voxels, the rows' linear offsets in it, and the vector level to sum on.
+/// `dims` voxels, the rows' runs in it, and the vector level to sum on.
 struct Input<'a, T> {
     level: SimdLevel,
     data: &'a [T],
     lo: f32,
     scale: f64,
     dims: [usize; 3],
-    offsets: &'a [isize],
+    runs: &'a Runs,
 }
 
 impl<T> Clone for Input<'_, T> {
@@ -185,11 +185,12 @@ impl JetKernel {
         let order = slab_order(corners, dims);
         let sorted: Vec<[i32; 3]> = order.iter().map(|&i| corners[i as usize]).collect();
         let (sy, sz) = (dims[0] as isize, (dims[0] * dims[1]) as isize);
-        let offsets: Vec<isize> = self
-            .rows
-            .iter()
-            .map(|r| r.x0 as isize + sy * r.dy as isize + sz * r.dz as isize)
-            .collect();
+        let runs = self.lanes.runs(
+            self.rows
+                .iter()
+                .map(|r| r.x0 as isize + sy * r.dy as isize + sz * r.dz as isize)
+                .collect(),
+        );
         let chunks: Vec<Vec<Jet>> = sorted
             .par_chunks(256)
             .map(|corners| match field {
@@ -204,7 +205,7 @@ impl JetKernel {
                         lo: 0.0,
                         scale: 1.0,
                         dims,
-                        offsets: &offsets,
+                        runs: &runs,
                     };
                     corners.iter().map(|&k| self.jet_at(&input, k)).collect()
                 }
@@ -215,7 +216,7 @@ impl JetKernel {
                         lo,
                         scale: f64::from(scale),
                         dims,
-                        offsets: &offsets,
+                        runs: &runs,
                     };
                     corners.iter().map(|&k| self.jet_at(&input, k)).collect()
                 }
@@ -246,7 +247,7 @@ impl JetKernel {
             lo,
             scale,
             dims,
-            offsets,
+            runs,
         } = *input;
         let r = i64::from(self.reach);
         let inside = (0..3).all(|a| i64::from(k[a]) >= r && i64::from(k[a]) + r <= dims[a] as i64);
@@ -256,7 +257,7 @@ impl JetKernel {
             let lin = |x: i32, y: i32, z: i32| x as isize + sy * y as isize + sz * z as isize;
             let plus = lin(k[0], k[1], k[2]);
             let minus = lin(k[0] - 1, k[1] - 1, k[2] - 1);
-            self.lanes.sums(level, data, lo, plus, minus, offsets)
+            self.lanes.sums(level, data, lo, plus, minus, runs)
         } else {
             let lo = <f64 as From<f32>>::from(lo);
             let acc = self.sum_border(data, lo, dims, k);

@@ -127,6 +127,16 @@ impl LaneValue for u8 {
     }
 }
 
+/// The rows' offsets in one volume and the extremes of their runs ([`LaneKernel::runs`]).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Runs {
+    offsets: Vec<isize>,
+    /// The smallest offset.
+    first: isize,
+    /// The largest offset + row length (one past the last plus voxel).
+    end: isize,
+}
+
 /// Eight pairs of one row, at most: pairs `t0 .. t0 + valid` of row `row`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Chunk {
@@ -188,9 +198,28 @@ impl<const N: usize, const EVEN: usize> LaneKernel<N, EVEN> {
         }
     }
 
-    /// The `N` sums at one corner. Row r's plus run starts at `data[plus + offsets[r]]`
-    /// going up, its minus run at `data[minus − offsets[r]]` going down. Panics unless
-    /// every run lies inside `data` ([`Self::runs_inside`]).
+    /// The rows' linear `offsets` in one volume (row r's plus run at corner k starts at
+    /// `k + offsets[r]`, its minus run ends at `k − 1 − offsets[r]`), with the extremes of
+    /// all runs, so that checking a corner's runs costs four comparisons instead of a pass
+    /// over the rows. Panics unless there is one offset per row.
+    pub(crate) fn runs(&self, offsets: Vec<isize>) -> Runs {
+        assert_eq!(offsets.len(), self.lengths.len(), "one offset per row");
+        let ends = || {
+            offsets
+                .iter()
+                .zip(&self.lengths)
+                .map(|(&o, &n)| o + n as isize)
+        };
+        Runs {
+            first: offsets.iter().copied().min().unwrap_or(0),
+            end: ends().max().unwrap_or(0),
+            offsets,
+        }
+    }
+
+    /// The `N` sums at one corner: row r's plus run starts at `data[plus + offsets[r]]`
+    /// going up, its minus run at `data[minus − offsets[r]]` going down (`runs`). Panics
+    /// unless every run lies inside `data` ([`Self::runs_inside`]).
     pub(crate) fn sums<T: LaneValue>(
         &self,
         level: SimdLevel,
@@ -198,9 +227,10 @@ impl<const N: usize, const EVEN: usize> LaneKernel<N, EVEN> {
         lo: f32,
         plus: isize,
         minus: isize,
-        offsets: &[isize],
+        runs: &Runs,
     ) -> [f64; N] {
-        assert!(self.runs_inside(data.len(), plus, minus, offsets));
+        assert!(Self::runs_inside(data.len(), plus, minus, runs));
+        let offsets = &runs.offsets[..];
         let lanes = match level {
             #[cfg(target_arch = "x86_64")]
             SimdLevel::Avx512 => {
@@ -218,21 +248,14 @@ impl<const N: usize, const EVEN: usize> LaneKernel<N, EVEN> {
         reduce(&lanes)
     }
 
-    /// Whether every plus and minus run lies inside `0..len`.
-    pub(crate) fn runs_inside(
-        &self,
-        len: usize,
-        plus: isize,
-        minus: isize,
-        offsets: &[isize],
-    ) -> bool {
+    /// Whether every plus and minus run lies inside `0..len`: the plus runs span
+    /// `plus + first .. plus + end`, the minus runs `minus + 1 − end ..= minus − first`.
+    pub(crate) fn runs_inside(len: usize, plus: isize, minus: isize, runs: &Runs) -> bool {
         let len = len as isize;
-        offsets.len() == self.lengths.len()
-            && self.lengths.iter().zip(offsets).all(|(&n, &off)| {
-                let n = n as isize;
-                let (p0, m0) = (plus + off, minus - off);
-                n == 0 || (p0 >= 0 && p0 + n <= len && m0 < len && m0 + 1 - n >= 0)
-            })
+        plus + runs.first >= 0
+            && plus + runs.end <= len
+            && minus + 1 - runs.end >= 0
+            && minus - runs.first < len
     }
 
     /// Where chunk `c`'s plus run starts and its minus run ends (the highest voxel).
@@ -450,15 +473,15 @@ mod tests {
             let data: Vec<f32> = values;
             let bytes: Vec<u8> = data.iter().map(|v| u8::from(*v > 0.0)).collect();
             // Plus runs from 400 upwards, minus runs from 399 downwards, rows 40 apart.
-            let offsets: Vec<isize> = (0..rows.len()).map(|i| 40 * i as isize).collect();
+            let runs = k.runs((0..rows.len()).map(|i| 40 * i as isize).collect());
             let (plus, minus) = (400isize, 399isize);
-            prop_assert!(k.runs_inside(data.len(), plus, minus, &offsets));
-            let reference = k.sums(SimdLevel::Scalar, &data, lo, plus, minus, &offsets);
-            let ref_bytes = k.sums(SimdLevel::Scalar, &bytes, 0.0, plus, minus, &offsets);
+            prop_assert!(LaneKernel::<3, 1>::runs_inside(data.len(), plus, minus, &runs));
+            let reference = k.sums(SimdLevel::Scalar, &data, lo, plus, minus, &runs);
+            let ref_bytes = k.sums(SimdLevel::Scalar, &bytes, 0.0, plus, minus, &runs);
             for level in SimdLevel::available() {
-                let s = k.sums(level, &data, lo, plus, minus, &offsets);
+                let s = k.sums(level, &data, lo, plus, minus, &runs);
                 prop_assert_eq!(s.map(f64::to_bits), reference.map(f64::to_bits), "{:?}", level);
-                let b = k.sums(level, &bytes, 0.0, plus, minus, &offsets);
+                let b = k.sums(level, &bytes, 0.0, plus, minus, &runs);
                 prop_assert_eq!(b.map(f64::to_bits), ref_bytes.map(f64::to_bits), "{:?}", level);
             }
             // Against the plain double-precision sums.
@@ -483,10 +506,24 @@ mod tests {
 
     #[test]
     fn runs_outside_the_data_are_found() {
-        let (k, rows) = kernel(&[5, 17]);
-        let offsets = vec![0isize; rows.len()];
-        assert!(k.runs_inside(40, 20, 19, &offsets));
-        assert!(!k.runs_inside(30, 20, 19, &offsets)); // plus run of 17 ends at 37
-        assert!(!k.runs_inside(40, 20, 10, &offsets)); // minus run of 17 starts below 0
+        let (k, _) = kernel(&[5, 17]);
+        let runs = k.runs(vec![0, 3]);
+        let inside = |len, plus, minus| LaneKernel::<3, 1>::runs_inside(len, plus, minus, &runs);
+        assert!(inside(40, 20, 19));
+        assert!(!inside(39, 20, 19)); // the plus run of 17 at offset 3 ends at 40
+        assert!(!inside(40, 20, 18)); // the minus run of 17 at offset 3 starts below 0
+        assert!(!inside(40, -1, 30)); // the plus run at offset 0 starts below 0
+        assert!(inside(40, 20, 39));
+        assert!(!inside(40, 20, 40)); // the minus run at offset 0 ends past the data
+        // The plain per-row rule agrees on every corner of a small array.
+        for plus in -2..45 {
+            for minus in -2..45 {
+                let rows = [(0isize, 5isize), (3, 17)];
+                let plain = rows.iter().all(|&(o, n)| {
+                    plus + o >= 0 && plus + o + n <= 40 && minus - o < 40 && minus - o + 1 - n >= 0
+                });
+                assert_eq!(inside(40, plus, minus), plain, "{plus} {minus}");
+            }
+        }
     }
 }
