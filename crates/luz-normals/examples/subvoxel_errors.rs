@@ -1,16 +1,28 @@
 //! Position and normal errors of the sub-voxel placement on a phantom, against its
 //! analytic solid: `cargo run --release -p luz-normals --example subvoxel_errors -- torus 101 gray`.
+//!
+//! Arguments: `KIND D [gray|binary] [ALPHA [A]]` (another main blob; the thin-part blob
+//! stays), and anywhere `tube=R` for a torus of tube radius R (docs/surface.md's thin-tube
+//! table).
 
 use luz_normals::{ErrorStats, Gman, NormalEstimator, Source, SubVoxel};
 use luz_surface::{AnalyticShape, Connectivity, Phantom, PhantomKind, track};
 use std::time::Instant;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let kind: PhantomKind = args.first().map_or("torus", String::as_str).parse()?;
+    let all: Vec<String> = std::env::args().skip(1).collect();
+    let tube: Option<f64> = match all.iter().find_map(|a| a.strip_prefix("tube=")) {
+        Some(r) => Some(r.parse()?),
+        None => None,
+    };
+    let args: Vec<&String> = all.iter().filter(|a| !a.starts_with("tube=")).collect();
+    let kind: PhantomKind = args.first().map_or("torus", |s| s.as_str()).parse()?;
     let size: usize = args.get(1).map_or(Ok(61), |s| s.parse())?;
-    let gray = args.get(2).is_some_and(|s| s == "gray");
-    let phantom = Phantom::new(kind, size)?;
+    let gray = args.get(2).is_some_and(|s| *s == "gray");
+    let mut phantom = Phantom::new(kind, size)?;
+    if let Some(r) = tube {
+        phantom = phantom.with_tube(r)?;
+    }
     let binary = phantom.binary()?;
     let levels = phantom.gray()?;
     let shape = phantom.shape()?;
