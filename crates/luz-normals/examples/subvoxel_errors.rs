@@ -3,7 +3,7 @@
 //!
 //! Arguments: `KIND D [gray|binary] [ALPHA [A]]` (another main blob; the thin-part blob
 //! stays), and anywhere `tube=R` for a torus of tube radius R (docs/surface.md's thin-tube
-//! table).
+//! table). The smooth surface's normal error is also printed by latitude.
 
 use luz_normals::{ErrorStats, Gman, NormalEstimator, Source, SubVoxel};
 use luz_surface::{AnalyticShape, Connectivity, Phantom, PhantomKind, track};
@@ -65,6 +65,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     placement.apply(&mut mesh)?;
     let e = ErrorStats::against_shape(&placement.normals.normals, &mesh, &shape)?;
     report("smooth", &mesh, &shape, &e);
+    by_latitude(&mesh, &shape, &placement.normals.normals);
     println!(
         "{} vertices; track {track_s:.3} s, gman {gman_s:.3} s, placement {place_s:.3} s; held {:?}, max offset {:.3}, fallbacks {}",
         mesh.vertices.len(),
@@ -73,6 +74,32 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         placement.normals.fallbacks
     );
     Ok(())
+}
+
+/// The mean normal error by latitude |θ| of the analytic normal (asin |n_z|), in bands of
+/// 15°: 0° is where the surface is vertical (a torus's equators), 90° where it is
+/// horizontal (the top and bottom of the tube or ball).
+fn by_latitude(mesh: &luz_surface::QuadMesh, shape: &dyn AnalyticShape, normals: &[glam::DVec3]) {
+    let mut sum = [0.0f64; 6];
+    let mut count = [0usize; 6];
+    for (&p, n) in mesh.vertices.iter().zip(normals) {
+        let a = shape.normal(p);
+        let band = ((a.z.abs().min(1.0).asin().to_degrees() / 15.0) as usize).min(5);
+        sum[band] += a.dot(*n).clamp(-1.0, 1.0).acos().to_degrees();
+        count[band] += 1;
+    }
+    let bands: Vec<String> = (0..6)
+        .filter(|&b| count[b] > 0)
+        .map(|b| {
+            format!(
+                "{}–{}°: {:.3}",
+                15 * b,
+                15 * b + 15,
+                sum[b] / count[b] as f64
+            )
+        })
+        .collect();
+    println!("  normal mean by latitude: {}", bands.join(", "));
 }
 
 fn report(name: &str, mesh: &luz_surface::QuadMesh, shape: &dyn AnalyticShape, e: &ErrorStats) {
