@@ -57,7 +57,8 @@
 //! The smooth surface's outline is right (under 1 % of the band off, against a quarter for
 //! the voxel surface), and so is its interior: what its own normals leave (mean error
 //! 0.14°) is off along the terminators, where I_ref < 0.05 makes the tolerance 0.005. With
-//! the α = 35 placement blob alone (normal mean 0.34°) the interior was 2.32 % off.
+//! the α = 35 placement blob alone (normal mean 0.34°; this example at commit 62793e1) the
+//! interior was 2.32 % off.
 //!
 //! ```text
 //! cargo run --release -p luz-pipeline --example surface_render_error
