@@ -31,6 +31,16 @@ pub enum PipelineError {
         /// The rule it broke.
         rule: String,
     },
+    /// A size (a side, a count, a reach) is over a documented limit.
+    #[error("{name} = {value}: {rule}")]
+    OverLimit {
+        /// What is too large, as the user wrote it (`array`, `radius`).
+        name: String,
+        /// The value given.
+        value: String,
+        /// The limit and why it exists.
+        rule: String,
+    },
     /// A tracked volume has no surface.
     #[error("{what} has no surface: {why}")]
     NoSurface {
@@ -57,6 +67,21 @@ impl PipelineError {
         rule: impl Into<String>,
     ) -> Self {
         PipelineError::Invalid {
+            name: name.into(),
+            value: value.to_string(),
+            rule: rule.into(),
+        }
+    }
+}
+
+impl PipelineError {
+    /// An [`PipelineError::OverLimit`] for `name = value` over the limit `rule` states.
+    pub fn over_limit(
+        name: impl Into<String>,
+        value: impl std::fmt::Display,
+        rule: impl Into<String>,
+    ) -> Self {
+        PipelineError::OverLimit {
             name: name.into(),
             value: value.to_string(),
             rule: rule.into(),

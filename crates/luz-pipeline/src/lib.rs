@@ -15,6 +15,8 @@
 //! * [`Method`]: every normal method by name (`gman`, `ii:5`, `sman:c.nrrd`, …).
 //! * [`VolumeShape`]: a tracked, normal-assigned voxel surface as a ray-tracer object, and
 //!   the `type = "volume"` shapes of scene files ([`load_scene`]).
+//! * [`chunks`]: a volume tracked block by block with each method's halo and stitched by
+//!   global vertex keys, the surface of the in-memory run.
 //! * [`comparison`]: a camera that frames a surface and the thesis's comparison lighting.
 //!
 //! SMAN normals of a gray-level torus phantom, with their error:
@@ -34,6 +36,7 @@
 //! # Ok::<(), luz_pipeline::PipelineError>(())
 //! ```
 
+pub mod chunks;
 pub mod comparison;
 mod dataset;
 mod error;
@@ -49,4 +52,4 @@ pub use fit::{Fit, FitSettings, FitSource, Solver, fit, fit_projections};
 pub use method::{METHODS, Method, MethodOptions};
 pub use scene::{VolumeShape, VolumeShapes, load_scene, parse_scene};
 pub use sman::{SmanFromFile, SmanFromVoxels, sman_for};
-pub use surface::{SURFACES, SurfaceKind};
+pub use surface::{SURFACES, SurfaceKind, normalised_level, normals_on, place_on};

@@ -6,8 +6,8 @@ use crate::dataset::{Dataset, Estimate, Tracked, cpu_seconds};
 use crate::error::{PipelineError, Result};
 use crate::method::Method;
 use luz_normals::{
-    BlobField, Competitor, ErrorStats, Gman, NormalEstimator as _, Placement, Source, SubVoxel,
-    field_normals,
+    BlobField, Competitor, ErrorStats, Gman, NormalEstimator, NormalsError, Placement, Source,
+    SubVoxel, VertexNormals, check_mesh, field_normals,
 };
 use luz_surface::{AnalyticShape, AnyVolume, BinaryVolume, QuadMesh};
 use std::collections::BTreeMap;
@@ -62,14 +62,7 @@ impl Dataset {
     /// it (½ for phantoms and binary sources).
     pub fn normalised_level(&self) -> f64 {
         match (&self.gray, self.phantom) {
-            (Some(g), None) => {
-                let (lo, hi) = g.min_max();
-                if hi > lo {
-                    ((self.threshold - lo) / (hi - lo)).clamp(1e-6, 1.0 - 1e-6)
-                } else {
-                    0.5
-                }
-            }
+            (Some(g), None) => normalised_level(self.threshold, g.min_max()),
             _ => 0.5,
         }
     }
@@ -149,6 +142,69 @@ impl Dataset {
             seconds,
             cpu_seconds: cpu,
         })
+    }
+}
+
+/// The normalised level of `threshold` on values over `(lo, hi)`: where values scaled to
+/// [0, 1] cross it, the level the placement puts the vertices at (½ for a constant range).
+pub fn normalised_level(threshold: f64, (lo, hi): (f64, f64)) -> f64 {
+    if hi > lo {
+        ((threshold - lo) / (hi - lo)).clamp(1e-6, 1.0 - 1e-6)
+    } else {
+        0.5
+    }
+}
+
+/// Moves `mesh`'s vertices onto the smooth surface of `source` at the normalised `level`
+/// with the placement luz uses for it ([`SubVoxel::for_source`], theory §4.6): the
+/// placement and the seconds it took.
+pub fn place_on(
+    source: &Source<'_>,
+    mesh: &mut QuadMesh,
+    level: f64,
+) -> std::result::Result<(Placement, f64), NormalsError> {
+    let t = Instant::now();
+    let placement = SubVoxel::for_source(source)?.place(source, mesh, level)?;
+    placement.apply(mesh)?;
+    Ok((placement, t.elapsed().as_secs_f64()))
+}
+
+/// The normals of `method` (`estimator` built from it) on `mesh`, a `kind` surface, reading
+/// `source`: its name and normals. On the smooth surface `gman` is the placement's own field
+/// at the placed vertices (`placed`: the placement's normals when they were computed on this
+/// very source; otherwise that field's normals at the vertices, [`SubVoxel::normals_at`] on
+/// the normalised `level`), `gman:ALPHA` that blob's expansion there; every other method
+/// reads the mesh as on the voxel surface (as [`Dataset::normals`] does).
+pub fn normals_on(
+    method: &Method,
+    estimator: &dyn NormalEstimator,
+    kind: SurfaceKind,
+    source: &Source<'_>,
+    mesh: &QuadMesh,
+    (placed, level): (Option<&VertexNormals>, f64),
+) -> std::result::Result<(String, VertexNormals), NormalsError> {
+    match (kind, method) {
+        (SurfaceKind::Smooth, Method::Gman(None)) => {
+            let sub = SubVoxel::for_source(source)?;
+            let n = match placed {
+                Some(n) => n.clone(),
+                None => sub.normals_at(source, mesh, level)?,
+            };
+            Ok((format!("gman at placed vertices, {}", sub.name()), n))
+        }
+        (SurfaceKind::Smooth, Method::Gman(Some(alpha))) => {
+            let gman = Gman::with_alpha(*alpha)?;
+            check_mesh(mesh, source.dims())?;
+            let field = BlobField::new(source, *gman.blob())?;
+            let at: Vec<_> = mesh
+                .vertices
+                .iter()
+                .map(|v| (*v - mesh.origin) / mesh.spacing)
+                .collect();
+            let n = field_normals(&field, mesh, &at)?;
+            Ok((format!("{} at placed vertices", gman.name()), n))
+        }
+        _ => Ok((estimator.name(), estimator.estimate(source, mesh)?)),
     }
 }
 

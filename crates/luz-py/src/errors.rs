@@ -174,6 +174,7 @@ fn pipeline_kind(e: &luz_pipeline::PipelineError) -> Kind {
         P::Art(a) => art_kind(a),
         P::Io { path, .. } => Kind::file(path),
         P::NoSurface { .. } => Kind::of(Class::NoSurface),
+        P::OverLimit { .. } => Kind::of(Class::Limit),
         _ => Kind::of(Class::InvalidArgument),
     }
 }
@@ -280,20 +281,35 @@ fn errno_of(e: &(dyn Error + 'static)) -> Option<i32> {
 
 /// The Python exception of a luz error.
 pub fn to_py(e: &(dyn Error + 'static)) -> PyErr {
+    to_py_in(e, None)
+}
+
+/// The Python exception of a luz error, its message led by `func` (the Python function
+/// the error happened in) when given.
+fn to_py_in(e: &(dyn Error + 'static), func: Option<&str>) -> PyErr {
     let kind = kind_of(e);
     let errno = (kind.class == Class::File).then(|| errno_of(e)).flatten();
-    raise(kind.class, e.to_string(), kind.path.as_deref(), errno)
+    let message = match func {
+        Some(f) => format!("{f}: {e}"),
+        None => e.to_string(),
+    };
+    raise(kind.class, message, kind.path.as_deref(), errno)
 }
 
 /// `?`-friendly conversion of a luz result.
 pub trait OrPy<T> {
     /// The value, or the Python exception of the error.
     fn or_py(self) -> PyResult<T>;
+    /// The value, or the Python exception of the error with `func: ` before its message.
+    fn or_py_in(self, func: &str) -> PyResult<T>;
 }
 
 impl<T, E: Error + 'static> OrPy<T> for Result<T, E> {
     fn or_py(self) -> PyResult<T> {
         self.map_err(|e| to_py(&e))
+    }
+    fn or_py_in(self, func: &str) -> PyResult<T> {
+        self.map_err(|e| to_py_in(&e, Some(func)))
     }
 }
 

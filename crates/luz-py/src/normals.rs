@@ -9,10 +9,7 @@ use crate::surface::{Surface, surface_kind, track_with};
 use crate::volumes::make_phantom;
 use crate::with_view;
 use glam::DVec3;
-use luz_normals::{
-    BlobField, ErrorStats, Gman, NormalEstimator, NormalsError, Source, SubVoxel, VertexNormals,
-    check_mesh, field_normals,
-};
+use luz_normals::{ErrorStats, NormalsError, Source, VertexNormals};
 use luz_pipeline::{FitSettings, Method, MethodOptions, SmanFromVoxels, SurfaceKind, cpu_seconds};
 use luz_surface::{AnalyticShape, BinaryVolume, Phantom, QuadMesh, Volume};
 use ndarray::Zip;
@@ -169,39 +166,7 @@ pub fn positions(mesh: &QuadMesh) -> Vec<DVec3> {
         .collect()
 }
 
-/// One run of `method` (`estimator` built from it) on `mesh`, a `kind` surface, reading
-/// `source`: its name and normals, as luz-pipeline's `Dataset::normals` gives them. On the
-/// smooth surface `gman` is the placement's own field at the placed vertices (`placed`: the
-/// placement's normals when they were computed on this very source; otherwise that field's
-/// normals at the vertices, `SubVoxel::normals_at` on the normalised `level`), `gman:ALPHA`
-/// that blob's expansion there; every other method reads the mesh as on the voxel surface.
-pub fn normals_on(
-    method: &Method,
-    estimator: &dyn NormalEstimator,
-    kind: SurfaceKind,
-    source: &Source<'_>,
-    mesh: &QuadMesh,
-    (placed, level): (Option<&VertexNormals>, f64),
-) -> Result<(String, VertexNormals), NormalsError> {
-    match (kind, method) {
-        (SurfaceKind::Smooth, Method::Gman(None)) => {
-            let sub = SubVoxel::for_source(source)?;
-            let n = match placed {
-                Some(n) => n.clone(),
-                None => sub.normals_at(source, mesh, level)?,
-            };
-            Ok((format!("gman at placed vertices, {}", sub.name()), n))
-        }
-        (SurfaceKind::Smooth, Method::Gman(Some(alpha))) => {
-            let gman = Gman::with_alpha(*alpha)?;
-            check_mesh(mesh, source.dims())?;
-            let field = BlobField::new(source, *gman.blob())?;
-            let n = field_normals(&field, mesh, &positions(mesh))?;
-            Ok((format!("{} at placed vertices", gman.name()), n))
-        }
-        _ => Ok((estimator.name(), estimator.estimate(source, mesh)?)),
-    }
-}
+pub use luz_pipeline::normals_on;
 
 /// Runs `estimate` `repeat` times (best wall time kept), as
 /// `luz_pipeline::Dataset::estimate` does: the result, wall and CPU seconds.

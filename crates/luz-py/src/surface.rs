@@ -7,17 +7,13 @@ use crate::args::{Arg, Func};
 use crate::arrays::{VolumeArray, Voxel, check_voxels, gray_view, segment_view};
 use crate::errors::{OrPy, invalid};
 use crate::with_view;
-use luz_normals::{HeldBack, NormalsError, Placement, Source, SubVoxel};
+use luz_normals::{HeldBack, Placement, Source};
 use luz_pipeline::{PipelineError, SurfaceKind};
 use luz_surface::{BinaryVolume, Connectivity, QuadMesh, threshold_for, track as track_volume};
 use ndarray::ArrayView3;
 use numpy::{PyArray1, PyArray2, ndarray::Array2};
 use pyo3::prelude::*;
 use std::sync::Arc;
-use std::time::Instant;
-
-/// Bits per axis of a packed corner in a vertex key (corners 0 ..= 2¹⁹ − 1).
-pub const KEY_AXIS_BITS: u32 = 19;
 
 /// A tracked surface: quads with shared vertices, one closed surface per component.
 ///
@@ -63,29 +59,7 @@ pub fn surface_kind(surface: &str) -> PyResult<SurfaceKind> {
     SurfaceKind::parse(surface, "surface").or_py()
 }
 
-/// The normalised level of `threshold` on values over `(lo, hi)`, where the placement
-/// puts the vertices (as luz-pipeline's `Dataset::normalised_level`).
-pub fn normalised_level(threshold: f64, (lo, hi): (f64, f64)) -> f64 {
-    if hi > lo {
-        ((threshold - lo) / (hi - lo)).clamp(1e-6, 1.0 - 1e-6)
-    } else {
-        0.5
-    }
-}
-
-/// Moves `mesh`'s vertices onto the smooth surface of `source` at the normalised `level`
-/// with the placement luz uses for it ([`SubVoxel::for_source`], as luz-pipeline's
-/// `Dataset::surface`): the placement and the seconds it took.
-pub fn place(
-    source: &Source<'_>,
-    mesh: &mut QuadMesh,
-    level: f64,
-) -> Result<(Placement, f64), NormalsError> {
-    let t = Instant::now();
-    let placement = SubVoxel::for_source(source)?.place(source, mesh, level)?;
-    placement.apply(mesh)?;
-    Ok((placement, t.elapsed().as_secs_f64()))
-}
+pub use luz_pipeline::{normalised_level, place_on as place};
 
 /// Places `mesh` (tracked on `binary`) on the values `v`: a bool array's indicator
 /// (`own`: `v` is the array `binary` was segmented from) at level ½, or gray levels
@@ -114,38 +88,6 @@ fn place_on<T: Voxel>(
         let t = threshold_for(range, threshold)?;
         Ok(place(&source, mesh, normalised_level(t, range))?)
     }
-}
-
-/// Voxel-coordinate corner keys: `((z·2¹⁹ + y)·2¹⁹ + x)·64 + u`, where `u` = the smallest
-/// `6·(bx + 2by + 4bz) + direction` over the quads at the vertex (`b` = the inside voxel's
-/// place in the 2×2×2 block around the corner). `u` tells apart the vertices a surface has at
-/// one corner (one per umbrella of quads), so a key names one vertex of the whole volume
-/// whichever block it was tracked in. `offset` (x, y, z) moves block corners to volume ones.
-pub fn vertex_keys(mesh: &QuadMesh, offset: [i64; 3]) -> Result<Vec<i64>, String> {
-    let mut code = vec![u8::MAX; mesh.vertices.len()];
-    for (quad, surfel) in mesh.quads.iter().zip(&mesh.surfels) {
-        for &v in quad {
-            let c = mesh.corners[v as usize];
-            let b = |a: usize| (surfel.inside[a] - c[a] + 1) as u8;
-            let u = 6 * (b(0) + 2 * b(1) + 4 * b(2)) + surfel.direction as u8;
-            let slot = &mut code[v as usize];
-            *slot = (*slot).min(u);
-        }
-    }
-    let limit = 1i64 << KEY_AXIS_BITS;
-    mesh.corners
-        .iter()
-        .zip(code)
-        .map(|(c, u)| {
-            let g = [0, 1, 2].map(|a| i64::from(c[a]) + offset[a]);
-            if g.iter().any(|&x| !(0..limit).contains(&x)) {
-                return Err(format!(
-                    "vertex corner {g:?} is outside the key range 0..{limit} per axis"
-                ));
-            }
-            Ok((((g[2] << KEY_AXIS_BITS | g[1]) << KEY_AXIS_BITS | g[0]) << 6) | i64::from(u))
-        })
-        .collect()
 }
 
 #[pymethods]
@@ -190,7 +132,7 @@ impl Surface {
     /// keys by which `luz.dask` stitches chunks; sorting by key orders vertices by z, y, x.
     #[getter]
     fn vertex_keys<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<i64>>> {
-        let k = vertex_keys(&self.mesh, [0; 3]).map_err(invalid)?;
+        let k = luz_pipeline::chunks::vertex_keys(&self.mesh, [0; 3]).or_py()?;
         Ok(PyArray1::from_vec(py, k))
     }
 
