@@ -160,3 +160,34 @@ def test_zarr_backed_array_on_a_local_cluster(tmp_path):
         ds, dn = luz.dask.track_and_normals(da.from_zarr(str(tmp_path / "v.zarr")))
     assert len(ds.quads) == len(s.quads) and ds.euler == s.euler
     np.testing.assert_allclose(key_order(ds, dn)[1], key_order(s, n)[1], atol=1e-6)
+
+
+class CountingArray:
+    """A NumPy-like volume that counts the reads of its regions (a store's chunk reads)."""
+
+    def __init__(self, values):
+        self.values, self.reads = values, []
+        self.shape, self.dtype, self.ndim = values.shape, values.dtype, values.ndim
+
+    def __getitem__(self, index):
+        out = self.values[index]
+        if out.size:  # dask reads an empty region once for the array's type
+            self.reads.append(index)
+        return out
+
+
+@pytest.mark.parametrize("surface", ["voxel", "smooth"])
+def test_each_chunk_is_read_once(surface):
+    v = scene(gray=True)
+    source = CountingArray(v)
+    array = da.from_array(source, chunks=(20, 20, 20), inline_array=False)
+    ds, dn = luz.dask.track_and_normals(array, threshold=50.0, gray_range=(0.0, 100.0),
+                                        surface=surface, min_chunk=1, scheduler="sync")
+    assert len(source.reads) == 8, len(source.reads)
+    s = luz.track(v, threshold=50.0, surface=surface)
+    assert len(ds.quads) == len(s.quads) and ds.euler == s.euler
+    # Without a gray range, one more read of each chunk finds it (the range pass).
+    source.reads.clear()
+    luz.dask.track_and_normals(array, threshold=50.0, surface=surface, min_chunk=1,
+                               scheduler="sync")
+    assert len(source.reads) == 16, len(source.reads)

@@ -1,15 +1,17 @@
 """luz over chunked volumes: surface tracking and normals on a Dask array.
 
-Each chunk is read with a halo of neighbouring voxels (as ``dask.array.map_overlap`` reads
-them, with ``boundary="none"``: no padding past the volume's faces), tracked on its own,
-and keeps the quads whose inside voxel lies in the chunk itself; the halo is one voxel
-for the tracker plus the method's reach (the blob radius of GMAN, the ball of ii, ...),
-and for the smooth surface at least what its placement reads (16 voxels: the gray
-placement blob's reach of 10 around the vertices up to six quad rings away, which its fold guard
-links), so every kept quad, every vertex position and every normal at its vertices is
-what the whole volume gives. The chunks' quads are then stitched into one surface by
-global vertex keys (the voxel corner and which of the surfaces meeting there the vertex
-belongs to).
+The array is rechunked to the tasks (chunks smaller than ``min_chunk`` merged), and each
+task's block gets a halo of neighbouring voxels from the blocks next to it by
+``dask.array.overlap.overlap`` (``boundary="none"``: no padding past the volume's faces),
+so each chunk of the source is read and decompressed once. Each block is tracked on its
+own (luz-pipeline's chunked tracking, in Rust) and keeps the quads whose inside voxel lies
+in the task's own region; the halo is one voxel for the tracker plus the method's reach
+(the blob radius of GMAN, the ball of ii, ...), and for the smooth surface at least what
+its placement reads (16 voxels: the gray placement blob's reach of 10 around the vertices
+up to six quad rings away, which its fold guard links), so every kept quad, every vertex
+position and every normal at its vertices is what the whole volume gives. The tasks'
+quads are then stitched into one surface by global vertex keys (the voxel corner and
+which of the surfaces meeting there the vertex belongs to).
 
 Only the chunk with its halo is in a worker's memory at a time, so a volume larger than a
 worker's memory limit works; the surface and normals are gathered on the client.
@@ -17,8 +19,9 @@ worker's memory limit works; the surface and normals are gathered on the client.
 Limits, checked from the array's shape and chunks before anything is computed: a side of
 at most ``MAX_SIDE`` = 2**19 - 1 voxels (the key packing), at most ``MAX_CHUNKS`` = 2**20
 chunks, and the largest task's block with its halo within the memory available. Chunks
-smaller than ``min_chunk`` (default ``max(MIN_CHUNK, halo)``, ``MIN_CHUNK`` = 32) voxels
-per axis are merged with their neighbours into one task: a task's block is its own
+smaller than ``min_chunk`` (default ``max(MIN_CHUNK, halo)``, ``MIN_CHUNK`` = 32, and
+never less than the halo) voxels per axis are merged with their neighbours into one task:
+a task's block is its own
 region plus the halo on each side, so a 2-voxel chunk with the halo of 7 reads 16**3
 voxels to keep 2**3, and Dask's overhead per task dominates.
 """
@@ -128,25 +131,39 @@ def _checked(array: Any) -> Any:
     return array.map_blocks(check, dtype=dtype)
 
 
-def _chunk(block, offset, core_lo, core_hi, threshold, gray_range, connectivity, method, opts,
-           surface, index):
-    """One task's block with its halo: its own quads, their vertices' normals and
-    positions (see _luz). ``index`` is (the task's index, the block's expected shape),
-    checked against the block's."""
-    return _luz._track_chunk(
-        np.asarray(block),
-        offset,
-        core_lo,
-        core_hi,
-        threshold,
-        gray_range,
-        connectivity,
-        method,
-        surface=surface,
-        expected=index[1],
-        index=index[0],
-        **opts,
-    )
+def _pieces(array, bounds, halo, threshold, gray_range, connectivity, method, opts, surface):
+    """The tasks' pieces as a Dask array of objects, one per task (z, y, x), built with
+    array operations: the array rechunked to the task bounds, its halos exchanged between
+    neighbouring blocks by ``dask.array.overlap.overlap`` (each chunk of the source is read
+    once; ``boundary="none"``: nothing past the volume's faces), and ``_luz._track_chunk``
+    mapped over the blocks."""
+    import dask.array as da
+
+    sizes = tuple(tuple(int(b) for b in np.diff(axis)) for axis in bounds)
+    if sizes != tuple(tuple(int(c) for c in axis) for axis in array.chunks):
+        array = array.rechunk(sizes)
+    # Tasks are at least the halo wide, so only next neighbours are read; an axis with one
+    # task has none.
+    depth = {a: (halo if len(sizes[a]) > 1 else 0) for a in range(3)}
+    blocks = da.overlap.overlap(array, depth=depth, boundary="none")
+    expected = blocks.chunks
+
+    def one(block, block_info=None):
+        where = tuple(block_info[0]["chunk-location"])
+        lo = [int(bounds[a][where[a]]) for a in range(3)]
+        hi = [int(bounds[a][where[a] + 1]) for a in range(3)]
+        start = [max(l - depth[a], 0) for a, l in enumerate(lo)]
+        piece = _luz._track_chunk(
+            np.asarray(block), start[::-1], lo[::-1], hi[::-1], threshold, gray_range,
+            connectivity, method, surface=surface,
+            expected=[expected[a][where[a]] for a in range(3)], index=list(where), **opts)
+        out = np.empty((1, 1, 1), dtype=object)
+        out[0, 0, 0] = piece
+        return out
+
+    return blocks.map_blocks(one, dtype=object, chunks=((1,) * len(sizes[0]),
+                             (1,) * len(sizes[1]), (1,) * len(sizes[2])),
+                             meta=np.empty((0, 0, 0), dtype=object))
 
 
 def track_and_normals(
@@ -198,12 +215,15 @@ def track_and_normals(
     gray_range : (float, float), optional
         The smallest and largest finite value of a gray-level array, by which its gray
         levels are normalised (and whose midpoint is the default threshold); default:
-        computed in one pass over the array. With ``threshold`` and ``gray_range`` given
-        (or ``threshold`` with face-average on the voxel surface, which reads no gray
-        level), nothing is computed before the chunks.
+        computed in one pass over the array (a reduction that reads each chunk once more:
+        the normalisation, and the value that the outside of the volume reads as, must be
+        the whole array's before any task starts). With ``threshold`` and ``gray_range``
+        given (or ``threshold`` with face-average on the voxel surface, which reads no
+        gray level), nothing is computed before the chunks, and each chunk is read once.
     min_chunk : int, optional
         The smallest side (voxels) of a task: neighbouring chunks are merged until each
-        task is at least this wide (or the whole axis); default ``max(MIN_CHUNK, halo)``.
+        task is at least this wide (or the whole axis); default ``max(MIN_CHUNK, halo)``,
+        and never less than the halo (a halo comes from the next blocks only).
     **compute_kwargs
         Passed to ``dask.compute`` (e.g. ``scheduler=``).
 
@@ -291,6 +311,9 @@ def track_and_normals(
     min_chunk = _luz._arg(_TRACK, "min_chunk", min_chunk, "count?")
     if min_chunk is None:
         min_chunk = max(MIN_CHUNK, halo)
+    elif min_chunk > 0:
+        # Halos come from next neighbours only (dask.array.overlap).
+        min_chunk = max(min_chunk, halo)
     if gray_range is not None:
         if isinstance(gray_range, (str, bytes)) or not hasattr(gray_range, "__len__") \
                 or len(gray_range) != 2:
@@ -332,31 +355,8 @@ def track_and_normals(
         t = _luz._threshold_for(lo, hi, threshold)
         # The estimators normalise the f32 gray levels by their own range (luz.normals).
         gray_range = (float(np.float32(lo)), float(np.float32(hi))) if reads_gray else None
-    tasks = []
-    for iz in range(len(bounds[0]) - 1):
-        for iy in range(len(bounds[1]) - 1):
-            for ix in range(len(bounds[2]) - 1):
-                lo_zyx = [int(bounds[a][i]) for a, i in enumerate((iz, iy, ix))]
-                hi_zyx = [int(bounds[a][i + 1]) for a, i in enumerate((iz, iy, ix))]
-                a0 = [max(l - halo, 0) for l in lo_zyx]
-                a1 = [min(h + halo, n) for h, n in zip(hi_zyx, (nz, ny, nx))]
-                block = array[a0[0] : a1[0], a0[1] : a1[1], a0[2] : a1[2]]
-                tasks.append(
-                    dask.delayed(_chunk, pure=True)(
-                        block,
-                        a0[::-1],
-                        lo_zyx[::-1],
-                        hi_zyx[::-1],
-                        t,
-                        gray_range,
-                        connectivity,
-                        method,
-                        opts,
-                        surface,
-                        ((iz, iy, ix), [h - l for l, h in zip(a0, a1)]),
-                    )
-                )
-    parts = dask.compute(*tasks, **compute_kwargs)
+    pieces = _pieces(array, bounds, halo, t, gray_range, connectivity, method, opts, surface)
+    parts = list(pieces.compute(**compute_kwargs).ravel())
     surfels, quad_keys, vertex_keys, normals, positions = (
         np.concatenate([p[i] for p in parts]) for i in range(5)
     )
