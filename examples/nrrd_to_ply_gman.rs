@@ -42,7 +42,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     // 2. Read, segment (value ≥ threshold is object) and track every boundary surface.
     let volume = read_nrrd(&nrrd)?;
-    let binary = volume.threshold(threshold);
+    let binary = volume.threshold(threshold)?;
     let mesh = track(&binary, Connectivity::Six)?;
     println!(
         "{}: {} quads, {} vertices, {} components",
@@ -53,7 +53,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
 
     // 3. GMAN normals from the gray levels the surface was thresholded from.
-    let gray = volume.to_f32();
+    let gray = volume.to_f32()?;
     let source = Source::with_gray(&binary, &gray)?;
     let normals = Gman::thesis()?.estimate(&source, &mesh)?;
     println!(

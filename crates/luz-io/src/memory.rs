@@ -6,7 +6,9 @@
 //! * the address-space limit `RLIMIT_AS` (soft limit, `/proc/self/limits`; `getrlimit` on
 //!   other Unix systems) minus the address space already in use (`VmSize` of
 //!   `/proc/self/status`), since a request above it fails in the allocator,
-//! * the cap in the environment variable [`MAX_MEMORY_ENV`], if set,
+//! * the cap in the environment variable [`MAX_MEMORY_ENV`], if set, minus the memory the
+//!   process already holds (`VmRSS`): the cap is one budget for the whole run, so every
+//!   request counts against what earlier ones took,
 //! * `isize::MAX`, the largest allocation Rust allows (the portable fallback when nothing
 //!   else is known).
 
@@ -70,7 +72,10 @@ pub fn available_memory() -> MemoryLimit {
         address_space_limit().map(|lim| lim.saturating_sub(address_space_used())),
         LimitKind::AddressSpace,
     );
-    consider(configured_cap(), LimitKind::Configured);
+    consider(
+        configured_cap().map(|cap| cap.saturating_sub(resident())),
+        LimitKind::Configured,
+    );
     best
 }
 
@@ -154,11 +159,21 @@ fn getrlimit_as() -> Option<u64> {
 
 /// Address space in use (`VmSize`), 0 when unknown.
 fn address_space_used() -> u64 {
+    status_bytes("VmSize:")
+}
+
+/// Memory the process holds now (`VmRSS`), 0 when unknown.
+fn resident() -> u64 {
+    status_bytes("VmRSS:")
+}
+
+/// A `kB` field of `/proc/self/status` in bytes, 0 when unknown.
+fn status_bytes(field: &str) -> u64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
         .and_then(|s| {
             s.lines()
-                .find(|l| l.starts_with("VmSize:"))
+                .find(|l| l.starts_with(field))
                 .and_then(|l| l.split_whitespace().nth(1))
                 .and_then(|kb| kb.parse::<u64>().ok())
         })
@@ -201,6 +216,13 @@ mod tests {
         assert_eq!(parse_size("512k"), Some(512 << 10));
         assert_eq!(parse_size("1000"), Some(1000));
         assert_eq!(parse_size("lots"), None);
+    }
+
+    #[test]
+    #[cfg(target_os = "linux")]
+    fn the_process_holds_some_memory() {
+        let r = resident();
+        assert!(r > 0 && r < address_space_used().max(r + 1), "{r}");
     }
 
     #[test]

@@ -45,7 +45,7 @@ where
     if !(lo.is_finite() && hi.is_finite()) {
         return Err(SurfaceError::NoFiniteValue);
     }
-    Ok(volume.map(|&v| finite_f32(v.into(), (lo, hi))))
+    volume.try_map(|&v| finite_f32(v.into(), (lo, hi)))
 }
 
 /// One gray level by the rule of [`finite_gray`] on a volume whose finite range is
@@ -97,7 +97,7 @@ where
 {
     let (lo, hi) = volume.min_max();
     let t = threshold_for((lo, hi), given)?;
-    let binary = volume.map(|&v| v.into() >= t);
+    let binary = volume.try_map(|&v| v.into() >= t)?;
     if binary.count() == 0 {
         return Err(SurfaceError::NoObject {
             threshold: t,

@@ -162,6 +162,20 @@ impl<T> Volume<T> {
         (world - self.origin) / self.spacing
     }
 
+    /// [`Volume::map`] checked first against the memory available
+    /// ([`crate::io::check_memory`]): the conversion every reader-facing path uses, so a
+    /// volume that fits and its converted copy that does not is a clear error, never an
+    /// abort in the allocator.
+    pub fn try_map<U, F>(&self, f: F) -> Result<Volume<U>>
+    where
+        T: Sync,
+        U: Send,
+        F: Fn(&T) -> U + Sync + Send,
+    {
+        crate::io::check_memory(self.dims(), std::mem::size_of::<U>().max(1))?;
+        Ok(self.map(f))
+    }
+
     /// A volume of the same geometry with every value mapped by `f`.
     pub fn map<U, F>(&self, f: F) -> Volume<U>
     where

@@ -42,7 +42,7 @@ fn assert_matches_reference(v: AnyVolume) {
     assert_eq!(reference.dims(), [16, 12, 8]);
     assert_eq!(v.dims(), reference.dims());
     let v = f32_volume(v);
-    let r = reference.to_f32();
+    let r = reference.to_f32().unwrap();
     for (a, b) in v.as_slice().iter().zip(r.as_slice()) {
         assert_eq!(a.to_bits(), b.to_bits());
     }

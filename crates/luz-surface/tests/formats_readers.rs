@@ -32,7 +32,12 @@ fn original(name: &str) -> (AnyVolume, DVec3) {
 }
 
 fn bits(v: &AnyVolume) -> Vec<u64> {
-    v.to_f64().as_slice().iter().map(|x| x.to_bits()).collect()
+    v.to_f64()
+        .unwrap()
+        .as_slice()
+        .iter()
+        .map(|x| x.to_bits())
+        .collect()
 }
 
 /// Surfels of the tracked surface at the midpoint threshold (what `luz surface

@@ -75,7 +75,7 @@ fn shipped_volumes_read_with_their_sidecars() {
     assert_eq!(h.spacing(), DVec3::new(3.2, 3.2, 1.5));
     let (lo, hi) = h.min_max();
     assert_eq!((lo, hi), (0.0, 3926.0));
-    let n = h.normalized();
+    let n = h.normalized().unwrap();
     assert_eq!(n.min_max(), (0.0, 1.0));
 }
 

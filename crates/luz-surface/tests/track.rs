@@ -295,7 +295,8 @@ fn tracking_finds_every_surfel_of_a_real_volume() {
     ] {
         let v = luz_surface::read_raw_with_sidecar(format!("{dir}{file}"))
             .unwrap()
-            .threshold(t);
+            .threshold(t)
+            .unwrap();
         for conn in [Connectivity::Six, Connectivity::Eighteen] {
             let m = track(&v, conn).unwrap();
             assert_eq!(m.quads.len(), v.count_surfels());

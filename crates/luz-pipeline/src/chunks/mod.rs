@@ -37,7 +37,7 @@ use crate::error::Result;
 use crate::method::Method;
 use crate::surface::SurfaceKind;
 use glam::DVec3;
-use luz_surface::{Connectivity, QuadMesh, Volume, Voxel, threshold_for};
+use luz_surface::{AnyVolume, Connectivity, QuadMesh, Volume, Voxel, threshold_for};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -93,7 +93,51 @@ impl<T: Voxel> BlockSource for Volume<T> {
     }
 }
 
+/// `$e` with `$v` bound to the typed volume inside an [`AnyVolume`].
+macro_rules! typed {
+    ($volume:expr, $v:ident => $e:expr) => {
+        match $volume {
+            AnyVolume::U8($v) => $e,
+            AnyVolume::U16($v) => $e,
+            AnyVolume::I16($v) => $e,
+            AnyVolume::F32($v) => $e,
+            AnyVolume::F64($v) => $e,
+        }
+    };
+}
+
+/// A volume of the type its file held gives its blocks in that type: no converted copy of
+/// the whole volume is made.
+impl BlockSource for AnyVolume {
+    fn shape(&self) -> [usize; 3] {
+        typed!(self, v => BlockSource::shape(v))
+    }
+    fn spacing(&self) -> DVec3 {
+        AnyVolume::spacing(self)
+    }
+    fn origin(&self) -> DVec3 {
+        AnyVolume::origin(self)
+    }
+    fn voxel_bytes(&self) -> usize {
+        self.voxel_type().size()
+    }
+    fn block(&self, region: &Region, settings: &ChunkSettings) -> Result<Block> {
+        typed!(self, v => v.block(region, settings))
+    }
+}
+
 impl ChunkSettings {
+    /// [`ChunkSettings::for_volume`] on a volume of the type its file held.
+    pub fn for_any(
+        volume: &AnyVolume,
+        threshold: Option<f64>,
+        method: Method,
+        surface: SurfaceKind,
+        connectivity: Connectivity,
+    ) -> Result<Self> {
+        typed!(volume, v => ChunkSettings::for_volume(v, threshold, method, surface, connectivity))
+    }
+
     /// The settings luz's in-memory run uses on `volume`: the threshold rule (theory §1:
     /// `threshold`, or midway in the finite range), and the gray range the estimators
     /// normalise by (f32, as the in-memory gray levels are), unless `method` reads no gray

@@ -208,19 +208,21 @@ impl AnyVolume {
         each!(self, v => v.get(x, y, z).map(|&a| as_f64(a)))
     }
 
-    /// Values converted to f64.
-    pub fn to_f64(&self) -> Volume<f64> {
-        each!(self, v => v.map(|&x| as_f64(x)))
+    /// Values converted to f64; the copy is checked against the memory available first.
+    pub fn to_f64(&self) -> Result<Volume<f64>> {
+        each!(self, v => v.try_map(|&x| as_f64(x)))
     }
 
-    /// Values converted to f32 (f64 volumes are rounded).
-    pub fn to_f32(&self) -> Volume<f32> {
-        each!(self, v => v.map(|&x| as_f64(x) as f32))
+    /// Values converted to f32 (f64 volumes are rounded); the copy is checked against the
+    /// memory available first.
+    pub fn to_f32(&self) -> Result<Volume<f32>> {
+        each!(self, v => v.try_map(|&x| as_f64(x) as f32))
     }
 
-    /// Thresholding (theory §1): object iff value ≥ `t` (compared in f64).
-    pub fn threshold(&self, t: f64) -> BinaryVolume {
-        each!(self, v => v.map(|&x| as_f64(x) >= t))
+    /// Thresholding (theory §1): object iff value ≥ `t` (compared in f64); the binary
+    /// volume is checked against the memory available first.
+    pub fn threshold(&self, t: f64) -> Result<BinaryVolume> {
+        each!(self, v => v.try_map(|&x| as_f64(x) >= t))
     }
 
     /// Segmentation by the luz threshold rule ([`crate::segment`]): object iff value ≥ t,
@@ -239,9 +241,11 @@ impl AnyVolume {
         each!(self, v => v.min_max())
     }
 
-    /// Values scaled linearly to [0, 1].
-    pub fn normalized(&self) -> Volume<f32> {
-        each!(self, v => v.normalized())
+    /// Values scaled linearly to [0, 1] ([`Volume::normalized`]); the copy is checked
+    /// against the memory available first.
+    pub fn normalized(&self) -> Result<Volume<f32>> {
+        crate::io::check_memory(self.dims(), 4)?;
+        Ok(each!(self, v => v.normalized()))
     }
 }
 
