@@ -13,6 +13,7 @@
 //! assert!(blob.derivative(1.0) < 0.0);
 //! ```
 
+#![forbid(unsafe_code)]
 pub mod bessel;
 pub mod blob;
 pub mod error;

@@ -23,6 +23,7 @@
 //! # Ok::<(), luz_fraunhofer::FraunhoferError>(())
 //! ```
 
+#![forbid(unsafe_code)]
 pub mod aperture;
 pub mod axes;
 pub mod cie;

@@ -36,6 +36,7 @@
 //! # Ok::<(), luz_pipeline::PipelineError>(())
 //! ```
 
+#![forbid(unsafe_code)]
 pub mod chunks;
 pub mod comparison;
 mod dataset;

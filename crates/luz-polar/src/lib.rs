@@ -30,6 +30,7 @@
 //! # Ok::<(), luz_polar::PolarError>(())
 //! ```
 
+#![forbid(unsafe_code)]
 mod angle;
 pub mod error;
 pub mod frame;

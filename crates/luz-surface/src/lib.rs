@@ -23,6 +23,7 @@
 //! # Ok::<(), luz_surface::SurfaceError>(())
 //! ```
 
+#![forbid(unsafe_code)]
 mod error;
 pub mod io;
 mod labels;

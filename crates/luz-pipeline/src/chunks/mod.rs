@@ -77,10 +77,12 @@ impl<T: Voxel> BlockSource for Volume<T> {
         T::TYPE.size()
     }
     fn block(&self, region: &Region, settings: &ChunkSettings) -> Result<Block> {
-        use ndarray::s;
         let (lo, hi) = (region.lo, region.hi);
         let data = self.data();
-        let view = data.slice(s![lo[0]..hi[0], lo[1]..hi[1], lo[2]..hi[2]]);
+        let view = data.slice_each_axis(|axis| {
+            let a = axis.axis.index();
+            ndarray::Slice::from(lo[a]..hi[a])
+        });
         let t = settings.threshold;
         let binary = Volume::new(view.map(|&v| Into::<f64>::into(v) >= t))?;
         let gray = match settings.gray_range {
