@@ -1,21 +1,16 @@
 //! `luz`: the command-line tool over the luz libraries.
 //!
 //! The tool only parses, calls the libraries and prints. One module per command in
-//! [`commands`] (its clap `Args` and `run`), the benchmarks in [`bench`], the gallery of
-//! `luz demo` in [`demo`] (its parts call the commands and benches, never the reverse), the
-//! built-in scene table in [`scenes`], charts in [`chart`].
+//! [`commands`] (its clap `Args` and `run`, one library call); the experiments of `luz
+//! bench` and the gallery of `luz demo` are luz-lab's, the tool gives them a [`progress`]
+//! report that draws bars on a terminal. Shared input options are in [`input`].
 
-mod bench;
-mod chart;
 mod commands;
-mod demo;
 mod input;
-mod panel;
-mod paths;
-mod scenes;
+mod progress;
 
 use clap::{Parser, Subcommand};
-use commands::{art, blob, normals, pattern, polar, render, surface};
+use commands::{art, bench, blob, demo, normals, pattern, polar, render, surface};
 
 /// luz — better computer-generated images by changing the illumination model.
 #[derive(Parser)]

@@ -9,7 +9,8 @@
 //! [`PhysicalAxes`] turn bins into direction sines for a wavelength and pixel pitch.
 //! [`NearField`] propagates an aperture to a finite distance (Fresnel diffraction: the
 //! angular spectrum or the Fresnel impulse response, sampling checked), with the far
-//! field as its limit; [`near_field`] is the one-call form.
+//! field as its limit; [`near_field`] is the one-call form. [`PatternJob`] is the whole job
+//! of `luz pattern` (aperture to file, timed by stage), its options parsed by [`spec`].
 //!
 //! ```
 //! use luz_fraunhofer::{Aperture, FarField};
@@ -29,6 +30,7 @@ pub mod cie;
 pub mod colour;
 pub mod error;
 pub mod farfield;
+pub mod job;
 pub mod nearfield;
 pub mod pattern;
 pub mod rgb;
@@ -44,6 +46,7 @@ pub use colour::{
 };
 pub use error::FraunhoferError;
 pub use farfield::{FarField, intensity};
+pub use job::{Colour, NearSummary, NormaliseBy, PatternJob, PatternStages, PatternSummary};
 pub use nearfield::{
     NearField, NearFieldPattern, PropagationMethod, SamplingWarning, near_field, on_axis_intensity,
 };

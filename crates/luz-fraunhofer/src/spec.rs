@@ -1,10 +1,20 @@
-//! Apertures written as text, as `luz pattern --aperture` takes them: `circle:R`,
-//! `hexagon:R`, `polygon:N[:R]`, `cd-pit`, `cd-tracks[:SEED]`, `slit[:W]`,
-//! `grating:N[:W[:SPACING]]`, `grating2d:N[:HOLE[:SPACING]]`, or an image file (sizes in
-//! pixels). Every number must be finite and positive.
+//! Apertures and the options of a pattern job written as text, as `luz pattern` takes
+//! them.
+//!
+//! * [`aperture`]: `circle:R`, `hexagon:R`, `polygon:N[:R]`, `cd-pit`, `cd-tracks[:SEED]`,
+//!   `slit[:W]`, `grating:N[:W[:SPACING]]`, `grating2d:N[:HOLE[:SPACING]]`, or an image
+//!   file (sizes in pixels).
+//! * [`form`]: `modulus`, `squared`, `log-squared[:W]`; [`normalisation`]: `peak`,
+//!   `excluding-peak`, `energy`, `none`; [`layout`]: `corner`, `centered`; [`light`]:
+//!   `equal`, `d65`, `laser:NM`; [`colour`]: `rgb3`, `spectral[:N]`.
+//!
+//! Every number must be finite and positive; an error names the text and the rule.
 
 use crate::aperture::Aperture;
+use crate::colour::Light;
 use crate::error::{FraunhoferError, Result};
+use crate::job::{Colour, NormaliseBy};
+use crate::pattern::{Form, Layout};
 use std::path::Path;
 
 /// The shapes [`aperture`] knows, for help and error messages.
@@ -143,9 +153,130 @@ pub fn aperture(
     })
 }
 
+/// The display form `spec`: `modulus`, `squared` or `log-squared[:W]` (W, the log weight,
+/// default 1000).
+pub fn form(spec: &str) -> Result<Form> {
+    let (name, w) = spec
+        .split_once(':')
+        .map_or((spec, None), |(a, b)| (a, Some(b)));
+    if let (Some(w), "modulus" | "squared") = (w, name) {
+        return Err(bad(
+            spec,
+            format!("{name} takes no parameter (`:{w}` does not apply); only log-squared[:W] does"),
+        ));
+    }
+    Ok(match name {
+        "modulus" => Form::Modulus,
+        "squared" => Form::Squared,
+        "log-squared" => Form::LogSquared {
+            weight: w.map_or(Ok(1000.0), |v| num(spec, v, "log weight"))? as f32,
+        },
+        _ => {
+            return Err(bad(
+                spec,
+                "expected modulus, squared or log-squared[:W]".into(),
+            ));
+        }
+    })
+}
+
+/// The light of a spectral composite: `equal`, `d65` or `laser:NM`.
+pub fn light(spec: &str) -> Result<Light> {
+    Ok(match spec {
+        "equal" => Light::EqualEnergy,
+        "d65" => Light::D65,
+        _ => match spec.strip_prefix("laser:") {
+            Some(nm) => Light::Laser {
+                wavelength_nm: num(spec, nm, "laser wavelength")?,
+            },
+            None => return Err(bad(spec, "expected equal, d65 or laser:NM".into())),
+        },
+    })
+}
+
+/// The layout `spec`: `corner` (zero frequency at the corners) or `centered` (`centred`).
+pub fn layout(spec: &str) -> Result<Layout> {
+    match spec {
+        "corner" => Ok(Layout::Corner),
+        "centered" | "centred" => Ok(Layout::Centered),
+        _ => Err(bad(spec, "expected corner or centered".into())),
+    }
+}
+
+/// The normalisation `spec`: `peak`, `excluding-peak`, `energy` or `none`.
+pub fn normalisation(spec: &str) -> Result<NormaliseBy> {
+    match spec {
+        "peak" => Ok(NormaliseBy::Peak),
+        "excluding-peak" => Ok(NormaliseBy::ExcludingPeak),
+        "energy" => Ok(NormaliseBy::Energy),
+        "none" => Ok(NormaliseBy::None),
+        _ => Err(bad(
+            spec,
+            "expected peak, excluding-peak, energy or none".into(),
+        )),
+    }
+}
+
+/// The colour `spec`: `rgb3` (the thesis's three scaled channels) or `spectral[:N]` (N
+/// wavelengths, default 31).
+pub fn colour(spec: &str) -> Result<Colour> {
+    if spec == "rgb3" {
+        return Ok(Colour::Thesis);
+    }
+    match spec.strip_prefix("spectral") {
+        Some("") => Ok(Colour::Spectral { samples: 31 }),
+        Some(rest) => match rest.strip_prefix(':') {
+            Some(v) => Ok(Colour::Spectral {
+                samples: count(spec, v, "spectral sample count")?,
+            }),
+            None => Err(bad(spec, "expected rgb3 or spectral[:N]".into())),
+        },
+        None => Err(bad(spec, "expected rgb3 or spectral[:N]".into())),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn job_options_parse_and_bad_ones_name_the_rule() {
+        assert_eq!(
+            form("log-squared:300").unwrap(),
+            Form::LogSquared { weight: 300.0 }
+        );
+        assert_eq!(form("squared").unwrap(), Form::Squared);
+        assert_eq!(layout("centred").unwrap(), Layout::Centered);
+        assert_eq!(
+            colour("spectral").unwrap(),
+            Colour::Spectral { samples: 31 }
+        );
+        assert_eq!(
+            colour("spectral:1").unwrap(),
+            Colour::Spectral { samples: 1 }
+        );
+        assert_eq!(
+            normalisation("excluding-peak").unwrap(),
+            NormaliseBy::ExcludingPeak
+        );
+        assert!(matches!(
+            light("laser:632.8").unwrap(),
+            Light::Laser { wavelength_nm } if wavelength_nm == 632.8
+        ));
+        for (e, rule) in [
+            (form("cubed").unwrap_err(), "expected modulus"),
+            (form("squared:3").unwrap_err(), "takes no parameter"),
+            (form("log-squared:nan").unwrap_err(), "finite"),
+            (light("laser:0").unwrap_err(), "finite number > 0"),
+            (light("sun").unwrap_err(), "expected equal"),
+            (layout("sideways").unwrap_err(), "expected corner"),
+            (normalisation("max").unwrap_err(), "expected peak"),
+            (colour("spectral:0").unwrap_err(), "positive integer"),
+            (colour("spectralx").unwrap_err(), "expected rgb3"),
+        ] {
+            assert!(e.to_string().contains(rule), "{e}");
+        }
+    }
 
     #[test]
     fn shapes_parse_and_bad_numbers_name_the_rule() {

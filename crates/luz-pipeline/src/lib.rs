@@ -15,6 +15,7 @@
 //! * [`Method`]: every normal method by name (`gman`, `ii:5`, `sman:c.nrrd`, …).
 //! * [`VolumeShape`]: a tracked, normal-assigned voxel surface as a ray-tracer object, and
 //!   the `type = "volume"` shapes of scene files ([`load_scene`]).
+//! * [`track_timed`]: surface tracking with its wall time.
 //! * [`comparison`]: a camera that frames a surface and the thesis's comparison lighting.
 //!
 //! SMAN normals of a gray-level torus phantom, with their error:
@@ -42,6 +43,7 @@ mod method;
 mod scene;
 pub mod sman;
 mod surface;
+mod timed;
 
 pub use dataset::{Dataset, Estimate, Tracked, cpu_seconds};
 pub use error::PipelineError;
@@ -50,3 +52,4 @@ pub use method::{METHODS, Method, MethodOptions};
 pub use scene::{VolumeShape, VolumeShapes, load_scene, parse_scene};
 pub use sman::{SmanFromFile, SmanFromVoxels, sman_for};
 pub use surface::{SURFACES, SurfaceKind};
+pub use timed::track_timed;

@@ -1,18 +1,13 @@
-//! `luz pattern`: the Fraunhofer diffraction pattern of an aperture (docs/theory.md §6), and the
-//! diffraction part of `luz demo`.
+//! `luz pattern`: the Fraunhofer diffraction pattern of an aperture (docs/theory.md §6).
 //!
-//! The job: aperture → zero-padded real-to-complex FFT → intensity → optional colour
-//! composite (the thesis's three scaled channels, or a spectral composite) → display form
-//! and normalisation → layout → PNG/TGA (8-bit sRGB) or EXR (float). `--json` prints
-//! `{"seconds", "fft_size", "first_zero_bins", "energy_ratio", …}`.
+//! The job is luz-fraunhofer's [`PatternJob`]: aperture → zero-padded real-to-complex FFT
+//! → intensity → optional colour composite → display form and normalisation → layout →
+//! PNG/TGA (8-bit sRGB) or EXR (float). `--json` prints `{"seconds", "stages", "fft_size",
+//! "first_zero_bins", "energy_ratio", …}`, `seconds` being the sum of the stages.
 
-use anyhow::{Context, bail};
-use luz_fraunhofer::{
-    Aperture, FarField, Form, Layout, Light, Normalisation, Pattern, RgbImage, SpectralComposite,
-    thesis_composite, write_pattern,
-};
-use std::path::{Path, PathBuf};
-use std::time::Instant;
+use anyhow::ensure;
+use luz_fraunhofer::{FraunhoferError, PatternJob, PatternSummary, spec};
+use std::path::PathBuf;
 
 /// Arguments of `luz pattern`.
 #[derive(clap::Args, Debug, Clone)]
@@ -67,247 +62,102 @@ pub struct Args {
     pub json: bool,
 }
 
-impl Args {
-    pub fn with(aperture: &str, size: usize, pad: usize, out: PathBuf) -> Args {
-        Args {
-            aperture: aperture.into(),
-            size,
-            pad,
-            form: "log-squared".into(),
-            normalise: "peak".into(),
-            color: None,
-            light: "d65".into(),
-            layout: "centered".into(),
-            supersample: 8,
-            pitch_um: None,
-            wavelength_nm: 645.0,
-            distance_mm: None,
-            out,
-            json: false,
+/// `value` where it is a finite number; JSON has no NaN or infinity.
+fn finite(value: Option<f64>) -> Option<f64> {
+    value.filter(|v| v.is_finite())
+}
+
+/// The job these arguments describe; every option that does not parse is an error naming
+/// it, before any work.
+fn job_of(args: &Args) -> anyhow::Result<PatternJob> {
+    let named =
+        |option: &str, value: &str, e: FraunhoferError| anyhow::anyhow!("{option} {value}: {e}");
+    let mut job = PatternJob::new(&args.aperture, args.size, args.pad, args.out.clone());
+    job.form = spec::form(&args.form).map_err(|e| named("--form", &args.form, e))?;
+    job.layout = spec::layout(&args.layout).map_err(|e| named("--layout", &args.layout, e))?;
+    job.normalise = spec::normalisation(&args.normalise)
+        .map_err(|e| named("--normalise", &args.normalise, e))?;
+    if let Some(c) = &args.color {
+        job.colour = Some(spec::colour(c).map_err(|e| named("--color", c, e))?);
+        if c.starts_with("spectral") {
+            job.light = spec::light(&args.light).map_err(|e| named("--light", &args.light, e))?;
         }
     }
-}
-
-fn num(s: &str, what: &str) -> anyhow::Result<f64> {
-    s.parse::<f64>()
-        .ok()
-        .filter(|v| v.is_finite() && *v > 0.0)
-        .with_context(|| format!("{what} {s:?} must be a positive number"))
-}
-
-fn count(s: &str, what: &str) -> anyhow::Result<usize> {
-    s.parse::<usize>()
-        .ok()
-        .filter(|v| *v > 0)
-        .with_context(|| format!("{what} {s:?} must be a positive integer"))
-}
-
-/// Builds the aperture named by `--aperture` (luz_fraunhofer::spec).
-fn build_aperture(args: &Args) -> anyhow::Result<Aperture> {
-    Ok(luz_fraunhofer::spec::aperture(
-        &args.aperture,
-        args.size,
-        args.pitch_um.map(|p| p * 1e-6),
-        args.supersample,
-    )?)
-}
-
-fn parse_form(s: &str) -> anyhow::Result<Form> {
-    let (name, w) = s.split_once(':').map_or((s, None), |(a, b)| (a, Some(b)));
-    if let (Some(w), "modulus" | "squared") = (w, name) {
-        bail!(
-            "form {s:?}: {name} takes no parameter (`:{w}` does not apply); only log-squared[:W] does"
-        );
-    }
-    Ok(match name {
-        "modulus" => Form::Modulus,
-        "squared" => Form::Squared,
-        "log-squared" => Form::LogSquared {
-            weight: w.map_or(Ok(1000.0), |v| num(v, "log weight"))? as f32,
-        },
-        _ => bail!("form {s:?}: expected modulus, squared or log-squared[:W]"),
-    })
-}
-
-fn parse_light(s: &str) -> anyhow::Result<Light> {
-    Ok(match s {
-        "equal" => Light::EqualEnergy,
-        "d65" => Light::D65,
-        _ => match s.strip_prefix("laser:") {
-            Some(nm) => Light::Laser {
-                wavelength_nm: num(nm, "laser wavelength")?,
-            },
-            None => bail!("light {s:?}: expected equal, d65 or laser:NM"),
-        },
-    })
-}
-
-fn parse_layout(s: &str) -> anyhow::Result<Layout> {
-    match s {
-        "corner" => Ok(Layout::Corner),
-        "centered" | "centred" => Ok(Layout::Centered),
-        _ => bail!("layout {s:?}: expected corner or centered"),
-    }
-}
-
-fn parse_normalisation(s: &str, ring: Option<f64>) -> anyhow::Result<Normalisation> {
-    Ok(match s {
-        "peak" => Normalisation::Peak,
-        "energy" => Normalisation::Energy,
-        "none" => Normalisation::None,
-        "excluding-peak" => Normalisation::ExcludingPeak {
-            radius: ring.unwrap_or(1.0),
-        },
-        _ => bail!("normalisation {s:?}: expected peak, excluding-peak, energy or none"),
-    })
-}
-
-/// What one pattern job measured.
-#[derive(Debug, Clone, serde::Serialize)]
-pub struct Summary {
-    /// Wall time of the whole job (aperture to file), seconds.
-    pub seconds: f64,
-    /// Padded FFT size (width; the FFT is square for built-in apertures).
-    pub fft_size: usize,
-    /// First dark ring of the azimuthally averaged intensity, bins of the padded FFT.
-    pub first_zero_bins: Option<f64>,
-    /// Pattern energy / aperture energy (1 by Parseval); None for an opaque aperture.
-    pub energy_ratio: Option<f64>,
-    /// Aperture size in pixels.
-    pub aperture_size: [usize; 2],
-    /// The output file.
-    pub out: String,
-    /// Near field: intensity on the aperture's axis relative to the incident plane wave.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub on_axis: Option<f64>,
-    /// Near field: Fresnel number a²/(λz) of the aperture's open area.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub fresnel_number: Option<f64>,
-    /// Near field: the propagator used.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub method: Option<String>,
-    /// Near field: sampling conditions that do not hold.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub warnings: Vec<String>,
-}
-
-/// Runs one pattern job; returns its summary (the intensity too, for the demo's numbers).
-pub fn job(args: &Args) -> anyhow::Result<(Summary, Pattern)> {
-    let started = Instant::now();
-    let form = parse_form(&args.form).with_context(|| format!("--form {}", args.form))?;
-    let layout = parse_layout(&args.layout).with_context(|| format!("--layout {}", args.layout))?;
-    if let Some(c) = &args.color
-        && c.starts_with("spectral")
-    {
-        parse_light(&args.light).with_context(|| format!("--light {}", args.light))?;
-    }
     if let Some(p) = args.pitch_um {
-        anyhow::ensure!(
+        ensure!(
             p.is_finite() && p > 0.0,
             "--pitch-um {p}: must be a finite pixel pitch > 0"
         );
     }
-    // An aperture that is a file (anything not a built-in shape) is an input.
-    let aperture_file = Path::new(&args.aperture);
-    if aperture_file.exists() {
-        luz_io::check_not_input(&args.out, [aperture_file])?;
-    }
-    anyhow::ensure!(
+    ensure!(
         args.wavelength_nm.is_finite() && args.wavelength_nm > 0.0,
         "--wavelength-nm {}: must be a finite wavelength > 0",
         args.wavelength_nm
     );
-    let aperture = build_aperture(args).with_context(|| format!("--aperture {}", args.aperture))?;
-    let (intensity, fft_size, near) = match args.distance_mm {
-        None => {
-            let far = FarField::new(aperture.width(), aperture.height(), args.pad)?;
-            (far.intensity(&aperture)?, far.padded_size().0, None)
-        }
-        Some(z) => {
-            anyhow::ensure!(
-                z.is_finite() && z > 0.0,
-                "--distance-mm {z}: must be a finite distance > 0"
-            );
-            let r = luz_fraunhofer::near_field(
-                &aperture,
-                args.pad,
-                args.wavelength_nm * 1e-9,
-                z * 1e-3,
-            )?;
-            let size = r.intensity.width();
-            let warnings = r.warnings.iter().map(|w| w.to_string()).collect();
-            let near = (
-                r.on_axis,
-                r.fresnel_number,
-                r.method.name().to_string(),
-                warnings,
-            );
-            (r.intensity, size, Some(near))
-        }
-    };
-    let ring = if near.is_none() {
-        intensity.first_dark_ring()
-    } else {
-        None
-    };
-    let normalisation = parse_normalisation(&args.normalise, ring.map(|r| r * 1.2))
-        .with_context(|| format!("--normalise {}", args.normalise))?;
-    let energy = aperture.energy();
-    let energy_ratio = (energy > 0.0 && near.is_none()).then(|| intensity.total() / energy);
-    match args.color.as_deref() {
-        None => {
-            let d = intensity.display(form, normalisation)?.to_layout(layout);
-            write_pattern(&d, &args.out)?;
-        }
-        Some(c) => {
-            let rgb: RgbImage = if c == "rgb3" {
-                // The thesis scales the display-form pattern: apply the form once to the
-                // single channel, then resample it for green and blue.
-                thesis_composite(&intensity.display(form, normalisation)?)
-            } else if let Some(rest) = c.strip_prefix("spectral") {
-                let n = match rest.strip_prefix(':') {
-                    Some(v) => count(v, "spectral samples")?,
-                    None if rest.is_empty() => 31,
-                    None => bail!("color {c:?}: expected rgb3 or spectral[:N]"),
-                };
-                // Spectral weights apply to intensities: compose first, then the form.
-                let mut rgb =
-                    SpectralComposite::new(parse_light(&args.light)?, n, args.wavelength_nm)?
-                        .apply(&intensity);
-                rgb.display(form, normalisation)?;
-                rgb
-            } else {
-                bail!("color {c:?}: expected rgb3 or spectral[:N]");
-            };
-            rgb.to_layout(layout).write(&args.out)?;
+    if let Some(z) = args.distance_mm {
+        ensure!(
+            z.is_finite() && z > 0.0,
+            "--distance-mm {z}: must be a finite distance > 0"
+        );
+    }
+    job.supersample = args.supersample;
+    job.pitch_um = args.pitch_um;
+    job.wavelength_nm = args.wavelength_nm;
+    job.distance_mm = args.distance_mm;
+    Ok(job)
+}
+
+/// The `--json` object of a job's summary: the whole time, its stages and the figures.
+fn summary_json(s: &PatternSummary) -> serde_json::Value {
+    let stages: serde_json::Map<String, serde_json::Value> = s
+        .stages
+        .named()
+        .iter()
+        .map(|(k, v)| ((*k).to_string(), finite(Some(*v)).into()))
+        .collect();
+    let mut j = serde_json::json!({
+        "seconds": finite(Some(s.seconds)),
+        "stages": stages,
+        "fft_size": s.fft_size,
+        "first_zero_bins": finite(s.first_zero_bins),
+        "energy_ratio": finite(s.energy_ratio),
+        "aperture_size": s.aperture_size,
+        "out": s.out.display().to_string(),
+    });
+    if let Some(n) = &s.near {
+        j["on_axis"] = finite(Some(n.on_axis)).into();
+        j["fresnel_number"] = finite(Some(n.fresnel_number)).into();
+        j["method"] = n.method.clone().into();
+        if !n.warnings.is_empty() {
+            j["warnings"] = n.warnings.clone().into();
         }
     }
-    let summary = Summary {
-        seconds: started.elapsed().as_secs_f64(),
-        fft_size,
-        first_zero_bins: ring,
-        energy_ratio,
-        aperture_size: [aperture.width(), aperture.height()],
-        out: args.out.display().to_string(),
-        on_axis: near.as_ref().map(|n| n.0),
-        fresnel_number: near.as_ref().map(|n| n.1),
-        method: near.as_ref().map(|n| n.2.clone()),
-        warnings: near.map(|n| n.3).unwrap_or_default(),
-    };
-    Ok((summary, intensity))
+    j
 }
 
 /// Runs `luz pattern`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let (summary, _) = job(&args)?;
+    let job = job_of(&args)?;
+    let (summary, _) = job.run().map_err(|e| match e {
+        FraunhoferError::BadSpec { .. } => {
+            anyhow::anyhow!("--aperture {}: {e}", args.aperture)
+        }
+        e => e.into(),
+    })?;
     if args.json {
-        println!("{}", serde_json::to_string(&summary)?);
+        println!("{}", summary_json(&summary));
     } else {
+        let st = &summary.stages;
         eprintln!(
-            "luz pattern: wrote {} ({}² FFT) in {:.3} s; first dark ring {} bins; energy ratio {}",
-            summary.out,
+            "luz pattern: wrote {} ({}² FFT) in {:.3} s (aperture {:.3} s, FFT {:.3} s, bands {:.3} s, tone map {:.3} s, write {:.3} s); first dark ring {} bins; energy ratio {}",
+            summary.out.display(),
             summary.fft_size,
             summary.seconds,
+            st.aperture,
+            st.fft,
+            st.bands,
+            st.tone_map,
+            st.write,
             summary
                 .first_zero_bins
                 .map_or("none".into(), |r| format!("{r:.3}")),

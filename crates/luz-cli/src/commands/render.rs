@@ -5,7 +5,6 @@
 
 use crate::input::InputArgs;
 use anyhow::{Context as _, bail};
-use indicatif::{ProgressBar, ProgressStyle};
 use luz_pipeline::Method;
 use luz_pipeline::comparison::{View, render_panels};
 use luz_trace::scene_file::{self, ShapeExtension};
@@ -72,7 +71,7 @@ fn check_output(out: &Path, exr: bool) -> anyhow::Result<()> {
 /// Runs `luz render`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     if args.list {
-        for s in crate::scenes::list()? {
+        for s in luz_lab::scenes::list()? {
             println!("{:25} {}", s.name, s.description);
         }
         return Ok(());
@@ -98,7 +97,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     check_output(&args.out, true)?;
     let path = match (&args.scene, &args.example) {
         (Some(path), None) => path.clone(),
-        (None, Some(name)) => crate::scenes::find(name)?.path,
+        (None, Some(name)) => luz_lab::scenes::find(name)?.path,
         (Some(_), Some(_)) => bail!("give either a scene file or --example, not both"),
         (None, None) => bail!("give a scene file, --example NAME, --volume FILE or --list"),
     };
@@ -127,16 +126,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &format!("the {w} × {h} film of the render"),
         luz_trace::Image::memory_estimate(w, h, scene.needs_polarization()),
     )?;
-    let bar = if args.json {
-        ProgressBar::hidden()
-    } else {
-        let b = ProgressBar::new(0);
-        b.set_style(
-            ProgressStyle::with_template("{bar:40} {pos}/{len} tiles {elapsed}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        b
-    };
+    let bar = crate::progress::Bars::single("luz render", 0, "tiles", !args.json);
     let (image, stats) = luz_trace::render_with_progress(&scene, &|done, total| {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
@@ -216,7 +206,7 @@ fn render_volume(args: &Args) -> anyhow::Result<()> {
     } else {
         let images: Vec<Vec<u8>> = panels.iter().map(|(i, _)| i.to_srgb8(tone)).collect();
         let labels: Vec<&str> = methods.iter().map(Method::label).collect();
-        crate::panel::write_row(&args.out, &images, &labels, args.resolution)?;
+        luz_lab::panel::write_row(&args.out, &images, &labels, args.resolution)?;
     }
     let render_seconds: f64 = panels.iter().map(|(_, s)| s.seconds).sum();
     if args.json {

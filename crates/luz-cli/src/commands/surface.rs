@@ -5,9 +5,8 @@ use crate::input::{InputArgs, SurfaceArg, labelled_path};
 use anyhow::Context as _;
 use luz_normals::HeldBack;
 use luz_pipeline::{Dataset, SurfaceKind};
-use luz_surface::{BinaryVolume, Connectivity, QuadMesh, track};
+use luz_surface::{Connectivity, QuadMesh};
 use std::path::PathBuf;
-use std::time::Instant;
 
 /// Arguments of `luz surface`.
 #[derive(clap::Args, Debug)]
@@ -106,13 +105,6 @@ pub fn surface_data(input: &InputArgs, mut data: Dataset) -> anyhow::Result<Data
     Ok(data)
 }
 
-/// Tracks `volume`, timed.
-pub fn timed_track(volume: &BinaryVolume, conn: Connectivity) -> anyhow::Result<(QuadMesh, f64)> {
-    let t = Instant::now();
-    let mesh = track(volume, conn)?;
-    Ok((mesh, t.elapsed().as_secs_f64()))
-}
-
 /// Runs `luz surface`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     args.input.check()?;
@@ -123,7 +115,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut summaries = Vec::new();
     args.input.each_dataset(|label, data| {
         let data = surface_data(&args.input, data)?;
-        let (mut mesh, seconds) = timed_track(&data.binary, conn)?;
+        let (mut mesh, seconds) = luz_pipeline::track_timed(&data.binary, conn)?;
         let placed = match args.surface.surface {
             SurfaceKind::Smooth => {
                 let (seconds, placement) = data.place(&mut mesh)?;

@@ -2,7 +2,7 @@
 //! description and caption in an `[about]` table. Users copy and edit them; `luz render
 //! --example NAME` and the demo read them from the same folder.
 
-use anyhow::Context as _;
+use crate::Context as _;
 use luz_trace::Scene;
 use std::path::PathBuf;
 
@@ -19,7 +19,7 @@ pub struct BuiltIn {
 }
 
 /// Every built-in scene, sorted by name.
-pub fn list() -> anyhow::Result<Vec<BuiltIn>> {
+pub fn list() -> crate::Result<Vec<BuiltIn>> {
     let dir = crate::paths::scenes_dir();
     let entries = std::fs::read_dir(&dir)
         .with_context(|| format!("reading the scenes folder {}", dir.display()))?;
@@ -38,7 +38,7 @@ pub fn list() -> anyhow::Result<Vec<BuiltIn>> {
 }
 
 /// The `[about]` of one scene file.
-fn about(path: PathBuf) -> anyhow::Result<BuiltIn> {
+fn about(path: PathBuf) -> crate::Result<BuiltIn> {
     let text = luz_io::read_to_string_limited(&path, luz_trace::scene_file::MAX_SCENE_BYTES)?;
     let table: toml::Table =
         toml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
@@ -62,7 +62,7 @@ fn about(path: PathBuf) -> anyhow::Result<BuiltIn> {
 }
 
 /// The built-in scene `name`.
-pub fn find(name: &str) -> anyhow::Result<BuiltIn> {
+pub fn find(name: &str) -> crate::Result<BuiltIn> {
     let all = list()?;
     let known: Vec<&str> = all.iter().map(|s| s.name.as_str()).collect();
     let known = known.join(", ");
@@ -72,6 +72,6 @@ pub fn find(name: &str) -> anyhow::Result<BuiltIn> {
 }
 
 /// Loads the built-in scene `name`.
-pub fn load(name: &str) -> anyhow::Result<Scene> {
+pub fn load(name: &str) -> crate::Result<Scene> {
     Ok(luz_pipeline::load_scene(&find(name)?.path)?)
 }

@@ -5,7 +5,7 @@ use crate::chart::{Chart, Series, Style};
 use luz_blob::{Blob, Lattice, params};
 
 /// The two blobs of the thesis: GMAN on the unit cubic grid, SMAN/ART on bcc Δβ = 1/√2.
-fn thesis_blobs() -> anyhow::Result<[(String, Blob, Lattice); 2]> {
+fn thesis_blobs() -> crate::Result<[(String, Blob, Lattice); 2]> {
     let cubic = Lattice::cubic(1.0)?;
     let bcc = Lattice::bcc(1.0 / 2f64.sqrt())?;
     let gman_alpha = cubic.alpha_for(4.9416, 2)?;
@@ -26,7 +26,7 @@ fn thesis_blobs() -> anyhow::Result<[(String, Blob, Lattice); 2]> {
 
 /// Figures this part contributes to `luz demo`: the radial profiles b(r), ∂b/∂r and the
 /// Fourier transforms b̂(R) of the thesis's two blobs.
-pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
+pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
     let blobs = thesis_blobs()?;
     let n = if ctx.quick { 120 } else { 400 };
     let mut profile = Chart {
@@ -117,11 +117,7 @@ mod tests {
     #[test]
     fn demo_writes_charts() {
         let dir = std::env::temp_dir().join(format!("luz-blob-demo-{}", std::process::id()));
-        let ctx = DemoContext {
-            out: dir.clone(),
-            quick: true,
-            data: dir.clone(),
-        };
+        let ctx = crate::gallery::test_context(&dir);
         let figs = demo(&ctx).unwrap();
         assert_eq!(figs.len(), 2);
         for f in &figs {

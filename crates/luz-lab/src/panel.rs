@@ -1,7 +1,7 @@
 //! Labelled side-by-side panels: the layout of the thesis's comparison figures (Fig 4.3/4.4),
 //! written by `luz render --normals a,b,c` and the demo.
 
-use anyhow::Context as _;
+use crate::Context as _;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -12,18 +12,13 @@ pub const GAP: u32 = 4;
 
 /// Pastes square sRGB panels of side `size` into one row with a [`GAP`]-pixel gap and
 /// writes it with each panel's label above it.
-pub fn write_row(
-    path: &Path,
-    panels: &[Vec<u8>],
-    labels: &[&str],
-    size: u32,
-) -> anyhow::Result<()> {
+pub fn write_row(path: &Path, panels: &[Vec<u8>], labels: &[&str], size: u32) -> crate::Result<()> {
     let n = panels.len() as u32;
     let width = n * size + (n + 1) * GAP;
     let height = size + LABEL + GAP;
     let mut buf = vec![255u8; (width * height * 3) as usize];
     for (i, panel) in panels.iter().enumerate() {
-        anyhow::ensure!(
+        crate::error::ensure!(
             panel.len() == (size * size * 3) as usize,
             "panel {i} has {} bytes, expected {size}²·3",
             panel.len()
@@ -48,10 +43,10 @@ pub fn write_row(
         for (i, label) in labels.iter().enumerate() {
             let cx = GAP + i as u32 * (size + GAP) + size / 2;
             root.draw_text(label, &style, (cx as i32, (LABEL / 2) as i32))
-                .map_err(|e| anyhow::anyhow!("drawing label {label}: {e}"))?;
+                .map_err(|e| crate::error::err!("drawing label {label}: {e}"))?;
         }
         root.present()
-            .map_err(|e| anyhow::anyhow!("drawing labels: {e}"))?;
+            .map_err(|e| crate::error::err!("drawing labels: {e}"))?;
     }
     let image = image::RgbImage::from_raw(width, height, buf).context("row buffer size")?;
     crate::paths::write_png(path, &image)

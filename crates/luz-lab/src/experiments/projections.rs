@@ -1,4 +1,4 @@
-//! `luz bench sman --max-size D`: SMAN from exact parallel projections of the torus against
+//! The projection sweep of `luz bench sman --max-size D`: SMAN from exact parallel projections of the torus against
 //! D, next to GMAN and Sobel+tricubic from the binary volume on the same tracked surface
 //! (docs/theory.md §4 eq 3.5 rms), with the cost of the reconstruction.
 //!
@@ -12,8 +12,7 @@
 //! so the figures mean something on a shared machine.
 
 use crate::chart::{Chart, Series, Style};
-use anyhow::Context as _;
-use indicatif::{ProgressBar, ProgressStyle};
+use crate::{Context as _, Progress, Report, Result};
 use luz_art::{Coefficients, LinearSystem, Order, ProjectionSystem, Projections, Schedule};
 use luz_normals::{Gman, Interpolation, NormalEstimator, Sman, Sobel};
 use luz_pipeline::fit::{beam_for, exact_solid, lattice_for};
@@ -36,9 +35,9 @@ pub fn views_for(d: usize) -> usize {
 }
 
 /// The sizes of [`SIZES`] up to `max`, and `max` itself if it is not one of them.
-pub fn sizes_up_to(max: usize) -> anyhow::Result<Vec<usize>> {
+pub fn sizes_up_to(max: usize) -> Result<Vec<usize>> {
     if !(21..=MAX_SIZE).contains(&max) {
-        anyhow::bail!("--max-size {max}: must be between 21 and {MAX_SIZE}");
+        crate::error::bail!("--max-size {max}: must be between 21 and {MAX_SIZE}");
     }
     let mut sizes: Vec<usize> = SIZES.iter().copied().filter(|&d| d <= max).collect();
     if !sizes.contains(&max) {
@@ -114,56 +113,60 @@ fn cpu_since(start: Option<f64>) -> Option<f64> {
     Some(cpu_seconds()? - start?)
 }
 
-/// A progress bar over the views of one iteration (drawn only on a terminal).
-fn view_bar(views: usize, message: String) -> ProgressBar {
-    let bar = ProgressBar::new(views as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{msg} {bar:30} {pos}/{len} views {elapsed}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    bar.set_message(message);
-    bar
-}
-
-/// Off a terminal (a log file) the bar is hidden: one line per tenth of the views instead.
-fn report_progress(bar: &ProgressBar, label: &str, done: usize, views: usize, t: Instant) {
-    bar.set_position(done as u64);
-    if bar.is_hidden() {
+/// Reports `done` of `views` views of step `label`, `t` after it started. Where the
+/// progress is not drawn (a log file) a line per tenth of the views says it moves.
+fn report_progress(report: &dyn Report, label: &str, done: usize, views: usize, t: Instant) {
+    report.progress(Progress {
+        step: label,
+        done: done as u64,
+        total: views as u64,
+        unit: "views",
+    });
+    if !report.drawn() {
         let cpu = cpu_seconds().map_or(String::new(), |c| format!(", process CPU {c:.0} s"));
-        eprintln!(
+        report.line(&format!(
             "  {label}: {done}/{views} views, {:.0} s{cpu}",
             t.elapsed().as_secs_f64()
-        );
+        ));
     }
 }
 
 /// One SART iteration (blocks of one view, spread order) from the current `c`, run in ten
 /// slices of the views for progress: [`ProjectionSystem::block_sweep`] treats its blocks
 /// one after another, so the slices give exactly the one-call result.
-fn sart_iteration(system: &ProjectionSystem, lambda: f64, c: &mut [f64], label: &str) {
+fn sart_iteration(
+    system: &ProjectionSystem,
+    lambda: f64,
+    c: &mut [f64],
+    label: &str,
+    report: &dyn Report,
+) {
     let blocks = system.view_blocks(Order::Spread, 1);
     let views = blocks.len();
-    let bar = view_bar(views, label.to_string());
     let t = Instant::now();
     let step = views.div_ceil(10).max(1);
     let mut done = 0;
     for slice in blocks.chunks(step) {
         system.block_sweep(slice, lambda, c);
         done += slice.len();
-        report_progress(&bar, label, done, views, t);
+        report_progress(report, label, done, views, t);
     }
-    bar.finish_and_clear();
 }
 
 /// One row-action ART sweep (eq 3.8, spread order) in ten slices of whole views: the
 /// kernel rebuilds its cells when the view changes and writes them back at the end of a
 /// call, so the slices give exactly the one-call result.
-fn art_iteration(system: &ProjectionSystem, lambda: f64, c: &mut [f64], label: &str) {
+fn art_iteration(
+    system: &ProjectionSystem,
+    lambda: f64,
+    c: &mut [f64],
+    label: &str,
+    report: &dyn Report,
+) {
     let schedule = system.schedule(Order::Spread);
     let per = system.projections().beam().rays_per_view();
     let views = system.projections().beam().views();
     let view_of = |phase: &Vec<Vec<u32>>| phase.iter().flatten().next().map(|&i| i as usize / per);
-    let bar = view_bar(views, label.to_string());
     let t = Instant::now();
     let step = views.div_ceil(10).max(1);
     let mut slice: Schedule = Vec::new();
@@ -174,7 +177,7 @@ fn art_iteration(system: &ProjectionSystem, lambda: f64, c: &mut [f64], label: &
             if in_slice == step {
                 system.art_sweep(&slice, lambda, c);
                 done += in_slice;
-                report_progress(&bar, label, done, views, t);
+                report_progress(report, label, done, views, t);
                 slice.clear();
                 in_slice = 0;
             }
@@ -185,13 +188,12 @@ fn art_iteration(system: &ProjectionSystem, lambda: f64, c: &mut [f64], label: &
     }
     if !slice.is_empty() {
         system.art_sweep(&slice, lambda, c);
-        report_progress(&bar, label, views, views, t);
+        report_progress(report, label, views, views, t);
     }
-    bar.finish_and_clear();
 }
 
 /// rms of `est` on `mesh` of `data`.
-fn rms_of(data: &Dataset, mesh: &QuadMesh, est: &dyn NormalEstimator) -> anyhow::Result<f64> {
+fn rms_of(data: &Dataset, mesh: &QuadMesh, est: &dyn NormalEstimator) -> Result<f64> {
     Ok(data.estimate(est, mesh, 1)?.stats.context("phantom")?.rms)
 }
 
@@ -206,7 +208,8 @@ pub fn sweep(
     art_max: usize,
     earlier: Vec<Point>,
     log: &mut String,
-) -> anyhow::Result<Vec<Point>> {
+    report: &dyn Report,
+) -> Result<Vec<Point>> {
     crate::paths::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let mut points = earlier;
     points.sort_by_key(|p| (p.d, p.solver != "sart"));
@@ -229,11 +232,11 @@ pub fn sweep(
         // the ART kernel (20 bytes a blob) and the view images.
         let needed = 8 * beam.ray_count() as u64 + 44 * grid.len() as u64;
         luz_io::check_memory(&format!("the torus D = {d} from {views} views"), needed)?;
-        eprintln!(
+        report.line(&format!(
             "torus D={d}: {views} views of {detector}², {} rays, {} blobs; Sobel {sobel_rms:.3e}, GMAN {gman_rms:.3e}",
             beam.ray_count(),
             grid.len()
-        );
+        ));
         let solid = exact_solid(&data)?.context("a phantom has an exact solid")?;
         let t = Instant::now();
         let projections = Projections::of_solid(beam, solid.as_ref());
@@ -250,8 +253,8 @@ pub fn sweep(
             let mut c = vec![0.0; grid.len()];
             let (t, cpu) = (Instant::now(), cpu_seconds());
             match solver {
-                "sart" => sart_iteration(&system, lambda, &mut c, &label),
-                _ => art_iteration(&system, lambda, &mut c, &label),
+                "sart" => sart_iteration(&system, lambda, &mut c, &label, report),
+                _ => art_iteration(&system, lambda, &mut c, &label, report),
             }
             let (iteration_wall, iteration_cpu) = (t.elapsed().as_secs_f64(), cpu_since(cpu));
             let cpu = cpu_seconds();
@@ -288,14 +291,14 @@ pub fn sweep(
                 peak_mb: peak_mb(),
             };
             let line = describe(&p);
-            eprintln!("{line}");
+            report.line(&line);
             let _ = writeln!(log, "{line}");
             points.push(p);
             write_outputs(out, &points)?;
         }
     }
     if let Some(line) = ten_minute_problem(&points) {
-        eprintln!("{line}");
+        report.line(&line);
         let _ = writeln!(log, "{line}");
     }
     Ok(points)
@@ -306,24 +309,24 @@ pub const MAX_CSV_BYTES: u64 = 16 << 20;
 
 /// The points of a `sman_projections.csv` written by [`sweep`] (the file of an earlier
 /// run); a malformed line is an error naming the file and the line.
-pub fn read_points(path: &Path) -> anyhow::Result<Vec<Point>> {
+pub fn read_points(path: &Path) -> Result<Vec<Point>> {
     let text = luz_io::read_to_string_limited(path, MAX_CSV_BYTES)?;
     let mut points = Vec::new();
     for (n, line) in text.lines().enumerate().skip(1) {
         let bad = || format!("{} line {}: not a sweep point", path.display(), n + 1);
         let f: Vec<&str> = line.split(',').collect();
         if f.len() != 23 {
-            anyhow::bail!(bad());
+            return Err(crate::LabError::Check(bad()));
         }
-        let num = |i: usize| -> anyhow::Result<f64> {
+        let num = |i: usize| -> Result<f64> {
             let v: f64 = f[i].parse().with_context(bad)?;
             if !v.is_finite() {
-                anyhow::bail!(bad());
+                return Err(crate::LabError::Check(bad()));
             }
             Ok(v)
         };
-        let int = |i: usize| -> anyhow::Result<u64> { f[i].parse().with_context(bad) };
-        let opt = |i: usize| -> anyhow::Result<Option<f64>> {
+        let int = |i: usize| -> Result<u64> { f[i].parse().with_context(bad) };
+        let opt = |i: usize| -> Result<Option<f64>> {
             if f[i].is_empty() {
                 Ok(None)
             } else {
@@ -335,7 +338,7 @@ pub fn read_points(path: &Path) -> anyhow::Result<Vec<Point>> {
             solver: match f[1] {
                 "sart" => "sart",
                 "art" => "art",
-                _ => anyhow::bail!(bad()),
+                _ => return Err(crate::LabError::Check(bad())),
             },
             lambda: num(2)?,
             views: int(3)? as usize,
@@ -428,9 +431,8 @@ fn ten_minute_problem(points: &[Point]) -> Option<String> {
     ))
 }
 
-/// CSV, JSON and charts of the points so far (rewritten after every point, so a sweep
-/// stopped early keeps what it measured).
-fn write_outputs(out: &Path, points: &[Point]) -> anyhow::Result<()> {
+/// The CSV text of `points` (one line per point, the columns [`read_points`] reads).
+fn csv_of(points: &[Point]) -> String {
     let mut csv = String::from(
         "d,solver,lambda,views,detector,rays,blobs,vertices,pairs,pairs_exact,residual,sman_rms,sman_mean_deg,sman_max_deg,gman_rms,sobel_tricubic_rms,projections_wall_s,iteration_wall_s,iteration_cpu_s,residual_cpu_s,normals_wall_s,pairs_per_cpu_s,peak_mb\n",
     );
@@ -465,6 +467,13 @@ fn write_outputs(out: &Path, points: &[Point]) -> anyhow::Result<()> {
             opt(p.peak_mb),
         );
     }
+    csv
+}
+
+/// CSV, JSON and charts of the points so far (rewritten after every point, so a sweep
+/// stopped early keeps what it measured).
+fn write_outputs(out: &Path, points: &[Point]) -> Result<()> {
+    let csv = csv_of(points);
     crate::paths::write(out.join("sman_projections.csv"), csv)?;
     crate::paths::write(
         out.join("sman_projections.json"),

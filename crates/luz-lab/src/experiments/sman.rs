@@ -1,61 +1,57 @@
-//! `luz bench sman`: SMAN rms vs D against GMAN and Sobel+tricubic, and ART convergence
+//! The experiments of `luz bench sman`: SMAN rms vs D against GMAN and Sobel+tricubic, and ART convergence
 //! (residual and SMAN rms per iteration for several λ and equation orders), with charts.
 //! The demo's "ART and SMAN" part runs the same experiments at small sizes.
 
 use crate::chart::{Chart, Series, Style};
-use crate::input::{check_input_dir, check_input_file, refuse_unused};
-use anyhow::Context as _;
+use crate::experiments::projections;
+use crate::{Context as _, Progress, Report, Result};
 use luz_art::{Coefficients, Order};
 use luz_normals::{Gman, Interpolation, NormalEstimator, Sman, Sobel};
 use luz_pipeline::fit::lattice_for;
 use luz_pipeline::{Dataset, FitSettings, FitSource, fit, sman_for};
 use luz_surface::{Phantom, PhantomKind, QuadMesh};
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Arguments of `luz bench sman`.
-#[derive(clap::Args)]
-pub struct Args {
-    /// Directory for charts, CSV and JSON.
-    #[arg(long, default_value = "out/bench")]
-    pub out: std::path::PathBuf,
+/// What `luz bench sman` runs.
+#[derive(Debug, Clone, Default)]
+pub struct SmanBench {
+    /// Directory for charts, CSV and logs.
+    pub out: PathBuf,
     /// Coarser sweeps for a quick look (the projection sweep stops at D = 41).
-    #[arg(long)]
     pub quick: bool,
-    /// Largest D of the sweep from projections (torus, ≈ 2.5·D views, one SART
-    /// iteration; sizes 41, 61, 81, 121, 161, 201 up to it). Default 41 with `--quick`,
-    /// else 121; `--max-size 201` is the full sweep (the thesis's kind of experiment: 500
-    /// views), tens of CPU-minutes.
-    #[arg(long, value_name = "D")]
+    /// Largest D of the sweep from projections (sizes 41, 61, 81, 121, 161, 201 up to it;
+    /// default 41 when quick, else 121).
     pub max_size: Option<usize>,
-    /// Smallest D of the sweep from projections (to run its largest sizes on their own;
-    /// default 0).
-    #[arg(long, value_name = "D")]
+    /// Smallest D of the sweep from projections (default 0).
     pub min_size: Option<usize>,
-    /// Row-action ART (one sweep) runs next to SART in the projection sweep up to this D
-    /// (default 121).
-    #[arg(long, value_name = "D")]
+    /// Row-action ART runs next to SART in the projection sweep up to this D (default 121).
     pub art_max_size: Option<usize>,
-    /// Points of earlier projection sweeps to chart with this one: the `sman_projections.csv`
-    /// in each DIR (e.g. the largest size run on its own with `--min-size`).
-    #[arg(long = "with", value_name = "DIR")]
-    pub with: Vec<std::path::PathBuf>,
-    /// Run only these parts (comma-separated); all by default.
-    #[arg(long, value_enum, value_delimiter = ',', value_name = "PART")]
+    /// Directories of earlier projection sweeps whose [`CSV`] points are charted with this
+    /// one's.
+    pub with: Vec<PathBuf>,
+    /// The parts to run; all when empty.
     pub only: Vec<Part>,
 }
 
 /// The parts of `luz bench sman`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Part {
     /// ART convergence: residual and SMAN rms per iteration.
     Convergence,
     /// SMAN from voxels (binary and gray) and projections (25 ART sweeps) against GMAN
     /// and Sobel+tricubic, ball and torus.
     Voxels,
-    /// SMAN from projections of the torus against D (`--max-size`).
+    /// SMAN from projections of the torus against D.
     Projections,
+}
+
+impl SmanBench {
+    /// Whether `part` runs.
+    pub fn wants(&self, part: Part) -> bool {
+        self.only.is_empty() || self.only.contains(&part)
+    }
 }
 
 /// One point of the rms-vs-D sweep.
@@ -73,11 +69,7 @@ pub struct Point {
 }
 
 /// The rms and seconds of `estimator` on `mesh` of `data`.
-fn rms_of(
-    data: &Dataset,
-    mesh: &QuadMesh,
-    est: &dyn NormalEstimator,
-) -> anyhow::Result<(f64, f64)> {
+fn rms_of(data: &Dataset, mesh: &QuadMesh, est: &dyn NormalEstimator) -> Result<(f64, f64)> {
     let run = data.estimate(est, mesh, 1)?;
     Ok((run.stats.context("phantom")?.rms, run.seconds))
 }
@@ -88,7 +80,7 @@ fn sman_rms(
     data: &Dataset,
     mesh: &QuadMesh,
     settings: &FitSettings,
-) -> anyhow::Result<(f64, f64, f64, usize, usize)> {
+) -> Result<(f64, f64, f64, usize, usize)> {
     let o = fit(data, settings, |_, _| {})?;
     let t = Instant::now();
     let sman = sman_for(mesh, &o.coefficients, o.smoothing.as_ref())?;
@@ -106,7 +98,8 @@ pub fn sweep(
     views: usize,
     iterations: usize,
     log: &mut String,
-) -> anyhow::Result<Vec<Point>> {
+    report: &dyn Report,
+) -> Result<Vec<Point>> {
     crate::paths::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let mut points = Vec::new();
     for kind in [PhantomKind::Ball, PhantomKind::Torus] {
@@ -118,7 +111,9 @@ pub fn sweep(
             let mesh = binary.track()?.mesh;
             let mut push = |method: &str, rms: f64, seconds: f64, log: &mut String| {
                 let _ = writeln!(log, "{name} D={d} {method}: rms {rms:.4e} ({seconds:.3} s)");
-                eprintln!("{name} D={d} {method}: rms {rms:.4e} ({seconds:.3} s)");
+                report.line(&format!(
+                    "{name} D={d} {method}: rms {rms:.4e} ({seconds:.3} s)"
+                ));
                 points.push(Point {
                     shape: name,
                     d,
@@ -196,7 +191,8 @@ pub fn convergence(
     iterations: usize,
     quick: bool,
     log: &mut String,
-) -> anyhow::Result<Vec<(String, f64)>> {
+    report: &dyn Report,
+) -> Result<Vec<(String, f64)>> {
     crate::paths::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let phantom = Phantom::new(PhantomKind::Torus, d)?;
     let gray = Dataset::phantom(&phantom, true)?;
@@ -244,6 +240,12 @@ pub fn convergence(
             if let Some((r, _)) = rms {
                 curve.push((it as f64, r));
             }
+            report.progress(Progress {
+                step: &label,
+                done: it as u64,
+                total: iterations as u64,
+                unit: "iterations",
+            });
         })?;
         let mut res = vec![(0.0, o.report.initial_residual)];
         res.extend(
@@ -285,76 +287,52 @@ pub fn convergence(
     Ok(finals)
 }
 
-/// The points of the earlier sweeps of `--with`, read before any work starts, after the
-/// checks that every option applies and every input exists: a missing directory is an
-/// error at once, not after the sweep.
-fn earlier_points(
-    args: &Args,
-    projections: bool,
-) -> anyhow::Result<Vec<super::projections::Point>> {
-    let why = "it belongs to the projections part (add projections to --only)";
-    refuse_unused(!projections && !args.with.is_empty(), "--with", why)?;
-    refuse_unused(!projections && args.max_size.is_some(), "--max-size", why)?;
-    refuse_unused(!projections && args.min_size.is_some(), "--min-size", why)?;
-    refuse_unused(
-        !projections && args.art_max_size.is_some(),
-        "--art-max-size",
-        why,
-    )?;
-    let ours = args.out.join(CSV);
+/// The CSV of the projection sweep, in `out` and in each `with` directory.
+pub const CSV: &str = "sman_projections.csv";
+
+/// Runs the parts of `bench` and returns the log (also written to `sman_bench.txt`). The
+/// points of `bench.with` are read before any work starts.
+pub fn run(bench: &SmanBench, report: &dyn Report) -> Result<String> {
     let mut earlier = Vec::new();
-    for dir in &args.with {
-        check_input_dir("--with", dir)?;
-        let csv = dir.join(CSV);
-        check_input_file("--with", &csv)?;
-        luz_io::check_not_input(&ours, [&csv])
-            .map_err(|e| anyhow::anyhow!("--with {}: {e}", dir.display()))?;
-        earlier.extend(super::projections::read_points(&csv)?);
+    if bench.wants(Part::Projections) {
+        for dir in &bench.with {
+            earlier.extend(projections::read_points(&dir.join(CSV))?);
+        }
     }
-    Ok(earlier)
-}
-
-/// The CSV of the projection sweep, in `--out` and in each `--with` directory.
-const CSV: &str = "sman_projections.csv";
-
-/// Runs `luz bench sman`.
-pub fn run(args: Args) -> anyhow::Result<()> {
-    let wants = |part: Part| args.only.is_empty() || args.only.contains(&part);
-    let earlier = earlier_points(&args, wants(Part::Projections))?;
-    let max_size = args.max_size.unwrap_or(if args.quick { 41 } else { 121 });
-    let min_size = args.min_size.unwrap_or(0);
-    let projection_sizes: Vec<usize> = super::projections::sizes_up_to(max_size)?
+    let max_size = bench.max_size.unwrap_or(if bench.quick { 41 } else { 121 });
+    let min_size = bench.min_size.unwrap_or(0);
+    let projection_sizes: Vec<usize> = projections::sizes_up_to(max_size)?
         .into_iter()
         .filter(|&d| d >= min_size)
         .collect();
-    anyhow::ensure!(
-        !wants(Part::Projections) || !projection_sizes.is_empty(),
+    crate::error::ensure!(
+        !bench.wants(Part::Projections) || !projection_sizes.is_empty(),
         "--min-size {min_size} --max-size {max_size}: no size of the projection sweep lies between them"
     );
-    crate::paths::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
+    crate::paths::create_dir_all(&bench.out)
+        .with_context(|| format!("creating {}", bench.out.display()))?;
     let mut log = String::new();
-    let (sizes, proj, views, conv): (Vec<usize>, Vec<usize>, usize, usize) = if args.quick {
+    let (sizes, proj, views, conv): (Vec<usize>, Vec<usize>, usize, usize) = if bench.quick {
         (vec![41, 61, 81], vec![41, 61], 100, 31)
     } else {
         (vec![231, 281, 331, 381, 421], vec![], 200, 61)
     };
-    if wants(Part::Convergence) {
-        convergence(&args.out, conv, 25, false, &mut log)?;
+    if bench.wants(Part::Convergence) {
+        convergence(&bench.out, conv, 25, false, &mut log, report)?;
     }
-    if wants(Part::Voxels) {
-        sweep(&args.out, &sizes, &proj, views, 25, &mut log)?;
+    if bench.wants(Part::Voxels) {
+        sweep(&bench.out, &sizes, &proj, views, 25, &mut log, report)?;
     }
-    if wants(Part::Projections) {
-        super::projections::sweep(
-            &args.out,
+    if bench.wants(Part::Projections) {
+        projections::sweep(
+            &bench.out,
             &projection_sizes,
-            args.art_max_size.unwrap_or(121),
+            bench.art_max_size.unwrap_or(121),
             earlier,
             &mut log,
+            report,
         )?;
     }
-    crate::paths::write(args.out.join("sman_bench.txt"), &log)?;
-    print!("{log}");
-    Ok(())
+    crate::paths::write(bench.out.join("sman_bench.txt"), &log)?;
+    Ok(log)
 }

@@ -2,12 +2,12 @@
 //! small sizes (the experiments of `luz bench sman`).
 
 use super::{DemoContext, Figure};
-use crate::bench::sman::{convergence, sweep};
-use anyhow::Context as _;
+use crate::Context as _;
+use crate::experiments::sman::{convergence, sweep};
 
 /// Figures this part contributes to `luz demo`: the ART convergence chart and the SMAN
 /// rms-vs-D chart.
-pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
+pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
     let dir = ctx
         .file("art/x")?
         .parent()
@@ -21,8 +21,8 @@ pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
     } else {
         (25, vec![41, 61, 81], vec![31], 25)
     };
-    let finals = convergence(&dir, conv, iters, ctx.quick, &mut log)?;
-    let points = sweep(&dir, &sizes, &proj, 60, iters, &mut log)?;
+    let finals = convergence(&dir, conv, iters, ctx.quick, &mut log, ctx.report)?;
+    let points = sweep(&dir, &sizes, &proj, 60, iters, &mut log, ctx.report)?;
     crate::paths::write(dir.join("sman_demo.txt"), &log)?;
     let mut figures = vec![
         Figure::new(

@@ -6,8 +6,8 @@
 
 use super::viewer::{self, Variant};
 use super::{DemoContext, Figure};
+use crate::Context as _;
 use crate::chart::{Chart, Series, Style};
-use anyhow::Context as _;
 use luz_pipeline::comparison::{View, render_panels};
 use luz_pipeline::{Dataset, Method, SurfaceKind};
 use luz_surface::{AnalyticShape, AnyVolume, Phantom, PhantomKind, QuadMesh, Volume};
@@ -22,7 +22,7 @@ const SECTION: &str = "Smooth surfaces";
 const PEERS_CSV: &str = include_str!("../../../../docs/normals/surfaces_peers.csv");
 
 /// Figures this part contributes to `luz demo`.
-pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
+pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
     let d = if ctx.quick { 61 } else { 101 };
     let mut figures = Vec::new();
     for gray in [true, false] {
@@ -57,7 +57,7 @@ fn render_row(
     file: &str,
     meshes: &[(&QuadMesh, &[glam::DVec3], String)],
     view: &View,
-) -> anyhow::Result<String> {
+) -> crate::Result<String> {
     let size = panel_size(ctx);
     let mut images = Vec::new();
     for (mesh, normals, _) in meshes {
@@ -73,7 +73,7 @@ fn render_row(
 }
 
 /// The torus of size `d`, voxel surface against smooth surface, both with GMAN normals.
-fn torus_row(ctx: &DemoContext, d: usize, gray: bool) -> anyhow::Result<Figure> {
+fn torus_row(ctx: &DemoContext, d: usize, gray: bool) -> crate::Result<Figure> {
     let phantom = Phantom::new(PhantomKind::Torus, d)?;
     let data = Dataset::phantom(&phantom, gray)?;
     let shape = phantom.shape()?;
@@ -138,12 +138,12 @@ fn torus_row(ctx: &DemoContext, d: usize, gray: bool) -> anyhow::Result<Figure> 
 
 /// A label map made from the tooth (1 = dentin, 2 = enamel), each label's voxel and
 /// smooth surface.
-fn tooth_labels(ctx: &DemoContext) -> anyhow::Result<Figure> {
+fn tooth_labels(ctx: &DemoContext) -> crate::Result<Figure> {
     let path = ctx.data.join("tooth_103x94x161_uint8.raw");
     let tooth =
         luz_surface::read_volume(&path).with_context(|| format!("reading {}", path.display()))?;
     let AnyVolume::U8(values) = &tooth else {
-        anyhow::bail!("{}: expected uint8 voxels", path.display());
+        crate::error::bail!("{}: expected uint8 voxels", path.display());
     };
     // The thresholds of data/README.md: 120 = whole tooth, 200 = enamel.
     let labels: Volume<u8> = values.map(|&v| match v {
@@ -210,7 +210,7 @@ struct PeerRow {
 }
 
 /// The rows of the peer CSV, and its date, machine and versions (from the first row).
-fn peer_rows() -> anyhow::Result<(Vec<PeerRow>, String)> {
+fn peer_rows() -> crate::Result<(Vec<PeerRow>, String)> {
     let mut lines = PEERS_CSV.lines();
     let header: Vec<&str> = lines.next().context("empty peer CSV")?.split(',').collect();
     let col = |name: &str| {
@@ -229,10 +229,10 @@ fn peer_rows() -> anyhow::Result<(Vec<PeerRow>, String)> {
     let mut about = String::new();
     for line in lines.filter(|l| !l.trim().is_empty()) {
         let f: Vec<&str> = line.split(',').collect();
-        let get = |name: &str| -> anyhow::Result<&str> {
+        let get = |name: &str| -> crate::Result<&str> {
             f.get(col(name)?).copied().context("short peer CSV row")
         };
-        let num = |name: &str| -> anyhow::Result<f64> {
+        let num = |name: &str| -> crate::Result<f64> {
             get(name)?
                 .parse::<f64>()
                 .with_context(|| format!("peer CSV {name}"))
@@ -248,7 +248,7 @@ fn peer_rows() -> anyhow::Result<(Vec<PeerRow>, String)> {
         }
         rows.push(PeerRow {
             shape: get("shape")?.into(),
-            size: get("size")?.parse()?,
+            size: get("size")?.parse().context("peer CSV size")?,
             input: get("input")?.into(),
             tool: get("tool")?.into(),
             method: get("method")?.into(),
@@ -262,7 +262,7 @@ fn peer_rows() -> anyhow::Result<(Vec<PeerRow>, String)> {
 
 /// Time against normal error and against position error, one point per method and size,
 /// for the torus (gray and binary inputs in one chart).
-fn peer_charts(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
+fn peer_charts(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
     let (rows, about) = peer_rows()?;
     let sizes: Vec<String> = {
         let mut s: Vec<usize> = rows.iter().map(|r| r.size).collect();
@@ -316,7 +316,7 @@ fn peer_charts(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
 }
 
 /// The smooth gray torus in a WebGL viewer.
-fn smooth_viewer(ctx: &DemoContext, d: usize) -> anyhow::Result<Figure> {
+fn smooth_viewer(ctx: &DemoContext, d: usize) -> crate::Result<Figure> {
     let phantom = Phantom::new(PhantomKind::Torus, d)?;
     let data = Dataset::phantom(&phantom, true)?;
     let smooth = data.surface(SurfaceKind::Smooth)?;

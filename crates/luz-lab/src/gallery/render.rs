@@ -2,8 +2,8 @@
 //! scenes and their polarization visualizations, the bunny scenes).
 
 use super::{DemoContext, Figure};
+use crate::Context as _;
 use crate::scenes;
-use anyhow::Context as _;
 use luz_polar::Stokes;
 use luz_polar::visualize::{DopRamp, aolp_rgb, dop_rgb, to_rgb8};
 use luz_trace::{Image, ToneMap};
@@ -21,13 +21,13 @@ fn stokes_channel(image: &Image, c: usize) -> Vec<Stokes> {
         .unwrap_or_default()
 }
 
-fn write_rgb(path: &Path, w: u32, h: u32, rgb: &[[f32; 3]]) -> anyhow::Result<()> {
+fn write_rgb(path: &Path, w: u32, h: u32, rgb: &[[f32; 3]]) -> crate::Result<()> {
     let img = image::RgbImage::from_raw(w, h, to_rgb8(rgb)).context("image size")?;
     crate::paths::write_png(path, &img)
 }
 
 /// Figures this part contributes to `luz demo`.
-pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
+pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
     let section = "Rendering";
     let mut figures = Vec::new();
     // Every built-in scene, by name; captions come from the scene files' [about].

@@ -17,7 +17,8 @@
 //! as a `.glb` (`luz_surface::write_glb`) for download.
 
 use super::{DemoContext, Figure};
-use anyhow::Context as _;
+use crate::Context as _;
+use crate::error::ensure;
 use glam::{DVec3, Vec3};
 use luz_pipeline::comparison::View;
 use luz_surface::QuadMesh;
@@ -47,7 +48,7 @@ pub const CANVAS: u32 = 370;
 pub const MAX_BYTES: usize = 16 << 20;
 
 /// Writes the vendored three.js, its licence and the viewer code into `out/viewer/`.
-pub fn write_assets(out: &Path) -> anyhow::Result<()> {
+pub fn write_assets(out: &Path) -> crate::Result<()> {
     for (file, text) in [
         (THREE_FILE, THREE_JS),
         (THREE_LICENSE_FILE, THREE_LICENSE),
@@ -83,16 +84,16 @@ pub fn data_script(
     mesh: &QuadMesh,
     variants: &[Variant],
     view: &View,
-) -> anyhow::Result<String> {
+) -> crate::Result<String> {
     let n = mesh.vertices.len();
-    anyhow::ensure!(
+    ensure!(
         n > 0 && !mesh.quads.is_empty(),
         "viewer {name}: the mesh has {n} vertices and {} quads; a viewer needs at least one face",
         mesh.quads.len()
     );
-    anyhow::ensure!(!variants.is_empty(), "viewer {name}: no normal variant");
+    ensure!(!variants.is_empty(), "viewer {name}: no normal variant");
     for v in variants {
-        anyhow::ensure!(
+        ensure!(
             v.normals.len() == n,
             "viewer {name}: {} has {} normals for {n} vertices",
             v.label,
@@ -105,13 +106,13 @@ pub fn data_script(
     let normals_at = 12 * n;
     let indices_at = (normals_at + 6 * n * variants.len()).div_ceil(4) * 4;
     let total = indices_at + 3 * triangles * index_bytes;
-    anyhow::ensure!(
+    ensure!(
         total <= MAX_BYTES,
         "viewer {name}: {n} vertices and {triangles} triangles need {total} bytes, more than the {MAX_BYTES} a gallery viewer may have"
     );
     let mut bytes = luz_io::try_with_capacity("viewer data", total)?;
     for p in &mesh.vertices {
-        anyhow::ensure!(
+        ensure!(
             p.is_finite(),
             "viewer {name}: vertex position {p} is not finite"
         );
@@ -131,7 +132,7 @@ pub fn data_script(
     bytes.resize(indices_at, 0);
     for &[a, b, c, d] in &mesh.quads {
         for i in [a, b, c, a, c, d] {
-            anyhow::ensure!(
+            ensure!(
                 (i as usize) < n,
                 "viewer {name}: quad index {i} outside {n} vertices"
             );
@@ -143,8 +144,8 @@ pub fn data_script(
         }
     }
     debug_assert_eq!(bytes.len(), total);
-    let finite = |v: Vec3| -> anyhow::Result<[f32; 3]> {
-        anyhow::ensure!(
+    let finite = |v: Vec3| -> crate::Result<[f32; 3]> {
+        ensure!(
             v.is_finite(),
             "viewer {name}: view direction {v} is not finite"
         );
@@ -171,7 +172,7 @@ pub fn data_script(
             "fov_deg": if view.fov_deg.is_finite() { view.fov_deg } else { 30.0 },
             "light": finite(view.light)?,
         },
-        "data": base64(&bytes),
+        "data": super::base64::encode(&bytes),
     });
     Ok(format!(
         "/* luz demo viewer data: {} (written by luz demo; layout in viewer.rs) */\n\
@@ -197,7 +198,7 @@ pub fn write(
     mesh: &QuadMesh,
     variants: &[Variant],
     view: &View,
-) -> anyhow::Result<Figure> {
+) -> crate::Result<Figure> {
     let script = data_script(name, &figure.title, mesh, variants, view)?;
     let file = format!("viewer/{name}{DATA_SUFFIX}");
     crate::paths::write(&ctx.file(&file)?, &script)?;
@@ -225,7 +226,7 @@ pub fn write(
 
 /// `n` normalised and as normalised i16 components, `round(32767 c)`; fails on a zero or
 /// non-finite normal.
-fn quantize(n: DVec3) -> anyhow::Result<[i16; 3]> {
+fn quantize(n: DVec3) -> crate::Result<[i16; 3]> {
     let u = n
         .try_normalize()
         .context("a viewer normal must be finite and non-zero")?;
@@ -233,55 +234,10 @@ fn quantize(n: DVec3) -> anyhow::Result<[i16; 3]> {
         .map(|c| (c * 32767.0).round().clamp(-32767.0, 32767.0) as i16))
 }
 
-/// Standard base64 (RFC 4648, with padding) of `bytes`.
-fn base64(bytes: &[u8]) -> String {
-    const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut s = String::with_capacity(bytes.len().div_ceil(3) * 4);
-    for chunk in bytes.chunks(3) {
-        let b = [
-            chunk[0],
-            chunk.get(1).copied().unwrap_or(0),
-            chunk.get(2).copied().unwrap_or(0),
-        ];
-        let v = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
-        for k in 0..4 {
-            if k <= chunk.len() {
-                s.push(ALPHABET[(v >> (18 - 6 * k) & 63) as usize] as char);
-            } else {
-                s.push('=');
-            }
-        }
-    }
-    s
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use luz_surface::{Connectivity, Phantom, PhantomKind};
-
-    /// Inverse of [`base64`].
-    fn unbase64(s: &str) -> Vec<u8> {
-        let value = |c: u8| match c {
-            b'A'..=b'Z' => c - b'A',
-            b'a'..=b'z' => c - b'a' + 26,
-            b'0'..=b'9' => c - b'0' + 52,
-            b'+' => 62,
-            b'/' => 63,
-            _ => panic!("not base64: {c}"),
-        };
-        let mut out = Vec::new();
-        for quad in s.as_bytes().chunks(4) {
-            let pad = quad.iter().filter(|&&c| c == b'=').count();
-            let v = quad
-                .iter()
-                .take(4 - pad)
-                .enumerate()
-                .fold(0u32, |v, (k, &c)| v | u32::from(value(c)) << (18 - 6 * k));
-            out.extend_from_slice(&v.to_be_bytes()[1..4 - pad]);
-        }
-        out
-    }
 
     /// The JSON object a data script assigns.
     fn parse(script: &str) -> serde_json::Value {
@@ -314,20 +270,6 @@ mod tests {
     }
 
     #[test]
-    fn base64_matches_the_rfc_examples() {
-        for (plain, coded) in [
-            ("", ""),
-            ("f", "Zg=="),
-            ("fo", "Zm8="),
-            ("foo", "Zm9v"),
-            ("foobar", "Zm9vYmFy"),
-        ] {
-            assert_eq!(base64(plain.as_bytes()), coded);
-            assert_eq!(unbase64(coded), plain.as_bytes());
-        }
-    }
-
-    #[test]
     fn the_data_script_round_trips_positions_normals_and_triangles() {
         let mesh = torus(15);
         let n = mesh.vertices.len();
@@ -353,7 +295,7 @@ mod tests {
             script.contains("(window.LUZ_VIEWER_DATA = window.LUZ_VIEWER_DATA || {})[\"t\"] = {")
         );
         let meta = parse(&script);
-        let bytes = unbase64(meta["data"].as_str().unwrap());
+        let bytes = super::super::base64::tests::decode(meta["data"].as_str().unwrap());
         assert_eq!(bytes.len(), meta["bytes"].as_u64().unwrap() as usize);
         assert_eq!(meta["vertices"], n);
         assert_eq!(meta["triangles"], 2 * mesh.quads.len());
@@ -436,11 +378,7 @@ mod tests {
                 .unwrap()
                 .contains("data-webgl-blank")
         );
-        let ctx = DemoContext {
-            out: out.clone(),
-            quick: true,
-            data: crate::paths::data_dir(),
-        };
+        let ctx = crate::gallery::test_context(&out);
         let mesh = torus(15);
         let normals: Vec<DVec3> = mesh.vertices.iter().map(|p| p.normalize()).collect();
         let variants = [Variant {

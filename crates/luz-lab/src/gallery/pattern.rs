@@ -2,12 +2,59 @@
 //! validation sweep, colour composites and speckle (the jobs of `luz pattern`).
 
 use super::{DemoContext, Figure};
+use crate::Result;
 use crate::chart::{Chart, Series, Style};
-use crate::commands::pattern::{Args, job};
 use luz_fraunhofer::validation::{AIRY_SECONDARY_MAXIMA, AIRY_ZEROS, airy_bins};
-use luz_fraunhofer::{Aperture, FarField, Form, Layout, Normalisation, Speckle, write_pattern};
+use luz_fraunhofer::{
+    Aperture, FarField, Form, Layout, Normalisation, PatternJob, Speckle, spec, write_pattern,
+};
+use std::path::PathBuf;
 
-fn command(args: &Args, out_name: &str) -> String {
+/// A pattern job of the gallery as the `luz pattern` options its command shows.
+#[derive(Clone)]
+struct Options {
+    aperture: String,
+    size: usize,
+    pad: usize,
+    form: String,
+    layout: String,
+    supersample: usize,
+    color: Option<String>,
+    light: String,
+    out: PathBuf,
+}
+
+impl Options {
+    /// A centred log-squared grey pattern of `aperture`, edges supersampled 8×.
+    fn new(aperture: &str, size: usize, pad: usize, out: PathBuf) -> Self {
+        Options {
+            aperture: aperture.into(),
+            size,
+            pad,
+            form: "log-squared".into(),
+            layout: "centered".into(),
+            supersample: 8,
+            color: None,
+            light: "d65".into(),
+            out,
+        }
+    }
+
+    /// Runs the job these options describe.
+    fn run(&self) -> Result<luz_fraunhofer::PatternSummary> {
+        let mut job = PatternJob::new(&self.aperture, self.size, self.pad, self.out.clone());
+        job.form = spec::form(&self.form)?;
+        job.layout = spec::layout(&self.layout)?;
+        job.supersample = self.supersample;
+        if let Some(c) = &self.color {
+            job.colour = Some(spec::colour(c)?);
+            job.light = spec::light(&self.light)?;
+        }
+        Ok(job.run()?.0)
+    }
+}
+
+fn command(args: &Options, out_name: &str) -> String {
     let mut c = format!(
         "luz pattern --aperture {} --size {} --pad {} --form {} --layout {} --supersample {}",
         args.aperture, args.size, args.pad, args.form, args.layout, args.supersample
@@ -24,7 +71,7 @@ fn command(args: &Args, out_name: &str) -> String {
 type SweepRow = (f64, usize, [f64; 3], f64);
 
 /// Airy validation sweep over aperture radius and supersampling.
-fn airy_sweep(quick: bool) -> anyhow::Result<Vec<SweepRow>> {
+fn airy_sweep(quick: bool) -> Result<Vec<SweepRow>> {
     let radii: &[f64] = if quick {
         &[4.0, 8.0, 16.0]
     } else {
@@ -55,7 +102,7 @@ fn airy_sweep(quick: bool) -> anyhow::Result<Vec<SweepRow>> {
 }
 
 /// Figures this part contributes to `luz demo`.
-pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
+pub fn demo(ctx: &DemoContext) -> Result<Vec<Figure>> {
     let (n, pad) = if ctx.quick { (128, 4) } else { (256, 4) };
     let mut figs = Vec::new();
     forms(ctx, n, pad, &mut figs)?;
@@ -69,7 +116,7 @@ pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
 const SECTION: &str = "Diffraction patterns";
 
 /// The three display forms of a circle, a hexagon and a CD pit.
-fn forms(ctx: &DemoContext, n: usize, pad: usize, figs: &mut Vec<Figure>) -> anyhow::Result<()> {
+fn forms(ctx: &DemoContext, n: usize, pad: usize, figs: &mut Vec<Figure>) -> Result<()> {
     let r = n as f64 / 16.0;
     let forms = [
         ("modulus", "|F| (modulus)"),
@@ -91,13 +138,13 @@ fn forms(ctx: &DemoContext, n: usize, pad: usize, figs: &mut Vec<Figure>) -> any
                 "pattern/{stem}-{}.png",
                 form.split(':').next().unwrap_or(form)
             );
-            let mut args = Args::with(aperture, n, pad, ctx.file(&name)?);
+            let mut args = Options::new(aperture, n, pad, ctx.file(&name)?);
             args.form = form.into();
             if *stem == "cd-pit" {
                 args.size = n / 2;
                 args.pad = pad * 2;
             }
-            let (s, intensity) = job(&args)?;
+            let s = args.run()?;
             let mut f = Figure::new(
                 SECTION,
                 &name,
@@ -117,7 +164,6 @@ fn forms(ctx: &DemoContext, n: usize, pad: usize, figs: &mut Vec<Figure>) -> any
                         .number("relative error", format!("{:.2e}", ring / want - 1.0));
                 }
             }
-            let _ = intensity;
             figs.push(f);
         }
     }
@@ -125,7 +171,7 @@ fn forms(ctx: &DemoContext, n: usize, pad: usize, figs: &mut Vec<Figure>) -> any
 }
 
 /// The thesis composite against spectral composites of a CD track patch and a hexagon.
-fn colours(ctx: &DemoContext, n: usize, pad: usize, figs: &mut Vec<Figure>) -> anyhow::Result<()> {
+fn colours(ctx: &DemoContext, n: usize, pad: usize, figs: &mut Vec<Figure>) -> Result<()> {
     let r = n as f64 / 16.0;
     // Thesis composite vs spectral composite.
     let colour_cases = [
@@ -157,11 +203,11 @@ fn colours(ctx: &DemoContext, n: usize, pad: usize, figs: &mut Vec<Figure>) -> a
                 light.replace([':', '.'], "_")
             );
             let name = format!("pattern/{stem}-{tag}.png");
-            let mut args = Args::with(aperture, n, pad, ctx.file(&name)?);
+            let mut args = Options::new(aperture, n, pad, ctx.file(&name)?);
             args.form = "log-squared:300".into();
             args.color = Some(color.into());
             args.light = light.into();
-            let (s, _) = job(&args)?;
+            let s = args.run()?;
             figs.push(
                 Figure::new(
                     SECTION,
@@ -182,14 +228,14 @@ fn colours(ctx: &DemoContext, n: usize, pad: usize, figs: &mut Vec<Figure>) -> a
 }
 
 /// The corner-centred texture the ray tracer samples, as EXR and PNG.
-fn corner(ctx: &DemoContext, n: usize, pad: usize, figs: &mut Vec<Figure>) -> anyhow::Result<()> {
+fn corner(ctx: &DemoContext, n: usize, pad: usize, figs: &mut Vec<Figure>) -> Result<()> {
     let r = n as f64 / 16.0;
     // The corner layout the renderer samples.
     let name = "pattern/hexagon-rgb3-corner.exr";
-    let mut args = Args::with(&format!("hexagon:{r}"), n, pad, ctx.file(name)?);
+    let mut args = Options::new(&format!("hexagon:{r}"), n, pad, ctx.file(name)?);
     args.color = Some("rgb3".into());
     args.layout = "corner".into();
-    let (s, _) = job(&args)?;
+    let s = args.run()?;
     figs.push(
         Figure::new(
             SECTION,
@@ -202,7 +248,7 @@ fn corner(ctx: &DemoContext, n: usize, pad: usize, figs: &mut Vec<Figure>) -> an
     );
     let png = "pattern/hexagon-rgb3-corner.png";
     args.out = ctx.file(png)?;
-    job(&args)?;
+    args.run()?;
     figs.push(Figure::new(
         SECTION,
         png,
@@ -214,7 +260,7 @@ fn corner(ctx: &DemoContext, n: usize, pad: usize, figs: &mut Vec<Figure>) -> an
 }
 
 /// Laser speckle of a rough surface.
-fn speckle(ctx: &DemoContext, n: usize, figs: &mut Vec<Figure>) -> anyhow::Result<()> {
+fn speckle(ctx: &DemoContext, n: usize, figs: &mut Vec<Figure>) -> Result<()> {
     // Speckle.
     let name = "pattern/speckle.png";
     let sp = Speckle {
@@ -247,7 +293,7 @@ fn speckle(ctx: &DemoContext, n: usize, figs: &mut Vec<Figure>) -> anyhow::Resul
 }
 
 /// The Airy validation chart: dark-ring error against radius and supersampling.
-fn airy_validation(ctx: &DemoContext, figs: &mut Vec<Figure>) -> anyhow::Result<()> {
+fn airy_validation(ctx: &DemoContext, figs: &mut Vec<Figure>) -> Result<()> {
     // Validation chart: dark-ring error vs radius and supersampling.
     let rows = airy_sweep(ctx.quick)?;
     let mut chart = Chart {

@@ -1,12 +1,43 @@
 //! The "Surface tracking" part of `luz demo`: tracked ball, torus and two real volumes,
 //! each with a preview, its mesh and counts, plus a markdown and a JSON report.
 
-use super::preview;
 use super::{DemoContext, Figure};
-use crate::commands::surface::{Summary, timed_track};
-use luz_pipeline::Dataset;
-use luz_surface::{BinaryVolume, Connectivity, Phantom, PhantomKind};
+use crate::preview;
+use luz_pipeline::{Dataset, track_timed};
+use luz_surface::{BinaryVolume, Connectivity, Phantom, PhantomKind, QuadMesh};
 use std::fmt::Write as _;
+
+/// The counts of a tracked surface in the report (the fields of `luz surface --json` for
+/// a voxel surface).
+#[derive(serde::Serialize)]
+struct Summary {
+    threshold: f64,
+    vertices: usize,
+    faces: usize,
+    edges: usize,
+    components: usize,
+    euler: i64,
+    seconds: f64,
+    surface: &'static str,
+    surface_seconds: f64,
+}
+
+impl Summary {
+    /// The counts of `mesh`, tracked in `seconds`.
+    fn of(mesh: &QuadMesh, seconds: f64) -> Self {
+        Summary {
+            threshold: 0.5,
+            vertices: mesh.vertices.len(),
+            faces: mesh.quads.len(),
+            edges: mesh.edge_count(),
+            components: mesh.components.len(),
+            euler: mesh.euler(),
+            seconds,
+            surface: "voxel",
+            surface_seconds: 0.0,
+        }
+    }
+}
 
 /// One demo case: a name, how to make its volume, and the command that reproduces it.
 struct Case {
@@ -19,7 +50,7 @@ struct Case {
 
 /// Figures this part contributes to `luz demo`: tracked ball, torus and two real volumes,
 /// each with a preview, its mesh and counts; plus a markdown and a JSON report.
-pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
+pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
     let (ball_d, torus_d) = if ctx.quick { (61, 61) } else { (421, 401) };
     let mut cases = Vec::new();
     cases.push(Case {
@@ -61,7 +92,10 @@ pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
                 volume,
                 note: format!("data/{file}"),
             }),
-            Err(e) => eprintln!("luz demo: surface: skipping {file}: {e:#}"),
+            Err(e) => ctx.report.line(&format!(
+                "luz demo: surface: skipping {file}: {}",
+                crate::message(&e)
+            )),
         }
     }
 
@@ -72,10 +106,10 @@ pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
     );
     let mut json = Vec::new();
     for case in &cases {
-        let (mesh, seconds) = timed_track(&case.volume, Connectivity::Six)?;
+        let (mesh, seconds) = track_timed(&case.volume, Connectivity::Six)?;
         let s = Summary::of(&mesh, seconds);
         let surfels = case.volume.count_surfels();
-        anyhow::ensure!(
+        crate::error::ensure!(
             surfels == s.faces,
             "{}: tracked {} quads but the volume has {surfels} surfels",
             case.name,

@@ -1,9 +1,9 @@
-//! `luz bench normals`: the thesis's normal experiments (docs/theory.md §4) — ms vs α, rms and time
+//! The thesis's normal experiments of `luz bench normals` (docs/theory.md §4) — ms vs α, rms and time
 //! vs D, the speed/accuracy frontier and the shipped real volumes — with charts and a CSV of
 //! every point.
 
 use crate::chart::{Chart, Series, Style};
-use anyhow::Context as _;
+use crate::{Context as _, Report, Result};
 use luz_normals::{ErrorStats, Gman, NormalEstimator, THESIS_ALPHA};
 use luz_pipeline::{Dataset, Estimate, Method};
 use luz_surface::{Phantom, PhantomKind, QuadMesh};
@@ -23,7 +23,7 @@ pub struct Case {
 
 impl Case {
     /// Tracks `data`.
-    pub fn of(data: Dataset) -> anyhow::Result<Self> {
+    pub fn of(data: Dataset) -> Result<Self> {
         let t = data.track()?;
         Ok(Case {
             data,
@@ -33,34 +33,19 @@ impl Case {
     }
 
     /// The phantom `kind` of size `d` (default tube and margin), gray levels on request.
-    pub fn phantom(kind: PhantomKind, d: usize, gray: bool) -> anyhow::Result<Self> {
+    pub fn phantom(kind: PhantomKind, d: usize, gray: bool) -> Result<Self> {
         Case::of(Dataset::phantom(&Phantom::new(kind, d)?, gray)?)
     }
 }
 
 /// The estimator of a method name.
-pub fn method_from_str(spec: &str) -> anyhow::Result<Box<dyn NormalEstimator>> {
+pub fn method_from_str(spec: &str) -> Result<Box<dyn NormalEstimator>> {
     Ok(Method::parse(spec, "method")?.estimator()?)
 }
 
 /// Runs `estimator` on `case` `repeat` times (best time) and measures its error.
-pub fn measure(
-    case: &Case,
-    estimator: &dyn NormalEstimator,
-    repeat: usize,
-) -> anyhow::Result<Estimate> {
+pub fn measure(case: &Case, estimator: &dyn NormalEstimator, repeat: usize) -> Result<Estimate> {
     Ok(case.data.estimate(estimator, &case.mesh, repeat)?)
-}
-
-/// Arguments of `luz bench normals`.
-#[derive(clap::Args)]
-pub struct Args {
-    /// Directory for charts, CSV and JSON.
-    #[arg(long, default_value = "out/bench")]
-    pub out: std::path::PathBuf,
-    /// Coarser sweeps for a quick look.
-    #[arg(long)]
-    pub quick: bool,
 }
 
 /// Methods of the rms-vs-D and time-vs-D sweeps (one line each). Add entries to extend.
@@ -115,7 +100,7 @@ impl Point {
         case: &Case,
         spec: &str,
         run: &Estimate,
-    ) -> anyhow::Result<Self> {
+    ) -> Result<Self> {
         Ok(Point {
             experiment,
             shape: shape.name(),
@@ -135,7 +120,7 @@ impl Point {
     }
 }
 
-fn write_csv(path: &Path, points: &[Point]) -> anyhow::Result<()> {
+fn write_csv(path: &Path, points: &[Point]) -> Result<()> {
     let mut s = String::from(
         "experiment,shape,size,source,method,vertices,ms,rms,mean_deg,p50_deg,p95_deg,p99_deg,max_deg,seconds,cpu_seconds,fallbacks\n",
     );
@@ -183,22 +168,23 @@ fn alphas(quick: bool) -> Vec<f64> {
 }
 
 /// Everything `luz bench normals` measures, with the charts made from it.
-struct Bench {
+struct Bench<'a> {
     out: PathBuf,
     quick: bool,
     points: Vec<Point>,
     log: String,
+    report: &'a dyn Report,
 }
 
-impl Bench {
+impl Bench<'_> {
     fn say(&mut self, line: String) {
-        eprintln!("{line}");
+        self.report.line(&line);
         self.log.push_str(&line);
         self.log.push('\n');
     }
 
     /// The thesis's reference numbers on the D = 421 ball, binary and gray.
-    fn thesis(&mut self) -> anyhow::Result<()> {
+    fn thesis(&mut self) -> Result<()> {
         let d = 421;
         for gray in [false, true] {
             let case = Case::phantom(PhantomKind::Ball, d, gray)?;
@@ -226,7 +212,7 @@ impl Bench {
     /// analytic normals, so every method, from the binary volume and from the gray levels,
     /// is compared with GMAN from the gray levels — the most accurate method on the gray
     /// phantoms (rms ≈ 1.2e-4, mean 0.4°, D = 231…421) — and timed; fallbacks are counted.
-    fn real_volumes(&mut self) -> anyhow::Result<()> {
+    fn real_volumes(&mut self) -> Result<()> {
         let data = crate::paths::data_dir();
         let volumes = [
             ("tooth_103x94x161_uint8.raw", 120.0),
@@ -278,7 +264,7 @@ impl Bench {
     }
 
     /// GMAN ms against α on the D = 421 ball, with the Sobel levels.
-    fn ms_vs_alpha(&mut self) -> anyhow::Result<()> {
+    fn ms_vs_alpha(&mut self) -> Result<()> {
         let d = 421;
         let mut chart = Chart {
             title: format!("GMAN ms vs α, D = {d} ball (a from the cubic relation)"),
@@ -331,7 +317,7 @@ impl Bench {
     }
 
     /// rms and time against D for ball and torus.
-    fn sweeps(&mut self) -> anyhow::Result<()> {
+    fn sweeps(&mut self) -> Result<()> {
         for kind in [PhantomKind::Ball, PhantomKind::Torus] {
             let mut rms: Vec<Vec<(f64, f64)>> = vec![Vec::new(); SWEEP_METHODS.len() + 2];
             let mut time: Vec<Vec<(f64, f64)>> = vec![Vec::new(); SWEEP_METHODS.len() + 2];
@@ -404,7 +390,7 @@ impl Bench {
     }
 
     /// Seconds against rms for every method and setting: the headline chart.
-    fn frontier(&mut self) -> anyhow::Result<()> {
+    fn frontier(&mut self) -> Result<()> {
         for (kind, d) in [(PhantomKind::Torus, 401), (PhantomKind::Ball, 421)] {
             let case = Case::phantom(kind, d, false)?;
             let name = kind.name();
@@ -457,14 +443,26 @@ impl Bench {
     }
 }
 
-/// Runs `luz bench normals`.
-pub fn run(args: Args) -> anyhow::Result<()> {
-    crate::paths::create_dir_all(&args.out)?;
+/// What [`run`] measured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NormalsBench {
+    /// Points written to `normals.csv`.
+    pub points: usize,
+    /// Wall seconds of the whole run.
+    pub seconds: f64,
+}
+
+/// Runs every experiment of `luz bench normals` (`quick`: coarser sweeps) and writes the
+/// charts, `normals.csv`, `real_volumes.csv` and the log `normals.txt` into `out`; each
+/// log line also goes to `report`.
+pub fn run(out: &Path, quick: bool, report: &dyn Report) -> Result<NormalsBench> {
+    crate::paths::create_dir_all(out)?;
     let mut b = Bench {
-        out: args.out.clone(),
-        quick: args.quick,
+        out: out.to_path_buf(),
+        quick,
         points: Vec::new(),
         log: String::new(),
+        report,
     };
     let started = Instant::now();
     b.thesis()?;
@@ -472,14 +470,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     b.ms_vs_alpha()?;
     b.sweeps()?;
     b.real_volumes()?;
-    write_csv(&args.out.join("normals.csv"), &b.points)?;
-    let log = b.log.clone();
-    crate::paths::write(args.out.join("normals.txt"), log)?;
-    eprintln!(
-        "luz bench normals: {} points in {:.1} s, written to {}",
-        b.points.len(),
-        started.elapsed().as_secs_f64(),
-        args.out.display()
-    );
-    Ok(())
+    write_csv(&out.join("normals.csv"), &b.points)?;
+    crate::paths::write(out.join("normals.txt"), &b.log)?;
+    Ok(NormalsBench {
+        points: b.points.len(),
+        seconds: started.elapsed().as_secs_f64(),
+    })
 }

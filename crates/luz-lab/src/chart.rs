@@ -88,7 +88,7 @@ const PALETTE: [RGBColor; 10] = [
 
 impl Chart {
     /// Writes `stem.svg` and `stem.png` (the stem is a path without extension).
-    pub fn write(&self, stem: &Path) -> anyhow::Result<()> {
+    pub fn write(&self, stem: &Path) -> crate::Result<()> {
         if let Some(parent) = stem.parent() {
             crate::paths::create_dir_all(parent)?;
         }
@@ -101,7 +101,7 @@ impl Chart {
             let root = SVGBackend::with_string(&mut text, (900, 600)).into_drawing_area();
             self.draw(&root)?;
             root.present()
-                .map_err(|e| anyhow::anyhow!("drawing {}: {e}", svg.display()))?;
+                .map_err(|e| crate::error::err!("drawing {}: {e}", svg.display()))?;
         }
         crate::paths::write(&svg, text)?;
         let (w, h) = (900u32, 600u32);
@@ -110,10 +110,10 @@ impl Chart {
             let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
             self.draw(&root)?;
             root.present()
-                .map_err(|e| anyhow::anyhow!("drawing {}: {e}", png.display()))?;
+                .map_err(|e| crate::error::err!("drawing {}: {e}", png.display()))?;
         }
         let image = image::RgbImage::from_raw(w, h, buf)
-            .ok_or_else(|| anyhow::anyhow!("chart buffer size"))?;
+            .ok_or_else(|| crate::error::err!("chart buffer size"))?;
         crate::paths::write_png(&png, &image)?;
         Ok(())
     }
@@ -179,11 +179,12 @@ impl Chart {
     fn draw<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, plotters::coord::Shift>,
-    ) -> anyhow::Result<()>
+    ) -> crate::Result<()>
     where
         DB::ErrorType: 'static,
     {
-        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow::anyhow!("drawing chart: {e:?}");
+        let err =
+            |e: DrawingAreaErrorKind<DB::ErrorType>| crate::error::err!("drawing chart: {e:?}");
         root.fill(&WHITE).map_err(err)?;
         let ((x0, x1), (y0, y1)) = self.range();
         let mut chart = ChartBuilder::on(root)

@@ -2,13 +2,13 @@
 //! torus, and in the full demo the thesis's experiments of `luz bench normals`.
 
 use super::{DemoContext, Figure};
-use crate::bench::normals::{Case, FRONTIER_METHODS, measure, method_from_str};
+use crate::Context as _;
 use crate::chart::{Chart, Series, Style};
-use anyhow::Context as _;
+use crate::experiments::normals::{Case, FRONTIER_METHODS, measure, method_from_str};
 use luz_surface::PhantomKind;
 
 /// Figures this part contributes to `luz demo`: ball and torus errors, and the charts.
-pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
+pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
     let d = if ctx.quick { 101 } else { 201 };
     let mut figures = Vec::new();
     for kind in [PhantomKind::Ball, PhantomKind::Torus] {
@@ -67,13 +67,16 @@ pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
 
 /// The thesis experiments at full size (`luz bench normals --quick`: D from 231 to 421 in
 /// steps of 38), shown in the full demo.
-fn bench_figures(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
+fn bench_figures(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
     let out = ctx.file("normals/bench/normals.csv")?;
     let dir = out.parent().context("bench directory")?.to_path_buf();
-    crate::bench::normals::run(crate::bench::normals::Args {
-        out: dir,
-        quick: true,
-    })?;
+    let bench = crate::experiments::normals::run(&dir, true, ctx.report)?;
+    ctx.report.line(&format!(
+        "luz bench normals: {} points in {:.1} s, written to {}",
+        bench.points,
+        bench.seconds,
+        dir.display()
+    ));
     let cmd = "luz bench normals --out out/normals/bench --quick";
     let fig = |file: &str, title: &str, caption: &str| {
         Figure::new(

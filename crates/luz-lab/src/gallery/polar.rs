@@ -3,63 +3,20 @@
 
 use std::path::Path;
 
-use anyhow::Context;
+use crate::Context as _;
 use luz_polar::visualize::{self, DopRamp};
-use luz_polar::{Complex64, DVec3, Frame, Polarized, Stokes, SurfaceHit, fresnel};
+use luz_polar::{Complex64, Stokes, fresnel};
 use plotters::prelude::*;
 
+use super::stokes::{Sky, sphere_image};
 use super::{DemoContext, Figure};
 use crate::chart::{Chart, Series, Style};
-
-/// How the light arriving at the sphere is polarized.
-#[derive(Clone, Copy)]
-enum Sky {
-    /// Unpolarized, intensity 1 from every direction.
-    Unpolarized,
-    /// Fully linearly polarized along world up (+y, made perpendicular to each ray).
-    LinearUp,
-}
-
-/// The Stokes image, in the camera frame (x right, y up, light travelling to the
-/// camera along +z), of a unit sphere of relative index `eta` seen orthographically
-/// from +z and lit from every direction by `sky`. Pixels off the sphere are zero.
-fn sphere_image(n: usize, eta: Complex64, sky: Sky) -> anyhow::Result<Vec<Stokes>> {
-    let camera = Frame::new(DVec3::Z, DVec3::X)?;
-    let mut img = vec![Stokes::ZERO; n * n];
-    for j in 0..n {
-        for i in 0..n {
-            let u = (i as f64 + 0.5) / n as f64 * 2.0 - 1.0;
-            let v = 1.0 - (j as f64 + 0.5) / n as f64 * 2.0;
-            let r2 = u * u + v * v;
-            if r2 >= 1.0 {
-                continue;
-            }
-            let normal = DVec3::new(u, v, (1.0 - r2).sqrt());
-            let k_out = DVec3::Z;
-            let k_in = k_out - 2.0 * k_out.dot(normal) * normal;
-            let frame = match sky {
-                Sky::Unpolarized => Frame::from_direction(k_in)?,
-                Sky::LinearUp => {
-                    Frame::new(k_in, DVec3::Y).or_else(|_| Frame::from_direction(k_in))?
-                }
-            };
-            let light = match sky {
-                Sky::Unpolarized => Stokes::unpolarized(1.0),
-                Sky::LinearUp => Stokes::linear(1.0, 0.0),
-            };
-            let hit = SurfaceHit::new(k_in, normal, eta)?;
-            let out = hit.reflect(&Polarized::new(light, frame))?;
-            img[j * n + i] = out.rotate_to(&camera)?.stokes;
-        }
-    }
-    Ok(img)
-}
 
 /// A titled image panel.
 type Panel = (&'static str, Vec<[f32; 3]>);
 
 /// Writes panels side by side with a title above each.
-fn write_panels(path: &Path, n: usize, panels: &[Panel]) -> anyhow::Result<()> {
+fn write_panels(path: &Path, n: usize, panels: &[Panel]) -> crate::Result<()> {
     crate::chart::register_font();
     let gap = 8;
     let title_h = 26;
@@ -83,17 +40,17 @@ fn write_panels(path: &Path, n: usize, panels: &[Panel]) -> anyhow::Result<()> {
                 (x0 + 2, 5),
                 ("sans-serif", 15).into_font().color(&BLACK),
             ))
-            .map_err(|e| anyhow::anyhow!("drawing label: {e}"))?;
+            .map_err(|e| crate::error::err!("drawing label: {e}"))?;
         }
         root.present()
-            .map_err(|e| anyhow::anyhow!("drawing labels: {e}"))?;
+            .map_err(|e| crate::error::err!("drawing labels: {e}"))?;
     }
     image::save_buffer(path, &buf, w as u32, h as u32, image::ColorType::Rgb8)
         .with_context(|| format!("writing {}", path.display()))?;
     Ok(())
 }
 
-fn write_legend(path: &Path) -> anyhow::Result<()> {
+fn write_legend(path: &Path) -> crate::Result<()> {
     crate::chart::register_font();
     let (bar_w, band_h, left, top, label_h) = (512usize, 36usize, 200usize, 40usize, 22usize);
     let w = left + bar_w + 40;
@@ -118,7 +75,7 @@ fn write_legend(path: &Path) -> anyhow::Result<()> {
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w as u32, h as u32)).into_drawing_area();
         let font = ("sans-serif", 15).into_font().color(&BLACK);
-        let err = |e| anyhow::anyhow!("drawing legend: {e:?}");
+        let err = |e| crate::error::err!("drawing legend: {e:?}");
         root.draw(&Text::new(
             "luz-polar colour maps (masked AoLP pixels are mid grey)",
             (10, 10),
@@ -151,7 +108,7 @@ fn write_legend(path: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn panels_of(img: &[Stokes], n: usize) -> anyhow::Result<Vec<Panel>> {
+fn panels_of(img: &[Stokes], n: usize) -> crate::Result<Vec<Panel>> {
     let peak = img.iter().map(|s| s.s0).fold(0.0, f64::max);
     let scale = if peak > 0.0 { 1.0 / peak } else { 1.0 };
     Ok(vec![
@@ -166,7 +123,7 @@ fn panels_of(img: &[Stokes], n: usize) -> anyhow::Result<Vec<Panel>> {
 }
 
 /// Figures this part contributes to `luz demo`.
-pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
+pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
     let section = "Polarization";
     let mut figures = Vec::new();
 
@@ -256,11 +213,11 @@ fn fresnel_curves(
     ctx: &DemoContext,
     glass: Complex64,
     figures: &mut Vec<Figure>,
-) -> anyhow::Result<()> {
+) -> crate::Result<()> {
     let section = "Polarization";
     let gold = Complex64::new(0.18, 3.42);
     let angles: Vec<f64> = (0..=180).map(|i| i as f64 * 0.5).collect();
-    let curve = |eta: Complex64, p: bool| -> anyhow::Result<Vec<(f64, f64)>> {
+    let curve = |eta: Complex64, p: bool| -> crate::Result<Vec<(f64, f64)>> {
         angles
             .iter()
             .map(|&d| {

@@ -14,8 +14,8 @@
 
 use super::viewer::{self, Variant};
 use super::{DemoContext, Figure};
+use crate::Context as _;
 use crate::panel::write_row;
-use anyhow::Context as _;
 use glam::DVec3;
 use luz_normals::{FaceAverage, Gman, NormalEstimator, Sobel};
 use luz_pipeline::comparison::{View, render_panels};
@@ -43,7 +43,7 @@ const TOOTH_THRESHOLD: f64 = 120.0;
 
 /// Figures this part contributes to `luz demo`: the torus and the tooth, each as one
 /// side-by-side image of the estimators followed by its interactive viewers.
-pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
+pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
     let d = if ctx.quick { 61 } else { 121 };
     let mut figures = torus(ctx, d)?;
     figures.extend(tooth(ctx)?);
@@ -63,7 +63,7 @@ fn viewer_figure(
     mesh: &QuadMesh,
     panels: &[Panel],
     view: &View,
-) -> anyhow::Result<Figure> {
+) -> crate::Result<Figure> {
     let variants = VIEWER_STEMS
         .iter()
         .map(|stem| {
@@ -80,7 +80,7 @@ fn viewer_figure(
                     .map(|(rms, deg)| format!("rms {rms:.4}, mean angle {deg:.2}°")),
             })
         })
-        .collect::<anyhow::Result<Vec<_>>>()?;
+        .collect::<crate::Result<Vec<_>>>()?;
     let caption = format!(
         "{what}, the same tracked surface and vertex normals as the still renders above, in three linked WebGL viewers (three.js): drag to turn, wheel to zoom, right-drag to pan; turning one turns all three. Left to right: face average, GMAN, SMAN{}. Lit by one directional light that moves with the camera and a dim sky light; glossy material (three.js MeshStandardMaterial, roughness 0.3), the same in all three. Positions and triangles are shared by the three; each variant is also a .glb file to download (positions, normals, indices; opens in Blender and any glTF viewer).",
         if panels.iter().any(|p| p.error.is_some()) {
@@ -120,7 +120,7 @@ fn estimate(
     label: &str,
     stem: &'static str,
     mesh: &QuadMesh,
-) -> anyhow::Result<Panel> {
+) -> crate::Result<Panel> {
     let run = data
         .estimate(estimator, mesh, 1)
         .with_context(|| format!("{label} normals"))?;
@@ -134,7 +134,7 @@ fn estimate(
 }
 
 /// Face average, Sobel trilinear and tricubic, and GMAN normals of `mesh`.
-fn standard_panels(data: &Dataset, mesh: &QuadMesh) -> anyhow::Result<Vec<Panel>> {
+fn standard_panels(data: &Dataset, mesh: &QuadMesh) -> crate::Result<Vec<Panel>> {
     Ok(vec![
         estimate(data, &FaceAverage, "face average", "face", mesh)?,
         estimate(
@@ -163,7 +163,7 @@ fn sman_panel(
     reference: &Dataset,
     mesh: &QuadMesh,
     iterations: usize,
-) -> anyhow::Result<Panel> {
+) -> crate::Result<Panel> {
     let t = Instant::now();
     let settings = FitSettings::voxels(FitSettings::DEFAULT_BAND, iterations);
     let out = fit(data, &settings, |_, _| {})?;
@@ -174,7 +174,7 @@ fn sman_panel(
 }
 
 /// The torus phantom of size `d`: its comparison row and its viewers.
-fn torus(ctx: &DemoContext, d: usize) -> anyhow::Result<Vec<Figure>> {
+fn torus(ctx: &DemoContext, d: usize) -> crate::Result<Vec<Figure>> {
     let phantom = Phantom::new(PhantomKind::Torus, d)?;
     let data = Dataset::phantom(&phantom, false)?;
     let mesh = data.track()?.mesh;
@@ -241,7 +241,7 @@ fn torus(ctx: &DemoContext, d: usize) -> anyhow::Result<Vec<Figure>> {
 
 /// The tooth CT volume of `data/`, thresholded at [`TOOTH_THRESHOLD`]: its comparison row
 /// and its viewers.
-fn tooth(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
+fn tooth(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
     let path = ctx.data.join("tooth_103x94x161_uint8.raw");
     let data = Dataset::read(&path, Some(TOOTH_THRESHOLD))?;
     let mesh = data.track()?.mesh;
@@ -301,7 +301,7 @@ fn render_row(
     mesh: &QuadMesh,
     panels: &[Panel],
     view: &View,
-) -> anyhow::Result<(String, f64)> {
+) -> crate::Result<(String, f64)> {
     let normals: Vec<&[DVec3]> = panels.iter().map(|p| p.normals.as_slice()).collect();
     let renders = render_panels(mesh, &normals, view, panel_size(ctx))?;
     let tone = ToneMap::Clamp { exposure: 1.0 };
@@ -326,11 +326,7 @@ mod tests {
     #[test]
     fn small_torus_renders_every_panel() {
         let out = std::env::temp_dir().join(format!("luz-compare-test-{}", std::process::id()));
-        let ctx = DemoContext {
-            out: out.clone(),
-            quick: true,
-            data: crate::paths::data_dir(),
-        };
+        let ctx = crate::gallery::test_context(&out);
         let figures = torus(&ctx, 21).unwrap();
         let fig = &figures[0];
         let img = image::open(out.join(&fig.file)).unwrap().to_rgb8();
