@@ -8,6 +8,7 @@
 mod commands;
 mod input;
 mod progress;
+mod stages;
 
 use clap::{Parser, Subcommand};
 use commands::{art, bench, blob, demo, normals, pattern, polar, render, surface};

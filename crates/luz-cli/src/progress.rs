@@ -44,6 +44,25 @@ impl Bars {
     }
 }
 
+/// Runs `work` under a spinner labelled `step` (on a terminal only, hidden with `show =
+/// false`): the progress of a library call that reports none.
+pub fn spinner<T>(step: &str, show: bool, work: impl FnOnce() -> T) -> T {
+    let bar = if show {
+        ProgressBar::new_spinner()
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} {msg} {elapsed}")
+            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+    );
+    bar.set_message(step.to_string());
+    bar.enable_steady_tick(std::time::Duration::from_millis(120));
+    let out = work();
+    bar.finish_and_clear();
+    out
+}
+
 /// `STEP [bar] done/total UNIT elapsed`.
 fn style(unit: &str) -> ProgressStyle {
     ProgressStyle::with_template(&format!(

@@ -3,6 +3,8 @@
 //! phantoms. The work is luz-pipeline's [`luz_pipeline::fit()`]; this module parses and prints.
 
 use crate::input::{InputArgs, refuse_unused};
+use crate::progress::{Bars, spinner};
+use crate::stages::Stages;
 use luz_art::Order;
 use luz_pipeline::{FitSettings, Solver, fit, sman_for};
 use std::path::PathBuf;
@@ -167,18 +169,38 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(out) = &args.out {
         args.input.check_output(out)?;
     }
-    let data = args.input.dataset()?;
+    let show = !args.json;
+    let mut st = Stages::start();
+    let data = spinner("luz art: reading", show, || args.input.dataset())?;
+    st.lap("load");
     let total = Instant::now();
-    let out = fit(&data, &settings, |_, _| {})?;
+    // The bar ticks through the setup (projections, the system) and moves per iteration.
+    let bar = Bars::single(
+        "luz art: fit",
+        settings.params.iterations as u64,
+        "iterations",
+        show,
+    );
+    bar.enable_steady_tick(std::time::Duration::from_millis(200));
+    let out = fit(&data, &settings, |it, _| bar.set_position(it as u64));
+    bar.finish_and_clear();
+    let out = out?;
     let seconds = total.elapsed().as_secs_f64();
+    st.lap("fit");
     if let Some(path) = &args.out {
         out.smoothed().write(path)?;
+        st.lap("write");
     }
-    let mesh = data.track()?.mesh;
+    let mesh = spinner("luz art: tracking", show, || data.track())?.mesh;
+    st.lap("track");
     let t = Instant::now();
-    let sman = sman_for(&mesh, &out.coefficients, out.smoothing.as_ref())?;
-    let run = data.estimate(&sman, &mesh, 1)?;
+    let sman = spinner("luz art: SMAN normals", show, || {
+        sman_for(&mesh, &out.coefficients, out.smoothing.as_ref())
+            .and_then(|sman| data.estimate(&sman, &mesh, 1))
+    });
+    let run = sman?;
     let normal_seconds = t.elapsed().as_secs_f64();
+    st.lap("sman");
     let stats = run.stats;
     let order = settings.params.order.to_string();
     if args.json {
@@ -204,6 +226,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 j[k] = v.into();
             }
         }
+        st.add_to(&mut j);
         println!("{}", serde_json::to_string_pretty(&j)?);
         return Ok(());
     }
@@ -241,5 +264,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(p) = &args.out {
         println!("coefficients written to {}", p.display());
     }
+    println!("whole run {}", st.text());
     Ok(())
 }

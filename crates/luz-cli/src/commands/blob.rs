@@ -69,10 +69,13 @@ pub struct EvalArgs {
 
 /// Runs `luz blob`.
 pub fn run(command: Command) -> anyhow::Result<()> {
+    let mut st = crate::stages::Stages::start();
     match command {
         Command::Params(a) => {
-            let out = params_json(&a)?;
+            let mut out = params_json(&a)?;
+            st.lap("compute");
             if a.json {
+                st.add_to(&mut out);
                 println!("{}", serde_json::to_string_pretty(&out)?);
             } else {
                 println!(
@@ -84,14 +87,18 @@ pub fn run(command: Command) -> anyhow::Result<()> {
                     out["alpha"],
                     out["first_zero"]
                 );
+                println!("computed {}", st.text());
             }
         }
         Command::Eval(a) => {
-            let out = eval_json(&a)?;
+            let mut out = eval_json(&a)?;
+            st.lap("compute");
             if a.json {
+                st.add_to(&mut out);
                 println!("{}", serde_json::to_string_pretty(&out)?);
             } else {
                 print_eval_text(&a, &out);
+                println!("computed {}", st.text());
             }
         }
     }

@@ -2,6 +2,8 @@
 //! their error against the analytic normals of phantoms (docs/theory.md §4, eq 3.5).
 
 use crate::input::{InputArgs, SurfaceArg, labelled_path};
+use crate::progress::spinner;
+use crate::stages::Stages;
 use anyhow::Context;
 use luz_pipeline::{Method, MethodOptions};
 use std::path::PathBuf;
@@ -63,13 +65,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     method.estimator()?;
     let mut objects = Vec::new();
+    let mut st = Stages::start();
     args.input.each_dataset(|label, data| {
+        st.lap("load");
         let out = args.out.as_ref().map(|o| labelled_path(o, label));
         if let Some(out) = &out {
             args.input.check_output(out)?;
         }
-        let j = one_surface(&args, &method, &data, label, out.as_deref())?;
+        let j = one_surface(&args, &method, &data, label, out.as_deref(), &mut st)?;
         objects.push(j);
+        st = Stages::start();
         Ok(())
     })?;
     if args.json {
@@ -90,12 +95,20 @@ fn one_surface(
     data: &luz_pipeline::Dataset,
     label: Option<i64>,
     out: Option<&std::path::Path>,
+    st: &mut Stages,
 ) -> anyhow::Result<serde_json::Value> {
-    let surface = data.surface(args.surface.surface)?;
-    let r = data.normals(method, &surface)?;
+    let show = !args.json;
+    let surface = spinner("luz normals: tracking", show, || {
+        data.surface(args.surface.surface)
+    })?;
+    st.lap("surface");
+    let step = format!("luz normals: {} normals", method.label());
+    let r = spinner(&step, show, || data.normals(method, &surface))?;
+    st.lap("normals");
     if let Some(out) = out {
         luz_surface::write_mesh(out, &surface.mesh, Some(&r.normals.normals))
             .with_context(|| format!("writing {}", out.display()))?;
+        st.lap("write");
     }
     let mesh = &surface.mesh;
     let mut j = serde_json::json!({
@@ -107,7 +120,6 @@ fn one_surface(
         "track_seconds": surface.seconds,
         "surface": args.surface.surface.name(),
         "surface_seconds": surface.surface_seconds,
-        "total_seconds": surface.seconds + surface.surface_seconds + r.seconds,
         "threshold": data.threshold,
         "source": if data.gray.is_some() { "gray" } else { "binary" },
     });
@@ -132,6 +144,7 @@ fn one_surface(
             o.insert(k.into(), serde_json::json!(v));
         }
     }
+    st.add_to(&mut j);
     if args.json {
         return Ok(j);
     }
@@ -171,5 +184,6 @@ fn one_surface(
     if let Some(out) = out {
         println!("wrote {}", out.display());
     }
+    println!("whole run {}", st.text());
     Ok(j)
 }

@@ -2,8 +2,9 @@
 //!
 //! The job is luz-fraunhofer's [`PatternJob`]: aperture → zero-padded real-to-complex FFT
 //! → intensity → optional colour composite → display form and normalisation → layout →
-//! PNG/TGA (8-bit sRGB) or EXR (float). `--json` prints `{"seconds", "stages", "fft_size",
-//! "first_zero_bins", "energy_ratio", …}`, `seconds` being the sum of the stages.
+//! PNG/TGA (8-bit sRGB) or EXR (float). `--json` prints `{"seconds", "aperture_s", "fft_s",
+//! "bands_s", "tone_map_s", "write_s", "fft_size", "first_zero_bins", "energy_ratio", …}`,
+//! `seconds` (and `total_seconds`) being the sum of the stages.
 
 use anyhow::ensure;
 use luz_fraunhofer::{FraunhoferError, PatternJob, PatternSummary, spec};
@@ -109,21 +110,18 @@ fn job_of(args: &Args) -> anyhow::Result<PatternJob> {
 
 /// The `--json` object of a job's summary: the whole time, its stages and the figures.
 fn summary_json(s: &PatternSummary) -> serde_json::Value {
-    let stages: serde_json::Map<String, serde_json::Value> = s
-        .stages
-        .named()
-        .iter()
-        .map(|(k, v)| ((*k).to_string(), finite(Some(*v)).into()))
-        .collect();
     let mut j = serde_json::json!({
         "seconds": finite(Some(s.seconds)),
-        "stages": stages,
+        "total_seconds": finite(Some(s.seconds)),
         "fft_size": s.fft_size,
         "first_zero_bins": finite(s.first_zero_bins),
         "energy_ratio": finite(s.energy_ratio),
         "aperture_size": s.aperture_size,
         "out": s.out.display().to_string(),
     });
+    for (k, v) in s.stages.named() {
+        j[k] = finite(Some(v)).into();
+    }
     if let Some(n) = &s.near {
         j["on_axis"] = finite(Some(n.on_axis)).into();
         j["fresnel_number"] = finite(Some(n.fresnel_number)).into();

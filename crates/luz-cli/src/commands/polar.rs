@@ -66,6 +66,7 @@ fn rows_json(m: &Mueller) -> serde_json::Value {
 }
 
 fn run_fresnel(a: FresnelArgs) -> anyhow::Result<()> {
+    let mut st = crate::stages::Stages::start();
     let eta =
         luz_polar::spec::refractive_index(&a.eta).map_err(|e| anyhow::anyhow!("--eta {e}"))?;
     let cos = match (a.cos_theta, a.angle) {
@@ -76,8 +77,9 @@ fn run_fresnel(a: FresnelArgs) -> anyhow::Result<()> {
     let f = fresnel(cos, eta)?;
     let refl = f.reflection();
     let trans = f.transmission();
+    st.lap("compute");
     if a.json {
-        let v = serde_json::json!({
+        let mut v = serde_json::json!({
             "eta": [eta.re, eta.im],
             "cos_theta": cos,
             "reflection": rows_json(&refl),
@@ -94,6 +96,7 @@ fn run_fresnel(a: FresnelArgs) -> anyhow::Result<()> {
             "total_internal_reflection": f.total_internal_reflection,
             "from_inside": f.from_inside,
         });
+        st.add_to(&mut v);
         println!("{}", serde_json::to_string_pretty(&v)?);
         return Ok(());
     }
@@ -124,10 +127,12 @@ fn run_fresnel(a: FresnelArgs) -> anyhow::Result<()> {
             );
         }
     }
+    println!("computed {}", st.text());
     Ok(())
 }
 
 fn run_apply(a: ApplyArgs) -> anyhow::Result<()> {
+    let mut st = crate::stages::Stages::start();
     let v = luz_polar::spec::numbers(&a.stokes).map_err(|e| anyhow::anyhow!("--stokes {e}"))?;
     if v.len() != 4 {
         bail!("--stokes {:?}: expected four numbers s0,s1,s2,s3", a.stokes);
@@ -145,8 +150,9 @@ fn run_apply(a: ApplyArgs) -> anyhow::Result<()> {
         chain = luz_polar::spec::element(e)? * chain;
     }
     let s = chain * s_in;
+    st.lap("compute");
     if a.json {
-        let out = serde_json::json!({
+        let mut out = serde_json::json!({
             "stokes": s.to_array(),
             "dop": s.dop(),
             "dolp": s.dolp(),
@@ -156,6 +162,7 @@ fn run_apply(a: ApplyArgs) -> anyhow::Result<()> {
             "physical": s.is_physical(luz_polar::PHYSICAL_TOLERANCE),
             "mueller": rows_json(&chain),
         });
+        st.add_to(&mut out);
         println!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(());
     }
@@ -168,5 +175,6 @@ fn run_apply(a: ApplyArgs) -> anyhow::Result<()> {
         s.aolp().to_degrees(),
         s.ellipticity().to_degrees()
     );
+    println!("computed {}", st.text());
     Ok(())
 }

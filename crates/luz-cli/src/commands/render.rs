@@ -4,6 +4,8 @@
 //! labelled side-by-side panel (the thesis's Fig 4.3/4.4).
 
 use crate::input::InputArgs;
+use crate::progress::spinner;
+use crate::stages::Stages;
 use anyhow::{Context as _, bail};
 use luz_pipeline::Method;
 use luz_pipeline::comparison::{View, render_panels};
@@ -95,6 +97,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         return render_volume(&args);
     }
     check_output(&args.out, true)?;
+    let mut st = Stages::start();
     let path = match (&args.scene, &args.example) {
         (Some(path), None) => path.clone(),
         (None, Some(name)) => luz_lab::scenes::find(name)?.path,
@@ -112,7 +115,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // are known once they are read, and checked before the render starts.
     let extensions: [&dyn ShapeExtension; 1] = [&luz_pipeline::VolumeShapes];
     luz_io::check_not_input(&args.out, scene_file::named_inputs(&path, &extensions)?)?;
-    let (mut scene, inputs) = scene_file::load_reporting(&path, &extensions)?;
+    let show = !args.json;
+    // Reading builds the volume shapes of the file (tracking, normals, SMAN fits).
+    let file = spinner("luz render: reading the scene", show, || {
+        scene_file::read(&path, &extensions)
+    })?;
+    st.lap("load");
+    let mut inputs = file.inputs.clone();
+    let base = path.parent().unwrap_or(Path::new("."));
+    let mut scene = spinner("luz render: building the scene", show, || {
+        file.build_reporting(base, &mut inputs)
+    })?;
     luz_io::check_not_input(&args.out, &inputs)?;
     if let Some(spp) = args.spp {
         luz_trace::check_camera_samples(scene.camera.width, scene.camera.height, spp, "--spp")?;
@@ -126,28 +139,31 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &format!("the {w} × {h} film of the render"),
         luz_trace::Image::memory_estimate(w, h, scene.needs_polarization()),
     )?;
+    st.lap("build");
     let bar = crate::progress::Bars::single("luz render", 0, "tiles", !args.json);
     let (image, stats) = luz_trace::render_with_progress(&scene, &|done, total| {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
     });
     bar.finish_and_clear();
+    st.lap("render");
     image.write(
         &args.out,
         ToneMap::Clamp {
             exposure: args.exposure,
         },
     )?;
+    st.lap("write");
     if args.json {
-        println!("{}", summary_json(&stats));
+        println!("{}", summary_json(&stats, &st));
     } else {
         eprintln!(
-            "luz render: {} ({}x{}, {} spp) in {:.3} s, {} rays, {:.2} Mrays/s{}",
+            "luz render: {} ({}x{}, {} spp) {}; {} rays, {:.2} Mrays/s{}",
             args.out.display(),
             image.width,
             image.height,
             scene.settings.spp,
-            stats.seconds,
+            st.text(),
             stats.rays,
             stats.mrays_per_s(),
             if stats.polarized { ", polarized" } else { "" }
@@ -156,13 +172,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn summary_json(s: &RenderStats) -> serde_json::Value {
-    serde_json::json!({
-        "seconds": s.seconds,
+/// `{"seconds", "load_s", "build_s", "render_s", "write_s", "rays", …}`: `seconds` is the
+/// whole time, the sum of the stages; the ray rate is of the render alone.
+fn summary_json(s: &RenderStats, st: &Stages) -> serde_json::Value {
+    let mut j = serde_json::json!({
         "rays": s.rays,
         "mrays_per_s": s.mrays_per_s(),
         "polarized": s.polarized,
-    })
+    });
+    st.add_to(&mut j);
+    j["seconds"] = j["total_seconds"].clone();
+    j
 }
 
 /// `luz render --volume FILE --normals a,b,c`: track, assign each method's normals, render
@@ -184,20 +204,32 @@ fn render_volume(args: &Args) -> anyhow::Result<()> {
         .iter()
         .map(Method::estimator)
         .collect::<Result<Vec<_>, _>>()?;
-    let data = args.input.dataset()?;
-    let surface = data.surface(args.surface.surface)?;
+    let show = !args.json;
+    let mut st = Stages::start();
+    let data = spinner("luz render: reading the volume", show, || {
+        args.input.dataset()
+    })?;
+    st.lap("load");
+    let surface = spinner("luz render: tracking", show, || {
+        data.surface(args.surface.surface)
+    })?;
     let mut runs = Vec::with_capacity(estimators.len());
     for (m, e) in methods.iter().zip(&estimators) {
         if !args.json {
             eprintln!("luz render: {} normals …", e.name());
         }
+        let step = format!("luz render: {} normals", e.name());
         runs.push(
-            data.normals(m, &surface)
+            spinner(&step, show, || data.normals(m, &surface))
                 .with_context(|| format!("{} normals", e.name()))?,
         );
     }
+    st.lap("build");
     let normals: Vec<&[glam::DVec3]> = runs.iter().map(|r| r.normals.normals.as_slice()).collect();
-    let panels = render_panels(&surface.mesh, &normals, &View::oblique(), args.resolution)?;
+    let panels = spinner("luz render: rendering", show, || {
+        render_panels(&surface.mesh, &normals, &View::oblique(), args.resolution)
+    })?;
+    st.lap("render");
     let tone = ToneMap::Clamp {
         exposure: args.exposure,
     };
@@ -208,6 +240,7 @@ fn render_volume(args: &Args) -> anyhow::Result<()> {
         let labels: Vec<&str> = methods.iter().map(Method::label).collect();
         luz_lab::panel::write_row(&args.out, &images, &labels, args.resolution)?;
     }
+    st.lap("write");
     let render_seconds: f64 = panels.iter().map(|(_, s)| s.seconds).sum();
     if args.json {
         let methods: Vec<serde_json::Value> = runs
@@ -225,9 +258,7 @@ fn render_volume(args: &Args) -> anyhow::Result<()> {
                 j
             })
             .collect();
-        println!(
-            "{}",
-            serde_json::json!({
+        let mut j = serde_json::json!({
                 "out": args.out.display().to_string(),
                 "vertices": surface.mesh.vertices.len(),
                 "quads": surface.mesh.quads.len(),
@@ -237,16 +268,18 @@ fn render_volume(args: &Args) -> anyhow::Result<()> {
                 "surface_seconds": surface.surface_seconds,
                 "render_seconds": render_seconds,
                 "methods": methods,
-            })
-        );
+        });
+        st.add_to(&mut j);
+        j["seconds"] = j["total_seconds"].clone();
+        println!("{j}");
     } else {
         eprintln!(
-            "luz render: {} ({} quads; {} panel(s) of {}²) in {:.3} s",
+            "luz render: {} ({} quads; {} panel(s) of {}²) {}",
             args.out.display(),
             surface.mesh.quads.len(),
             panels.len(),
             args.resolution,
-            render_seconds
+            st.text()
         );
     }
     Ok(())

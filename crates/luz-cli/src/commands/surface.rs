@@ -2,6 +2,8 @@
 //! mesh output and a JSON summary.
 
 use crate::input::{InputArgs, SurfaceArg, labelled_path};
+use crate::progress::spinner;
+use crate::stages::Stages;
 use anyhow::Context as _;
 use luz_normals::HeldBack;
 use luz_pipeline::{Dataset, SurfaceKind};
@@ -113,12 +115,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.input.check_output(out)?;
     }
     let mut summaries = Vec::new();
+    let show = !args.json;
+    let mut st = Stages::start();
     args.input.each_dataset(|label, data| {
         let data = surface_data(&args.input, data)?;
-        let (mut mesh, seconds) = luz_pipeline::track_timed(&data.binary, conn)?;
+        st.lap("load");
+        let (mut mesh, seconds) = spinner("luz surface: tracking", show, || {
+            luz_pipeline::track_timed(&data.binary, conn)
+        })?;
+        st.lap("track");
         let placed = match args.surface.surface {
             SurfaceKind::Smooth => {
-                let (seconds, placement) = data.place(&mut mesh)?;
+                let (seconds, placement) =
+                    spinner("luz surface: placing", show, || data.place(&mut mesh))?;
+                st.lap("place");
                 Some((seconds, placement.held, placement.thin_parts))
             }
             SurfaceKind::Voxel => None,
@@ -128,6 +138,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.input.check_output(out)?;
             luz_surface::write_mesh(out, &mesh, None)
                 .with_context(|| format!("writing {}", out.display()))?;
+            st.lap("write");
         }
         let mut s = Summary::of(&mesh, seconds);
         s.label = label;
@@ -136,14 +147,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             s = s.smooth(t, held, thin);
         }
         if !args.json {
-            print_summary(&s, out.as_deref());
+            print_summary(&s, out.as_deref(), &st);
         }
-        summaries.push(s);
+        let mut j = serde_json::to_value(&s)?;
+        st.add_to(&mut j);
+        summaries.push(j);
+        st = Stages::start();
         Ok(())
     })?;
     if args.json {
         match summaries.as_slice() {
-            [s] if s.label.is_none() => println!("{}", serde_json::to_string(s)?),
+            [j] if j.get("label").is_none() => println!("{j}"),
             all => println!("{}", serde_json::json!({ "labels": all })),
         }
     }
@@ -151,7 +165,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 }
 
 /// The text summary of one surface.
-fn print_summary(s: &Summary, out: Option<&std::path::Path>) {
+fn print_summary(s: &Summary, out: Option<&std::path::Path>, st: &Stages) {
     if let Some(l) = s.label {
         print!("label {l}: ");
     }
@@ -169,4 +183,5 @@ fn print_summary(s: &Summary, out: Option<&std::path::Path>) {
     if let Some(out) = out {
         println!("wrote {}", out.display());
     }
+    println!("whole run {}", st.text());
 }
