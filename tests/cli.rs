@@ -1239,3 +1239,104 @@ fn normals_and_surface_say_what_they_wrote_and_how_long_it_took() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The figures of a gallery page: (file, command), HTML entities undone.
+fn page_figures(page: &str) -> Vec<(String, String)> {
+    let unescape = |s: &str| {
+        s.replace("&lt;", "<")
+            .replace("&gt;", ">")
+            .replace("&quot;", "\"")
+            .replace("&amp;", "&")
+    };
+    let between = |s: &str, a: &str, b: &str| -> Option<String> {
+        let i = s.find(a)? + a.len();
+        Some(unescape(&s[i..i + s[i..].find(b)?]))
+    };
+    page.split("<figure")
+        .skip(1)
+        .filter_map(|f| {
+            let file = between(f, "<img src=\"", "\"")
+                .or_else(|| between(f, "File: <a href=\"", "\""))
+                .or_else(|| between(f, "<script src=\"", "\""))?;
+            Some((file, between(f, "Command: <code>", "</code>")?))
+        })
+        .collect()
+}
+
+#[test]
+fn caption_commands_remake_their_figures_alone() {
+    let dir = scratch("captions");
+    let gallery = dir.join("gallery");
+    let out = luz(&[
+        "demo",
+        "--quick",
+        "--only",
+        "blobs,polarization,patterns",
+        "--out",
+        &gallery.display().to_string(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let page = std::fs::read_to_string(gallery.join("index.html")).unwrap();
+    let figures = page_figures(&page);
+    assert!(figures.len() > 20, "{} figures", figures.len());
+    for (file, command) in &figures {
+        assert!(command.starts_with("luz "), "{file}: {command}");
+        assert!(
+            !command.contains('{'),
+            "{file}: a struct literal, not a command: {command}"
+        );
+        assert!(!command.ends_with("luz demo"), "{file}: {command}");
+    }
+    // Every `luz demo --only` command of the page, and a sample of pattern commands: each
+    // succeeds, and the file its figure shows is there (for patterns, the same bytes).
+    let mut ran = std::collections::BTreeSet::new();
+    let mut patterns = 0;
+    for (file, command) in &figures {
+        let words: Vec<&str> = command.split_whitespace().skip(1).collect();
+        if words.first() == Some(&"demo") {
+            let fresh = dir.join(format!("remade-{}", ran.len()));
+            let mut args: Vec<String> = words.iter().map(|w| w.to_string()).collect();
+            let at = args.iter().position(|w| w == "--out").expect("--out");
+            args[at + 1] = fresh.display().to_string();
+            if ran.insert(command.clone()) {
+                let args: Vec<&str> = args.iter().map(String::as_str).collect();
+                let out = luz(&args);
+                assert!(
+                    out.status.success(),
+                    "{command}: {}",
+                    String::from_utf8_lossy(&out.stderr)
+                );
+                assert!(fresh.join(file).is_file(), "{command} did not write {file}");
+            }
+        } else if words.first() == Some(&"pattern") && patterns < 3 && !file.ends_with(".exr") {
+            if patterns > 0 && !command.contains("--color") {
+                continue;
+            }
+            patterns += 1;
+            let cwd = dir.join(format!("pattern-{patterns}"));
+            std::fs::create_dir_all(cwd.join("pattern")).unwrap();
+            let out = Command::new(env!("CARGO_BIN_EXE_luz"))
+                .args(&words)
+                .current_dir(&cwd)
+                .output()
+                .unwrap();
+            assert!(
+                out.status.success(),
+                "{command}: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            assert_eq!(
+                std::fs::read(cwd.join(file)).unwrap(),
+                std::fs::read(gallery.join(file)).unwrap(),
+                "{command} does not remake {file}"
+            );
+        }
+    }
+    assert_eq!(ran.len(), 3, "{ran:?}");
+    assert!(patterns >= 2);
+    let _ = std::fs::remove_dir_all(&dir);
+}

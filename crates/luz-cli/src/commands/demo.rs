@@ -16,6 +16,10 @@ pub struct Args {
     /// Redo every part, even those whose inputs did not change since the last run.
     #[arg(long)]
     pub force: bool,
+    /// Only these parts (comma-separated): surface, smooth, blobs, normals, art, patterns,
+    /// polarization, rendering, comparisons. Each caption gives the one that remakes it.
+    #[arg(long, value_delimiter = ',', value_name = "PART")]
+    pub only: Vec<String>,
 }
 
 /// Runs `luz demo`.
@@ -25,6 +29,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         quick: args.quick,
         force: args.force,
         data: luz_lab::paths::data_dir(),
+        only: args.only,
     };
     let outcome = luz_lab::gallery::run(&settings, &Bars::new(true))?;
     eprintln!(

@@ -5,6 +5,9 @@ use super::{DemoContext, Figure};
 use crate::Context as _;
 use crate::experiments::sman::{convergence, sweep};
 
+/// The slug of this part (`luz demo --only art`).
+pub const PART: &str = "art";
+
 /// Figures this part contributes to `luz demo`: the ART convergence chart and the SMAN
 /// rms-vs-D chart.
 pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
@@ -30,14 +33,14 @@ pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
             "art/art_convergence_residual.png",
             "ART convergence: residual",
             "Relative residual ‖y − Ac‖/‖y‖ per iteration on a gray-level torus (voxel data, band of 6 voxels) for λ ∈ {0.05, 0.1, 0.5, 1}, and for the three equation orders, plus ART from 60 exact parallel projections.",
-            "luz bench sman --quick",
+            &ctx.remake(PART),
         ),
         Figure::new(
             "ART and SMAN",
             "art/art_convergence_rms.png",
             "ART convergence: SMAN normal rms",
             "SMAN normal rms (theory eq 3.5) of the same reconstructions after every iteration.",
-            "luz bench sman --quick",
+            &ctx.remake(PART),
         ),
     ];
     for (l, r) in finals.iter().take(4) {
@@ -48,8 +51,21 @@ pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
             "ART and SMAN",
             &format!("art/sman_rms_vs_d_{shape}.png"),
             &format!("SMAN vs GMAN vs Sobel+tricubic, {shape}"),
-            "Normal rms vs D: Sobel+tricubic and GMAN from the binary voxels; SMAN from ART coefficients fitted to the binary voxels, to the gray-level (partial-volume) voxels, and to exact projections, smoothed on the lattice (R = 4, docs/art.md) before the normals.",
-            "luz bench sman --quick",
+            &format!(
+                "Normal rms vs D: Sobel+tricubic and GMAN from the binary voxels; SMAN from ART coefficients fitted to the binary voxels, to the gray-level (partial-volume) voxels{}, smoothed on the lattice (R = 4, docs/art.md) before the normals.",
+                match proj.as_slice() {
+                    [] => String::new(),
+                    [d] => format!(" and, at D = {d} only, to exact projections"),
+                    ds => format!(
+                        " and, at D = {}, to exact projections",
+                        ds.iter()
+                            .map(usize::to_string)
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                }
+            ),
+            &ctx.remake(PART),
         );
         let dmax = sizes.iter().copied().max().unwrap_or(0);
         for p in points.iter().filter(|p| p.shape == shape && p.d == dmax) {

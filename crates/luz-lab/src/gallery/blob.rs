@@ -4,6 +4,9 @@ use super::{DemoContext, Figure};
 use crate::chart::{Chart, Series, Style};
 use luz_blob::{Blob, Lattice, params};
 
+/// The slug of this part (`luz demo --only blobs`).
+pub const PART: &str = "blobs";
+
 /// The two blobs of the thesis: GMAN on the unit cubic grid, SMAN/ART on bcc Δβ = 1/√2.
 fn thesis_blobs() -> crate::Result<[(String, Blob, Lattice); 2]> {
     let cubic = Lattice::cubic(1.0)?;
@@ -88,8 +91,9 @@ pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
         "Blob Fourier transforms",
         "b̂(R) normalised by b̂(0) on a log scale. The parameter relations put the first zero \
          of b̂ on the nearest non-zero reciprocal lattice point (cubic: R = 1, bcc Δβ = 1/√2: \
-         R = 1), which is why constant coefficients give an almost constant expansion.",
-        "luz blob eval --m 2 --alpha 30.2523 --a 4.9416 --freq 0,0.5,1",
+         R = 1), which is why constant coefficients give an almost constant expansion. Values \
+         at chosen frequencies: `luz blob eval --m 2 --alpha 30.2523 --a 4.9416 --freq 0,0.5,1`.",
+        &ctx.remake(PART),
     );
     for (label, at_rho, integral) in figure_numbers {
         spectrum_fig = spectrum_fig
@@ -103,8 +107,9 @@ pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
             "Blob profiles",
             "b(r) and its radial derivative (corrected formula of docs/theory.md §2) for the GMAN blob \
              (cubic grid) and the SMAN/ART blob (bcc grid). Both are 1 at the centre and \
-             vanish smoothly with their first derivative at r = a.",
-            "luz blob eval --m 2 --alpha 13.3633 --a 2.40 --r 0,0.5,1,1.5,2,2.4",
+             vanish smoothly with their first derivative at r = a. Values at chosen radii: `luz blob \
+             eval --m 2 --alpha 13.3633 --a 2.40 --r 0,0.5,1,1.5,2,2.4`.",
+            &ctx.remake(PART),
         ),
         spectrum_fig,
     ])

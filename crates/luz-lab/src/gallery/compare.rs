@@ -24,8 +24,10 @@ use luz_surface::{Phantom, PhantomKind, QuadMesh};
 use luz_trace::ToneMap;
 use std::time::Instant;
 
+/// The slug of this part (`luz demo --only comparisons`).
+pub const PART: &str = "comparisons";
+
 const SECTION: &str = "Normals in renders";
-const COMMAND: &str = "luz demo --quick";
 /// Side of one panel (pixels) in quick mode.
 const PANEL: u32 = 320;
 /// Side of one panel (pixels) in full mode.
@@ -92,7 +94,7 @@ fn viewer_figure(
     viewer::write(
         ctx,
         name,
-        Figure::new(SECTION, "", title, &caption, COMMAND),
+        Figure::new(SECTION, "", title, &caption, &ctx.remake(PART)),
         mesh,
         &variants,
         view,
@@ -206,7 +208,7 @@ fn torus(ctx: &DemoContext, d: usize) -> crate::Result<Vec<Figure>> {
         &file,
         &format!("Normal estimators on a tracked torus, D = {d}"),
         &caption,
-        COMMAND,
+        &ctx.remake(PART),
     );
     for p in &panels {
         let (rms, mean_deg) = p.error.context("phantom error")?;
@@ -268,7 +270,7 @@ fn tooth(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
         &file,
         "Normal estimators on a tracked CT volume (tooth)",
         &caption,
-        COMMAND,
+        &ctx.remake(PART),
     );
     for p in &panels {
         fig = fig.number(

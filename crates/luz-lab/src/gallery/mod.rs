@@ -50,6 +50,15 @@ pub struct DemoContext<'a> {
 }
 
 impl DemoContext<'_> {
+    /// The command that remakes the figures of part `slug` alone, in this run's mode and
+    /// into `out/`.
+    pub fn remake(&self, slug: &str) -> String {
+        format!(
+            "luz demo{} --only {slug} --out out",
+            if self.quick { " --quick" } else { "" }
+        )
+    }
+
     /// Path of `name` inside the output directory, creating parent directories.
     pub fn file(&self, name: &str) -> Result<PathBuf> {
         let path = self.out.join(name);
@@ -108,21 +117,31 @@ impl Figure {
     }
 }
 
-/// A part: its name (the page section) and what makes its figures.
-type Part = (&'static str, fn(&DemoContext) -> Result<Vec<Figure>>);
+/// A part: its slug (`luz demo --only SLUG`), its name (the page section) and what makes
+/// its figures.
+type Part = (
+    &'static str,
+    &'static str,
+    fn(&DemoContext) -> Result<Vec<Figure>>,
+);
 
 /// The gallery parts in the order they run.
 const PARTS: [Part; 9] = [
-    ("Surface tracking", surface::demo),
-    ("Smooth surfaces", smooth::demo),
-    ("Blobs", blob::demo),
-    ("Normals", normals::demo),
-    ("ART and SMAN", art::demo),
-    ("Diffraction patterns", pattern::demo),
-    ("Polarization", polar::demo),
-    ("Rendering", render::demo),
-    ("Normals in renders", compare::demo),
+    (surface::PART, "Surface tracking", surface::demo),
+    (smooth::PART, "Smooth surfaces", smooth::demo),
+    (blob::PART, "Blobs", blob::demo),
+    (normals::PART, "Normals", normals::demo),
+    (art::PART, "ART and SMAN", art::demo),
+    (pattern::PART, "Diffraction patterns", pattern::demo),
+    (polar::PART, "Polarization", polar::demo),
+    (render::PART, "Rendering", render::demo),
+    (compare::PART, "Normals in renders", compare::demo),
 ];
+
+/// The slugs of the parts, in the order they run (`luz demo --only`).
+pub fn part_slugs() -> Vec<&'static str> {
+    PARTS.iter().map(|p| p.0).collect()
+}
 
 /// What a gallery run makes.
 #[derive(Debug, Clone)]
@@ -135,6 +154,8 @@ pub struct Settings {
     pub force: bool,
     /// The repository's `data/` directory ([`crate::paths::data_dir`]).
     pub data: PathBuf,
+    /// Only the parts with these slugs ([`part_slugs`]); every part when empty.
+    pub only: Vec<String>,
 }
 
 /// What a gallery run did.
@@ -154,6 +175,17 @@ pub struct Outcome {
 /// and writes the page; progress (parts done) and the log go to `report`. A failing part
 /// does not stop the run: it is listed in [`Outcome::failures`] and on the page.
 pub fn run(settings: &Settings, report: &dyn Report) -> Result<Outcome> {
+    for slug in &settings.only {
+        crate::error::ensure!(
+            part_slugs().contains(&slug.as_str()),
+            "--only {slug}: no such part (the parts: {})",
+            part_slugs().join(", ")
+        );
+    }
+    let parts: Vec<Part> = PARTS
+        .into_iter()
+        .filter(|p| settings.only.is_empty() || settings.only.iter().any(|s| s == p.0))
+        .collect();
     crate::paths::create_dir_all(&settings.out)?;
     viewer::write_assets(&settings.out)?;
     let ctx = DemoContext {
@@ -167,11 +199,11 @@ pub fn run(settings: &Settings, report: &dyn Report) -> Result<Outcome> {
     let mut figures = Vec::new();
     let mut failures = Vec::new();
     let mut reused = Vec::new();
-    for (done, (name, part)) in PARTS.into_iter().enumerate() {
+    for (done, &(_, name, part)) in parts.iter().enumerate() {
         report.progress(Progress {
             step: "luz demo",
             done: done as u64,
-            total: PARTS.len() as u64,
+            total: parts.len() as u64,
             unit: "parts",
         });
         match run_part(&ctx, name, part, &build, settings.force) {
@@ -185,8 +217,8 @@ pub fn run(settings: &Settings, report: &dyn Report) -> Result<Outcome> {
     }
     report.progress(Progress {
         step: "luz demo",
-        done: PARTS.len() as u64,
-        total: PARTS.len() as u64,
+        done: parts.len() as u64,
+        total: parts.len() as u64,
         unit: "parts",
     });
     let index = settings.out.join("index.html");
@@ -196,8 +228,11 @@ pub fn run(settings: &Settings, report: &dyn Report) -> Result<Outcome> {
             &figures,
             &failures,
             &reused,
-            settings.quick,
-            started.elapsed().as_secs_f64(),
+            &page::Run {
+                quick: settings.quick,
+                only: &settings.only,
+                seconds: started.elapsed().as_secs_f64(),
+            },
         ),
     )?;
     Ok(Outcome {

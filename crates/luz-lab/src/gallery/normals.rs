@@ -7,6 +7,9 @@ use crate::chart::{Chart, Series, Style};
 use crate::experiments::normals::{Case, FRONTIER_METHODS, measure, method_from_str};
 use luz_surface::PhantomKind;
 
+/// The slug of this part (`luz demo --only normals`).
+pub const PART: &str = "normals";
+
 /// Figures this part contributes to `luz demo`: ball and torus errors, and the charts.
 pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
     let d = if ctx.quick { 101 } else { 201 };
@@ -50,8 +53,9 @@ pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
             &format!("Normal estimators on the D = {d} {name}"),
             "Each point is one estimator (GMAN for α from 10 to 90, a from the cubic relation): \
              time for the normals alone against the rms error of theory eq 3.5 against the \
-             analytic normals. Lower left is better.",
-            &format!("luz normals --phantom {name} --size {d} --method gman --json"),
+             analytic normals. Lower left is better. One point (GMAN): `luz normals \
+             --phantom NAME --size D --method gman --json`.",
+            &ctx.remake(PART),
         )
         .number("vertices", case.mesh.vertices.len());
         for (k, v) in numbers {

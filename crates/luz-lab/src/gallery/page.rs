@@ -12,15 +12,25 @@ pub fn escape(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
+/// What the page says of the run that made it.
+pub struct Run<'a> {
+    /// Quick mode.
+    pub quick: bool,
+    /// The parts it was limited to (`--only`); empty for all.
+    pub only: &'a [String],
+    /// Its wall seconds.
+    pub seconds: f64,
+}
+
 /// The page of `figures` (in order, a heading per section), the `failures` of parts that
-/// failed, the parts `reused` from an earlier run, the mode and the run's `seconds`.
+/// failed, the parts `reused` from an earlier run, and the `run` that made them.
 pub fn index_html(
     figures: &[Figure],
     failures: &[(String, String)],
     reused: &[&str],
-    quick: bool,
-    seconds: f64,
+    run: &Run,
 ) -> String {
+    let (quick, seconds) = (run.quick, run.seconds);
     let mut h = String::new();
     h.push_str(
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
@@ -42,9 +52,14 @@ pub fn index_html(
     );
     let _ = writeln!(
         h,
-        "<p>Every figure below was made by <code>luz demo{}</code> (this run: {:.1} s{}); \
+        "<p>Every figure below was made by <code>luz demo{}{}</code> (this run: {:.1} s{}); \
          each caption gives the command that remakes it alone.</p>",
         if quick { " --quick" } else { "" },
+        if run.only.is_empty() {
+            String::new()
+        } else {
+            escape(&format!(" --only {}", run.only.join(",")))
+        },
         seconds,
         if reused.is_empty() {
             ""
@@ -177,8 +192,11 @@ mod tests {
             &figures,
             &[("Render".into(), "boom".into())],
             &["Blobs"],
-            true,
-            3.0,
+            &Run {
+                quick: true,
+                only: &[],
+                seconds: 3.0,
+            },
         );
         assert_eq!(page.matches("<h2>").count(), 1);
         assert!(page.contains("<h2>Sec &lt;1&gt;</h2>"));
@@ -202,7 +220,12 @@ mod tests {
                 .link("viewer/torus_gman.glb")
                 .link("viewer/torus_sman.glb"),
         ];
-        let page = index_html(&figures, &[], &[], true, 1.0);
+        let run = Run {
+            quick: true,
+            only: &[],
+            seconds: 1.0,
+        };
+        let page = index_html(&figures, &[], &[], &run);
         assert!(page.contains(
             "<figure class=\"viewers\" id=\"viewers\">\n<div class=\"luz-viewers\" data-mesh=\"torus\" data-variants=\"3\""
         ));
@@ -226,7 +249,7 @@ mod tests {
         }
         let _ = std::fs::remove_dir_all(&out);
         // A page without viewer figures loads no viewer scripts.
-        let plain = index_html(&figures[..1], &[], &[], true, 1.0);
+        let plain = index_html(&figures[..1], &[], &[], &run);
         assert!(!plain.contains("three.min.js") && !plain.contains("class=\"luz-viewers\""));
     }
 }

@@ -10,6 +10,9 @@ use luz_fraunhofer::{
 };
 use std::path::PathBuf;
 
+/// The slug of this part (`luz demo --only patterns`).
+pub const PART: &str = "patterns";
+
 /// A pattern job of the gallery as the `luz pattern` options its command shows.
 #[derive(Clone)]
 struct Options {
@@ -284,8 +287,11 @@ fn speckle(ctx: &DemoContext, n: usize, figs: &mut Vec<Figure>) -> Result<()> {
             SECTION,
             name,
             "Laser speckle of a rough surface (σ = 1 µm, λ = 632.8 nm)",
-            "Intensity of the FFT of a Gaussian random phase screen over a lit disc; fully developed speckle has contrast 1.",
-            "luz demo (library: Speckle { size, pad: 2, lit_radius: size/4, roughness: 1e-6, wavelength: 632.8e-9, seed: 7 })",
+            &format!(
+                "Intensity of the FFT of a Gaussian random phase screen over a lit disc ({n}² screen, padded 2×, lit radius {}, seed 7; luz_fraunhofer::Speckle); fully developed speckle has contrast 1.",
+                n / 4
+            ),
+            &ctx.remake(PART),
         )
         .number("contrast std/mean (theory 1)", format!("{:.3}", sd / mean)),
     );
@@ -324,7 +330,7 @@ fn airy_validation(ctx: &DemoContext, figs: &mut Vec<Figure>) -> Result<()> {
         "Airy validation: error of the first dark ring vs radius and supersampling",
         "Disc of radius R pixels in an FFT of 65R bins (ring 1 near 40 bins), located on the azimuthal \
          average to sub-bin accuracy. The error falls with R and with edge supersampling.",
-        "luz demo",
+        &ctx.remake(PART),
     );
     for row in &rows {
         if row.1 == 8 || row.1 == 1 {

@@ -12,6 +12,9 @@ use super::stokes::{Sky, sphere_image};
 use super::{DemoContext, Figure};
 use crate::chart::{Chart, Series, Style};
 
+/// The slug of this part (`luz demo --only polarization`).
+pub const PART: &str = "polarization";
+
 /// A titled image panel.
 type Panel = (&'static str, Vec<[f32; 3]>);
 
@@ -136,7 +139,7 @@ pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
         "Degree of polarization (grey and heat ramps), angle of linear polarization as hue = 2ψ \
          (0° = frame x, red; 90° = y, cyan), circular polarization s3/s0 (yellow right-handed, \
          blue left-handed). Conventions: docs/polarization.md.",
-        "luz demo",
+        &ctx.remake(PART),
     ));
 
     let n = if ctx.quick { 160 } else { 320 };
@@ -172,7 +175,7 @@ pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
              rim) and fully polarized on the ring where the incidence angle is Brewster's \
              angle, 56.31°. No circular part: unpolarized light reflected by a dielectric \
              stays linear.",
-            "luz demo",
+            &ctx.remake(PART),
         )
         .number("max DoP", format!("{best:.4}"))
         .number("incidence at max DoP (deg)", format!("{theta_best:.2}"))
@@ -196,7 +199,7 @@ pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
              (yellow/blue). Near the centre the mirror keeps the polarization vertical. The degree \
              of polarization stays 1: one specular reflection is a Jones element, so fully \
              polarized light stays fully polarized.",
-            "luz demo",
+            &ctx.remake(PART),
         )
         .number(
             "max degree of circular polarization",
@@ -248,8 +251,8 @@ fn fresnel_curves(
             "Fresnel reflectances of glass and gold",
             "R_s and R_p against the angle of incidence. Glass: R_p vanishes at Brewster's \
              angle 56.31°, both reach 1 at grazing incidence. Gold: high reflectance, R_p dips \
-             near the principal angle.",
-            "luz polar fresnel --eta 1.5 --angle 56.31 --json",
+             near the principal angle. One angle: `luz polar fresnel --eta 1.5 --angle 56.31 --json`.",
+            &ctx.remake(PART),
         )
         .number("glass R_p at Brewster", format!("{brewster:.1e}"))
         .number(

@@ -9,6 +9,9 @@ use luz_polar::visualize::{DopRamp, aolp_rgb, dop_rgb, to_rgb8};
 use luz_trace::{Image, ToneMap};
 use std::path::Path;
 
+/// The slug of this part (`luz demo --only rendering`).
+pub const PART: &str = "rendering";
+
 fn stokes_channel(image: &Image, c: usize) -> Vec<Stokes> {
     image
         .stokes
@@ -43,7 +46,10 @@ pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
             continue;
         }
         let mut scene = scenes::load(name)?;
+        // The tool's own command remakes the image unless the gallery changed its size.
+        let mut command = format!("luz render --example {name} --out {name}.png");
         if ctx.quick && !scene.area_lights.is_empty() {
+            command = ctx.remake(PART);
             // Area lights cost `area_samples` shadow rays per shading point: in quick mode
             // render a quarter of the pixels.
             scene.camera.width /= 2;
@@ -54,17 +60,11 @@ pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
         image.write_png(&ctx.file(&file)?, ToneMap::Clamp { exposure: 1.0 })?;
         timings.push((name.to_string(), stats));
         figures.push(
-            Figure::new(
-                section,
-                &file,
-                name,
-                caption,
-                &format!("luz render --example {name} --out {name}.png"),
-            )
-            .number("size", format!("{}x{}", image.width, image.height))
-            .number("seconds", format!("{:.3}", stats.seconds))
-            .number("Mrays/s", format!("{:.2}", stats.mrays_per_s()))
-            .number("polarized path", stats.polarized),
+            Figure::new(section, &file, name, caption, &command)
+                .number("size", format!("{}x{}", image.width, image.height))
+                .number("seconds", format!("{:.3}", stats.seconds))
+                .number("Mrays/s", format!("{:.2}", stats.mrays_per_s()))
+                .number("polarized path", stats.polarized),
         );
         if name == "bunny-polarized" {
             // Polarization visualizations of the plate scene (luz-polar's colour maps).
@@ -77,12 +77,12 @@ pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
                 (
                     "dop",
                     &dop,
-                    "Degree of polarization (green channel, heat ramp): the plate's half is fully polarized, the rest unpolarized.",
+                    "Degree of polarization (green channel, heat ramp): the plate's half is fully polarized, the rest unpolarized. The Stokes layers it is drawn from: `luz render --example bunny-polarized --out bunny.exr`.",
                 ),
                 (
                     "aolp",
                     &aolp,
-                    "Angle of linear polarization as hue (grey where unpolarized): 90° (cyan) behind the plate.",
+                    "Angle of linear polarization as hue (grey where unpolarized): 90° (cyan) behind the plate. The Stokes layers it is drawn from: `luz render --example bunny-polarized --out bunny.exr`.",
                 ),
             ] {
                 let file = format!("render/bunny-polarized-{kind}.png");
@@ -92,7 +92,7 @@ pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
                     &file,
                     &format!("bunny-polarized: {kind}"),
                     cap,
-                    "luz render --example bunny-polarized --out bunny.exr (layers s0..s3)",
+                    &ctx.remake(PART),
                 ));
             }
             let exr = "render/bunny-polarized.exr";

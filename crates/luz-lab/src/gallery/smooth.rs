@@ -14,6 +14,9 @@ use luz_surface::{AnalyticShape, AnyVolume, Phantom, PhantomKind, QuadMesh, Volu
 use luz_trace::ToneMap;
 use std::sync::Arc;
 
+/// The slug of this part (`luz demo --only smooth`).
+pub const PART: &str = "smooth";
+
 /// The page section.
 const SECTION: &str = "Smooth surfaces";
 
@@ -109,10 +112,7 @@ fn torus_row(ctx: &DemoContext, d: usize, gray: bool) -> crate::Result<Figure> {
         &format!(
             "The same tracked quads twice, under one camera and one light (Phong without ambient, no shadows). Left: vertices at the voxel corners, GMAN normals from the {input} voxels: smooth shading inside a staircase outline. Right: every vertex moved inside its cell onto the curvature-corrected level set of the blob expansion of the {input} voxels, with that field's normal at the moved vertex (docs/theory.md §4.6); the outline follows the torus. Same quads, Euler characteristic and components; {held} vertices held back. Which method for which input (docs/normals.md): gman on the smooth surface for gray or binary voxels of thick structures; gman or sobel-tricubic on the voxel surface for thin ones; sman from `luz art --source projections` when there are projections and no voxels."
         ),
-        &format!(
-            "luz render --phantom torus --size {d}{} --surface smooth --normals gman --out torus.png",
-            if gray { " --gray" } else { "" }
-        ),
+        &ctx.remake(PART),
     );
     for (name, mesh, run) in [
         ("voxel", &voxel.mesh, &voxel_normals),
@@ -189,7 +189,7 @@ fn tooth_labels(ctx: &DemoContext) -> crate::Result<Figure> {
         &file,
         "A label map: the tooth's dentin and enamel",
         "The tooth CT (data/) turned into a label map: 1 = dentin (120 ≤ value < 200), 2 = enamel (value ≥ 200). Each label is its own surface, tracked from its own indicator; its smooth surface is placed against what lies outside each vertex (the other label or the background), so the boundary the two labels share is placed alike from both sides. Left to right: dentin voxel and smooth, enamel voxel and smooth, each with GMAN normals and framed alone. The speckles on the smooth dentin are where that label is only a voxel or two thick (the band of values between the two thresholds that wraps the enamel): the placement's wide binary blob cannot place those vertices on a level set inside their cells and holds them back (their count is below).",
-        "luz normals --volume labels.raw --label all --surface smooth --out labels.ply",
+        &ctx.remake(PART),
     );
     for (k, v) in numbers {
         fig = fig.number(&k, v);
@@ -307,9 +307,9 @@ fn peer_charts(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
             &file,
             &format!("Surfaces against VTK, scikit-image and ITK: {what} error"),
             &format!(
-                "One point per method and size (sizes joined by a line, smallest first), on luz's torus phantom: gray partial-volume voxels at iso-level 0.5 for VTK FlyingEdges3D, scikit-image marching_cubes, ITK cuberille (vertices projected) and luz; the binary voxels for VTK SurfaceNets3D and luz. Errors against the analytic torus at every output vertex. Lower left is better. {about}. The chart is drawn from docs/normals/surfaces_peers.csv, which the command regenerates."
+                "One point per method and size (sizes joined by a line, smallest first), on luz's torus phantom: gray partial-volume voxels at iso-level 0.5 for VTK FlyingEdges3D, scikit-image marching_cubes, ITK cuberille (vertices projected) and luz; the binary voxels for VTK SurfaceNets3D and luz. Errors against the analytic torus at every output vertex. Lower left is better. {about}. The chart is drawn from docs/normals/surfaces_peers.csv, which `python3 benches/surfaces_peers.py` regenerates."
             ),
-            "python3 benches/surfaces_peers.py",
+            &ctx.remake(PART),
         ));
     }
     Ok(figures)
@@ -332,10 +332,10 @@ fn smooth_viewer(ctx: &DemoContext, d: usize) -> crate::Result<Figure> {
             SECTION,
             "",
             &format!("Turn the smooth torus, D = {d}"),
-            "The smooth surface of the gray torus (vertices on the curvature-corrected level set, normals of the same field) in a WebGL viewer (three.js): drag to turn, wheel to zoom, right-drag to pan. The .glb file holds the moved positions and their normals.",
             &format!(
-                "luz normals --phantom torus --size {d} --gray --surface smooth --out torus.glb"
+                "The smooth surface of the gray torus (vertices on the curvature-corrected level set, normals of the same field) in a WebGL viewer (three.js): drag to turn, wheel to zoom, right-drag to pan. The .glb file holds the moved positions and their normals; the mesh alone: `luz normals --phantom torus --size {d} --gray --surface smooth --out torus.glb`."
             ),
+            &ctx.remake(PART),
         ),
         &smooth.mesh,
         &[Variant {

@@ -7,6 +7,9 @@ use luz_pipeline::{Dataset, track_timed};
 use luz_surface::{BinaryVolume, Connectivity, Phantom, PhantomKind, QuadMesh};
 use std::fmt::Write as _;
 
+/// The slug of this part (`luz demo --only surface`).
+pub const PART: &str = "surface";
+
 /// The counts of a tracked surface in the report (the fields of `luz surface --json` for
 /// a voxel surface).
 #[derive(serde::Serialize)]
@@ -132,10 +135,11 @@ pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
                 &case.title,
                 &format!(
                     "Tracked voxel surface ({}), orthographic preview shaded by face normal (colour = face axis): \
-                     the staircase is the unsmoothed surface the normal estimators start from. Mesh: {mesh_file}.",
-                    case.note
+                     the staircase is the unsmoothed surface the normal estimators start from. Mesh: {mesh_file}; \
+                     the mesh and its counts alone: `{}`.",
+                    case.note, case.command
                 ),
-                &case.command,
+                &ctx.remake(PART),
             )
             .number("vertices", s.vertices)
             .number("quads", s.faces)
@@ -154,7 +158,7 @@ pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
         "surface/report.md",
         "Tracking report",
         "Counts for every tracked object; the quad count equals a brute-force count of (object, background) face pairs.",
-        "luz demo",
+        &ctx.remake(PART),
     ));
     Ok(figures)
 }
