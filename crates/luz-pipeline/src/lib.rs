@@ -17,6 +17,7 @@
 //!   the `type = "volume"` shapes of scene files ([`load_scene`]).
 //! * [`chunks`]: a volume tracked block by block with each method's halo and stitched by
 //!   global vertex keys, the surface of the in-memory run.
+//! * [`track_timed`]: surface tracking with its wall time.
 //! * [`comparison`]: a camera that frames a surface and the thesis's comparison lighting.
 //!
 //! SMAN normals of a gray-level torus phantom, with their error:
@@ -46,6 +47,7 @@ mod method;
 mod scene;
 pub mod sman;
 mod surface;
+mod timed;
 
 pub use dataset::{Dataset, Estimate, Tracked, cpu_seconds};
 pub use error::PipelineError;
@@ -54,3 +56,4 @@ pub use method::{METHODS, Method, MethodOptions};
 pub use scene::{VolumeShape, VolumeShapes, load_scene, parse_scene};
 pub use sman::{SmanFromFile, SmanFromVoxels, sman_for};
 pub use surface::{SURFACES, SurfaceKind, normalised_level, normals_on, place_on};
+pub use timed::track_timed;

@@ -6,13 +6,16 @@
 
 use super::viewer::{self, Variant};
 use super::{DemoContext, Figure};
+use crate::Context as _;
 use crate::chart::{Chart, Series, Style};
-use anyhow::Context as _;
 use luz_pipeline::comparison::{View, render_panels};
 use luz_pipeline::{Dataset, Method, SurfaceKind};
 use luz_surface::{AnalyticShape, AnyVolume, Phantom, PhantomKind, QuadMesh, Volume};
 use luz_trace::ToneMap;
 use std::sync::Arc;
+
+/// The slug of this part (`luz demo --only smooth`).
+pub const PART: &str = "smooth";
 
 /// The page section.
 const SECTION: &str = "Smooth surfaces";
@@ -22,7 +25,7 @@ const SECTION: &str = "Smooth surfaces";
 const PEERS_CSV: &str = include_str!("../../../../docs/normals/surfaces_peers.csv");
 
 /// Figures this part contributes to `luz demo`.
-pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
+pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
     let d = if ctx.quick { 61 } else { 101 };
     let mut figures = Vec::new();
     for gray in [true, false] {
@@ -57,7 +60,7 @@ fn render_row(
     file: &str,
     meshes: &[(&QuadMesh, &[glam::DVec3], String)],
     view: &View,
-) -> anyhow::Result<String> {
+) -> crate::Result<String> {
     let size = panel_size(ctx);
     let mut images = Vec::new();
     for (mesh, normals, _) in meshes {
@@ -73,7 +76,7 @@ fn render_row(
 }
 
 /// The torus of size `d`, voxel surface against smooth surface, both with GMAN normals.
-fn torus_row(ctx: &DemoContext, d: usize, gray: bool) -> anyhow::Result<Figure> {
+fn torus_row(ctx: &DemoContext, d: usize, gray: bool) -> crate::Result<Figure> {
     let phantom = Phantom::new(PhantomKind::Torus, d)?;
     let data = Dataset::phantom(&phantom, gray)?;
     let shape = phantom.shape()?;
@@ -109,10 +112,7 @@ fn torus_row(ctx: &DemoContext, d: usize, gray: bool) -> anyhow::Result<Figure> 
         &format!(
             "The same tracked quads twice, under one camera and one light (Phong without ambient, no shadows). Left: vertices at the voxel corners, GMAN normals from the {input} voxels: smooth shading inside a staircase outline. Right: every vertex moved inside its cell onto the curvature-corrected level set of the blob expansion of the {input} voxels, with that field's normal at the moved vertex (docs/theory.md §4.6); the outline follows the torus. Same quads, Euler characteristic and components; {held} vertices held back. Which method for which input (docs/normals.md): gman on the smooth surface for gray or binary voxels of thick structures; gman or sobel-tricubic on the voxel surface for thin ones; sman from `luz art --source projections` when there are projections and no voxels."
         ),
-        &format!(
-            "luz render --phantom torus --size {d}{} --surface smooth --normals gman --out torus.png",
-            if gray { " --gray" } else { "" }
-        ),
+        &ctx.remake(PART),
     );
     for (name, mesh, run) in [
         ("voxel", &voxel.mesh, &voxel_normals),
@@ -138,12 +138,12 @@ fn torus_row(ctx: &DemoContext, d: usize, gray: bool) -> anyhow::Result<Figure> 
 
 /// A label map made from the tooth (1 = dentin, 2 = enamel), each label's voxel and
 /// smooth surface.
-fn tooth_labels(ctx: &DemoContext) -> anyhow::Result<Figure> {
+fn tooth_labels(ctx: &DemoContext) -> crate::Result<Figure> {
     let path = ctx.data.join("tooth_103x94x161_uint8.raw");
     let tooth =
         luz_surface::read_volume(&path).with_context(|| format!("reading {}", path.display()))?;
     let AnyVolume::U8(values) = &tooth else {
-        anyhow::bail!("{}: expected uint8 voxels", path.display());
+        crate::error::bail!("{}: expected uint8 voxels", path.display());
     };
     // The thresholds of data/README.md: 120 = whole tooth, 200 = enamel.
     let labels: Volume<u8> = values.map(|&v| match v {
@@ -189,7 +189,7 @@ fn tooth_labels(ctx: &DemoContext) -> anyhow::Result<Figure> {
         &file,
         "A label map: the tooth's dentin and enamel",
         "The tooth CT (data/) turned into a label map: 1 = dentin (120 ≤ value < 200), 2 = enamel (value ≥ 200). Each label is its own surface, tracked from its own indicator; its smooth surface is placed against what lies outside each vertex (the other label or the background), so the boundary the two labels share is placed alike from both sides. Left to right: dentin voxel and smooth, enamel voxel and smooth, each with GMAN normals and framed alone. The speckles on the smooth dentin are where that label is only a voxel or two thick (the band of values between the two thresholds that wraps the enamel): the placement's wide binary blob cannot place those vertices on a level set inside their cells and holds them back (their count is below).",
-        "luz normals --volume labels.raw --label all --surface smooth --out labels.ply",
+        &ctx.remake(PART),
     );
     for (k, v) in numbers {
         fig = fig.number(&k, v);
@@ -210,7 +210,7 @@ struct PeerRow {
 }
 
 /// The rows of the peer CSV, and its date, machine and versions (from the first row).
-fn peer_rows() -> anyhow::Result<(Vec<PeerRow>, String)> {
+fn peer_rows() -> crate::Result<(Vec<PeerRow>, String)> {
     let mut lines = PEERS_CSV.lines();
     let header: Vec<&str> = lines.next().context("empty peer CSV")?.split(',').collect();
     let col = |name: &str| {
@@ -229,10 +229,10 @@ fn peer_rows() -> anyhow::Result<(Vec<PeerRow>, String)> {
     let mut about = String::new();
     for line in lines.filter(|l| !l.trim().is_empty()) {
         let f: Vec<&str> = line.split(',').collect();
-        let get = |name: &str| -> anyhow::Result<&str> {
+        let get = |name: &str| -> crate::Result<&str> {
             f.get(col(name)?).copied().context("short peer CSV row")
         };
-        let num = |name: &str| -> anyhow::Result<f64> {
+        let num = |name: &str| -> crate::Result<f64> {
             get(name)?
                 .parse::<f64>()
                 .with_context(|| format!("peer CSV {name}"))
@@ -248,7 +248,7 @@ fn peer_rows() -> anyhow::Result<(Vec<PeerRow>, String)> {
         }
         rows.push(PeerRow {
             shape: get("shape")?.into(),
-            size: get("size")?.parse()?,
+            size: get("size")?.parse().context("peer CSV size")?,
             input: get("input")?.into(),
             tool: get("tool")?.into(),
             method: get("method")?.into(),
@@ -262,7 +262,7 @@ fn peer_rows() -> anyhow::Result<(Vec<PeerRow>, String)> {
 
 /// Time against normal error and against position error, one point per method and size,
 /// for the torus (gray and binary inputs in one chart).
-fn peer_charts(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
+fn peer_charts(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
     let (rows, about) = peer_rows()?;
     let sizes: Vec<String> = {
         let mut s: Vec<usize> = rows.iter().map(|r| r.size).collect();
@@ -307,16 +307,16 @@ fn peer_charts(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
             &file,
             &format!("Surfaces against VTK, scikit-image and ITK: {what} error"),
             &format!(
-                "One point per method and size (sizes joined by a line, smallest first), on luz's torus phantom: gray partial-volume voxels at iso-level 0.5 for VTK FlyingEdges3D, scikit-image marching_cubes, ITK cuberille (vertices projected) and luz; the binary voxels for VTK SurfaceNets3D and luz. Errors against the analytic torus at every output vertex. Lower left is better. {about}. The chart is drawn from docs/normals/surfaces_peers.csv, which the command regenerates."
+                "One point per method and size (sizes joined by a line, smallest first), on luz's torus phantom: gray partial-volume voxels at iso-level 0.5 for VTK FlyingEdges3D, scikit-image marching_cubes, ITK cuberille (vertices projected) and luz; the binary voxels for VTK SurfaceNets3D and luz. Errors against the analytic torus at every output vertex. Lower left is better. {about}. The chart is drawn from docs/normals/surfaces_peers.csv, which `python3 benches/surfaces_peers.py` regenerates."
             ),
-            "python3 benches/surfaces_peers.py",
+            &ctx.remake(PART),
         ));
     }
     Ok(figures)
 }
 
 /// The smooth gray torus in a WebGL viewer.
-fn smooth_viewer(ctx: &DemoContext, d: usize) -> anyhow::Result<Figure> {
+fn smooth_viewer(ctx: &DemoContext, d: usize) -> crate::Result<Figure> {
     let phantom = Phantom::new(PhantomKind::Torus, d)?;
     let data = Dataset::phantom(&phantom, true)?;
     let smooth = data.surface(SurfaceKind::Smooth)?;
@@ -332,10 +332,10 @@ fn smooth_viewer(ctx: &DemoContext, d: usize) -> anyhow::Result<Figure> {
             SECTION,
             "",
             &format!("Turn the smooth torus, D = {d}"),
-            "The smooth surface of the gray torus (vertices on the curvature-corrected level set, normals of the same field) in a WebGL viewer (three.js): drag to turn, wheel to zoom, right-drag to pan. The .glb file holds the moved positions and their normals.",
             &format!(
-                "luz normals --phantom torus --size {d} --gray --surface smooth --out torus.glb"
+                "The smooth surface of the gray torus (vertices on the curvature-corrected level set, normals of the same field) in a WebGL viewer (three.js): drag to turn, wheel to zoom, right-drag to pan. The .glb file holds the moved positions and their normals; the mesh alone: `luz normals --phantom torus --size {d} --gray --surface smooth --out torus.glb`."
             ),
+            &ctx.remake(PART),
         ),
         &smooth.mesh,
         &[Variant {

@@ -2,13 +2,16 @@
 //! torus, and in the full demo the thesis's experiments of `luz bench normals`.
 
 use super::{DemoContext, Figure};
-use crate::bench::normals::{Case, FRONTIER_METHODS, measure, method_from_str};
+use crate::Context as _;
 use crate::chart::{Chart, Series, Style};
-use anyhow::Context as _;
+use crate::experiments::normals::{Case, FRONTIER_METHODS, measure, method_from_str};
 use luz_surface::PhantomKind;
 
+/// The slug of this part (`luz demo --only normals`).
+pub const PART: &str = "normals";
+
 /// Figures this part contributes to `luz demo`: ball and torus errors, and the charts.
-pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
+pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
     let d = if ctx.quick { 101 } else { 201 };
     let mut figures = Vec::new();
     for kind in [PhantomKind::Ball, PhantomKind::Torus] {
@@ -50,8 +53,9 @@ pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
             &format!("Normal estimators on the D = {d} {name}"),
             "Each point is one estimator (GMAN for α from 10 to 90, a from the cubic relation): \
              time for the normals alone against the rms error of theory eq 3.5 against the \
-             analytic normals. Lower left is better.",
-            &format!("luz normals --phantom {name} --size {d} --method gman --json"),
+             analytic normals. Lower left is better. One point (GMAN): `luz normals \
+             --phantom NAME --size D --method gman --json`.",
+            &ctx.remake(PART),
         )
         .number("vertices", case.mesh.vertices.len());
         for (k, v) in numbers {
@@ -67,13 +71,16 @@ pub fn demo(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
 
 /// The thesis experiments at full size (`luz bench normals --quick`: D from 231 to 421 in
 /// steps of 38), shown in the full demo.
-fn bench_figures(ctx: &DemoContext) -> anyhow::Result<Vec<Figure>> {
+fn bench_figures(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
     let out = ctx.file("normals/bench/normals.csv")?;
     let dir = out.parent().context("bench directory")?.to_path_buf();
-    crate::bench::normals::run(crate::bench::normals::Args {
-        out: dir,
-        quick: true,
-    })?;
+    let bench = crate::experiments::normals::run(&dir, true, ctx.report)?;
+    ctx.report.line(&format!(
+        "luz bench normals: {} points in {:.1} s, written to {}",
+        bench.points,
+        bench.seconds,
+        dir.display()
+    ));
     let cmd = "luz bench normals --out out/normals/bench --quick";
     let fig = |file: &str, title: &str, caption: &str| {
         Figure::new(
