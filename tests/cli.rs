@@ -1340,3 +1340,75 @@ fn caption_commands_remake_their_figures_alone() {
     assert!(patterns >= 2);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `--chunk`: a volume file tracked in blocks gives the surface of the whole-volume run
+/// (counts, topology, the threshold), for `luz surface` on both surfaces and `luz normals`
+/// with a local method; the mesh written holds the same vertices.
+#[test]
+fn volumes_tracked_in_blocks_give_the_whole_volumes_surface() {
+    let dir = scratch("chunk");
+    let tooth = tooth();
+    for surface in ["voxel", "smooth"] {
+        let whole = json(&luz(&[
+            "surface",
+            "--volume",
+            &tooth,
+            "--surface",
+            surface,
+            "--chunk",
+            "0",
+            "--json",
+        ]));
+        let blocks = json(&luz(&[
+            "surface",
+            "--volume",
+            &tooth,
+            "--surface",
+            surface,
+            "--chunk",
+            "24",
+            "--json",
+        ]));
+        for key in [
+            "vertices",
+            "faces",
+            "edges",
+            "components",
+            "euler",
+            "threshold",
+        ] {
+            assert_eq!(whole[key], blocks[key], "{surface}: {key}");
+        }
+        assert!(whole.get("blocks").is_none());
+        assert!(blocks["blocks"].as_u64().unwrap() > 8, "{blocks}");
+    }
+    let (a, b) = (dir.join("whole.obj"), dir.join("blocks.obj"));
+    for (chunk, out) in [("0", &a), ("20", &b)] {
+        let j = json(&luz(&[
+            "normals",
+            "--volume",
+            &tooth,
+            "--method",
+            "gman",
+            "--chunk",
+            chunk,
+            "--out",
+            out.to_str().unwrap(),
+            "--json",
+        ]));
+        assert!(j["total_seconds"].as_f64().unwrap() > 0.0);
+    }
+    let vertices = |p: &Path| {
+        let mut v: Vec<String> = std::fs::read_to_string(p)
+            .unwrap()
+            .lines()
+            .filter(|l| l.starts_with("v "))
+            .map(str::to_string)
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(vertices(&a), vertices(&b));
+    let e = failure(&["surface", "--volume", &tooth, "--chunk", "big"]);
+    assert!(e.contains("--chunk"), "{e}");
+}

@@ -164,6 +164,81 @@ impl InputArgs {
     }
 }
 
+/// `--chunk`: how `luz surface` and `luz normals` track a volume file.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ChunkArg {
+    /// Track a volume file in blocks of SIDE voxels, each read with the halo its method
+    /// needs, in parallel, and stitched by global vertex keys (the same surface and
+    /// normals): only the volume in the type its file holds and the running blocks are in
+    /// memory, not 6 bytes per voxel. `auto` (default) does so for volumes of more than
+    /// 256³ voxels, in blocks of 128; `0` tracks the whole volume at once. Label maps and
+    /// phantoms are tracked whole; SMAN (not local) refuses blocks.
+    #[arg(long, default_value = "auto", value_parser = chunk_choice)]
+    pub chunk: ChunkChoice,
+}
+
+/// A `--chunk` value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ChunkChoice {
+    /// Blocks of 128 for volumes over 256³ voxels.
+    Auto,
+    /// Blocks of this side (0: the whole volume).
+    Side(usize),
+}
+
+fn chunk_choice(s: &str) -> Result<ChunkChoice, String> {
+    match s.trim() {
+        "auto" => Ok(ChunkChoice::Auto),
+        t => t
+            .parse::<usize>()
+            .map(ChunkChoice::Side)
+            .map_err(|_| format!("{s:?} is neither `auto` nor a side in voxels")),
+    }
+}
+
+impl ChunkArg {
+    /// The block side for a volume of `voxels`, or `None` to track it whole.
+    pub fn side_for(&self, voxels: usize) -> Option<usize> {
+        match self.chunk {
+            ChunkChoice::Auto => (voxels > 256 * 256 * 256).then_some(128),
+            ChunkChoice::Side(0) => None,
+            ChunkChoice::Side(n) => Some(n),
+        }
+    }
+}
+
+/// What a command that can track in blocks runs on ([`InputArgs::blocks_or_whole`]).
+pub enum Input {
+    /// A volume file in the type it holds, to track in blocks of this side.
+    Blocks(luz_surface::AnyVolume, usize),
+    /// A volume file to track whole.
+    Whole(Dataset),
+    /// Phantoms and label maps: [`InputArgs::each_dataset`].
+    Each,
+}
+
+impl InputArgs {
+    /// A volume file (no label map) read in the type its file holds, to track in blocks
+    /// when `chunk` says so, or as its dataset; [`Input::Each`] for the other inputs.
+    pub fn blocks_or_whole(&self, chunk: &ChunkArg) -> anyhow::Result<Input> {
+        match (self.phantom, &self.volume, self.label) {
+            (None, Some(path), None) if chunk.chunk != ChunkChoice::Side(0) => {
+                let v = luz_surface::read_volume(path)?;
+                let voxels = v.dims().iter().product();
+                Ok(match chunk.side_for(voxels) {
+                    Some(side) => Input::Blocks(v, side),
+                    None => Input::Whole(Dataset::volume(
+                        &path.display().to_string(),
+                        &v,
+                        self.threshold,
+                    )?),
+                })
+            }
+            _ => Ok(Input::Each),
+        }
+    }
+}
+
 /// Fails when `option` was given although it does not apply; `why` says what it needs.
 /// Options are never dropped silently (docs/limits.md).
 pub fn refuse_unused(given: bool, option: &str, why: &str) -> anyhow::Result<()> {

@@ -1,7 +1,7 @@
 //! `luz normals`: vertex normals of a tracked surface by any method of luz-normals, and
 //! their error against the analytic normals of phantoms (docs/theory.md §4, eq 3.5).
 
-use crate::input::{InputArgs, SurfaceArg, labelled_path};
+use crate::input::{ChunkArg, Input, InputArgs, SurfaceArg, labelled_path};
 use crate::progress::spinner;
 use crate::stages::Stages;
 use anyhow::Context;
@@ -15,6 +15,8 @@ pub struct Args {
     pub input: InputArgs,
     #[command(flatten)]
     pub surface: SurfaceArg,
+    #[command(flatten)]
+    pub chunk: ChunkArg,
     /// Method: face-average, sobel-trilinear, sobel-tricubic, sobel-bspline, gman[:ALPHA],
     /// ii[:R], covariance-blob[:A], sman[:FILE]. Which to use: gman with --surface smooth for
     /// gray or binary voxels of thick structures; gman or sobel-tricubic on the voxel surface
@@ -66,7 +68,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     method.estimator()?;
     let mut objects = Vec::new();
     let mut st = Stages::start();
-    args.input.each_dataset(|label, data| {
+    let mut each = |label: Option<i64>, data: luz_pipeline::Dataset| -> anyhow::Result<()> {
         st.lap("load");
         let out = args.out.as_ref().map(|o| labelled_path(o, label));
         if let Some(out) = &out {
@@ -76,7 +78,29 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         objects.push(j);
         st = Stages::start();
         Ok(())
-    })?;
+    };
+    match args.input.blocks_or_whole(&args.chunk)? {
+        Input::Blocks(volume, side) if method.reach()?.is_some() => {
+            st.lap("load");
+            objects.push(in_blocks(&args, &method, &volume, side, &mut st)?);
+        }
+        Input::Blocks(volume, _) => each(
+            None,
+            luz_pipeline::Dataset::volume(
+                &args
+                    .input
+                    .volume
+                    .as_deref()
+                    .unwrap_or(std::path::Path::new("volume"))
+                    .display()
+                    .to_string(),
+                &volume,
+                args.input.threshold,
+            )?,
+        )?,
+        Input::Whole(data) => each(None, data)?,
+        Input::Each => args.input.each_dataset(each)?,
+    }
     if args.json {
         match objects.as_slice() {
             [j] if j.get("label").is_none() => println!("{j}"),
@@ -185,5 +209,67 @@ fn one_surface(
         println!("wrote {}", out.display());
     }
     println!("whole run {}", st.text());
+    Ok(j)
+}
+
+/// `luz normals` on a volume file tracked in blocks of `side` voxels
+/// ([`luz_pipeline::chunks`]; `method` is local): writes the mesh with its normals, prints
+/// the summary and returns its JSON. The per-vertex fallback counts are not kept across
+/// blocks (`fallbacks` is null).
+fn in_blocks(
+    args: &Args,
+    method: &Method,
+    volume: &luz_surface::AnyVolume,
+    side: usize,
+    st: &mut Stages,
+) -> anyhow::Result<serde_json::Value> {
+    use luz_pipeline::chunks::{ChunkSettings, track_in_chunks};
+    let kind = args.surface.surface;
+    let settings = ChunkSettings::for_any(
+        volume,
+        args.input.threshold,
+        method.clone(),
+        kind,
+        luz_surface::Connectivity::Six,
+    )?;
+    let bar = crate::progress::Bars::single("luz normals: blocks", 0, "blocks", !args.json);
+    let t = std::time::Instant::now();
+    let chunked = track_in_chunks(volume, side, &settings, &|done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    })?;
+    bar.finish_and_clear();
+    let seconds = t.elapsed().as_secs_f64();
+    st.lap("surface_and_normals");
+    if let Some(out) = &args.out {
+        luz_surface::write_mesh(out, &chunked.mesh, Some(&chunked.normals))
+            .with_context(|| format!("writing {}", out.display()))?;
+        st.lap("write");
+    }
+    let vertices = chunked.mesh.vertices.len();
+    let mut j = serde_json::json!({
+        "method": method.label(),
+        "vertices": vertices,
+        "fallbacks": null,
+        "seconds": seconds,
+        "surface": kind.name(),
+        "surface_seconds": chunked.placement_seconds,
+        "threshold": settings.threshold,
+        "source": if settings.gray_range.is_some() { "gray" } else { "binary" },
+        "blocks": chunked.tasks,
+        "block_side": side,
+    });
+    st.add_to(&mut j);
+    if !args.json {
+        println!(
+            "{}: {vertices} vertices in {} blocks of {side}³ voxels, {seconds:.3} s (fallbacks are not counted in blocks)",
+            method.label(),
+            chunked.tasks
+        );
+        if let Some(out) = &args.out {
+            println!("wrote {}", out.display());
+        }
+        println!("whole run {}", st.text());
+    }
     Ok(j)
 }

@@ -1,7 +1,7 @@
 //! `luz surface`: Artzy surface tracking of a phantom or a volume file (docs/theory.md §1), with
 //! mesh output and a JSON summary.
 
-use crate::input::{InputArgs, SurfaceArg, labelled_path};
+use crate::input::{ChunkArg, Input, InputArgs, SurfaceArg, labelled_path};
 use crate::progress::spinner;
 use crate::stages::Stages;
 use anyhow::Context as _;
@@ -17,6 +17,8 @@ pub struct Args {
     pub input: InputArgs,
     #[command(flatten)]
     pub surface: SurfaceArg,
+    #[command(flatten)]
+    pub chunk: ChunkArg,
     /// Object connectivity: 6 (faces) or 18 (faces and edges).
     #[arg(long, default_value_t = 6)]
     pub connectivity: u32,
@@ -117,7 +119,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut summaries = Vec::new();
     let show = !args.json;
     let mut st = Stages::start();
-    args.input.each_dataset(|label, data| {
+    let mut each = |label: Option<i64>, data: Dataset| -> anyhow::Result<()> {
         let data = surface_data(&args.input, data)?;
         st.lap("load");
         let (mut mesh, seconds) = spinner("luz surface: tracking", show, || {
@@ -154,7 +156,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         summaries.push(j);
         st = Stages::start();
         Ok(())
-    })?;
+    };
+    match args.input.blocks_or_whole(&args.chunk)? {
+        Input::Blocks(volume, side) => {
+            st.lap("load");
+            let j = in_blocks(&args, &volume, side, conn, &mut st)?;
+            summaries.push(j);
+        }
+        Input::Whole(data) => each(None, data)?,
+        Input::Each => args.input.each_dataset(each)?,
+    }
     if args.json {
         match summaries.as_slice() {
             [j] if j.get("label").is_none() => println!("{j}"),
@@ -162,6 +173,55 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// `luz surface` on a volume file tracked in blocks of `side` voxels
+/// ([`luz_pipeline::chunks`]): writes the mesh, prints the summary and returns its JSON.
+fn in_blocks(
+    args: &Args,
+    volume: &luz_surface::AnyVolume,
+    side: usize,
+    conn: Connectivity,
+    st: &mut Stages,
+) -> anyhow::Result<serde_json::Value> {
+    use luz_pipeline::chunks::{ChunkSettings, track_in_chunks};
+    let kind = args.surface.surface;
+    let settings = ChunkSettings::for_any(
+        volume,
+        args.input.threshold,
+        luz_pipeline::Method::FaceAverage,
+        kind,
+        conn,
+    )?;
+    let bar = crate::progress::Bars::single("luz surface: blocks", 0, "blocks", !args.json);
+    let t = std::time::Instant::now();
+    let chunked = track_in_chunks(volume, side, &settings, &|done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    })?;
+    bar.finish_and_clear();
+    let seconds = t.elapsed().as_secs_f64();
+    st.lap("track");
+    if let Some(out) = &args.out {
+        luz_surface::write_mesh(out, &chunked.mesh, None)
+            .with_context(|| format!("writing {}", out.display()))?;
+        st.lap("write");
+    }
+    let mut s = Summary::of(&chunked.mesh, seconds);
+    s.threshold = settings.threshold;
+    if kind == SurfaceKind::Smooth {
+        s.surface = "smooth";
+        s.surface_seconds = chunked.placement_seconds;
+    }
+    if !args.json {
+        print_summary(&s, args.out.as_deref(), st);
+        println!("tracked in {} blocks of {side}³ voxels", chunked.tasks);
+    }
+    let mut j = serde_json::to_value(&s)?;
+    j["blocks"] = chunked.tasks.into();
+    j["block_side"] = side.into();
+    st.add_to(&mut j);
+    Ok(j)
 }
 
 /// The text summary of one surface.
