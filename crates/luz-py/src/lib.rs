@@ -8,7 +8,7 @@
 //! argument is converted through [`args`], so a wrong type names the function, the
 //! argument, the value and what is accepted.
 //!
-//! * [`volumes`]: `read_volume`, `phantom`.
+//! * [`volumes`]: `read_volume`, `phantom` and the `Geometry` that places voxels in the world.
 //! * [`surface`]: `track` and `Surface`, the voxel surface or the smooth one.
 //! * [`normals`]: `normals`, every method of luz-pipeline's [`luz_pipeline::Method`].
 //! * [`blob`]: `blob` / `Blob`, Kaiser–Bessel blobs over arrays.
@@ -39,6 +39,7 @@ fn _luz(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("METHODS", luz_pipeline::METHODS)?;
     m.add_class::<surface::Surface>()?;
     m.add_class::<blob::Blob>()?;
+    m.add_class::<volumes::Geometry>()?;
     m.add_function(wrap_pyfunction!(volumes::read_volume, m)?)?;
     m.add_function(wrap_pyfunction!(volumes::phantom, m)?)?;
     m.add_function(wrap_pyfunction!(surface::track, m)?)?;

@@ -86,6 +86,35 @@ class Surface:
         """Largest per-axis distance (voxels) of a vertex from its corner: 0 or <= 0.5."""
     def __len__(self) -> int: ...
 
+Points = Union[Surface, npt.ArrayLike]
+
+class Geometry:
+    """Where a volume's voxels are in the world: the origin (world x, y, z of the centre of
+    voxel (0, 0, 0)) and the spacing, the grid's axes along the world's. Voxel coordinates
+    v (x, y, z) are at origin + spacing * v per axis, where the tool's .glb/.obj/.ply
+    files put them."""
+
+    def __init__(
+        self,
+        spacing: Sequence[float] = (1.0, 1.0, 1.0),
+        origin: Sequence[float] = (0.0, 0.0, 0.0),
+    ) -> None:
+        """`spacing` per array axis (z, y, x), each > 0; `origin` (x, y, z), finite."""
+    @property
+    def origin(self) -> Tuple[float, float, float]:
+        """World position (x, y, z) of the centre of voxel (0, 0, 0)."""
+    @property
+    def spacing(self) -> Spacing:
+        """Voxel size per array axis (z, y, x)."""
+    @property
+    def affine(self) -> npt.NDArray[np.float64]:
+        """4×4: voxel coordinates (x, y, z, 1) to world (x, y, z, 1)."""
+    def to_world(self, points: Points) -> npt.NDArray[np.float64]:
+        """World coordinates of a Surface's vertices (V×3, in order) or of points (..., 3)
+        in voxel coordinates (x, y, z)."""
+    def to_voxel(self, points: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """Voxel coordinates (x, y, z) of world points (..., 3)."""
+
 class Blob:
     """Kaiser-Bessel blob b(r) of order m, taper alpha and radius a (docs/theory.md §2)."""
 
@@ -126,8 +155,9 @@ class NormalStats(TypedDict, total=False):
     p99_deg: float
     max_deg: float
 
-def read_volume(path: Union[str, os.PathLike[str]]) -> Tuple[npt.NDArray[Any], Spacing]:
-    """A volume file as an array (z, y, x) and its spacing per array axis (z, y, x).
+def read_volume(path: Union[str, os.PathLike[str]]) -> Tuple[npt.NDArray[Any], Geometry]:
+    """A volume file as an array (z, y, x) and its Geometry (spacing per array axis
+    (z, y, x), origin); ``luz.read_volume`` wraps the pair as a ``luz.Volume``.
 
     Raises FileError (unreadable, missing, not a regular file), FormatError (malformed),
     LimitExceeded / MemoryLimit (over a limit or the memory available)."""
@@ -138,8 +168,10 @@ def phantom(
     gray: bool = False,
     margin: Optional[int] = None,
     tube: Optional[float] = None,
-) -> Tuple[npt.NDArray[Any], Spacing]:
-    """luz's ball or torus phantom: bool (binary) or float32 (gray) array (z, y, x)."""
+) -> Tuple[npt.NDArray[Any], Geometry]:
+    """luz's ball or torus phantom: bool (binary) or float32 (gray) array (z, y, x) and
+    its Geometry (unit spacing, the solid centred on the world origin); ``luz.phantom``
+    wraps the pair as a ``luz.Volume``."""
 
 def track(
     volume: npt.NDArray[Any],
