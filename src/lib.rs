@@ -23,3 +23,9 @@ pub use luz_pipeline as pipeline;
 pub use luz_polar as polar;
 pub use luz_surface as surface;
 pub use luz_trace as trace;
+
+/// The Rust snippets of README.md, compiled and run as doctests of this crate
+/// (`cargo test --release -p luz --doc`), so the README shows code that builds.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
