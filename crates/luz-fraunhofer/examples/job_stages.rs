@@ -1,47 +1,51 @@
-//! Times each stage of the pattern job (aperture → FFT → composite → display → file).
+//! Times each stage of the pattern job as `luz pattern --aperture circle --size N --pad 2
+//! --color rgb3 --form log-squared:1000 --layout corner --out FILE.png` runs it: aperture →
+//! FFT → first dark ring and energy → display form → thesis composite → layout → file.
 //!
-//! Run: `cargo run --release -p luz-fraunhofer --example job_stages -- 1024 out.png`
+//! Run: `cargo run --release -p luz-fraunhofer --example job_stages -- 1024 out.png [ROUNDS]`
+//!
+//! Prints one line per round; the first round is what a fresh process pays (page faults
+//! of every new buffer included), later rounds reuse freed memory.
 
-use luz_fraunhofer::{Aperture, FarField, Form, Normalisation, thesis_composite};
+use luz_fraunhofer::{Aperture, FarField, Form, Layout, Normalisation, thesis_composite};
 use std::time::Instant;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let n: usize = args.next().map_or(Ok(1024), |s| s.parse())?;
     let out = args.next().unwrap_or_else(|| "pattern.png".into());
-    let t = Instant::now();
-    let far = FarField::new(n, n, 2)?;
-    let t_plan = t.elapsed().as_secs_f64();
-    let t = Instant::now();
-    let a = Aperture::circle(n, n as f64 / 8.0, 1e-6, 4)?;
-    let t_ap = t.elapsed().as_secs_f64();
-    let t = Instant::now();
-    let p = far.intensity(&a)?;
-    let t_fft = t.elapsed().as_secs_f64();
-    // Warm repeats: the first call also pays the page faults of its fresh buffers.
-    let mut t_fft_warm = f64::INFINITY;
-    for _ in 0..3 {
-        let t = Instant::now();
-        std::hint::black_box(far.intensity(&a)?);
-        t_fft_warm = t_fft_warm.min(t.elapsed().as_secs_f64());
+    let rounds: usize = args.next().map_or(Ok(1), |s| s.parse())?;
+    for round in 0..rounds {
+        let mut stages = Vec::new();
+        let mut lap = {
+            let mut t = Instant::now();
+            move |name: &'static str, stages: &mut Vec<(&'static str, f64)>| {
+                stages.push((name, t.elapsed().as_secs_f64()));
+                t = Instant::now();
+            }
+        };
+        let far = FarField::new(n, n, 2)?;
+        let a = Aperture::circle(n, n as f64 / 8.0, 1e-6, 4)?;
+        lap("aperture", &mut stages);
+        let p = far.intensity(&a)?;
+        lap("fft", &mut stages);
+        let ring = p.first_dark_ring();
+        let ratio = p.total() / a.energy();
+        lap("ring_energy", &mut stages);
+        let d = p.display(Form::LogSquared { weight: 1000.0 }, Normalisation::Peak)?;
+        lap("display", &mut stages);
+        let rgb = thesis_composite(&d);
+        lap("composite", &mut stages);
+        let rgb = rgb.to_layout(Layout::Corner);
+        lap("layout", &mut stages);
+        rgb.write(std::path::Path::new(&out))?;
+        lap("file", &mut stages);
+        let total: f64 = stages.iter().map(|s| s.1).sum();
+        let line: Vec<String> = stages.iter().map(|(k, v)| format!("{k}={v:.4}")).collect();
+        println!(
+            "n={n} round={round} {} total={total:.4} ring_bins={ring:?} energy_ratio={ratio:.6}",
+            line.join(" ")
+        );
     }
-    let t = Instant::now();
-    let ring = p.first_dark_ring();
-    let t_ring = t.elapsed().as_secs_f64();
-    let t = Instant::now();
-    let d = p.display(Form::LogSquared { weight: 1000.0 }, Normalisation::Peak)?;
-    let t_disp = t.elapsed().as_secs_f64();
-    let t = Instant::now();
-    let rgb = thesis_composite(&d);
-    let t_comp = t.elapsed().as_secs_f64();
-    let t = Instant::now();
-    rgb.write(std::path::Path::new(&out))?;
-    let t_file = t.elapsed().as_secs_f64();
-    let total = t_ap + t_fft + t_ring + t_disp + t_comp + t_file;
-    println!(
-        "n={n} plan={t_plan:.4} aperture={t_ap:.4} fft_intensity={t_fft:.4} (warm {t_fft_warm:.4}) ring={t_ring:.4} \
-         display={t_disp:.4} composite={t_comp:.4} file={t_file:.4} total={:.4} ring_bins={ring:?}",
-        total
-    );
     Ok(())
 }

@@ -124,12 +124,23 @@ fn axis_taps(n: usize, factor: f64) -> Vec<(usize, usize, f32)> {
 /// the per-axis taps computed once, so each channel costs four loads per pixel.
 pub fn thesis_composite(pattern: &Pattern) -> RgbImage {
     let (w, h) = (pattern.width(), pattern.height());
-    let corner = pattern.to_layout(Layout::Corner);
+    // The taps are laid out for the corner layout: a centred pattern is shifted first, a
+    // corner one is read where it is (no copy).
+    let shifted;
+    let corner = if pattern.layout() == Layout::Corner {
+        pattern
+    } else {
+        shifted = pattern.to_layout(Layout::Corner);
+        &shifted
+    };
     let src = corner.values();
     let f = THESIS_WAVELENGTHS_NM.map(|l| THESIS_WAVELENGTHS_NM[0] / l);
     let taps_x = [axis_taps(w, f[1]), axis_taps(w, f[2])];
     let taps_y = [axis_taps(h, f[1]), axis_taps(h, f[2])];
+    // Zeroed by the allocator (untouched pages), advised as huge before the threads
+    // write it (crate::buffer).
     let mut data = vec![[0.0f32; 3]; w * h];
+    crate::buffer::advise_huge_pages(&data);
     data.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
         for (px, &r) in row.iter_mut().zip(&src[y * w..(y + 1) * w]) {
             px[0] = r;
@@ -146,8 +157,12 @@ pub fn thesis_composite(pattern: &Pattern) -> RgbImage {
         }
     });
     let img = RgbImage::from_pixels(w, h, Layout::Corner, data)
-        .unwrap_or_else(|_| RgbImage::from_pattern(&corner));
-    img.to_layout(pattern.layout())
+        .unwrap_or_else(|_| RgbImage::from_pattern(corner));
+    if pattern.layout() == Layout::Corner {
+        img
+    } else {
+        img.to_layout(pattern.layout())
+    }
 }
 
 /// The spectrum of the light.

@@ -135,15 +135,17 @@ impl FarField {
         FarField::memory_estimate(self.height, self.padded_width, self.padded_height)
     }
 
-    fn buffer<T: Clone>(&self, what: &str, len: usize, value: T) -> Result<Vec<T>> {
-        Ok(luz_io::try_vec(
+    /// A buffer of `len` copies of `value`, after the memory check, filled in parallel
+    /// (crate::buffer: a buffer of this size is bound by the first touches of its pages).
+    fn buffer<T: Copy + Send + Sync>(&self, what: &str, len: usize, value: T) -> Result<Vec<T>> {
+        crate::buffer::filled(
             &format!(
                 "far field {what} ({} × {} padded)",
                 self.padded_width, self.padded_height
             ),
             len,
             value,
-        )?)
+        )
     }
 
     /// The padded (FFT) size, width × height.

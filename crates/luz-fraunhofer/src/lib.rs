@@ -25,6 +25,7 @@
 
 pub mod aperture;
 pub mod axes;
+mod buffer;
 pub mod cie;
 pub mod colour;
 pub mod error;

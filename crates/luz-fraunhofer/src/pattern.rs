@@ -78,7 +78,9 @@ pub fn convert_layout<T: Copy + Send + Sync>(
     to: Layout,
 ) -> Vec<T> {
     if from == to {
-        return data.to_vec();
+        // In parallel: a copy of a large image is bound by the first touches of its fresh
+        // pages, which the threads then share.
+        return data.par_iter().copied().collect();
     }
     // out index (x, y) holds in index (x + sx, y + sy) mod (w, h).
     let (sx, sy) = match (from, to) {
@@ -120,16 +122,7 @@ pub fn apply_display(
     normalisation: Normalisation,
 ) -> Result<()> {
     let (w, h) = size;
-    if let Form::LogSquared { weight } = form
-        && !(weight.is_finite() && weight > 0.0)
-    {
-        return Err(invalid("log weight", weight, "must be finite and > 0"));
-    }
-    if let Normalisation::ExcludingPeak { radius } = normalisation
-        && !(radius.is_finite() && radius >= 0.0)
-    {
-        return Err(invalid("excluded radius", radius, "must be finite and ≥ 0"));
-    }
+    check_display(form, normalisation)?;
     let max_of = |v: &[f32]| v.par_iter().cloned().reduce(|| 0.0f32, f32::max);
     let mut known_max = None;
     match form {
@@ -169,6 +162,52 @@ pub fn apply_display(
         values.par_iter_mut().for_each(|v| *v *= s);
     }
     Ok(())
+}
+
+/// Refuses a log weight that is not finite and > 0 and an excluded radius that is not
+/// finite and ≥ 0.
+fn check_display(form: Form, normalisation: Normalisation) -> Result<()> {
+    if let Form::LogSquared { weight } = form
+        && !(weight.is_finite() && weight > 0.0)
+    {
+        return Err(invalid("log weight", weight, "must be finite and > 0"));
+    }
+    if let Normalisation::ExcludingPeak { radius } = normalisation
+        && !(radius.is_finite() && radius >= 0.0)
+    {
+        return Err(invalid("excluded radius", radius, "must be finite and ≥ 0"));
+    }
+    Ok(())
+}
+
+/// [`apply_display`] of log-squared with peak normalisation on one channel, as one pass
+/// from `values` into a new buffer: `ln(1 + max(v, 0) · w / peak) · s`, the same two
+/// roundings in the same order as the form's pass and then the scaling pass. None where
+/// that shortcut does not apply (another form or normalisation, a peak that is not
+/// positive and finite).
+fn log_squared_peak(
+    values: &[f32],
+    form: Form,
+    normalisation: Normalisation,
+) -> Option<Result<Vec<f32>>> {
+    let (Form::LogSquared { weight }, Normalisation::Peak) = (form, normalisation) else {
+        return None;
+    };
+    let peak = values.par_iter().cloned().reduce(|| 0.0f32, f32::max);
+    if !(peak > 0.0 && peak.is_finite()) {
+        return None;
+    }
+    let k = weight / peak;
+    // The maximum after the form is ln(1 + w), at the former peak.
+    let divisor = f64::from(weight.ln_1p());
+    let s =
+        (divisor > 0.0 && divisor.is_finite() && divisor != 1.0).then(|| (1.0 / divisor) as f32);
+    const WHAT: &str = "display form of the pattern";
+    let form = |v: f32| (v.max(0.0) * k).ln_1p();
+    Some(match s {
+        Some(s) => crate::buffer::collect(WHAT, values.par_iter().map(|&v| form(v) * s)),
+        None => crate::buffer::collect(WHAT, values.par_iter().map(|&v| form(v))),
+    })
 }
 
 /// One annulus of a radial profile.
@@ -323,7 +362,17 @@ impl Pattern {
 
     /// A display form with a normalisation (see [`apply_display`]).
     pub fn display(&self, form: Form, normalisation: Normalisation) -> Result<Pattern> {
-        let mut data = self.data.clone();
+        check_display(form, normalisation)?;
+        if let Some(data) = log_squared_peak(&self.data, form, normalisation) {
+            return Ok(Pattern::from_parts(
+                self.width,
+                self.height,
+                self.layout,
+                data?,
+            ));
+        }
+        let mut data =
+            crate::buffer::collect("display form of the pattern", self.data.par_iter().copied())?;
         apply_display(
             &mut data,
             1,
@@ -354,9 +403,7 @@ impl Pattern {
         let r_max = w as f64 / 2.0;
         let nbins = (r_max / bin_width).floor() as usize + 1;
         // Squared radius per axis, tabulated once: r² = kx² + (ky · w/h)².
-        let sx: Vec<f64> = (0..w)
-            .map(|x| (signed_frequency(x, 0, w, h, layout).0 as f64).powi(2))
-            .collect();
+        let sx = self.squared_kx();
         let yscale = w as f64 / h as f64;
         let inv_bw = 1.0 / bin_width;
         let r_max2 = r_max * r_max;
@@ -396,15 +443,51 @@ impl Pattern {
                     a
                 },
             );
-        Ok(sums
-            .into_iter()
-            .filter(|s| s.2 > 0)
-            .map(|(r, v, n)| RadialBin {
-                radius: r / n as f64,
-                mean: v / n as f64,
-                count: n,
-            })
-            .collect())
+        Ok(profile_of(sums))
+    }
+
+    /// kx² of every column.
+    fn squared_kx(&self) -> Vec<f64> {
+        let (w, h, layout) = (self.width, self.height, self.layout);
+        (0..w)
+            .map(|x| (signed_frequency(x, 0, w, h, layout).0 as f64).powi(2))
+            .collect()
+    }
+
+    /// The first `bins` annuli of [`Pattern::radial_profile`] (annuli of `bin_width`
+    /// bins, `bins · bin_width` + 1 < w/2), each summed over the same bins as there:
+    /// only the rows and columns within that radius are read, in order.
+    fn inner_profile(&self, bin_width: f64, bins: usize) -> Vec<RadialBin> {
+        let (w, h, layout) = (self.width, self.height, self.layout);
+        let r_max = w as f64 / 2.0;
+        let nbins = (r_max / bin_width).floor() as usize + 1;
+        let sx = self.squared_kx();
+        let yscale = w as f64 / h as f64;
+        let inv_bw = 1.0 / bin_width;
+        // Every bin below `bins` lies within this radius (and within r_max).
+        let reach = bins as f64 * bin_width + 1.0;
+        let reach2 = reach * reach;
+        let mut sums = vec![(0.0f64, 0.0f64, 0usize); bins];
+        for (y, row) in self.data.chunks(w).enumerate() {
+            let ky = signed_frequency(0, y, w, h, layout).1 as f64 * yscale;
+            let ky2 = ky * ky;
+            if ky2 > reach2 {
+                continue;
+            }
+            for (&v, &kx2) in row.iter().zip(&sx) {
+                let r2 = kx2 + ky2;
+                if r2 <= reach2 {
+                    let r = r2.sqrt();
+                    let b = ((r * inv_bw) as usize).min(nbins - 1);
+                    if let Some(s) = sums.get_mut(b) {
+                        s.0 += r;
+                        s.1 += f64::from(v);
+                        s.2 += 1;
+                    }
+                }
+            }
+        }
+        profile_of(sums)
     }
 
     /// Local minima and maxima of the radial profile (annuli of half a bin), each extreme
@@ -414,43 +497,80 @@ impl Pattern {
         let Ok(profile) = self.radial_profile(0.5) else {
             return Extrema::default();
         };
-        let mut out = Extrema::default();
-        for i in 1..profile.len().saturating_sub(1) {
-            let (a, b, c) = (profile[i - 1].mean, profile[i].mean, profile[i + 1].mean);
-            // An extremum must also be extreme over ±EXTREMUM_WINDOW annuli, so that the
-            // small wiggles of a jagged (non-anti-aliased) aperture are not taken as rings.
-            let lo = i.saturating_sub(EXTREMUM_WINDOW);
-            let hi = (i + EXTREMUM_WINDOW).min(profile.len() - 1);
-            let window = &profile[lo..=hi];
-            let is_min = b < a && b <= c && window.iter().all(|q| b <= q.mean);
-            let is_max = b > a && b >= c && window.iter().all(|q| b >= q.mean);
-            if !(is_min || is_max) {
-                continue;
-            }
-            let pts = [
-                (profile[i - 1].radius, a),
-                (profile[i].radius, b),
-                (profile[i + 1].radius, c),
-            ];
-            let (r, v) = parabola_vertex(pts).unwrap_or((profile[i].radius, b));
-            let e = Extremum {
-                radius: r.clamp(pts[0].0, pts[2].0),
-                value: v,
-            };
-            if is_min {
-                out.minima.push(e);
-            } else {
-                out.maxima.push(e);
-            }
-        }
-        out
+        extrema_of(&profile, profile.len(), false)
     }
 
     /// Radius in bins of the first dark ring (the first minimum of the azimuthally
     /// averaged profile), or None when the profile has no minimum (a flat or zero pattern).
+    ///
+    /// The profile is read outwards from the centre, in discs of 64, 256, … annuli, until a
+    /// disc holds a minimum whose window lies inside it; that minimum is the one the whole
+    /// profile ([`Pattern::radial_extrema`]) finds first, from the same sums.
     pub fn first_dark_ring(&self) -> Option<f64> {
+        const BIN: f64 = 0.5;
+        let r_max = self.width as f64 / 2.0;
+        let mut bins = 64;
+        while bins as f64 * BIN + 2.0 < r_max {
+            let profile = self.inner_profile(BIN, bins);
+            // A minimum at i is decided once its window, i + EXTREMUM_WINDOW, is inside.
+            let decided = profile.len().saturating_sub(EXTREMUM_WINDOW);
+            if let Some(e) = extrema_of(&profile, decided, true).minima.first() {
+                return Some(e.radius);
+            }
+            bins *= 4;
+        }
         self.radial_extrema().minima.first().map(|e| e.radius)
     }
+}
+
+/// The annuli of per-bin sums (radius, value, count), empty annuli left out.
+fn profile_of(sums: Vec<(f64, f64, usize)>) -> Vec<RadialBin> {
+    sums.into_iter()
+        .filter(|s| s.2 > 0)
+        .map(|(r, v, n)| RadialBin {
+            radius: r / n as f64,
+            mean: v / n as f64,
+            count: n,
+        })
+        .collect()
+}
+
+/// The extrema of `profile` at annuli 1 ≤ i < `end` (and i + 1 < its length), each
+/// extreme over ±[`EXTREMUM_WINDOW`] annuli (so that the small wiggles of a jagged,
+/// non-anti-aliased aperture are not taken as rings); with `first_min`, it stops at the
+/// first minimum.
+fn extrema_of(profile: &[RadialBin], end: usize, first_min: bool) -> Extrema {
+    let mut out = Extrema::default();
+    for i in 1..end.min(profile.len().saturating_sub(1)) {
+        let (a, b, c) = (profile[i - 1].mean, profile[i].mean, profile[i + 1].mean);
+        let lo = i.saturating_sub(EXTREMUM_WINDOW);
+        let hi = (i + EXTREMUM_WINDOW).min(profile.len() - 1);
+        let window = &profile[lo..=hi];
+        let is_min = b < a && b <= c && window.iter().all(|q| b <= q.mean);
+        let is_max = b > a && b >= c && window.iter().all(|q| b >= q.mean);
+        if !(is_min || is_max) {
+            continue;
+        }
+        let pts = [
+            (profile[i - 1].radius, a),
+            (profile[i].radius, b),
+            (profile[i + 1].radius, c),
+        ];
+        let (r, v) = parabola_vertex(pts).unwrap_or((profile[i].radius, b));
+        let e = Extremum {
+            radius: r.clamp(pts[0].0, pts[2].0),
+            value: v,
+        };
+        if is_min {
+            out.minima.push(e);
+            if first_min {
+                break;
+            }
+        } else {
+            out.maxima.push(e);
+        }
+    }
+    out
 }
 
 /// Bilinear, periodically wrapped sample of interleaved-free row-major data.

@@ -11,14 +11,18 @@ use crate::error::{FraunhoferError, Result, invalid};
 use crate::pattern::{Form, Layout, Normalisation, Pattern, apply_display, convert_layout};
 use rayon::prelude::*;
 use std::path::Path;
+use std::sync::Arc;
 
 /// A linear RGB float image over frequency bins (see the module doc for the layout).
+///
+/// Its pixels are shared between clones until one of them changes them, so a clone, or
+/// [`RgbImage::to_layout`] into the layout it already has, copies nothing.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RgbImage {
     width: usize,
     height: usize,
     layout: Layout,
-    data: Vec<[f32; 3]>,
+    data: Arc<Vec<[f32; 3]>>,
 }
 
 /// The sRGB transfer function (IEC 61966-2-1) of a linear value clamped to [0, 1].
@@ -43,6 +47,7 @@ impl SrgbTable {
     fn new() -> Self {
         SrgbTable(
             (0..=SRGB_TABLE_LEN)
+                .into_par_iter()
                 .map(|i| (srgb_encode(i as f32 / SRGB_TABLE_LEN as f32) * 255.0 + 0.5) as u8)
                 .collect(),
         )
@@ -55,17 +60,14 @@ impl SrgbTable {
     }
 }
 
+/// The 8-bit sRGB codes of `values`, encoded in parallel straight into the new buffer
+/// (no fill pass before: its pages are first touched by the threads that encode them).
 fn to_bytes(values: &[f32]) -> Result<Vec<u8>> {
     let table = SrgbTable::new();
-    let mut out = luz_io::try_vec("8-bit image for output", values.len(), 0u8)?;
-    out.par_chunks_mut(1 << 14)
-        .zip(values.par_chunks(1 << 14))
-        .for_each(|(o, v)| {
-            for (b, &x) in o.iter_mut().zip(v) {
-                *b = table.encode(x);
-            }
-        });
-    Ok(out)
+    crate::buffer::collect(
+        "8-bit image for output",
+        values.par_iter().map(|&x| table.encode(x)),
+    )
 }
 
 enum Kind {
@@ -174,7 +176,7 @@ impl RgbImage {
             width,
             height,
             layout,
-            data,
+            data: Arc::new(data),
         })
     }
 
@@ -184,7 +186,7 @@ impl RgbImage {
             width: p.width(),
             height: p.height(),
             layout: p.layout(),
-            data: p.values().iter().map(|&v| [v, v, v]).collect(),
+            data: Arc::new(p.values().par_iter().map(|&v| [v, v, v]).collect()),
         }
     }
 
@@ -208,9 +210,10 @@ impl RgbImage {
         &self.data
     }
 
-    /// Consumes the image, returning its row-major pixels.
+    /// Consumes the image, returning its row-major pixels (copied only if a clone still
+    /// shares them).
     pub fn into_pixels(self) -> Vec<[f32; 3]> {
-        self.data
+        Arc::try_unwrap(self.data).unwrap_or_else(|shared| (*shared).clone())
     }
 
     /// Pixel (x, y).
@@ -218,20 +221,30 @@ impl RgbImage {
         (x < self.width && y < self.height).then(|| self.data[y * self.width + x])
     }
 
-    /// The same image in another layout (an exact cyclic shift).
+    /// The same image in another layout (an exact cyclic shift; in its own layout, a clone
+    /// that shares the pixels).
     pub fn to_layout(&self, layout: Layout) -> RgbImage {
+        if layout == self.layout {
+            return self.clone();
+        }
         RgbImage {
             width: self.width,
             height: self.height,
             layout,
-            data: convert_layout(&self.data, self.width, self.height, self.layout, layout),
+            data: Arc::new(convert_layout(
+                &self.data,
+                self.width,
+                self.height,
+                self.layout,
+                layout,
+            )),
         }
     }
 
     /// Applies a display form and normalisation to all channels with one common scale.
     pub fn display(&mut self, form: Form, normalisation: Normalisation) -> Result<()> {
         apply_display(
-            self.data.as_flattened_mut(),
+            Arc::make_mut(&mut self.data).as_flattened_mut(),
             3,
             (self.width, self.height),
             self.layout,
