@@ -15,14 +15,19 @@ Job (the same as `luz pattern --aperture circle --size N --pad 2 --supersample 4
 5. file: PNG (zlib level 6, filter 0), corner layout.
 
 Usage: python3 benches/fraunhofer_numpy.py [--sizes 1024 2048] [--dtype float32|float64]
-       [--repeat 3] [--out DIR]
-Prints one JSON line per size with the best-of-repeat stage times in seconds.
+       [--repeat 3] [--out DIR] [--luz target/release/luz | --luz none]
+Prints one JSON line per size with the best-of-repeat stage times in seconds and, in the
+same run, the `luz pattern` job's best-of-repeat time (wall clock of the process, and the
+`seconds` of its --json) with the ratio numpy / luz, next to the CPU model and its vector
+extensions (a ratio holds for the machine it was measured on).
 """
 
 import argparse
 import json
 import os
+import platform
 import struct
+import subprocess
 import time
 import zlib
 
@@ -130,25 +135,75 @@ def job(n, dtype, out):
     return times, ratio
 
 
+VECTOR_FLAGS = ("sse4_2", "avx", "avx2", "fma", "avx512f", "avx512dq", "avx512bw",
+                "avx512vl", "avx512ifma", "avx512vbmi", "avx512_vnni", "neon", "asimd", "sve")
+
+
+def cpu():
+    """The CPU model, its vector extensions and the logical CPUs, from /proc/cpuinfo."""
+    model, flags = platform.processor() or platform.machine(), set()
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                key, _, value = line.partition(":")
+                key = key.strip()
+                if key in ("model name", "Model") and model in ("", platform.machine()):
+                    model = value.strip()
+                elif key in ("flags", "Features") and not flags:
+                    flags = set(value.split())
+    except OSError:
+        pass
+    return {"cpu": model, "vector": [f for f in VECTOR_FLAGS if f in flags],
+            "cpus": os.cpu_count()}
+
+
+def luz_job(exe, n, out, repeat):
+    """Best-of-repeat wall time of `luz pattern` on the same job, and its --json seconds."""
+    cmd = [exe, "pattern", "--aperture", "circle", "--size", str(n), "--pad", "2",
+           "--supersample", "4", "--color", "rgb3", "--form", "log-squared:1000",
+           "--layout", "corner", "--out", out, "--json"]
+    best_wall, best_json = None, None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        res = subprocess.run(cmd, check=True, capture_output=True, text=True)
+        wall = time.perf_counter() - t0
+        seconds = json.loads(res.stdout)["seconds"]
+        best_wall = wall if best_wall is None else min(best_wall, wall)
+        best_json = seconds if best_json is None else min(best_json, seconds)
+    return best_wall, best_json
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[1024, 2048])
     ap.add_argument("--dtype", choices=["float32", "float64"], default="float64")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--out", default=".")
+    here = os.path.dirname(os.path.abspath(__file__))
+    ap.add_argument("--luz", default=os.path.join(here, "..", "target", "release", "luz"),
+                    help="the luz binary to time on the same job ('none': numpy only)")
     args = ap.parse_args()
     dtype = np.float32 if args.dtype == "float32" else np.float64
+    machine = cpu()
     for n in args.sizes:
         best = None
         for _ in range(args.repeat):
             times, ratio = job(n, dtype, os.path.join(args.out, f"numpy-pattern-{n}.png"))
             if best is None or times["total"] < best["total"]:
                 best = times
-        print(json.dumps({
+        line = {
             "size": n, "fft_size": 2 * n, "dtype": args.dtype, "numpy": np.__version__,
             "energy_ratio": ratio, "best_of": args.repeat,
             **{k: round(v, 4) for k, v in best.items()},
-        }))
+        }
+        if args.luz != "none":
+            wall, seconds = luz_job(args.luz, n, os.path.join(args.out, f"luz-pattern-{n}.png"),
+                                    args.repeat)
+            line.update(luz_wall=round(wall, 4), luz_seconds=round(seconds, 4),
+                        ratio_wall=round(best["total"] / wall, 2),
+                        ratio_seconds=round(best["total"] / seconds, 2))
+        line.update(machine)
+        print(json.dumps(line))
 
 
 if __name__ == "__main__":
