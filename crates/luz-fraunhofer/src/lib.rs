@@ -27,6 +27,7 @@
 #![forbid(unsafe_code)]
 pub mod aperture;
 pub mod axes;
+mod buffer;
 pub mod cie;
 pub mod colour;
 pub mod error;
