@@ -8,10 +8,8 @@
 //! writes into it, whichever pages hold them.
 
 use crate::error::Result;
+pub(crate) use luz_io::advise_huge_pages;
 use rayon::prelude::*;
-
-/// Buffers below this size are left to the allocator as they come (no advice).
-const ADVISE_FROM_BYTES: usize = 4 << 20;
 
 /// An empty vector with room for exactly `len` elements (after the memory check, an
 /// error naming `what` if they do not fit), its pages advised as huge.
@@ -39,52 +37,13 @@ where
     Ok(v)
 }
 
-/// Advises the kernel to back the allocation of `v` (its whole capacity) with transparent
-/// huge pages, where the system allows it (`madvise` mode); a no-op for small buffers,
-/// on other systems, or where the advice is refused.
-#[allow(clippy::ptr_arg)] // the capacity, not the length, is advised
-pub(crate) fn advise_huge_pages<T>(v: &Vec<T>) {
-    let bytes = v.capacity().saturating_mul(std::mem::size_of::<T>());
-    if bytes < ADVISE_FROM_BYTES {
-        return;
-    }
-    advise(v.as_ptr() as usize, bytes);
-}
-
-#[cfg(target_os = "linux")]
-fn advise(start: usize, bytes: usize) {
-    // SAFETY: sysconf has no preconditions.
-    let page = unsafe { libc::sysconf(libc::_SC_PAGESIZE) };
-    let page = usize::try_from(page).unwrap_or(4096).max(1);
-    let Some(first) = start.checked_next_multiple_of(page) else {
-        return;
-    };
-    let last = (start + bytes) / page * page;
-    if last > first {
-        // SAFETY: [first, last) lies inside one live allocation of this process (the
-        // vector's capacity), page-aligned. MADV_HUGEPAGE only tells the kernel how to
-        // back those pages: it changes no byte of them and unmaps nothing. An error (a
-        // kernel without THP) leaves the pages as they were, so it is ignored.
-        unsafe {
-            libc::madvise(
-                first as *mut libc::c_void,
-                last - first,
-                libc::MADV_HUGEPAGE,
-            );
-        }
-    }
-}
-
-#[cfg(not(target_os = "linux"))]
-fn advise(_start: usize, _bytes: usize) {}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn buffers_hold_what_was_written() {
-        let n = (ADVISE_FROM_BYTES / 4) * 3 + 7; // advised, not a whole number of pages
+        let n = (luz_io::ADVISE_FROM_BYTES / 4) * 3 + 7; // advised, not a whole number of pages
         let v = filled("test buffer", n, 1.5f32).unwrap();
         assert_eq!(v.len(), n);
         assert!(v.iter().all(|&x| x == 1.5));

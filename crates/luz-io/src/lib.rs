@@ -41,7 +41,7 @@ mod memory;
 mod paths;
 mod signals;
 
-pub use alloc::{try_reserve, try_vec, try_with_capacity};
+pub use alloc::{ADVISE_FROM_BYTES, advise_huge_pages, try_reserve, try_vec, try_with_capacity};
 pub use atomic::{AtomicFile, ignore_file_size_signal, write_bytes, write_with};
 pub use error::{IoError, Result};
 pub use memory::{
