@@ -280,7 +280,7 @@ pub fn _stitch<'py>(
         placement_seconds: surface_seconds,
     };
     let (mesh, nrm) = py
-        .detach(|| chunks::stitch(&piece, conn, DVec3::ONE, DVec3::ZERO))
+        .detach(|| chunks::stitch(piece, conn, DVec3::ONE, DVec3::ZERO))
         .or_py()?;
     let mut surface = Surface::voxel(mesh, None, threshold);
     if kind == SurfaceKind::Smooth {

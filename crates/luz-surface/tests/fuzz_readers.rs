@@ -403,7 +403,8 @@ fn huge_sizes_are_refused_with_the_memory_limit() {
     let p = write_header("huge.nrrd", h, &[0; 8]);
     let e = read_nrrd(&p).unwrap_err();
     assert!(matches!(e, SurfaceError::TooLarge { .. }), "{e}");
-    assert!(e.to_string().contains("1024000000000 bytes"), "{e}");
+    // One copy: the reader decodes as it reads, never holding the file's bytes whole.
+    assert!(e.to_string().contains("512000000000 bytes"), "{e}");
 }
 
 #[test]

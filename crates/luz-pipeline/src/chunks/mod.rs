@@ -211,9 +211,10 @@ pub fn track_in_chunks(
             Ok(piece)
         })
         .collect::<Result<Vec<Piece>>>()?;
-    let piece = Piece::concat(pieces);
+    let piece = Piece::concat(pieces)?;
+    let placement_seconds = piece.placement_seconds;
     let (mesh, normals) = stitch(
-        &piece,
+        piece,
         settings.connectivity,
         source.spacing(),
         source.origin(),
@@ -221,7 +222,7 @@ pub fn track_in_chunks(
     Ok(Chunked {
         mesh,
         normals,
-        placement_seconds: piece.placement_seconds,
+        placement_seconds,
         tasks: tasks.len(),
     })
 }

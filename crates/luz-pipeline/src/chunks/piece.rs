@@ -66,8 +66,21 @@ pub struct Piece {
 impl Piece {
     /// The pieces one after the other (vertex keys may repeat: [`super::stitch`] keeps
     /// the first).
-    pub fn concat(pieces: impl IntoIterator<Item = Piece>) -> Piece {
-        let mut all = Piece::default();
+    /// The buffers are allocated once, after the memory check (an error naming them if
+    /// they do not fit).
+    pub fn concat(pieces: Vec<Piece>) -> Result<Piece> {
+        let quads: usize = pieces.iter().map(|p| p.surfels.len()).sum();
+        let verts: usize = pieces.iter().map(|p| p.vertex_keys.len()).sum();
+        let io = luz_surface::SurfaceError::from;
+        let what = format!("the pieces' {verts} vertices and {quads} quads");
+        let mut all = Piece {
+            surfels: luz_io::try_with_capacity(&what, quads).map_err(io)?,
+            quad_keys: luz_io::try_with_capacity(&what, quads).map_err(io)?,
+            vertex_keys: luz_io::try_with_capacity(&what, verts).map_err(io)?,
+            normals: luz_io::try_with_capacity(&what, verts).map_err(io)?,
+            positions: luz_io::try_with_capacity(&what, verts).map_err(io)?,
+            placement_seconds: 0.0,
+        };
         for p in pieces {
             all.surfels.extend(p.surfels);
             all.quad_keys.extend(p.quad_keys);
@@ -76,7 +89,7 @@ impl Piece {
             all.positions.extend(p.positions);
             all.placement_seconds += p.placement_seconds;
         }
-        all
+        Ok(all)
     }
 }
 

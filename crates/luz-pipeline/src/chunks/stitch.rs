@@ -26,43 +26,59 @@ fn root(parent: &mut [u32], mut i: u32) -> u32 {
 ///
 /// A quad vertex key that no vertex of the pieces has is an error.
 pub fn stitch(
-    piece: &Piece,
+    piece: Piece,
     connectivity: Connectivity,
     spacing: DVec3,
     origin: DVec3,
 ) -> Result<(QuadMesh, Vec<DVec3>)> {
-    let vk = &piece.vertex_keys;
-    if piece.normals.len() != vk.len()
-        || piece.positions.len() != vk.len()
-        || piece.surfels.len() != piece.quad_keys.len()
+    let Piece {
+        surfels,
+        quad_keys,
+        vertex_keys: vk,
+        normals,
+        positions,
+        ..
+    } = piece;
+    if normals.len() != vk.len() || positions.len() != vk.len() || surfels.len() != quad_keys.len()
     {
         return Err(PipelineError::invalid(
             "piece",
             format!(
                 "{} surfels, {} quads, {} keys, {} normals, {} positions",
-                piece.surfels.len(),
-                piece.quad_keys.len(),
+                surfels.len(),
+                quad_keys.len(),
                 vk.len(),
-                piece.normals.len(),
-                piece.positions.len()
+                normals.len(),
+                positions.len()
             ),
             "needs one surfel per quad and one normal and position per vertex key",
         ));
     }
+    // Bytes per vertex and per quad of the work buffers and the mesh below, checked before
+    // the first is allocated.
+    let needed = 96 * vk.len() as u64 + 56 * quad_keys.len() as u64;
+    let what = format!(
+        "stitching {} vertices and {} quads",
+        vk.len(),
+        quad_keys.len()
+    );
+    luz_io::check_memory(&what, needed).map_err(luz_surface::SurfaceError::from)?;
     let mut order: Vec<usize> = (0..vk.len()).collect();
     order.sort_by_key(|&i| (vk[i], i));
     order.dedup_by_key(|i| vk[*i]);
     let keys: Vec<i64> = order.iter().map(|&i| vk[i]).collect();
+    drop(vk);
     let index = |k: i64| {
-        keys.binary_search(&k).map_err(|_| {
+        keys.binary_search(&k).map(|i| i as u32).map_err(|_| {
             PipelineError::invalid("quad vertex key", k, "no vertex of the pieces has it")
         })
     };
-    let f = piece.quad_keys.len();
-    let mut quads = Vec::with_capacity(f);
-    for q in &piece.quad_keys {
+    let f = quad_keys.len();
+    let mut quads: Vec<[u32; 4]> = Vec::with_capacity(f);
+    for q in &quad_keys {
         quads.push([index(q[0])?, index(q[1])?, index(q[2])?, index(q[3])?]);
     }
+    drop(quad_keys);
     let comp_of = components_of(&quads, keys.len());
     // Components in the order of their smallest vertex key; vertices by key within one.
     let mut vorder: Vec<usize> = (0..keys.len()).collect();
@@ -72,35 +88,35 @@ pub fn stitch(
         new_index[v] = i as u32;
     }
     let mut qorder: Vec<usize> = (0..f).collect();
-    qorder.sort_by_key(|&q| (comp_of[quads[q][0]], q));
-    let components = ranges(&qorder, &vorder, |q| comp_of[quads[q][0]], |v| comp_of[v]);
-    let at = |v: usize| piece.positions[order[v]];
+    let comp_of_quad = |q: usize| comp_of[quads[q][0] as usize];
+    qorder.sort_by_key(|&q| (comp_of_quad(q), q));
+    let components = ranges(&qorder, &vorder, comp_of_quad, |v| comp_of[v]);
     let mesh = QuadMesh {
-        vertices: vorder.iter().map(|&v| origin + spacing * at(v)).collect(),
+        vertices: vorder
+            .iter()
+            .map(|&v| origin + spacing * positions[order[v]])
+            .collect(),
         corners: vorder.iter().map(|&v| key_corner(keys[v])).collect(),
         quads: qorder
             .iter()
-            .map(|&q| quads[q].map(|v| new_index[v]))
+            .map(|&q| quads[q].map(|v| new_index[v as usize]))
             .collect(),
-        surfels: qorder.iter().map(|&q| piece.surfels[q]).collect(),
+        surfels: qorder.iter().map(|&q| surfels[q]).collect(),
         components,
         spacing,
         origin,
         connectivity,
     };
-    let normals = vorder.iter().map(|&v| piece.normals[order[v]]).collect();
+    let normals = vorder.iter().map(|&v| normals[order[v]]).collect();
     Ok((mesh, normals))
 }
 
 /// The component (its smallest vertex index) of each of `n` vertices, joined by `quads`.
-fn components_of(quads: &[[usize; 4]], n: usize) -> Vec<u32> {
+fn components_of(quads: &[[u32; 4]], n: usize) -> Vec<u32> {
     let mut parent: Vec<u32> = (0..n as u32).collect();
     for q in quads {
         for k in 1..4 {
-            let (a, b) = (
-                root(&mut parent, q[0] as u32),
-                root(&mut parent, q[k] as u32),
-            );
+            let (a, b) = (root(&mut parent, q[0]), root(&mut parent, q[k]));
             if a != b {
                 parent[a.max(b) as usize] = a.min(b);
             }

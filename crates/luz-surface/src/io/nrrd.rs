@@ -5,7 +5,7 @@
 //! Geometry: `spacings` or a diagonal `space directions` give the spacing; `space origin`
 //! gives the origin (world position of the centre of the first voxel).
 
-use super::raw::{read_exact_len, volume_bytes, write_voxels};
+use super::raw::{read_any, volume_bytes, write_voxels};
 use super::voxel::{AnyVolume, ByteOrder, Voxel, VoxelType, decode_any};
 use crate::error::{Result, SurfaceError};
 use crate::volume::Volume;
@@ -304,7 +304,8 @@ pub fn read_nrrd(path: impl AsRef<Path>) -> Result<AnyVolume> {
     })?;
     crate::volume::check_spacing(h.spacing)?;
     crate::volume::check_origin(h.origin)?;
-    let expected = volume_bytes(dims, t)?;
+    // `byte skip: -1` keeps the stream's last bytes, then decodes them (two copies).
+    let expected = volume_bytes(dims, t, if h.byte_skip == -1 { 2 } else { 1 })?;
     let (data_path, mut data): (std::path::PathBuf, Box<dyn BufRead>) = match &h.data_file {
         None => (path.to_path_buf(), Box::new(reader)),
         Some(name) => {
@@ -345,13 +346,15 @@ pub fn read_nrrd(path: impl AsRef<Path>) -> Result<AnyVolume> {
             });
         }
     }
-    let bytes = match h.encoding {
+    let geometry = (h.spacing, h.origin);
+    match h.encoding {
         NrrdEncoding::Raw => {
             if h.byte_skip == -1 {
-                last_bytes(data, expected, &data_what, &data_path)?
+                let bytes = last_bytes(data, expected, &data_what, &data_path)?;
+                decode_any(&bytes, t, dims, h.order, h.spacing, h.origin)
             } else {
                 skip_bytes(&mut data, h.byte_skip as u64, &data_what, &data_path)?;
-                read_exact_len(data, expected, &data_what, &data_path)?
+                read_any(data, t, dims, h.order, geometry, &data_what, &data_path)
             }
         }
         NrrdEncoding::Gzip => {
@@ -362,10 +365,10 @@ pub fn read_nrrd(path: impl AsRef<Path>) -> Result<AnyVolume> {
                 });
             }
             skip_bytes(&mut data, h.byte_skip as u64, &data_what, &data_path)?;
-            read_exact_len(GzDecoder::new(data), expected, &data_what, &data_path)?
+            let gz = GzDecoder::new(data);
+            read_any(gz, t, dims, h.order, geometry, &data_what, &data_path)
         }
-    };
-    decode_any(&bytes, t, dims, h.order, h.spacing, h.origin)
+    }
 }
 
 /// Skips `n` bytes; a file that ends first is [`SurfaceError::Truncated`].

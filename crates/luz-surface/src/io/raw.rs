@@ -2,7 +2,7 @@
 //! (`name.raw` + `name.json`: `{"dims":[x,y,z],"dtype":"uint8","spacing":[..],
 //! "byte_order":"little"}`, x varying fastest).
 
-use super::voxel::{AnyVolume, ByteOrder, Voxel, VoxelType, decode_any};
+use super::voxel::{AnyVolume, ByteOrder, Voxel, VoxelType};
 use crate::error::{Result, SurfaceError};
 use crate::volume::Volume;
 use glam::DVec3;
@@ -58,11 +58,94 @@ pub(crate) fn read_exact_len(
     Ok(buf)
 }
 
-/// Bytes needed by `dims` voxels of type `t`, after the memory check for a reader (the
-/// file's bytes and the decoded voxels at once).
-pub(crate) fn volume_bytes(dims: [usize; 3], t: VoxelType) -> Result<u64> {
-    super::check_memory_times(dims, t.size(), 2)?;
+/// Bytes needed by `dims` voxels of type `t`, after the memory check for a reader that
+/// holds `copies` buffers of them at once (2: the file's bytes and the decoded voxels; 1:
+/// [`read_voxels`], which decodes as it reads).
+pub(crate) fn volume_bytes(dims: [usize; 3], t: VoxelType, copies: usize) -> Result<u64> {
+    super::check_memory_times(dims, t.size(), copies)?;
     Ok(dims.iter().map(|&d| d as u64).product::<u64>() * t.size() as u64)
+}
+
+/// Bytes a streaming read decodes at a time.
+const STREAM_BLOCK: usize = 1 << 20;
+
+/// Reads exactly the voxels of `dims` (type `T`, byte order `order`, x fastest) from `r`,
+/// decoding them block by block as they come, so the file's bytes are never held whole:
+/// the reader's peak is the volume plus one block. Fewer bytes is
+/// [`SurfaceError::Truncated`], more is [`SurfaceError::WrongSize`] (as [`read_exact_len`]).
+pub(crate) fn read_voxels<T: Voxel>(
+    mut r: impl Read,
+    dims: [usize; 3],
+    order: ByteOrder,
+    (spacing, origin): (DVec3, DVec3),
+    what: &str,
+    path: &Path,
+) -> Result<Volume<T>> {
+    let size = T::TYPE.size();
+    let expected = volume_bytes(dims, T::TYPE, 1)?;
+    let count = (expected / size as u64) as usize;
+    let mut values: Vec<T> = luz_io::try_with_capacity(&format!("{what}: voxels"), count)?;
+    let mut block = vec![0u8; STREAM_BLOCK - STREAM_BLOCK % size];
+    let mut filled = 0usize;
+    while values.len() < count {
+        let want = ((count - values.len()) * size).min(block.len());
+        let n = r
+            .read(&mut block[filled..want])
+            .map_err(|e| SurfaceError::io(path, e))?;
+        if n == 0 {
+            return Err(SurfaceError::Truncated {
+                what: what.to_string(),
+                expected,
+                found: (values.len() * size + filled) as u64,
+            });
+        }
+        filled += n;
+        let whole = filled - filled % size;
+        values.extend(
+            block[..whole]
+                .chunks_exact(size)
+                .map(|c| T::decode(c, order)),
+        );
+        block.copy_within(whole..filled, 0);
+        filled -= whole;
+    }
+    let extra = std::io::copy(&mut r.take(MAX_TRAILING_COUNT + 1), &mut std::io::sink())
+        .map_err(|e| SurfaceError::io(path, e))?;
+    if extra > 0 {
+        return Err(SurfaceError::WrongSize {
+            what: what.to_string(),
+            expected,
+            found: expected + extra.min(MAX_TRAILING_COUNT),
+            at_least: extra > MAX_TRAILING_COUNT,
+        });
+    }
+    let [nx, ny, nz] = dims;
+    let data = ndarray::Array3::from_shape_vec((nz, ny, nx), values).map_err(|e| {
+        SurfaceError::BadDims {
+            dims,
+            rule: e.to_string(),
+        }
+    })?;
+    Volume::with_geometry(data, spacing, origin)
+}
+
+/// [`read_voxels`] for the voxel type `t`.
+pub(crate) fn read_any(
+    r: impl Read,
+    t: VoxelType,
+    dims: [usize; 3],
+    order: ByteOrder,
+    geometry: (DVec3, DVec3),
+    what: &str,
+    path: &Path,
+) -> Result<AnyVolume> {
+    Ok(match t {
+        VoxelType::U8 => AnyVolume::U8(read_voxels(r, dims, order, geometry, what, path)?),
+        VoxelType::U16 => AnyVolume::U16(read_voxels(r, dims, order, geometry, what, path)?),
+        VoxelType::I16 => AnyVolume::I16(read_voxels(r, dims, order, geometry, what, path)?),
+        VoxelType::F32 => AnyVolume::F32(read_voxels(r, dims, order, geometry, what, path)?),
+        VoxelType::F64 => AnyVolume::F64(read_voxels(r, dims, order, geometry, what, path)?),
+    })
 }
 
 /// Reads a headerless raw volume of `dims` voxels of type `t` (x fastest) with the given
@@ -77,7 +160,7 @@ pub fn read_raw(
 ) -> Result<AnyVolume> {
     let path = path.as_ref();
     crate::volume::check_spacing(spacing)?;
-    let expected = volume_bytes(dims, t)?;
+    let expected = volume_bytes(dims, t, 1)?;
     let f = luz_io::open(path)?;
     let found = f.metadata().map_err(|e| SurfaceError::io(path, e))?.len();
     let what = path.display().to_string();
@@ -96,8 +179,7 @@ pub fn read_raw(
             at_least: false,
         });
     }
-    let bytes = read_exact_len(std::io::BufReader::new(f), expected, &what, path)?;
-    decode_any(&bytes, t, dims, order, spacing, DVec3::ZERO)
+    read_any(f, t, dims, order, (spacing, DVec3::ZERO), &what, path)
 }
 
 /// The sidecar path of a raw file: same base name, `.json` extension.
