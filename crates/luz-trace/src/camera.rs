@@ -122,8 +122,8 @@ impl Camera {
     pub fn directions(&self, points: &[(f32, f32)]) -> [[f32; 8]; 3] {
         assert!(points.len() <= 8, "at most eight points");
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: AVX2 was detected.
+        if crate::accel::simd::avx2() {
+            // SAFETY: the CPU has AVX2.
             return unsafe { self.directions8(points) };
         }
         let mut d = [[0.0f32; 8]; 3];
@@ -144,37 +144,28 @@ impl Camera {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn directions8(&self, points: &[(f32, f32)]) -> [[f32; 8]; 3] {
-        use std::arch::x86_64::*;
+        use crate::accel::simd::F32x8;
         let (mut px, mut py) = ([0.5f32; 8], [0.5f32; 8]);
         for (k, &(x, y)) in points.iter().enumerate() {
             (px[k], py[k]) = (x, y);
         }
-        let s1 = _mm256_set1_ps;
-        let (mul, sub, add) = (_mm256_mul_ps, _mm256_sub_ps, _mm256_add_ps);
+        let s1 = F32x8::splat;
         let (w, h) = (self.width as f32, self.height as f32);
         let aspect = w / h;
-        let mut d = [[0.0f32; 8]; 3];
-        // SAFETY: unaligned 8-float loads and stores of local arrays; AVX2 is enabled.
-        unsafe {
-            let (x, y) = (_mm256_loadu_ps(px.as_ptr()), _mm256_loadu_ps(py.as_ptr()));
-            let sx = _mm256_div_ps(mul(s1(2.0), x), s1(w));
-            let sx = mul(mul(sub(sx, s1(1.0)), s1(self.tan_half)), s1(aspect));
-            let sy = _mm256_div_ps(mul(s1(2.0), y), s1(h));
-            let sy = mul(sub(s1(1.0), sy), s1(self.tan_half));
-            let (f, r, u) = (self.forward, self.right, self.up);
-            let axis = |f: f32, r: f32, u: f32| add(add(s1(f), mul(sx, s1(r))), mul(sy, s1(u)));
-            let (dx, dy, dz) = (
-                axis(f.x, r.x, u.x),
-                axis(f.y, r.y, u.y),
-                axis(f.z, r.z, u.z),
-            );
-            let len = _mm256_sqrt_ps(add(add(mul(dx, dx), mul(dy, dy)), mul(dz, dz)));
-            let recip = _mm256_div_ps(s1(1.0), len);
-            _mm256_storeu_ps(d[0].as_mut_ptr(), mul(dx, recip));
-            _mm256_storeu_ps(d[1].as_mut_ptr(), mul(dy, recip));
-            _mm256_storeu_ps(d[2].as_mut_ptr(), mul(dz, recip));
-        }
-        d
+        let (x, y) = (F32x8::load(&px), F32x8::load(&py));
+        let sx = s1(2.0) * x / s1(w);
+        let sx = (sx - s1(1.0)) * s1(self.tan_half) * s1(aspect);
+        let sy = s1(2.0) * y / s1(h);
+        let sy = (s1(1.0) - sy) * s1(self.tan_half);
+        let (f, r, u) = (self.forward, self.right, self.up);
+        let axis = |f: f32, r: f32, u: f32| s1(f) + sx * s1(r) + sy * s1(u);
+        let (dx, dy, dz) = (
+            axis(f.x, r.x, u.x),
+            axis(f.y, r.y, u.y),
+            axis(f.z, r.z, u.z),
+        );
+        let recip = s1(1.0) / (dx * dx + dy * dy + dz * dz).sqrt();
+        [dx * recip, dy * recip, dz * recip].map(F32x8::to_array)
     }
 
     /// Projects a world point to image coordinates in pixels (`None` if behind the camera).

@@ -56,6 +56,14 @@ struct Gain {
     target: u32,
 }
 
+/// A [`Gain`] is four 32-bit words with the alignment of one (for
+/// [`constant_gains_avx2`]'s stores).
+const _GAIN_WORDS: () = assert!(
+    std::mem::size_of::<Gain>() == 16
+        && std::mem::align_of::<Gain>() == 4
+        && std::mem::offset_of!(Gain, target) == 12
+);
+
 /// Shadow rays waiting for packets at most: more are traced first, so the memory a
 /// packet's light samples need does not grow with the number of lights or samples.
 const MAX_PENDING: usize = 1024;
@@ -1132,7 +1140,7 @@ fn constant_gains(
     gains: &mut [Gain; LANES],
 ) -> u32 {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
+    if crate::accel::simd::avx2() {
         // SAFETY: the CPU has AVX2.
         return unsafe { constant_gains_avx2(n, f, pass, radiance, per_sample, target, gains) };
     }
@@ -1155,45 +1163,31 @@ unsafe fn constant_gains_avx2(
     target: u32,
     gains: &mut [Gain; LANES],
 ) -> u32 {
-    use std::arch::x86_64::*;
-    // SAFETY: AVX2 is enabled; unaligned 8-float loads of the pass's arrays; the stores
-    // write the eight 16-byte `Gain`s (`repr(C)`: value x, y, z, then the target).
-    unsafe {
-        let ld = |a: &[f32; LANES]| _mm256_loadu_ps(a.as_ptr());
-        let (w0, w1, w2) = (ld(&pass.wi[0]), ld(&pass.wi[1]), ld(&pass.wi[2]));
-        let mul = |a: f32, b: __m256| _mm256_mul_ps(_mm256_set1_ps(a), b);
-        let c = _mm256_add_ps(_mm256_add_ps(mul(n.x, w0), mul(n.y, w1)), mul(n.z, w2));
-        let zero = _mm256_setzero_ps();
-        // f32::max(c, 0): 0 for a NaN c, as maxps gives its second operand then.
-        let cos = _mm256_max_ps(c, zero);
-        let (fx, fy, fz) = (mul(f.x, cos), mul(f.y, cos), mul(f.z, cos));
-        let is_zero = |v: __m256| _mm256_cmp_ps::<_CMP_EQ_OQ>(v, zero);
-        let all_zero = _mm256_and_ps(_mm256_and_ps(is_zero(fx), is_zero(fy)), is_zero(fz));
-        let dropped = _mm256_or_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(c, zero), all_zero);
-        let scale = ld(&pass.scale);
-        let ps = _mm256_set1_ps(per_sample);
-        let gain = |r: f32, fr: __m256| _mm256_mul_ps(mul(r, scale), _mm256_mul_ps(fr, ps));
-        let (gx, gy, gz) = (
-            gain(radiance.x, fx),
-            gain(radiance.y, fy),
-            gain(radiance.z, fz),
-        );
-        let gt = _mm256_castsi256_ps(_mm256_set1_epi32(target as i32));
-        // 4 × 8 → 8 × 4: rows (x, y, z, target) of lanes 0..3 in the low halves, 4..7 in
-        // the high ones.
-        let (xy_lo, xy_hi) = (_mm256_unpacklo_ps(gx, gy), _mm256_unpackhi_ps(gx, gy));
-        let (zt_lo, zt_hi) = (_mm256_unpacklo_ps(gz, gt), _mm256_unpackhi_ps(gz, gt));
-        let r0 = _mm256_shuffle_ps::<0x44>(xy_lo, zt_lo);
-        let r1 = _mm256_shuffle_ps::<0xee>(xy_lo, zt_lo);
-        let r2 = _mm256_shuffle_ps::<0x44>(xy_hi, zt_hi);
-        let r3 = _mm256_shuffle_ps::<0xee>(xy_hi, zt_hi);
-        let out = gains.as_mut_ptr() as *mut f32;
-        _mm256_storeu_ps(out, _mm256_permute2f128_ps::<0x20>(r0, r1));
-        _mm256_storeu_ps(out.add(8), _mm256_permute2f128_ps::<0x20>(r2, r3));
-        _mm256_storeu_ps(out.add(16), _mm256_permute2f128_ps::<0x31>(r0, r1));
-        _mm256_storeu_ps(out.add(24), _mm256_permute2f128_ps::<0x31>(r2, r3));
-        _mm256_movemask_ps(dropped) as u32
-    }
+    use crate::accel::simd::F32x8;
+    let ld = F32x8::load;
+    let (w0, w1, w2) = (ld(&pass.wi[0]), ld(&pass.wi[1]), ld(&pass.wi[2]));
+    let mul = |a: f32, b: F32x8| F32x8::splat(a) * b;
+    let c = mul(n.x, w0) + mul(n.y, w1) + mul(n.z, w2);
+    let zero = F32x8::zero();
+    // f32::max(c, 0): 0 for a NaN c, as maxps gives its second operand then.
+    let cos = c.max(zero);
+    let (fx, fy, fz) = (mul(f.x, cos), mul(f.y, cos), mul(f.z, cos));
+    let all_zero = fx.eq(zero) & fy.eq(zero) & fz.eq(zero);
+    let dropped = c.le(zero) | all_zero;
+    let scale = ld(&pass.scale);
+    let ps = F32x8::splat(per_sample);
+    let gain = |r: f32, fr: F32x8| mul(r, scale) * (fr * ps);
+    let rows = [
+        gain(radiance.x, fx),
+        gain(radiance.y, fy),
+        gain(radiance.z, fz),
+        F32x8::splat_bits(target),
+    ];
+    // SAFETY: a `Gain` is four 32-bit words (`repr(C)`: value x, y, z, then the target;
+    // checked by `_GAIN_WORDS`), so the eight of them are 8 × 4 words.
+    let words = unsafe { &mut *(gains as *mut [Gain; LANES]).cast::<[[f32; 4]; LANES]>() };
+    F32x8::store_columns(rows, words);
+    dropped.bitmask()
 }
 
 /// The loop of [`constant_gains`] without AVX2.
@@ -1412,7 +1406,7 @@ intensity = [8.0, 8.0, 8.0]
                 wi[1][i] = f32::NAN;
             }
             #[cfg(target_arch = "x86_64")]
-            if std::arch::is_x86_feature_detected!("avx2") {
+            if crate::accel::simd::avx2_detected() {
                 let f = if zero_brdf { Vec3::ZERO } else { Vec3::from(f) };
                 let pass = SampleLanes { wi, scale, kept: 0xff, ..SampleLanes::empty() };
                 let (n, radiance) = (Vec3::from(n), Vec3::new(1.0, 2.0, 3.0));

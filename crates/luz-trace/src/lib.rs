@@ -24,6 +24,7 @@
 //! # Ok::<(), luz_trace::TraceError>(())
 //! ```
 
+mod accel;
 pub mod camera;
 pub mod error;
 pub mod film;
@@ -42,6 +43,7 @@ pub mod scene;
 pub mod scene_file;
 mod triangles;
 
+pub use accel::simd::{NARROW_ENV, SIMD_ENV, SimdLevel};
 pub use camera::Camera;
 pub use error::TraceError;
 pub use film::{Image, ToneMap};

@@ -205,7 +205,7 @@ impl Sampling {
                 let (mut a, mut b) = ([0.0f32; SAMPLE_LANES], [0.0f32; SAMPLE_LANES]);
                 sampler.fill_2d(&mut a, &mut b, k);
                 #[cfg(target_arch = "x86_64")]
-                if std::arch::is_x86_feature_detected!("avx2") {
+                if crate::accel::simd::avx2() {
                     // SAFETY: the CPU has AVX2.
                     unsafe { s.quad_avx2(quad, p, &a, &b, k) };
                     return s;
@@ -352,13 +352,9 @@ impl SampleLanes {
         b: &[f32; SAMPLE_LANES],
         k: usize,
     ) {
-        use std::arch::x86_64::*;
+        use crate::accel::simd::F32x8;
         let cos_l = self.quad_lanes(quad, p, a, b);
-        // SAFETY: an 8-float load of a local array; AVX2 is enabled.
-        let facing = unsafe {
-            let c = _mm256_loadu_ps(cos_l.as_ptr());
-            _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(c, _mm256_setzero_ps())) as u32
-        };
+        let facing = F32x8::load(&cos_l).gt(F32x8::zero()).bitmask();
         self.kept |= facing & !(u32::MAX << k);
     }
 
@@ -548,7 +544,7 @@ mod tests {
             k in 0usize..=SAMPLE_LANES,
         ) {
             #[cfg(target_arch = "x86_64")]
-            if std::arch::is_x86_feature_detected!("avx2") {
+            if crate::accel::simd::avx2_detected() {
                 let [c, u, v, p] = [c, u, v, p].map(Vec3::from);
                 let (mut base, mut wide) = (SampleLanes::empty(), SampleLanes::empty());
                 let quad = QuadPatch::new(c, u, v);

@@ -49,7 +49,7 @@ impl Sampler {
     pub(crate) fn fill_2d(&mut self, a: &mut [f32; 8], b: &mut [f32; 8], n: usize) {
         assert!(n <= 8, "at most eight samples");
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if crate::accel::simd::avx2() {
             // SAFETY: the CPU has AVX2.
             unsafe { self.fill_2d_avx2(a, b) };
             let (an, gn) = JUMP[2 * n];

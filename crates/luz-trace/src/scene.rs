@@ -388,24 +388,13 @@ fn octant_code(negative: [bool; 3]) -> u32 {
         | (if negative[2] { 0 } else { 0x0101_0101 })
 }
 
-/// True if the CPU runs the eight-wide node and triangle tests ([`node_hits_avx2`],
-/// [`TriangleLanes::hits8`]; AVX2 and FMA, and the bit-count instructions of the same
-/// CPU generations for the traversal's masks); `LUZ_TRACE_NARROW` set in the environment
-/// forces obvhs's 4-wide node test and one triangle at a time (to compare the two).
+/// True if the BVH walk runs the eight-wide node and triangle tests ([`node_hits_avx2`],
+/// [`TriangleLanes::hits8`]): the crate's vector level ([`crate::accel::simd`]) is AVX2
+/// or wider (AVX2 and FMA, and the bit-count instructions of the same CPU generations for
+/// the traversal's masks). At the scalar level (`LUZ_SIMD=scalar`, or `LUZ_TRACE_NARROW`)
+/// the walk uses obvhs's 4-wide node test and one triangle at a time.
 fn wide_node_test() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx2")
-            && std::arch::is_x86_feature_detected!("fma")
-            && std::arch::is_x86_feature_detected!("popcnt")
-            && std::arch::is_x86_feature_detected!("lzcnt")
-            && std::arch::is_x86_feature_detected!("bmi1")
-            && std::env::var_os("LUZ_TRACE_NARROW").is_none()
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
+    crate::accel::simd::avx2()
 }
 
 /// The hit mask of a CWBVH node's children for `ray` (obvhs's layout): the 4-wide SSE

@@ -332,33 +332,27 @@ fn put_face<const N: usize>(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn shade_faces_avx2<const N: usize>(lanes: &Lanes, t: &F8, f: &Faces<N>) -> Shading {
-    use std::arch::x86_64::*;
-    type V = [__m256; 3];
-    let (add, sub, mul, div) = (_mm256_add_ps, _mm256_sub_ps, _mm256_mul_ps, _mm256_div_ps);
-    let (and, or, s1) = (_mm256_and_ps, _mm256_or_ps, _mm256_set1_ps);
-    let blend = |no: __m256, yes: __m256, m: __m256| _mm256_blendv_ps(no, yes, m);
-    let lt = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_LT_OQ>(a, b);
-    let gt = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_GT_OQ>(a, b);
-    let eq = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_EQ_OQ>(a, b);
-    // SAFETY: unaligned 8-float loads of arrays.
-    let ld = |a: &F8| unsafe { _mm256_loadu_ps(a.as_ptr()) };
+    use crate::accel::simd::F32x8 as X;
+    type V = [X; 3];
+    let s1 = X::splat;
+    let ld = X::load;
     let v = |a: &V8| [ld(&a.x), ld(&a.y), ld(&a.z)];
-    let vadd = |a: V, b: V| [add(a[0], b[0]), add(a[1], b[1]), add(a[2], b[2])];
-    let vsub = |a: V, b: V| [sub(a[0], b[0]), sub(a[1], b[1]), sub(a[2], b[2])];
-    let scale = |a: V, s: __m256| [mul(a[0], s), mul(a[1], s), mul(a[2], s)];
-    let dot = |a: V, b: V| add(add(mul(a[0], b[0]), mul(a[1], b[1])), mul(a[2], b[2]));
-    let select = |no: V, yes: V, m: __m256| {
+    let vadd = |a: V, b: V| [a[0] + b[0], a[1] + b[1], a[2] + b[2]];
+    let vsub = |a: V, b: V| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let scale = |a: V, s: X| [a[0] * s, a[1] * s, a[2] * s];
+    let dot = |a: V, b: V| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let select = |no: V, yes: V, m: X| {
         [
-            blend(no[0], yes[0], m),
-            blend(no[1], yes[1], m),
-            blend(no[2], yes[2], m),
+            m.select(yes[0], no[0]),
+            m.select(yes[1], no[1]),
+            m.select(yes[2], no[2]),
         ]
     };
-    let length_recip = |a: V| div(s1(1.0), _mm256_sqrt_ps(dot(a, a)));
-    let abs = |a: __m256| _mm256_andnot_ps(s1(-0.0), a);
-    let finite = |a: __m256| lt(abs(a), s1(f32::INFINITY));
-    let all_finite = |a: V| and(and(finite(a[0]), finite(a[1])), finite(a[2]));
-    let zero = _mm256_setzero_ps();
+    let length_recip = |a: V| s1(1.0) / dot(a, a).sqrt();
+    let abs = |a: X| s1(-0.0).and_not(a);
+    let finite = |a: X| abs(a).lt(s1(f32::INFINITY));
+    let all_finite = |a: V| finite(a[0]) & finite(a[1]) & finite(a[2]);
+    let zero = X::zero();
     let (o, d, t) = (
         [ld(&lanes.o[0]), ld(&lanes.o[1]), ld(&lanes.o[2])],
         [ld(&lanes.d[0]), ld(&lanes.d[1]), ld(&lanes.d[2])],
@@ -368,38 +362,33 @@ unsafe fn shade_faces_avx2<const N: usize>(lanes: &Lanes, t: &F8, f: &Faces<N>) 
     // Ray::at and the unit face normal (glam's cross product).
     let point = vadd(o, scale(d, t));
     let c = [
-        sub(mul(e1[1], e2[2]), mul(e2[1], e1[2])),
-        sub(mul(e1[2], e2[0]), mul(e2[2], e1[0])),
-        sub(mul(e1[0], e2[1]), mul(e2[0], e1[1])),
+        e1[1] * e2[2] - e2[1] * e1[2],
+        e1[2] * e2[0] - e2[2] * e1[0],
+        e1[0] * e2[1] - e2[0] * e1[1],
     ];
     let ng = scale(c, length_recip(c));
     // barycentrics().
     let dp = vsub(point, v0);
     let (d11, d12, d22) = (dot(e1, e1), dot(e1, e2), dot(e2, e2));
     let (dp1, dp2) = (dot(dp, e1), dot(dp, e2));
-    let det = sub(mul(d11, d22), mul(d12, d12));
-    let b1 = div(sub(mul(d22, dp1), mul(d12, dp2)), det);
-    let b2 = div(sub(mul(d11, dp2), mul(d12, dp1)), det);
+    let det = d11 * d22 - d12 * d12;
+    let b1 = (d22 * dp1 - d12 * dp2) / det;
+    let b2 = (d11 * dp2 - d12 * dp1) / det;
     // The corners' weights: barycentric, or bilinear (quad_weights()).
     let mut w = [zero; N];
     if N == 3 {
-        w[0] = sub(sub(s1(1.0), b1), b2);
+        w[0] = s1(1.0) - b1 - b2;
         w[1] = b1;
         w[2] = b2;
     } else {
-        // SAFETY: an unaligned load of 8 bytes.
-        let second = unsafe { _mm_loadl_epi64(f.second.as_ptr().cast()) };
-        let second = _mm256_castsi256_ps(_mm256_cmpgt_epi32(
-            _mm256_cvtepu8_epi32(second),
-            _mm256_setzero_si256(),
-        ));
-        let sum = add(b1, b2);
-        let (s, tt) = (blend(sum, b1, second), blend(b2, sum, second));
-        let (s_, t_) = (sub(s1(1.0), s), sub(s1(1.0), tt));
-        w[0] = mul(s_, t_);
-        w[1] = mul(s, t_);
-        w[2] = mul(s, tt);
-        w[3] = mul(s_, tt);
+        let second = X::bytes_nonzero(&f.second);
+        let sum = b1 + b2;
+        let (s, tt) = (second.select(b1, sum), second.select(sum, b2));
+        let (s_, t_) = (s1(1.0) - s, s1(1.0) - tt);
+        w[0] = s_ * t_;
+        w[1] = s * t_;
+        w[2] = s * tt;
+        w[3] = s_ * tt;
     }
     // smooth_point(): the interpolated normal, normalize_or_zero.
     let mut ns = [zero; 3];
@@ -407,53 +396,41 @@ unsafe fn shade_faces_avx2<const N: usize>(lanes: &Lanes, t: &F8, f: &Faces<N>) 
         ns = vadd(ns, scale(v(n), wk));
     }
     let rcp = length_recip(ns);
-    let ns = select([zero; 3], scale(ns, rcp), and(finite(rcp), gt(rcp, zero)));
-    let is_zero = and(and(eq(ns[0], zero), eq(ns[1], zero)), eq(ns[2], zero));
-    let smooth = _mm256_andnot_ps(is_zero, all_finite(ns));
+    let ns = select([zero; 3], scale(ns, rcp), finite(rcp) & rcp.gt(zero));
+    let is_zero = ns[0].eq(zero) & ns[1].eq(zero) & ns[2].eq(zero);
+    let smooth = is_zero.and_not(all_finite(ns));
     // The viewer's side, Hanika's lift and the envelope.
-    let wo = [
-        _mm256_xor_ps(d[0], s1(-0.0)),
-        _mm256_xor_ps(d[1], s1(-0.0)),
-        _mm256_xor_ps(d[2], s1(-0.0)),
-    ];
-    let back = lt(dot(ng, wo), zero);
-    let side = blend(s1(1.0), s1(-1.0), back);
+    let wo = [d[0] ^ s1(-0.0), d[1] ^ s1(-0.0), d[2] ^ s1(-0.0)];
+    let back = dot(ng, wo).lt(zero);
+    let side = back.select(s1(-1.0), s1(1.0));
     let mut lifted = point;
     let mut envelope = zero;
     let mut has_envelope = zero;
     for (((n, pos), h), &wk) in f.n.iter().zip(&f.pos).zip(&f.h).zip(&w) {
         let nk = scale(v(n), side);
         let dk = dot(vsub(point, v(pos)), nk);
-        lifted = select(lifted, vsub(lifted, scale(nk, mul(wk, dk))), lt(dk, zero));
-        let hk = blend(ld(&h[0]), ld(&h[1]), back);
-        has_envelope = or(has_envelope, gt(hk, zero));
-        envelope = add(envelope, mul(wk, sub(hk, dk)));
+        lifted = select(lifted, vsub(lifted, scale(nk, wk * dk)), dk.lt(zero));
+        let hk = back.select(ld(&h[1]), ld(&h[0]));
+        has_envelope = has_envelope | hk.gt(zero);
+        envelope = envelope + wk * (hk - dk);
     }
     let ns_side = scale(ns, side);
     let above = dot(vsub(lifted, point), ns_side);
-    let rise = _mm256_max_ps(sub(envelope, above), zero);
+    let rise = (envelope - above).max(zero);
     lifted = select(lifted, vadd(lifted, scale(ns_side, rise)), has_envelope);
     lifted = select(point, lifted, all_finite(lifted));
-    let store = |a: V| {
-        let mut out = V8::default();
-        // SAFETY: unaligned 8-float stores into arrays.
-        unsafe {
-            _mm256_storeu_ps(out.x.as_mut_ptr(), a[0]);
-            _mm256_storeu_ps(out.y.as_mut_ptr(), a[1]);
-            _mm256_storeu_ps(out.z.as_mut_ptr(), a[2]);
-        }
-        out
+    let store = |a: V| V8 {
+        x: a[0].to_array(),
+        y: a[1].to_array(),
+        z: a[2].to_array(),
     };
-    let bits = |m: __m256| _mm256_movemask_ps(m) as u32;
-    let mut side_out = [0.0f32; LANES];
-    // SAFETY: an unaligned 8-float store into an array.
-    unsafe { _mm256_storeu_ps(side_out.as_mut_ptr(), side) };
+    let side_out = side.to_array();
     Shading {
         point: store(point),
         ng: store(ng),
         ns: store(select(ng, ns, smooth)),
         lifted: store(select(point, lifted, smooth)),
-        envelope: bits(and(smooth, has_envelope)),
+        envelope: (smooth & has_envelope).bitmask(),
         side: side_out,
     }
 }
@@ -630,7 +607,7 @@ mod tests {
             faces.second[i] = u8::from(r(&mut s) < 0.0);
         }
         let rays: Vec<Ray> = (0..LANES).map(|i| Ray::new(o.get(i), d.get(i))).collect();
-        if !std::arch::is_x86_feature_detected!("avx2") {
+        if !crate::accel::simd::avx2_detected() {
             return Ok(());
         }
         // SAFETY: the CPU has AVX2.

@@ -1,0 +1,4 @@
+//! The accelerator: the BVH walk, its packets, and [`simd`], the crate's one vector-level
+//! detection.
+
+pub mod simd;
