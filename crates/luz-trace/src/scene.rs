@@ -1,6 +1,7 @@
 //! The built scene: objects, materials, lights and the BVH (obvhs CWBVH), with the
 //! closest-hit and shadow queries the integrators use.
 
+use crate::accel::walk::{STACK, Stack};
 use crate::camera::Camera;
 use crate::error::{Result, TraceError, direction, finite, positive};
 use crate::light::{AreaLight, Emitter, LinearPolarization, PointLight};
@@ -303,14 +304,11 @@ struct Quad {
     normal: Vec3,
 }
 
-/// Depth of the traversal stack (obvhs's: a CWBVH is validated to be shallower).
-const STACK: usize = 32;
-
 /// Reusable BVH traversal state for a sequence of ray queries on one thread (theory §8
 /// timings): reusing it saves clearing a fresh traversal stack for every ray.
 pub struct RayQuery {
     /// Node groups still to visit: (first child index, hit bits | child-slot bits).
-    stack: [(u32, u32); STACK],
+    stack: Stack,
 }
 
 impl Default for RayQuery {
@@ -438,9 +436,8 @@ const _: () = assert!(
 #[inline]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn node_hits_avx2(node: &CwBvhNode, ray: &obvhs::ray::Ray, oct_inv4: u32) -> u32 {
+    use crate::accel::walk::BOX_T_MIN;
     use std::arch::x86_64::*;
-    /// obvhs's lower bound on box entry (its `EPSILON`).
-    const BOX_T_MIN: f32 = 1e-4;
     let inv = node.compute_extent() * ray.inv_direction;
     let org = (Vec3A::from(node.p) - ray.origin) * ray.inv_direction;
     let d = ray.direction;
@@ -1322,48 +1319,18 @@ impl Scene {
             tmin: 0.0,
             tmax,
         };
-        let stack = &mut q.stack;
-        let mut sp = 0usize;
-        // (first child index, child hit bits in the top byte); the root first.
-        let mut current = (0u32, 0x8000_0000u32);
-        let mut group = (0u32, 0u32, 0u32);
-        loop {
-            if group.1 != 0 {
-                ray.tmax = leaf(group.0, group.1, group.2, ray.tmax);
-                if ray.tmax == f32::NEG_INFINITY {
-                    return ray.tmax;
-                }
-                group.1 = 0;
-            }
-            if current.1 & 0xff00_0000 != 0 {
-                let hits = current.1;
-                let offset = 31 - hits.leading_zeros();
-                current.1 &= !(1u32 << offset);
-                if current.1 & 0xff00_0000 != 0 {
-                    stack[sp] = current;
-                    sp = (sp + 1).min(STACK - 1);
-                }
-                let slot = (offset - 24) ^ (oct_inv4 & 0xff);
-                let relative = (hits & !(u32::MAX << slot)).count_ones();
-                let index = (current.0 + relative) as usize;
-                let node = &nodes[index];
-                let mask = node_hits::<WIDE>(node, &ray, oct_inv4);
-                current = (
-                    node.child_base_idx,
-                    (mask & 0xff00_0000) | node.imask as u32,
-                );
-                group = (node.primitive_base_idx, mask & 0x00ff_ffff, index as u32);
-            } else {
-                current = (0, 0);
-            }
-            if group.1 == 0 && current.1 & 0xff00_0000 == 0 {
-                if sp == 0 {
-                    return ray.tmax;
-                }
-                sp -= 1;
-                current = stack[sp];
-            }
-        }
+        crate::accel::walk::walk(
+            &self.bvh.nodes,
+            &mut q.stack,
+            oct_inv4,
+            &mut ray,
+            |node, ray| node_hits::<WIDE>(node, ray, oct_inv4),
+            |base, bits, node, ray| {
+                ray.tmax = leaf(base, bits, node, ray.tmax);
+                ray.tmax == f32::NEG_INFINITY
+            },
+        );
+        ray.tmax
     }
 
     /// The hits of a node's leaf primitives `base + k` (set bits `k` of `bits`) in

@@ -2,3 +2,4 @@
 //! detection.
 
 pub mod simd;
+pub(crate) mod walk;

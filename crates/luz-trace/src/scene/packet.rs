@@ -21,7 +21,7 @@
 //! on the order, so shadow rays of mixed octants go as one packet whose box tests pick each
 //! lane's entry and exit planes by the lane's own direction.
 
-use super::{CHILD_BOUNDS, Prim, RayQuery, STACK, Scene, SelfShadow, octant_code, shadow_end};
+use super::{CHILD_BOUNDS, Prim, RayQuery, Scene, SelfShadow, octant_code, shadow_end};
 use crate::primitive::{QuadGeometry, T_MIN};
 use crate::ray::Ray;
 use glam::{Vec3, Vec3A};
@@ -1226,50 +1226,9 @@ impl Scene {
         oct: u32,
         s: &mut S,
         hits: impl Fn(&CwBvhNode, &S) -> u32,
-        mut leaf: impl FnMut(u32, u32, u32, &mut S) -> bool,
+        leaf: impl FnMut(u32, u32, u32, &mut S) -> bool,
     ) {
-        let nodes = &self.bvh.nodes;
-        let stack = &mut q.stack;
-        let mut sp = 0usize;
-        // (first child index, child hit bits in the top byte); the root first.
-        let mut current = (0u32, 0x8000_0000u32);
-        let mut group = (0u32, 0u32, 0u32);
-        loop {
-            if group.1 != 0 {
-                if leaf(group.0, group.1, group.2, s) {
-                    return;
-                }
-                group.1 = 0;
-            }
-            if current.1 & 0xff00_0000 != 0 {
-                let bits = current.1;
-                let offset = 31 - bits.leading_zeros();
-                current.1 &= !(1u32 << offset);
-                if current.1 & 0xff00_0000 != 0 {
-                    stack[sp] = current;
-                    sp = (sp + 1).min(STACK - 1);
-                }
-                let slot = (offset - 24) ^ (oct & 0xff);
-                let relative = (bits & !(u32::MAX << slot)).count_ones();
-                let index = (current.0 + relative) as usize;
-                let node = &nodes[index];
-                let mask = hits(node, s);
-                current = (
-                    node.child_base_idx,
-                    (mask & 0xff00_0000) | node.imask as u32,
-                );
-                group = (node.primitive_base_idx, mask & 0x00ff_ffff, index as u32);
-            } else {
-                current = (0, 0);
-            }
-            if group.1 == 0 && current.1 & 0xff00_0000 == 0 {
-                if sp == 0 {
-                    return;
-                }
-                sp -= 1;
-                current = stack[sp];
-            }
-        }
+        crate::accel::walk::walk(&self.bvh.nodes, &mut q.stack, oct, s, hits, leaf);
     }
 
     /// A node's leaf primitives `base + k` (set bits `k` of `bits`) against `N` packets,
@@ -1517,8 +1476,7 @@ unsafe fn lane_mask(bits: u32) -> std::arch::x86_64::__m256 {
     _mm256_castsi256_ps(_mm256_cmpeq_epi32(set, lane_bits))
 }
 
-/// obvhs's lower bound on box entry (its `EPSILON`).
-const BOX_T_MIN: f32 = 1e-4;
+use crate::accel::walk::BOX_T_MIN;
 
 /// The hit mask of a CWBVH node's children for a packet (obvhs's layout, as
 /// [`super::node_hits_avx2`] for one ray): the children that one interval test finds may
