@@ -34,13 +34,13 @@ pub mod material;
 pub mod mesh;
 pub mod pattern;
 pub mod polarized;
-pub mod primitive;
 pub mod radiance;
 pub mod ray;
 pub mod render;
 pub mod sampler;
 pub mod scene;
 pub mod scene_file;
+mod shape;
 mod triangles;
 
 pub use accel::simd::{NARROW_ENV, SIMD_ENV, SimdLevel};
@@ -58,6 +58,9 @@ pub use render::{RenderStats, render, render_as, render_with_progress};
 pub use sampler::Sampler;
 pub use scene::{
     FILTER_DEPTH, Filter, FilterHit, IntegratorKind, MAX_AREA_SAMPLES, MAX_CAMERA_SAMPLES,
-    MAX_DEPTH, MAX_SPP, MaterialId, PolarizationMode, Primitive, RayQuery, RenderSettings, Scene,
+    MAX_DEPTH, MAX_SPP, MaterialId, PolarizationMode, RayQuery, RenderSettings, Scene,
     SceneBuilder, SelfShadow, ShadowRay, check_camera_samples, render_stack_size,
 };
+pub use shape::Primitive;
+/// Ray tests of the primitive shapes (sphere, quad, triangle).
+pub use shape::intersect as primitive;

@@ -275,7 +275,7 @@ fn sphere_sample(
     let phi = 2.0 * PI * b;
     let (t1, t2) = crate::ray::orthonormal_basis(axis);
     let wi = (axis * cos_t + (t1 * phi.cos() + t2 * phi.sin()) * sin_t).normalize();
-    let distance = crate::primitive::intersect_sphere(center, radius, p, wi, 0.0, f32::INFINITY)
+    let distance = crate::shape::intersect_sphere(center, radius, p, wi, 0.0, f32::INFINITY)
         .unwrap_or(dc - radius);
     Some((wi, distance, 2.0 * PI * (1.0 - cos_max)))
 }

@@ -7,11 +7,11 @@
 //! block `k / 8`, lane `k % 8` holds primitive `base + k`, so the blocks are 32-byte
 //! aligned and one pointer reaches every coordinate. The 8-wide test
 //! ([`TriangleLanes::hits8`], AVX2) computes Möller–Trumbore
-//! ([`crate::primitive::intersect_triangle`]) with the same operations in the same order
+//! ([`crate::shape::intersect_triangle`]) with the same operations in the same order
 //! as the scalar test ([`TriangleLanes::hit`]), so both give bit-identical ray parameters
 //! and the same hits.
 
-use crate::primitive::T_MIN;
+use crate::shape::T_MIN;
 use glam::Vec3A;
 use obvhs::cwbvh::CwBvh;
 
@@ -105,14 +105,14 @@ impl TriangleLanes {
 
     /// Ray parameter of the hit of `o + t·d` in `(T_MIN, tmax)` with the triangle in lane
     /// `lane` of block `block`, or infinity: Möller–Trumbore as in
-    /// [`crate::primitive::intersect_triangle`].
+    /// [`crate::shape::intersect_triangle`].
     #[inline(always)]
     pub(crate) fn hit(&self, block: usize, lane: usize, o: Vec3A, d: Vec3A, tmax: f32) -> f32 {
         let c = &self.blocks[block].0;
         let v0 = Vec3A::new(c[0][lane], c[1][lane], c[2][lane]);
         let e1 = Vec3A::new(c[3][lane], c[4][lane], c[5][lane]);
         let e2 = Vec3A::new(c[6][lane], c[7][lane], c[8][lane]);
-        crate::primitive::intersect_triangle(v0, e1, e2, o, d, T_MIN, tmax)
+        crate::shape::intersect_triangle(v0, e1, e2, o, d, T_MIN, tmax)
             .map_or(f32::INFINITY, |h| h.0)
     }
 
@@ -200,7 +200,7 @@ pub(crate) unsafe fn hit_rays(
     moller_trumbore8(tri, &ray, tmax)
 }
 
-/// Möller–Trumbore in eight lanes ([`crate::primitive::intersect_triangle`], the same
+/// Möller–Trumbore in eight lanes ([`crate::shape::intersect_triangle`], the same
 /// operations in the same order): triangles `tri = [v0.x, v0.y, v0.z, e1.x, …, e2.z]`
 /// against rays `ray = [o.x, o.y, o.z, d.x, d.y, d.z]`, lane by lane (either side may be
 /// one value in every lane). Returns the lanes hit in `(T_MIN, tmax)` (all-ones) and the

@@ -2,6 +2,7 @@
 //! BVH built over them.
 
 use super::*;
+use crate::shape::{Parts, ShapeUse};
 
 impl SceneBuilder {
     /// An empty scene seen by `camera`.
@@ -102,13 +103,8 @@ impl SceneBuilder {
             self.settings.spp,
             "render.spp",
         )?;
-        let mut objects = Vec::new();
-        let mut meshes = Vec::new();
-        let mut prims = Vec::new();
-        let mut quads = Vec::new();
-        let mut area_lights = Vec::new();
+        let mut parts = Parts::default();
         for (i, (shape, material, axis)) in self.shapes.into_iter().enumerate() {
-            let object = i as u32;
             let (emissive, polarization) = match &self.materials[material as usize] {
                 Material::Emissive { radiance } => (Some(*radiance), None),
                 Material::PolarizedEmissive {
@@ -117,130 +113,22 @@ impl SceneBuilder {
                 } => (Some(*radiance), Some(*angle_deg)),
                 _ => (None, None),
             };
-            match shape {
-                Primitive::Sphere { center, radius } => {
-                    prims.push(Prim::Sphere {
-                        center: center.into(),
-                        radius,
-                        object,
-                    });
-                    objects.push(Object {
-                        material,
-                        axis: axis.unwrap_or(Vec3::X),
-                        mesh: None,
-                    });
-                    if let Some(radiance) = emissive {
-                        area_lights.push(AreaLight {
-                            emitter: Emitter::Sphere { center, radius },
-                            radiance,
-                            object,
-                            polarization: polarization.map(|angle_deg| LinearPolarization {
-                                axis: axis.unwrap_or(Vec3::X),
-                                angle_deg,
-                            }),
-                        });
-                    }
-                }
-                Primitive::Quad { corner, u, v } => {
-                    prims.push(Prim::Quad {
-                        quad: quads.len() as u32,
-                        object,
-                    });
-                    let geometry = QuadGeometry::new(corner, u, v);
-                    quads.push(Quad {
-                        u: u.into(),
-                        v: v.into(),
-                        geometry,
-                        normal: Vec3::from(geometry.n).normalize(),
-                    });
-                    objects.push(Object {
-                        material,
-                        axis: axis.unwrap_or(u.normalize()),
-                        mesh: None,
-                    });
-                    if let Some(radiance) = emissive {
-                        area_lights.push(AreaLight {
-                            emitter: Emitter::Quad { corner, u, v },
-                            radiance,
-                            object,
-                            polarization: polarization.map(|angle_deg| LinearPolarization {
-                                axis: axis.unwrap_or(u.normalize()),
-                                angle_deg,
-                            }),
-                        });
-                    }
-                }
-                Primitive::Mesh(mesh) => {
-                    if emissive.is_some() {
-                        return Err(TraceError::invalid(
-                            format!("shapes[{i}].material"),
-                            "emissive",
-                            "meshes cannot be emitters (use quads or spheres)",
-                        ));
-                    }
-                    let mesh_id = meshes.len() as u32;
-                    let p = &mesh.positions;
-                    let mut faces = Vec::with_capacity(mesh.triangles.len() + 2 * mesh.quads.len());
-                    let mut push_tri =
-                        |a: u32, b: u32, c: u32, idx: [u32; 4], kind: u8, prims: &mut Vec<Prim>| {
-                            let v0 = p[a as usize];
-                            let e1 = p[b as usize] - v0;
-                            let e2 = p[c as usize] - v0;
-                            if e1.cross(e2).length_squared() == 0.0 {
-                                return;
-                            }
-                            prims.push(Prim::Tri {
-                                v0: v0.into(),
-                                e1: e1.into(),
-                                e2: e2.into(),
-                                object,
-                                face: faces.len() as u32,
-                            });
-                            faces.push((idx, kind));
-                        };
-                    for t in &mesh.triangles {
-                        push_tri(t[0], t[1], t[2], [t[0], t[1], t[2], 0], 0, &mut prims);
-                    }
-                    for q in &mesh.quads {
-                        push_tri(q[0], q[1], q[2], *q, 1, &mut prims);
-                        push_tri(q[0], q[2], q[3], *q, 2, &mut prims);
-                    }
-                    let (heights, skip) = match &mesh.normals {
-                        Some(n) => {
-                            envelope_heights(&mesh.positions, n, &mesh.triangles, &mesh.quads)
-                        }
-                        None => (Vec::new(), 0.0),
-                    };
-                    let orientation = mesh.normals.as_ref().map_or(1.0, |n| {
-                        normal_orientation(&mesh.positions, n, &mesh.triangles, &mesh.quads)
-                    });
-                    // Heights are per side of the file's normals; the shading turns the normals by
-                    // `orientation`, so the sides swap with it.
-                    let heights = if orientation < 0.0 {
-                        heights.into_iter().map(|[a, b]| [b, a]).collect()
-                    } else {
-                        heights
-                    };
-                    meshes.push(MeshData {
-                        heights,
-                        skip,
-                        orientation,
-                        positions: if mesh.normals.is_some() && !mesh.quads.is_empty() {
-                            mesh.positions.clone()
-                        } else {
-                            Vec::new()
-                        },
-                        normals: mesh.normals,
-                        faces,
-                    });
-                    objects.push(Object {
-                        material,
-                        axis: axis.unwrap_or(Vec3::X),
-                        mesh: Some(mesh_id),
-                    });
-                }
-            }
+            let usage = ShapeUse {
+                object: i as u32,
+                material,
+                axis,
+                emissive,
+                polarization,
+            };
+            shape.add_to(&mut parts, &usage)?;
         }
+        let Parts {
+            objects,
+            meshes,
+            leaves: mut prims,
+            quads,
+            area_lights,
+        } = parts;
         let bvh = if prims.is_empty() {
             CwBvh::default()
         } else {
@@ -291,7 +179,7 @@ impl SceneBuilder {
             .map(|p| filter_of_object[p.object() as usize])
             .collect();
         let lanes = TriangleLanes::new(&bvh, prims.len(), |i| match prims[i] {
-            Prim::Tri { v0, e1, e2, .. } => Some((v0, e1, e2)),
+            Leaf::Tri { v0, e1, e2, .. } => Some((v0, e1, e2)),
             _ => None,
         });
         Ok(Scene {

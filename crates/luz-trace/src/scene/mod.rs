@@ -4,11 +4,11 @@
 use crate::accel::walk::{STACK, Stack};
 use crate::camera::Camera;
 use crate::error::{Result, TraceError, direction, finite, positive};
-use crate::light::{AreaLight, Emitter, LinearPolarization, PointLight};
+use crate::light::{AreaLight, PointLight};
 use crate::material::Material;
-use crate::mesh::{Mesh, quad_weights};
-use crate::primitive::{QuadGeometry, T_MIN, intersect_sphere, intersect_triangle};
+use crate::mesh::quad_weights;
 use crate::ray::{Ray, perpendicular};
+use crate::shape::{Leaf, MeshData, Object, Quad};
 use crate::triangles::TriangleLanes;
 use glam::{Vec3, Vec3A};
 use obvhs::BvhBuildParams;
@@ -20,10 +20,11 @@ use std::time::Duration;
 mod builder;
 mod packet;
 mod query;
-mod smooth;
+pub(crate) mod smooth;
 mod surfaces;
 
 use crate::accel::node::*;
+pub use crate::shape::Primitive;
 use smooth::*;
 pub use smooth::{ENVELOPE_RADIUS, MAX_EXTENT, SELF_SHADOW_REACH};
 
@@ -187,129 +188,6 @@ pub fn check_camera_samples(width: u32, height: u32, spp: u32, field: &str) -> R
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct MaterialId(pub u32);
 
-/// What an object is made of, geometrically.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Primitive {
-    /// A sphere.
-    Sphere {
-        /// Centre.
-        center: Vec3,
-        /// Radius (> 0).
-        radius: f32,
-    },
-    /// The parallelogram `corner + s·u + t·v`, `s, t ∈ [0, 1]`; front side `u × v`.
-    Quad {
-        /// Corner.
-        corner: Vec3,
-        /// First edge (also the object's reference axis for polarizers and patterns).
-        u: Vec3,
-        /// Second edge.
-        v: Vec3,
-    },
-    /// A triangle/quad mesh (possibly with vertex normals).
-    Mesh(Mesh),
-}
-
-#[derive(Debug, Clone)]
-struct Object {
-    material: u32,
-    axis: Vec3,
-    mesh: Option<u32>,
-}
-
-/// Per-mesh shading data: normals and which triangles are quad halves.
-#[derive(Debug, Clone)]
-struct MeshData {
-    normals: Option<Vec<Vec3>>,
-    /// Vertex positions (the corners of quads for shading).
-    positions: Vec<Vec3>,
-    /// Envelope heights per vertex (see [`envelope_heights`]); empty without normals.
-    heights: Vec<[f32; 2]>,
-    /// Distance of the near-origin shadow rule ([`SelfShadow`]); 0 without heights.
-    skip: f32,
-    /// +1 when the vertex normals agree with the winding over the mesh as a whole, −1 when
-    /// they point against it (an inward-wound file with outward normals, or the reverse).
-    /// One sign per mesh: a few normals that lean past their face at a thin feature keep
-    /// their direction instead of being flipped into the object.
-    orientation: f32,
-    /// Per BVH triangle of the mesh: vertex indices (4th = quad's last) and kind
-    /// (0 triangle, 1 first quad half, 2 second quad half).
-    faces: Vec<([u32; 4], u8)>,
-}
-
-#[derive(Debug, Clone, Copy)]
-enum Prim {
-    Tri {
-        v0: Vec3A,
-        e1: Vec3A,
-        e2: Vec3A,
-        object: u32,
-        face: u32,
-    },
-    Sphere {
-        center: Vec3A,
-        radius: f32,
-        object: u32,
-    },
-    Quad {
-        /// Index into `Scene::quads`.
-        quad: u32,
-        object: u32,
-    },
-}
-
-impl Prim {
-    fn object(&self) -> u32 {
-        match *self {
-            Prim::Tri { object, .. } | Prim::Sphere { object, .. } | Prim::Quad { object, .. } => {
-                object
-            }
-        }
-    }
-
-    fn aabb(&self, quads: &[Quad]) -> Aabb {
-        match *self {
-            Prim::Tri { v0, e1, e2, .. } => Aabb::from_points(&[v0, v0 + e1, v0 + e2]),
-            Prim::Sphere { center, radius, .. } => {
-                Aabb::new(center - Vec3A::splat(radius), center + Vec3A::splat(radius))
-            }
-            Prim::Quad { quad, .. } => {
-                let q = &quads[quad as usize];
-                let (c, u, v) = (q.geometry.corner, q.u, q.v);
-                Aabb::from_points(&[c, c + u, c + v, c + u + v])
-            }
-        }
-    }
-
-    /// Ray parameter of the hit in `(T_MIN, tmax)`, or infinity.
-    #[inline(always)]
-    fn intersect(&self, quads: &[Quad], o: Vec3A, d: Vec3A, tmax: f32) -> f32 {
-        match *self {
-            Prim::Tri { v0, e1, e2, .. } => {
-                intersect_triangle(v0, e1, e2, o, d, T_MIN, tmax).map_or(f32::INFINITY, |h| h.0)
-            }
-            Prim::Sphere { center, radius, .. } => {
-                intersect_sphere(center.into(), radius, o.into(), d.into(), T_MIN, tmax)
-                    .unwrap_or(f32::INFINITY)
-            }
-            Prim::Quad { quad, .. } => quads[quad as usize]
-                .geometry
-                .intersect(o, d, T_MIN, tmax)
-                .map_or(f32::INFINITY, |h| h.0),
-        }
-    }
-}
-
-/// A quad primitive: its edges, the precomputed intersection data and its unit normal.
-#[derive(Debug, Clone, Copy)]
-struct Quad {
-    u: Vec3A,
-    v: Vec3A,
-    geometry: QuadGeometry,
-    /// `u × v` normalized, the geometric and shading normal of every hit.
-    normal: Vec3,
-}
-
 /// Reusable BVH traversal state for a sequence of ray queries on one thread (theory §8
 /// timings): reusing it saves clearing a fresh traversal stack for every ray.
 pub struct RayQuery {
@@ -466,7 +344,7 @@ pub struct Scene {
     materials: Vec<Material>,
     objects: Vec<Object>,
     meshes: Vec<MeshData>,
-    prims: Vec<Prim>,
+    prims: Vec<Leaf>,
     /// The triangles of `prims` in lanes for the 8-wide test.
     lanes: TriangleLanes,
     quads: Vec<Quad>,

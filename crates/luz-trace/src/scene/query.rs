@@ -244,7 +244,7 @@ impl Scene {
         if t >= rule.distance {
             return t;
         }
-        let Prim::Tri {
+        let Leaf::Tri {
             v0,
             e1,
             e2,
@@ -532,19 +532,19 @@ impl Scene {
         self.surface_of(ray, &self.prims[id], t)
     }
 
-    pub(super) fn surface_of(&self, ray: &Ray, prim: &Prim, t: f32) -> Interaction {
+    pub(super) fn surface_of(&self, ray: &Ray, prim: &Leaf, t: f32) -> Interaction {
         let point = ray.at(t);
         let object = prim.object();
         let obj = &self.objects[object as usize];
         let mut shadow_point = point;
         let mut self_shadow = SelfShadow::OFF;
         let (ng, ns) = match *prim {
-            Prim::Sphere { center, .. } => {
+            Leaf::Sphere { center, .. } => {
                 let n = (point - Vec3::from(center)).normalize();
                 (n, n)
             }
-            Prim::Quad { quad, .. } => return self.quad_surface(point, t, quad, object),
-            Prim::Tri {
+            Leaf::Quad { quad, .. } => return self.quad_surface(point, t, quad, object),
+            Leaf::Tri {
                 v0, e1, e2, face, ..
             } => {
                 let ng = Vec3::from(e1.cross(e2)).normalize();

@@ -4,7 +4,7 @@
 //! one a single ray gets, bit for bit.
 
 use super::packet::LANES;
-use super::{Interaction, Lanes, PacketHits, Prim, Scene, SelfShadow};
+use super::{Interaction, Lanes, Leaf, PacketHits, Scene, SelfShadow};
 use glam::Vec3;
 
 /// Eight floats, one per lane.
@@ -196,7 +196,7 @@ impl Scene {
                 continue;
             };
             match self.prims[id] {
-                Prim::Quad { quad, object } => {
+                Leaf::Quad { quad, object } => {
                     let point = lanes.ray_of(i).at(ti);
                     records.put(i, &self.quad_surface(point, ti, quad, object));
                 }
@@ -219,7 +219,7 @@ impl Scene {
     /// mesh with vertex normals; false otherwise.
     #[inline(always)]
     fn gather(&self, i: usize, id: usize, tris: &mut Faces<3>, quads: &mut Faces<4>) -> bool {
-        let Prim::Tri {
+        let Leaf::Tri {
             v0,
             e1,
             e2,

@@ -1,6 +1,7 @@
 //! Tests of the single-ray queries and the builder.
 
 use super::*;
+use crate::mesh::Mesh;
 use proptest::prelude::*;
 
 #[test]
@@ -179,7 +180,7 @@ fn directions_with_negative_zero_components_find_their_hits() {
         // A point inside each triangle.
         let targets: Vec<Vec3> = (scene.prims.iter())
             .filter_map(|p| match *p {
-                Prim::Tri { v0, e1, e2, .. } => Some(Vec3::from(v0 + 0.3 * e1 + 0.3 * e2)),
+                Leaf::Tri { v0, e1, e2, .. } => Some(Vec3::from(v0 + 0.3 * e1 + 0.3 * e2)),
                 _ => None,
             })
             .collect();
@@ -252,8 +253,8 @@ proptest! {
         for i in 0..200 {
             let o = Vec3::new(r(), r(), r()) * 6.0;
             let target = match (i % 3, prims[(i / 3) % prims.len()]) {
-                (0, Prim::Tri { v0, .. }) => Vec3::from(v0),
-                (1, Prim::Tri { v0, e1, .. }) => Vec3::from(v0 + 0.5 * e1),
+                (0, Leaf::Tri { v0, .. }) => Vec3::from(v0),
+                (1, Leaf::Tri { v0, e1, .. }) => Vec3::from(v0 + 0.5 * e1),
                 _ => Vec3::new(r(), r(), r()) * spread,
             };
             let Some(d) = (target - o).try_normalize() else {

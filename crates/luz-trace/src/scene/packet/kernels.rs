@@ -374,7 +374,7 @@ impl Scene {
                 let Some(tmax) = hits.end(j) else {
                     break;
                 };
-                let (met, t) = if let Prim::Quad { quad, .. } = self.prims[id] {
+                let (met, t) = if let Leaf::Quad { quad, .. } = self.prims[id] {
                     let geometry = &self.quads[quad as usize].geometry;
                     unsafe { quad_packet(geometry, lanes, tmax) }
                 } else {

@@ -21,9 +21,9 @@
 //! on the order, so shadow rays of mixed octants go as one packet whose box tests pick each
 //! lane's entry and exit planes by the lane's own direction.
 
-use super::{CHILD_BOUNDS, Prim, RayQuery, Scene, SelfShadow, octant_code, shadow_end};
-use crate::primitive::{QuadGeometry, T_MIN};
+use super::{CHILD_BOUNDS, Leaf, RayQuery, Scene, SelfShadow, octant_code, shadow_end};
 use crate::ray::Ray;
+use crate::shape::{QuadGeometry, T_MIN};
 use glam::{Vec3, Vec3A};
 use obvhs::cwbvh::node::CwBvhNode;
 use obvhs::ray::safe_inverse;
