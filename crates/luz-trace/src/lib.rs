@@ -10,6 +10,33 @@
 //!   channel with its frame) — chosen from the scene when it is rendered.
 //! * [`scene_file`]: TOML scene files with errors that name the field.
 //!
+//! # Layout
+//!
+//! * `scene/`: the API ([`Scene::intersect`], [`Scene::shadow_ray`] and their packet
+//!   forms), the [`SceneBuilder`], filters, shadow rules and hit records;
+//! * `shape/`: what objects are made of ([`Primitive`]) and the BVH leaves they become;
+//! * `accel/`: the one CWBVH stack walk, its node tests, and `simd/`, the crate's one
+//!   vector-level detection ([`SimdLevel`]: AVX-512 ▸ AVX2 ▸ scalar, lowered by
+//!   `LUZ_SIMD=avx2|scalar`; `LUZ_TRACE_NARROW` is the older name of `LUZ_SIMD=scalar`)
+//!   and `F32x8`, the eight-lane type of the shading kernels;
+//! * `material.rs`, [`integrator`], `light.rs`, `camera.rs`, `film.rs`;
+//! * [`scene_file`]: the reader, one file per section.
+//!
+//! ## Adding a shape
+//!
+//! In `shape/mod.rs`: a [`Primitive`] variant and its arm of `Primitive::add_to` (the
+//! object and BVH leaves it becomes; a mesh-like shape only needs triangles), and for a
+//! new kind of leaf its bounds and ray test (`Leaf::aabb`, `Leaf::intersect`) and its hit
+//! record (`Scene::surface_of`, `scene/query.rs`). The scene file learns its name in
+//! `scene_file/shapes.rs` (`ShapeDesc`) and `scene_file/build.rs` (`shape_of`).
+//!
+//! ## Adding a material
+//!
+//! In `material.rs`: a [`Material`] variant with its validation (`Material::validate`) and
+//! its BRDF or filter matrix; its light transport is an arm of the integrator's `shade`
+//! (`integrator.rs`). The scene file learns its `type = "…"` in
+//! `scene_file/materials.rs` (`MaterialDesc`, `simple_material`).
+//!
 //! ```
 //! use glam::Vec3;
 //! use luz_trace::{Camera, Material, PointLight, SceneBuilder, Primitive, render};
@@ -25,41 +52,45 @@
 //! ```
 
 mod accel;
-pub mod camera;
-pub mod error;
-pub mod film;
+mod camera;
+mod error;
+mod film;
 pub mod integrator;
-pub mod light;
-pub mod material;
-pub mod mesh;
-pub mod pattern;
-pub mod polarized;
-pub mod radiance;
-pub mod ray;
-pub mod render;
-pub mod sampler;
-pub mod scene;
+mod light;
+mod material;
+mod mesh;
+mod pattern;
+mod polarized;
+mod radiance;
+mod ray;
+mod render;
+mod sampler;
+mod scene;
 pub mod scene_file;
 mod shape;
 mod triangles;
 
 pub use accel::simd::{NARROW_ENV, SIMD_ENV, SimdLevel};
-pub use camera::Camera;
-pub use error::TraceError;
-pub use film::{Image, ToneMap};
-pub use light::{AreaLight, Emitter, LinearPolarization, PointLight};
-pub use material::{Diffraction, Material, PatternPoint, PhysicalMapping, SpectralSamples};
-pub use mesh::Mesh;
+pub use camera::{Camera, MAX_PIXELS};
+pub use error::{Result, TraceError};
+pub use film::{Image, MAX_EXR_SIDE, ToneMap, exr_rgb_from_bytes, linear_to_srgb, read_exr_rgb};
+pub use light::{AreaLight, Emitter, LightSample, LinearPolarization, PointLight, rotate_about};
+pub use material::{
+    Diffraction, ElementMatrix, MAX_SPECTRAL_SAMPLES, Material, PatternPoint, PhysicalMapping,
+    SpectralSamples, any_tangent, wire_grid_split,
+};
+pub use mesh::{MAX_MTL_BYTES, Mesh, quad_weights};
 pub use pattern::PatternTexture;
-pub use polarized::PolarizedRgb;
-pub use radiance::{Radiance, Rgb};
-pub use ray::Ray;
-pub use render::{RenderStats, render, render_as, render_with_progress};
+pub use polarized::{PolarizedRgb, double_angle};
+pub use radiance::{Radiance, Rgb, Specular};
+pub use ray::{Ray, orthonormal_basis, perpendicular, reflect, refract};
+pub use render::{RenderStats, TILE, render, render_as, render_with_progress};
 pub use sampler::Sampler;
 pub use scene::{
-    FILTER_DEPTH, Filter, FilterHit, IntegratorKind, MAX_AREA_SAMPLES, MAX_CAMERA_SAMPLES,
-    MAX_DEPTH, MAX_SPP, MaterialId, PolarizationMode, RayQuery, RenderSettings, Scene,
-    SceneBuilder, SelfShadow, ShadowRay, check_camera_samples, render_stack_size,
+    ENVELOPE_RADIUS, FILTER_DEPTH, Filter, FilterHit, IntegratorKind, Interaction, LANES,
+    MAX_AREA_SAMPLES, MAX_CAMERA_SAMPLES, MAX_DEPTH, MAX_EXTENT, MAX_SPP, MaterialId,
+    PolarizationMode, RayQuery, RenderSettings, SELF_SHADOW_REACH, STACK_BASE, STACK_PER_LEVEL,
+    Scene, SceneBuilder, SelfShadow, ShadowRay, check_camera_samples, render_stack_size,
 };
 pub use shape::Primitive;
 /// Ray tests of the primitive shapes (sphere, quad, triangle).

@@ -209,7 +209,7 @@ proptest! {
         let p = dir().join(format!("t{n}.exr"));
         std::fs::write(&p, &bytes).unwrap();
         let t = Instant::now();
-        let r = luz_trace::film::read_exr_rgb(&p);
+        let r = luz_trace::read_exr_rgb(&p);
         prop_assert!(t.elapsed() < TIME_BOUND, "{:?}", r.err());
     }
 }
@@ -244,7 +244,7 @@ fn an_exr_texture_over_the_side_limit_is_refused() {
     };
     let p = dir().join("wide.exr");
     img.write_exr(&p).unwrap();
-    let e = luz_trace::film::read_exr_rgb(&p).err().unwrap_or_default();
+    let e = luz_trace::read_exr_rgb(&p).err().unwrap_or_default();
     assert!(e.contains("over the limit of 16384"), "{e}");
 }
 
@@ -337,7 +337,7 @@ fn a_render_cut_by_the_file_size_limit_keeps_the_old_file() {
 
 /// Found by `scenes_with_mutated_values_never_panic`: a finite sphere radius near the f32
 /// limit (1e19 … 3.4e38) made the BVH builder index out of bounds; primitives are now
-/// bounded by `scene::MAX_EXTENT`.
+/// bounded by `luz_trace::MAX_EXTENT`.
 #[test]
 fn a_huge_finite_sphere_radius_is_an_error() {
     let text = SCENE.replace("radius = 1.0", "radius = 1e19");

@@ -2,7 +2,7 @@
 //! polarized area lights, against Malus's law and the textbook wave-plate results.
 
 use glam::{Vec3, Vec4};
-use luz_trace::material::wire_grid_split;
+use luz_trace::wire_grid_split;
 use luz_trace::{Material, PolarizedRgb, Radiance, render, scene_file};
 use proptest::prelude::*;
 use std::path::Path;
