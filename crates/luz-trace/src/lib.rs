@@ -19,7 +19,8 @@
 //!   vector-level detection ([`SimdLevel`]: AVX-512 ▸ AVX2 ▸ scalar, lowered by
 //!   `LUZ_SIMD=avx2|scalar`; `LUZ_TRACE_NARROW` is the older name of `LUZ_SIMD=scalar`)
 //!   and `F32x8`, the eight-lane type of the shading kernels;
-//! * `material.rs`, [`integrator`], `light.rs`, `camera.rs`, `film.rs`;
+//! * `material/`: the materials and their [`MaterialFlags`]; [`integrator`]: the local
+//!   and whitted integrators, light sampling, packets; `light.rs`, `camera.rs`, `film.rs`;
 //! * [`scene_file`]: the reader, one file per section.
 //!
 //! ## Adding a shape
@@ -32,9 +33,13 @@
 //!
 //! ## Adding a material
 //!
-//! In `material.rs`: a [`Material`] variant with its validation (`Material::validate`) and
-//! its BRDF or filter matrix; its light transport is an arm of the integrator's `shade`
-//! (`integrator.rs`). The scene file learns its `type = "…"` in
+//! In `material/`: a [`Material`] variant with its validation (`Material::validate`), its
+//! [`MaterialFlags`] (`Material::flags`, `material/flags.rs`), and what the flags ask of
+//! it: a BRDF (`Material::brdf`, for [`MaterialFlags::DIRECT`]), an emission
+//! (`Material::emitted`), a filter's transform (`Material::filtered`), or a reflector's
+//! terms (`Material::specular_reflector`). The integrator's `shade` asks the flags and
+//! these methods, not the variants (the direct-light loops still look up the diffraction
+//! term by its variant, `integrator/lights.rs`). The scene file learns its `type = "…"` in
 //! `scene_file/materials.rs` (`MaterialDesc`, `simple_material`).
 //!
 //! ```
@@ -76,8 +81,8 @@ pub use error::{Result, TraceError};
 pub use film::{Image, MAX_EXR_SIDE, ToneMap, exr_rgb_from_bytes, linear_to_srgb, read_exr_rgb};
 pub use light::{AreaLight, Emitter, LightSample, LinearPolarization, PointLight, rotate_about};
 pub use material::{
-    Diffraction, ElementMatrix, MAX_SPECTRAL_SAMPLES, Material, PatternPoint, PhysicalMapping,
-    SpectralSamples, any_tangent, wire_grid_split,
+    Diffraction, ElementMatrix, MAX_SPECTRAL_SAMPLES, Material, MaterialFlags, PatternPoint,
+    PhysicalMapping, SpectralSamples, any_tangent, wire_grid_split,
 };
 pub use mesh::{MAX_MTL_BYTES, Mesh, quad_weights};
 pub use pattern::PatternTexture;

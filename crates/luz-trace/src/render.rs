@@ -2,7 +2,7 @@
 //! (identical output for identical seeds, whatever the thread schedule).
 
 use crate::film::Image;
-use crate::integrator::{Context, radiance_from};
+use crate::integrator::{CameraRays, Context, radiance_from};
 use crate::polarized::PolarizedRgb;
 use crate::radiance::{Radiance, Rgb};
 use crate::ray::perpendicular;
@@ -309,7 +309,12 @@ fn trace_batch<R: Radiance>(
     let (first, second) = points.split_at(m.min(LANES));
     let dirs = [cam.directions(first), cam.directions(second)];
     let mut ls = [R::zero(); PAIR];
-    radiance_from(scene, cam.position, &dirs, m, samplers, owner, ctx, &mut ls);
+    let rays = CameraRays {
+        origin: cam.position,
+        dirs: &dirs,
+        n: m,
+    };
+    radiance_from(scene, &rays, samplers, owner, ctx, &mut ls);
     // The pixels' sums in the order of the samples, each run of one pixel's samples added
     // in a register.
     let mut k = 0;

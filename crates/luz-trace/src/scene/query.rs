@@ -79,7 +79,7 @@ impl Scene {
         let (o, d) = (Vec3A::from(ray.origin), Vec3A::from(ray.dir));
         let mut best = u32::MAX;
         let t = self.walk::<WIDE>(q, o, d, ray.tmax, |base, bits, node, tmax| {
-            self.leaf_hits::<WIDE>(base, bits, node, o, d, tmax, |id, t| {
+            self.leaf_hits::<WIDE>((base, bits, node), o, d, tmax, |id, t| {
                 best = id as u32;
                 t
             })
@@ -210,7 +210,7 @@ impl Scene {
         const BLOCKED: f32 = f32::NEG_INFINITY;
         let end = if rule.is_on() {
             self.walk::<WIDE>(q, o, d, tmax, |base, bits, node, tmax| {
-                self.leaf_hits::<WIDE>(base, bits, node, o, d, tmax, |id, t| {
+                self.leaf_hits::<WIDE>((base, bits, node), o, d, tmax, |id, t| {
                     if self.apply_rule(rule, id, o, d, t) < tmax {
                         BLOCKED
                     } else {
@@ -220,7 +220,7 @@ impl Scene {
             })
         } else {
             self.walk::<WIDE>(q, o, d, tmax, |base, bits, node, tmax| {
-                self.leaf_hits::<WIDE>(base, bits, node, o, d, tmax, |_, _| BLOCKED)
+                self.leaf_hits::<WIDE>((base, bits, node), o, d, tmax, |_, _| BLOCKED)
             })
         };
         end != BLOCKED
@@ -420,18 +420,16 @@ impl Scene {
         ray.tmax
     }
 
-    /// The hits of a node's leaf primitives `base + k` (set bits `k` of `bits`) in
+    /// The hits of a node's leaf primitives `base + k` (set bits `k` of `bits`, the group
+    /// of node `node` that the walk hands over) in
     /// `(T_MIN, tmax)`: for each, in the scalar order (highest `k` first, tested against
     /// the `tmax` so far), `tmax = hit(id, t)`; `-∞` stops. Triangles are tested eight at a
     /// time when `WIDE` ([`TriangleLanes::hits8`], bit-identical ray parameters), spheres
     /// and quads one by one after them.
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
     pub(super) fn leaf_hits<const WIDE: bool>(
         &self,
-        base: u32,
-        bits: u32,
-        node: u32,
+        (base, bits, node): (u32, u32, u32),
         o: Vec3A,
         d: Vec3A,
         mut tmax: f32,

@@ -224,7 +224,7 @@ impl Scene {
     }
 
     /// Blocks the lanes `hit` (all-ones) of a shadow packet whose segments primitive `id`
-    /// meets at `t`: with `ruled`, each through its rule `rule(i)` ([`Scene::apply_rule`]).
+    /// meets at `t`: when the batch is ruled, each through its rule ([`Scene::apply_rule`]).
     /// The blocked lanes join `blocked` and their `tmax` becomes −∞. True when every lane in
     /// use is blocked.
     ///
@@ -232,12 +232,9 @@ impl Scene {
     /// The CPU must support AVX2.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
     pub(super) unsafe fn block_lanes(
         &self,
-        lanes: &Lanes,
-        ruled: bool,
-        rule: &impl Fn(usize) -> SelfShadow,
+        batch: &ShadowBatch,
         id: usize,
         hit: std::arch::x86_64::__m256,
         t: std::arch::x86_64::__m256,
@@ -245,17 +242,18 @@ impl Scene {
         blocked: &mut u32,
     ) -> bool {
         use std::arch::x86_64::*;
+        let lanes = &batch.lanes;
         // SAFETY (all blocks): the caller's AVX2; an 8-float store into a local array.
         let mut m = unsafe { _mm256_movemask_ps(hit) } as u32;
         if m == 0 {
             return false;
         }
-        if ruled {
+        if batch.ruled {
             let mut ts = [0.0f32; LANES];
             unsafe { _mm256_storeu_ps(ts.as_mut_ptr(), t) };
             for_lanes(m, |i| {
                 let (o, d) = lanes.ray(i);
-                if self.apply_rule(rule(i), id, o, d, ts[i]) >= lanes.tmax[i] {
+                if self.apply_rule(batch.rule(i), id, o, d, ts[i]) >= lanes.tmax[i] {
                     m &= !(1 << i);
                 }
             });
@@ -487,12 +485,9 @@ impl<const K: usize> LeafHits for ShadowHits<'_, K> {
         t: std::arch::x86_64::__m256,
     ) -> bool {
         let batch = self.group[j];
-        let rule = |i: usize| batch.rule(i);
         let (tmax, blocked) = (&mut self.tmax[j], &mut self.blocked[j]);
         // SAFETY: the caller's AVX2.
-        let all = unsafe {
-            scene.block_lanes(&batch.lanes, batch.ruled, &rule, id, hit, t, tmax, blocked)
-        };
+        let all = unsafe { scene.block_lanes(batch, id, hit, t, tmax, blocked) };
         all && (0..K).all(|j| self.blocked[j] & self.used[j] == self.used[j])
     }
 }

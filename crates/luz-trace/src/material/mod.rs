@@ -9,6 +9,10 @@ use glam::Vec3;
 use std::f32::consts::{FRAC_1_PI, PI};
 use std::sync::Arc;
 
+mod flags;
+
+pub use flags::MaterialFlags;
+
 /// How a surface scatters light.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Material {
@@ -628,19 +632,13 @@ impl Material {
 
     /// True if light passes straight through (polarizers, retarders, diattenuators).
     pub fn is_filter(&self) -> bool {
-        matches!(
-            self,
-            Material::Polarizer { .. } | Material::Retarder { .. } | Material::Diattenuator { .. }
-        )
+        self.flags().contains(MaterialFlags::FILTER)
     }
 
     /// True if the material's light is its direct lighting alone (matte, plastic,
     /// diffraction): light samples and shadow rays, no secondary rays.
     pub fn is_lit_directly(&self) -> bool {
-        matches!(
-            self,
-            Material::Matte { .. } | Material::Plastic { .. } | Material::Diffraction(_)
-        )
+        self.flags().contains(MaterialFlags::DIRECT)
     }
 
     /// The BRDF if it does not depend on the directions (matte: `albedo/π`, theory §8), so
@@ -656,14 +654,7 @@ impl Material {
 
     /// True if the material polarizes light (needs the polarized path to be right).
     pub fn is_polarizing(&self) -> bool {
-        matches!(
-            self,
-            Material::Polarizer { .. }
-                | Material::Retarder { .. }
-                | Material::Diattenuator { .. }
-                | Material::WireGrid { .. }
-                | Material::PolarizedEmissive { .. }
-        )
+        self.flags().contains(MaterialFlags::POLARIZING)
     }
 
     /// The diffuse + glossy BRDF value for light `wi`, view `wo` (both pointing away from
