@@ -57,7 +57,7 @@
 //! ```
 
 mod accel;
-mod camera;
+pub mod camera;
 mod error;
 mod film;
 pub mod integrator;
@@ -70,7 +70,7 @@ mod radiance;
 mod ray;
 mod render;
 mod sampler;
-mod scene;
+pub mod scene;
 pub mod scene_file;
 mod shape;
 mod triangles;
