@@ -15,7 +15,8 @@
 //! * `scene/`: the API ([`Scene::intersect`], [`Scene::shadow_ray`] and their packet
 //!   forms), the [`SceneBuilder`], filters, shadow rules and hit records;
 //! * `shape/`: what objects are made of ([`Primitive`]) and the BVH leaves they become;
-//! * `accel/`: the one CWBVH stack walk, its node tests, and `simd/`, the crate's one
+//! * `accel/`: the one CWBVH stack walk, its node tests, the packets (eight rays at
+//!   once, closest-hit and shadow), and `simd/`, the crate's one
 //!   vector-level detection ([`SimdLevel`]: AVX-512 ▸ AVX2 ▸ scalar, lowered by
 //!   `LUZ_SIMD=avx2|scalar`; `LUZ_TRACE_NARROW` is the older name of `LUZ_SIMD=scalar`)
 //!   and `F32x8`, the eight-lane type of the shading kernels;

@@ -2,5 +2,6 @@
 //! detection.
 
 pub(crate) mod node;
+pub(crate) mod packet;
 pub mod simd;
 pub(crate) mod walk;

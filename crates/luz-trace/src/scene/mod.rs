@@ -18,7 +18,6 @@ use obvhs::cwbvh::builder::build_cwbvh;
 use std::time::Duration;
 
 mod builder;
-mod packet;
 mod query;
 pub(crate) mod smooth;
 mod surfaces;
@@ -28,8 +27,8 @@ pub use crate::shape::Primitive;
 use smooth::*;
 pub use smooth::{ENVELOPE_RADIUS, MAX_EXTENT, SELF_SHADOW_REACH};
 
-pub use packet::{LANES, ShadowRay};
-pub(crate) use packet::{Lanes, PacketHits, ShadowQueue, for_lanes};
+pub use crate::accel::packet::{LANES, ShadowRay};
+pub(crate) use crate::accel::packet::{Lanes, PacketHits, ShadowQueue, for_lanes};
 pub(crate) use surfaces::{HitLanes, RecordLanes, V8};
 
 /// Which integrator renders the scene.
@@ -192,7 +191,7 @@ pub struct MaterialId(pub u32);
 /// timings): reusing it saves clearing a fresh traversal stack for every ray.
 pub struct RayQuery {
     /// Node groups still to visit: (first child index, hit bits | child-slot bits).
-    stack: Stack,
+    pub(crate) stack: Stack,
 }
 
 impl Default for RayQuery {
@@ -252,7 +251,7 @@ pub struct FilterHit {
 /// Where a shadow segment towards a light at distance `dist` ends: just short of the
 /// light, so that the emitter's own surface never blocks it.
 #[inline(always)]
-fn shadow_end(dist: f32) -> f32 {
+pub(crate) fn shadow_end(dist: f32) -> f32 {
     dist * (1.0 - 1e-4)
 }
 
@@ -341,25 +340,25 @@ pub struct Scene {
     pub camera: Camera,
     /// Render settings.
     pub settings: RenderSettings,
-    materials: Vec<Material>,
-    objects: Vec<Object>,
-    meshes: Vec<MeshData>,
-    prims: Vec<Leaf>,
+    pub(crate) materials: Vec<Material>,
+    pub(crate) objects: Vec<Object>,
+    pub(crate) meshes: Vec<MeshData>,
+    pub(crate) prims: Vec<Leaf>,
     /// The triangles of `prims` in lanes for the 8-wide test.
-    lanes: TriangleLanes,
-    quads: Vec<Quad>,
-    bvh: CwBvh,
+    pub(crate) lanes: TriangleLanes,
+    pub(crate) quads: Vec<Quad>,
+    pub(crate) bvh: CwBvh,
     /// Point lights.
     pub point_lights: Vec<PointLight>,
     /// Area lights (emissive objects).
     pub area_lights: Vec<AreaLight>,
-    has_filters: bool,
+    pub(crate) has_filters: bool,
     /// Per primitive (BVH order): index into `filters`, or `u32::MAX` for opaque ones.
-    prim_filter: Vec<u32>,
+    pub(crate) prim_filter: Vec<u32>,
     /// The filter objects.
-    filters: Vec<Filter>,
+    pub(crate) filters: Vec<Filter>,
     /// Whether BVH traversal uses the AVX2 node test (detected when the scene is built).
-    wide: bool,
+    pub(crate) wide: bool,
 }
 
 /// Builds a [`Scene`] from materials, shapes and lights.

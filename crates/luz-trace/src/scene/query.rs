@@ -58,7 +58,7 @@ impl Scene {
     /// The CPU must support AVX2, FMA, POPCNT, LZCNT and BMI1 ([`wide_node_test`]).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma,popcnt,lzcnt,bmi1")]
-    pub(super) unsafe fn closest_hit_avx2(
+    pub(crate) unsafe fn closest_hit_avx2(
         &self,
         q: &mut RayQuery,
         ray: &Ray,
@@ -68,7 +68,7 @@ impl Scene {
 
     /// The primitive and ray parameter of the closest hit along `ray`.
     #[inline(always)]
-    pub(super) fn closest_hit<const WIDE: bool>(
+    pub(crate) fn closest_hit<const WIDE: bool>(
         &self,
         q: &mut RayQuery,
         ray: &Ray,
@@ -182,7 +182,7 @@ impl Scene {
     /// The CPU must support AVX2, FMA, POPCNT, LZCNT and BMI1 ([`wide_node_test`]).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma,popcnt,lzcnt,bmi1")]
-    pub(super) unsafe fn occluded_avx2(
+    pub(crate) unsafe fn occluded_avx2(
         &self,
         q: &mut RayQuery,
         rule: SelfShadow,
@@ -196,7 +196,7 @@ impl Scene {
     /// True if no opaque primitive (after the near-origin `rule`) lies on the segment
     /// `o + t·d`, `t < tmax`, of a scene without filters.
     #[inline(always)]
-    pub(super) fn unblocked<const WIDE: bool>(
+    pub(crate) fn unblocked<const WIDE: bool>(
         &self,
         q: &mut RayQuery,
         rule: SelfShadow,
@@ -230,7 +230,7 @@ impl Scene {
     /// `id` at `t`: an exempt object, or the near-origin rule (the ray leaves the smooth
     /// surface there).
     #[inline(always)]
-    pub(super) fn apply_rule(
+    pub(crate) fn apply_rule(
         &self,
         rule: SelfShadow,
         id: usize,
@@ -283,7 +283,7 @@ impl Scene {
     /// Records a filter primitive's crossing (returning infinity: rays pass through it)
     /// or intersects an opaque one.
     #[inline(always)]
-    pub(super) fn filter_or_intersect(
+    pub(crate) fn filter_or_intersect(
         &self,
         id: usize,
         o: Vec3A,
@@ -336,7 +336,7 @@ impl Scene {
     /// Keeps the filter hits from `start` on that lie before `end_t`, sorted nearest
     /// first, each primitive once.
     #[inline(always)]
-    pub(super) fn finish_filters(&self, filters: &mut Vec<FilterHit>, start: usize, end_t: f32) {
+    pub(crate) fn finish_filters(&self, filters: &mut Vec<FilterHit>, start: usize, end_t: f32) {
         let n = filters.len() - start;
         if n == 1 {
             // One filter met (the usual case): keep it if it lies before `end_t`.
@@ -349,7 +349,7 @@ impl Scene {
     }
 
     /// The body of [`Scene::finish_filters`] when some filter was met.
-    pub(super) fn finish_filter_hits(filters: &mut Vec<FilterHit>, start: usize, end_t: f32) {
+    pub(crate) fn finish_filter_hits(filters: &mut Vec<FilterHit>, start: usize, end_t: f32) {
         let mut kept = start;
         for i in start..filters.len() {
             if filters[i].t < end_t {
@@ -379,7 +379,7 @@ impl Scene {
     /// in the blocks of node `node`, see [`TriangleLanes`]) and returns the new `tmax`
     /// (`-∞` stops the traversal). Returns the final `tmax`.
     #[inline(always)]
-    pub(super) fn walk<const WIDE: bool>(
+    pub(crate) fn walk<const WIDE: bool>(
         &self,
         q: &mut RayQuery,
         o: Vec3A,
@@ -427,7 +427,7 @@ impl Scene {
     /// time when `WIDE` ([`TriangleLanes::hits8`], bit-identical ray parameters), spheres
     /// and quads one by one after them.
     #[inline(always)]
-    pub(super) fn leaf_hits<const WIDE: bool>(
+    pub(crate) fn leaf_hits<const WIDE: bool>(
         &self,
         (base, bits, node): (u32, u32, u32),
         o: Vec3A,
@@ -502,7 +502,7 @@ impl Scene {
     /// Any-hit traversal one primitive at a time: true if `prim(id)` is infinite (or at
     /// least `tmax`) for every primitive met.
     #[inline(always)]
-    pub(super) fn any_hit(
+    pub(crate) fn any_hit(
         &self,
         q: &mut RayQuery,
         o: Vec3A,
@@ -530,7 +530,7 @@ impl Scene {
         self.surface_of(ray, &self.prims[id], t)
     }
 
-    pub(super) fn surface_of(&self, ray: &Ray, prim: &Leaf, t: f32) -> Interaction {
+    pub(crate) fn surface_of(&self, ray: &Ray, prim: &Leaf, t: f32) -> Interaction {
         let point = ray.at(t);
         let object = prim.object();
         let obj = &self.objects[object as usize];
@@ -602,7 +602,7 @@ impl Scene {
     /// The surface point `point`, at ray parameter `t`, of quad `quad` of object `object`:
     /// the quad's normal, and shadow rays that leave it exempt from it.
     #[inline(always)]
-    pub(super) fn quad_surface(&self, point: Vec3, t: f32, quad: u32, object: u32) -> Interaction {
+    pub(crate) fn quad_surface(&self, point: Vec3, t: f32, quad: u32, object: u32) -> Interaction {
         let obj = &self.objects[object as usize];
         let n = self.quads[quad as usize].normal;
         Interaction {
@@ -623,7 +623,7 @@ impl Scene {
 
     /// Position of vertex `i` of the mesh of `obj`.
     #[inline]
-    pub(super) fn mesh_position(&self, obj: &Object, i: u32) -> Vec3 {
+    pub(crate) fn mesh_position(&self, obj: &Object, i: u32) -> Vec3 {
         self.meshes[obj.mesh.unwrap_or(0) as usize].positions[i as usize]
     }
 

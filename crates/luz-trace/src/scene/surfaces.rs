@@ -3,8 +3,8 @@
 //! vector registers, with the same operations in the same order, so each record is the
 //! one a single ray gets, bit for bit.
 
-use super::packet::LANES;
 use super::{Interaction, Lanes, Leaf, PacketHits, Scene, SelfShadow};
+use crate::accel::packet::LANES;
 use glam::Vec3;
 
 /// Eight floats, one per lane.
@@ -264,7 +264,7 @@ impl Scene {
         out.ng.take(&s.ng, faces.mask);
         out.ns.take(&s.ns, faces.mask);
         out.shadow.take(&s.lifted, faces.mask);
-        super::packet::for_lanes(faces.mask, |i| {
+        crate::accel::packet::for_lanes(faces.mask, |i| {
             let object = faces.object[i];
             out.object[i] = object;
             out.material[i] = self.objects[object as usize].material;

@@ -97,7 +97,7 @@ fn reference_closest(scene: &Scene, o: Vec3A, d: Vec3A) -> Option<(usize, f32)> 
 
 /// The first of `rays` whose bit in `free` (a packet's answer) is not the answer the
 /// ray gets alone, if any.
-pub(super) fn shadow_mismatch(
+pub(crate) fn shadow_mismatch(
     scene: &Scene,
     q: &mut RayQuery,
     rays: &[ShadowRay],
@@ -117,7 +117,7 @@ pub(super) fn soup(seed: u64, n: u32, spread: f32) -> (Scene, Scene) {
 }
 
 /// As [`soup`], with random unit vertex normals on the mesh when `normals`.
-pub(super) fn soup_with(seed: u64, n: u32, spread: f32, normals: bool) -> (Scene, Scene) {
+pub(crate) fn soup_with(seed: u64, n: u32, spread: f32, normals: bool) -> (Scene, Scene) {
     let mut sampler = crate::Sampler::new(seed, 1);
     let mut r = || sampler.next_f32() * 2.0 - 1.0;
     let (mut positions, mut triangles, mut quads) = (Vec::new(), Vec::new(), Vec::new());

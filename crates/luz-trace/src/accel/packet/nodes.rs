@@ -19,7 +19,7 @@ pub(super) unsafe fn lane_mask(bits: u32) -> std::arch::x86_64::__m256 {
 }
 
 /// The hit mask of a CWBVH node's children for a packet (obvhs's layout, as
-/// [`super::node_hits_avx2`] for one ray): the children that one interval test finds may
+/// [`crate::accel::node::node_hits_avx2`] for one ray): the children that one interval test finds may
 /// meet some lane ([`children_interval`]), and with `REFINE` of those the ones that do
 /// ([`children_lanes`]), so every lane's own mask is contained in the packet's, and with
 /// `REFINE` their union is it.
@@ -116,7 +116,7 @@ pub(super) unsafe fn children_interval<const MIXED: bool>(
 
 /// Of the children `candidates` of a CWBVH node (bit `c` for child `c`), those whose box
 /// meets the segment of some lane, up to that lane's `tmax`: each child box is tested
-/// against the eight lanes with the single-ray arithmetic of [`super::node_hits_avx2`] in
+/// against the eight lanes with the single-ray arithmetic of [`crate::accel::node::node_hits_avx2`] in
 /// the same order, so a lane meets the boxes it would meet alone.
 ///
 /// With `MIXED` the lanes may lie in other octants than `oct_inv4`, and each lane takes

@@ -3,7 +3,7 @@
 //! traversal serves all of them. A node's eight child boxes are first tested once against
 //! interval bounds of the packet's rays, which keep every box that some ray meets (Boulos
 //! et al. 2006); a shadow packet then tests the kept boxes against the eight rays in the
-//! lanes of one AVX2 register, with the single-ray arithmetic ([`super::node_hits_avx2`]).
+//! lanes of one AVX2 register, with the single-ray arithmetic ([`crate::accel::node::node_hits_avx2`]).
 //! Each leaf triangle is tested against the eight rays likewise
 //! ([`crate::triangles::TriangleLanes::hits8`]), so every ray finds the same hit as it
 //! would alone (Wald et al. 2001, "Interactive
@@ -21,8 +21,10 @@
 //! on the order, so shadow rays of mixed octants go as one packet whose box tests pick each
 //! lane's entry and exit planes by the lane's own direction.
 
-use super::{CHILD_BOUNDS, Leaf, RayQuery, Scene, SelfShadow, octant_code, shadow_end};
+use crate::accel::node::{CHILD_BOUNDS, octant_code};
 use crate::ray::Ray;
+use crate::scene::{RayQuery, Scene, SelfShadow, shadow_end};
+use crate::shape::Leaf;
 use crate::shape::{QuadGeometry, T_MIN};
 use glam::{Vec3, Vec3A};
 use obvhs::cwbvh::node::CwBvhNode;
@@ -47,7 +49,7 @@ pub struct ShadowRay {
     pub dir: Vec3,
     /// Distance to the light.
     pub dist: f32,
-    /// The near-origin rule of the surface the ray leaves ([`super::Interaction::self_shadow`]).
+    /// The near-origin rule of the surface the ray leaves ([`crate::scene::Interaction::self_shadow`]).
     pub rule: SelfShadow,
 }
 
@@ -714,7 +716,7 @@ impl Scene {
         &self,
         q: &mut RayQuery,
         rays: &[Ray],
-        out: &mut [Option<super::Interaction>],
+        out: &mut [Option<crate::scene::Interaction>],
     ) {
         assert!(
             rays.len() <= LANES && out.len() >= rays.len(),
@@ -819,7 +821,7 @@ impl Scene {
     /// batches to [`GROUP`]).
     ///
     /// # Safety
-    /// The CPU must support AVX2, FMA, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
+    /// The CPU must support AVX2, FMA, POPCNT, LZCNT and BMI1 ([`crate::accel::simd::avx2`]).
     #[cfg(target_arch = "x86_64")]
     #[inline]
     unsafe fn unblocked_run(
@@ -884,7 +886,7 @@ impl Scene {
     /// octant `oct`.
     ///
     /// # Safety
-    /// The CPU must support AVX2, FMA, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
+    /// The CPU must support AVX2, FMA, POPCNT, LZCNT and BMI1 ([`crate::accel::simd::avx2`]).
     #[cfg(target_arch = "x86_64")]
     #[inline]
     unsafe fn unblocked_lanes(&self, q: &mut RayQuery, batch: &ShadowBatch, oct: Octant) -> u32 {

@@ -8,7 +8,7 @@ impl Scene {
     /// for none) and the ray parameter (returned).
     ///
     /// # Safety
-    /// The CPU must support AVX2, FMA, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
+    /// The CPU must support AVX2, FMA, POPCNT, LZCNT and BMI1 ([`crate::accel::simd::avx2`]).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma,popcnt,lzcnt,bmi1")]
     pub(super) unsafe fn closest_packet_avx2(
@@ -47,7 +47,7 @@ impl Scene {
     /// the same boxes, which one walk then visits once.
     ///
     /// # Safety
-    /// The CPU must support AVX2, FMA, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
+    /// The CPU must support AVX2, FMA, POPCNT, LZCNT and BMI1 ([`crate::accel::simd::avx2`]).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma,popcnt,lzcnt,bmi1")]
     pub(super) unsafe fn closest_pair_avx2(
@@ -124,7 +124,7 @@ impl Scene {
     /// with `MIXED` of any octants, visited in the child order of `oct`.
     ///
     /// # Safety
-    /// The CPU must support AVX2, FMA, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
+    /// The CPU must support AVX2, FMA, POPCNT, LZCNT and BMI1 ([`crate::accel::simd::avx2`]).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma,popcnt,lzcnt,bmi1")]
     pub(super) unsafe fn unblocked_packet_avx2<const MIXED: bool>(
@@ -163,7 +163,7 @@ impl Scene {
     /// finds it.
     ///
     /// # Safety
-    /// The CPU must support AVX2, FMA, POPCNT, LZCNT and BMI1 ([`super::wide_node_test`]).
+    /// The CPU must support AVX2, FMA, POPCNT, LZCNT and BMI1 ([`crate::accel::simd::avx2`]).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma,popcnt,lzcnt,bmi1")]
     pub(super) unsafe fn unblocked_group_avx2<const K: usize, const CALLER: u8>(

@@ -2,7 +2,7 @@
 
 use super::*;
 use crate::Sampler;
-use crate::scene::octant_inv4;
+use crate::accel::node::octant_inv4;
 use crate::scene::tests::{shadow_mismatch, soup_with};
 use proptest::prelude::*;
 
