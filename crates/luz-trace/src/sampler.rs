@@ -72,8 +72,9 @@ impl Sampler {
     #[target_feature(enable = "avx2")]
     unsafe fn fill_2d_avx2(&self, a: &mut [f32; 8], b: &mut [f32; 8]) {
         use std::arch::x86_64::*;
-        // SAFETY (all blocks): AVX2 is enabled; unaligned loads of 4-word tables and
+        // SAFETY: AVX2 is enabled; unaligned loads of 4-word tables and
         // 8-float stores into the output arrays.
+        // SAFETY: AVX2 is enabled; unaligned loads of 4-word tables and 8-float stores into the output arrays.
         unsafe {
             let (s, c) = (
                 _mm256_set1_epi64x(self.state as i64),

@@ -19,19 +19,24 @@ impl Scene {
         ids: &mut [u32; LANES],
     ) -> [f32; LANES] {
         use std::arch::x86_64::*;
-        // SAFETY (all blocks): AVX2 is enabled; loads and stores of 8 floats from and to
+        // SAFETY: AVX2 is enabled; loads and stores of 8 floats from and to
         // 32-byte aligned or local arrays.
+        // SAFETY: AVX2 is enabled; loads and stores of 8 floats from and to 32-byte aligned or local arrays.
         let mut tmax = unsafe { _mm256_load_ps(lanes.tmax.as_ptr()) };
         // The lanes' primitives as the bits of eight floats, blended like their `tmax`.
+        // SAFETY: AVX2 is enabled; loads and stores of 8 floats from and to 32-byte aligned or local arrays.
         let mut found = unsafe { _mm256_loadu_ps(ids.as_ptr().cast()) };
+        // SAFETY: AVX2 is enabled; loads and stores of 8 floats from and to 32-byte aligned or local arrays.
         let leaf = |base, bits, node, tmax: &mut __m256| unsafe {
             let mut state = [(*tmax, found)];
             self.leaf_closest(base, bits, node, [lanes], &mut state);
             (*tmax, found) = state[0];
             false
         };
+        // SAFETY: AVX2 is enabled; loads and stores of 8 floats from and to 32-byte aligned or local arrays.
         unsafe { self.walk_packet::<false, false>(q, lanes, oct, &mut tmax, leaf) };
         let mut out = [0.0f32; LANES];
+        // SAFETY: AVX2 is enabled; loads and stores of 8 floats from and to 32-byte aligned or local arrays.
         unsafe {
             _mm256_storeu_ps(out.as_mut_ptr(), tmax);
             _mm256_storeu_ps(ids.as_mut_ptr().cast(), found);
@@ -67,26 +72,31 @@ impl Scene {
         };
         // Per packet: the segment ends and the primitives found (as the bits of floats,
         // blended like the ends).
-        // SAFETY (all blocks): AVX2 is enabled; loads and stores of 8 floats from and to
+        // SAFETY: AVX2 is enabled; loads and stores of 8 floats from and to
         // 32-byte aligned or local arrays.
+        // SAFETY: AVX2 is enabled; loads and stores of 8 floats from and to 32-byte aligned or local arrays.
         let mut state: [(__m256, __m256); 2] = unsafe {
             [0, 1].map(|j| {
                 let tmax = _mm256_load_ps(pair[j].tmax.as_ptr());
                 (tmax, _mm256_loadu_ps(ids[j].as_ptr().cast()))
             })
         };
+        // SAFETY: AVX2 is enabled; loads and stores of 8 floats from and to 32-byte aligned or local arrays.
         let hits = |node: &CwBvhNode, s: &[(__m256, __m256); 2]| unsafe {
             let both = _mm256_max_ps(s[0].0, s[1].0);
             let kept = children_interval::<false>(node, &bounds, oct, both);
             crate::accel::node::child_mask(node, kept, oct)
         };
+        // SAFETY: AVX2 is enabled; loads and stores of 8 floats from and to 32-byte aligned or local arrays.
         let leaf = |base, bits, node, s: &mut [(__m256, __m256); 2]| unsafe {
             self.leaf_closest(base, bits, node, pair, s);
             false
         };
+        // SAFETY: AVX2 is enabled; loads and stores of 8 floats from and to 32-byte aligned or local arrays.
         unsafe { self.walk_with(q, oct, &mut state, hits, leaf) };
         let mut out = [[0.0f32; LANES]; 2];
         for ((t, id), (tmax, found)) in out.iter_mut().zip(ids.iter_mut()).zip(state) {
+            // SAFETY: AVX2 is enabled; loads and stores of 8 floats from and to 32-byte aligned or local arrays.
             unsafe {
                 _mm256_storeu_ps(t.as_mut_ptr(), tmax);
                 _mm256_storeu_ps(id.as_mut_ptr().cast(), found);
@@ -137,9 +147,11 @@ impl Scene {
         let lanes = &batch.lanes;
         let used = lanes.used;
         let mut blocked = 0u32;
-        // SAFETY (all blocks): AVX2 is enabled; loads and stores of 8 floats from and to
+        // SAFETY: AVX2 is enabled; loads and stores of 8 floats from and to
         // 32-byte aligned or local arrays.
+        // SAFETY: AVX2 is enabled; loads and stores of 8 floats from and to 32-byte aligned or local arrays.
         let mut tmax = unsafe { _mm256_load_ps(lanes.tmax.as_ptr()) };
+        // SAFETY: AVX2 is enabled; loads and stores of 8 floats from and to 32-byte aligned or local arrays.
         let leaf = |base, bits, node, tmax: &mut __m256| unsafe {
             let mut hits = ShadowHits {
                 group: [batch],
@@ -149,6 +161,7 @@ impl Scene {
             };
             self.leaf_packets(base, bits, node, [(lanes, batch.exempt)], &mut hits)
         };
+        // SAFETY: AVX2 is enabled; loads and stores of 8 floats from and to 32-byte aligned or local arrays.
         unsafe { self.walk_packet::<MIXED, true>(q, lanes, oct, &mut tmax, leaf) };
         used & !blocked
     }
@@ -185,10 +198,11 @@ impl Scene {
                 inv_hi: a.inv_hi.max(b.inv_hi),
             })
             .unwrap_or(group[0].lanes.bounds);
-        // SAFETY (all blocks): AVX2 is enabled; aligned loads of the lanes' arrays.
+        // SAFETY: AVX2 is enabled; aligned loads of the lanes' arrays.
         let tmax = group.map(|b| unsafe { _mm256_load_ps(b.lanes.tmax.as_ptr()) });
         // Per packet: the segment ends (−∞ once blocked) and the blocked lanes.
         let mut state = (tmax, [0u32; K]);
+        // SAFETY: AVX2 is enabled; aligned loads of the lanes' arrays.
         let hits = |node: &CwBvhNode, s: &([__m256; K], [u32; K])| unsafe {
             let all = s.0[1..].iter().fold(s.0[0], |m, &t| _mm256_max_ps(m, t));
             let kept = children_interval::<false>(node, &bounds, oct, all);
@@ -209,6 +223,7 @@ impl Scene {
             crate::accel::node::child_mask(node, lane_mask(met), oct)
         };
         let packets = group.map(|b| (&b.lanes, b.exempt));
+        // SAFETY: AVX2 is enabled; aligned loads of the lanes' arrays.
         let leaf = |base, bits, node, state: &mut ([__m256; K], [u32; K])| unsafe {
             let (tmax, blocked) = (&mut state.0, &mut state.1);
             let mut hits = ShadowHits {
@@ -219,6 +234,7 @@ impl Scene {
             };
             self.leaf_packets(base, bits, node, packets, &mut hits)
         };
+        // SAFETY: AVX2 is enabled; aligned loads of the lanes' arrays.
         unsafe { self.walk_with(q, oct, &mut state, hits, leaf) };
         std::array::from_fn(|j| used[j] & !state.1[j])
     }
@@ -243,13 +259,14 @@ impl Scene {
     ) -> bool {
         use std::arch::x86_64::*;
         let lanes = &batch.lanes;
-        // SAFETY (all blocks): the caller's AVX2; an 8-float store into a local array.
+        // SAFETY: the caller's AVX2; an 8-float store into a local array.
         let mut m = unsafe { _mm256_movemask_ps(hit) } as u32;
         if m == 0 {
             return false;
         }
         if batch.ruled {
             let mut ts = [0.0f32; LANES];
+            // SAFETY: the caller's AVX2; an 8-float store into a local array.
             unsafe { _mm256_storeu_ps(ts.as_mut_ptr(), t) };
             for_lanes(m, |i| {
                 let (o, d) = lanes.ray(i);
@@ -259,7 +276,9 @@ impl Scene {
             });
         }
         *blocked |= m;
+        // SAFETY: the caller's AVX2; an 8-float store into a local array.
         let ends = unsafe { lane_mask(*blocked) };
+        // SAFETY: the caller's AVX2; an 8-float store into a local array.
         *tmax = unsafe { _mm256_blendv_ps(*tmax, _mm256_set1_ps(f32::NEG_INFINITY), ends) };
         *blocked & lanes.used == lanes.used
     }
@@ -343,7 +362,7 @@ impl Scene {
             while tris != 0 {
                 let k = 31 - tris.leading_zeros();
                 tris &= !(1 << k);
-                // SAFETY (all blocks): the caller's AVX2.
+                // SAFETY: the caller's AVX2.
                 let tri = unsafe {
                     self.lanes
                         .triangle((block + k / 8) as usize, (k % 8) as usize)
@@ -353,7 +372,9 @@ impl Scene {
                         continue;
                     };
                     let (m, t) =
+                        // SAFETY: the caller's AVX2.
                         unsafe { crate::triangles::hit_rays(&tri, &lanes.o, &lanes.d, tmax) };
+                    // SAFETY: the caller's AVX2.
                     if unsafe { hits.take(self, j, (base + k) as usize, m, t) } {
                         return true;
                     }
@@ -374,6 +395,7 @@ impl Scene {
                 };
                 let (met, t) = if let Leaf::Quad { quad, .. } = self.prims[id] {
                     let geometry = &self.quads[quad as usize].geometry;
+                    // SAFETY: the caller's AVX2.
                     unsafe { quad_packet(geometry, lanes, tmax) }
                 } else {
                     let mut ends = [0.0f32; LANES];
@@ -386,9 +408,12 @@ impl Scene {
                             ts[i] = self.prims[id].intersect(&self.quads, o, d, ends[i]);
                         }
                     }
+                    // SAFETY: 8-float stores and loads of local arrays.
                     let t = unsafe { _mm256_loadu_ps(ts.as_ptr()) };
+                    // SAFETY: 8-float stores and loads of local arrays.
                     (unsafe { _mm256_cmp_ps::<_CMP_LT_OQ>(t, tmax) }, t)
                 };
+                // SAFETY: 8-float stores and loads of local arrays.
                 if unsafe { hits.take(self, j, id, met, t) } {
                     return true;
                 }

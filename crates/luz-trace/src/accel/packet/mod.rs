@@ -832,7 +832,7 @@ impl Scene {
         oct: u32,
         free: &mut impl FnMut(usize, u32),
     ) {
-        // SAFETY (all blocks): the caller's guarantees.
+        // SAFETY: the caller's guarantees.
         match *run {
             [] => {}
             [k] => {
@@ -841,10 +841,12 @@ impl Scene {
                     common: true,
                     finite: true,
                 };
+                // SAFETY: the caller's guarantees.
                 free(k, unsafe { self.unblocked_lanes(q, &batches[k], octant) });
             }
             [a, b] => {
                 let group = [&batches[a], &batches[b]];
+                // SAFETY: the caller's guarantees.
                 let answers = unsafe { self.unblocked_group_avx2::<2, 2>(q, group, oct) };
                 free(a, answers[0]);
                 free(b, answers[1]);
@@ -853,6 +855,7 @@ impl Scene {
                 let empty = ShadowBatch::empty();
                 let group: [&ShadowBatch; GROUP] =
                     std::array::from_fn(|j| run.get(j).map_or(&empty, |&k| &batches[k]));
+                // SAFETY: the caller's guarantees.
                 let answers = unsafe { self.unblocked_group_avx2::<GROUP, 3>(q, group, oct) };
                 for (&k, &bits) in run.iter().zip(&answers) {
                     free(k, bits);

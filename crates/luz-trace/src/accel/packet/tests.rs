@@ -105,6 +105,7 @@ proptest! {
                 .collect();
             // SAFETY: `packets_for` checked the CPU's AVX2.
             let mut lanes = Lanes::of(count, |i| rays[i]);
+            // SAFETY: `packets_for` checked the CPU's AVX2.
             let octant = unsafe { lanes.finish() };
             let oct = octant_inv4(rays[0].1.into());
             prop_assert_eq!(octant.code, oct);
