@@ -17,16 +17,7 @@ use luz_art::{
 use luz_blob::Blob;
 use std::time::Instant;
 
-/// CPU seconds of this process (user + system, all threads) from /proc/self/stat; None
-/// where that file does not exist.
-fn cpu_seconds() -> Option<f64> {
-    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
-    let rest = stat.rsplit_once(')')?.1;
-    let fields: Vec<&str> = rest.split_whitespace().collect();
-    let utime: f64 = fields.get(11)?.parse().ok()?;
-    let stime: f64 = fields.get(12)?.parse().ok()?;
-    Some((utime + stime) / 100.0)
-}
+use luz_io::cpu_seconds;
 
 fn timed(what: &str, pairs: u64, f: impl FnOnce()) {
     let (t, c) = (Instant::now(), cpu_seconds());

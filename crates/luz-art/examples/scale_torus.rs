@@ -22,25 +22,14 @@ use luz_normals::{ErrorStats, Gman, NormalEstimator, Sman, Source};
 use luz_surface::{Connectivity, PhantomGrid, Torus, track, voxelize};
 use std::time::Instant;
 
-/// CPU seconds of this process (all threads) from /proc/self/stat, if readable.
+/// CPU seconds of this process (all threads), NaN where the system does not report them.
 fn cpu_seconds() -> f64 {
-    let read = || -> Option<f64> {
-        let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
-        let f: Vec<&str> = stat.rsplit_once(')')?.1.split_whitespace().collect();
-        Some((f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?) / 100.0)
-    };
-    read().unwrap_or(f64::NAN)
+    luz_io::cpu_seconds().unwrap_or(f64::NAN)
 }
 
-/// Peak resident memory in MB from /proc/self/status, if readable.
+/// Peak resident memory in MB, NaN where the system does not report it.
 fn peak_mb() -> f64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            let line = s.lines().find(|l| l.starts_with("VmHWM:"))?.to_owned();
-            line.split_whitespace().nth(1)?.parse::<f64>().ok()
-        })
-        .map_or(f64::NAN, |kb| kb / 1024.0)
+    luz_io::peak_resident_bytes().map_or(f64::NAN, |b| b as f64 / (1 << 20) as f64)
 }
 
 struct Stage {

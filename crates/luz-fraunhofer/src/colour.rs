@@ -165,9 +165,10 @@ pub fn thesis_composite(pattern: &Pattern) -> RgbImage {
     }
 }
 
-/// The spectrum of the light.
+/// The spectrum of the light that illuminates the aperture (an illuminant: CIE E, D65, or
+/// one laser line).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Light {
+pub enum Illuminant {
     /// Equal energy per wavelength (CIE illuminant E).
     EqualEnergy,
     /// CIE standard illuminant D65 (daylight).
@@ -204,10 +205,10 @@ impl SpectralComposite {
     /// Weights: w_i = S(λ_i) · (x̄, ȳ, z̄)(λ_i) · Δλ · (λ_r/λ_i)², divided by Σ S ȳ Δλ so that
     /// a pattern equal to 1 at every angle, scattered with equal power per wavelength, has
     /// luminance Y = 1; then converted to linear sRGB.
-    pub fn new(light: Light, samples: usize, reference_nm: f64) -> Result<Self> {
+    pub fn new(light: Illuminant, samples: usize, reference_nm: f64) -> Result<Self> {
         let reference_nm = check_nm("reference wavelength", reference_nm)?;
         let lines: Vec<(f64, f64)> = match light {
-            Light::Laser { wavelength_nm } => {
+            Illuminant::Laser { wavelength_nm } => {
                 let l = check_nm("laser wavelength", wavelength_nm)?;
                 if cie::y_bar(l) < 1e-4 {
                     return Err(invalid(
@@ -231,7 +232,7 @@ impl SpectralComposite {
                     .map(|i| {
                         let l = VISIBLE_MIN_NM + (i as f64 + 0.5) * step;
                         let s = match light {
-                            Light::D65 => cie::d65(l),
+                            Illuminant::D65 => cie::d65(l),
                             _ => 1.0,
                         };
                         (l, s * step)

@@ -6,7 +6,7 @@
 //! The options written as text parse with [`crate::spec`].
 
 use crate::aperture::Aperture;
-use crate::colour::{Light, SpectralComposite, thesis_composite};
+use crate::colour::{Illuminant, SpectralComposite, thesis_composite};
 use crate::error::{Result, invalid};
 use crate::farfield::FarField;
 use crate::nearfield::near_field;
@@ -57,8 +57,8 @@ pub struct PatternJob {
     pub normalise: NormaliseBy,
     /// Colour composite; `None` writes the pattern in grey.
     pub colour: Option<Colour>,
-    /// Light of a spectral composite.
-    pub light: Light,
+    /// Illuminant of a spectral composite.
+    pub light: Illuminant,
     /// Layout of the output.
     pub layout: Layout,
     /// Supersampling of the built-in shapes' edges (s × s samples per edge pixel).
@@ -165,7 +165,7 @@ impl PatternJob {
             form: Form::LogSquared { weight: 1000.0 },
             normalise: NormaliseBy::Peak,
             colour: None,
-            light: Light::D65,
+            light: Illuminant::D65,
             layout: Layout::Corner,
             supersample: 4,
             pitch_um: None,

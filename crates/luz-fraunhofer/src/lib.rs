@@ -44,8 +44,11 @@ pub mod validation;
 pub use aperture::{Aperture, ApertureShape, MAX_APERTURE_SIDE, MAX_POLYGON_SIDES};
 pub use axes::{PhysicalAxes, fraunhofer_distance, fresnel_number, is_far_field};
 pub use colour::{
-    Light, ScaledSampler, SpectralComposite, THESIS_WAVELENGTHS_NM, thesis_composite,
+    Illuminant, ScaledSampler, SpectralComposite, THESIS_WAVELENGTHS_NM, thesis_composite,
 };
+/// The former name of [`Illuminant`] (a spectrum, not a light source).
+#[deprecated(since = "0.1.0", note = "renamed `Illuminant`")]
+pub type Light = Illuminant;
 pub use error::FraunhoferError;
 pub use farfield::{FarField, intensity};
 pub use job::{Colour, NearSummary, NormaliseBy, PatternJob, PatternStages, PatternSummary};

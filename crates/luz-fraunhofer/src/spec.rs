@@ -11,7 +11,7 @@
 //! Every number must be finite and positive; an error names the text and the rule.
 
 use crate::aperture::Aperture;
-use crate::colour::Light;
+use crate::colour::Illuminant;
 use crate::error::{FraunhoferError, Result};
 use crate::job::{Colour, NormaliseBy};
 use crate::pattern::{Form, Layout};
@@ -181,12 +181,12 @@ pub fn form(spec: &str) -> Result<Form> {
 }
 
 /// The light of a spectral composite: `equal`, `d65` or `laser:NM`.
-pub fn light(spec: &str) -> Result<Light> {
+pub fn light(spec: &str) -> Result<Illuminant> {
     Ok(match spec {
-        "equal" => Light::EqualEnergy,
-        "d65" => Light::D65,
+        "equal" => Illuminant::EqualEnergy,
+        "d65" => Illuminant::D65,
         _ => match spec.strip_prefix("laser:") {
-            Some(nm) => Light::Laser {
+            Some(nm) => Illuminant::Laser {
                 wavelength_nm: num(spec, nm, "laser wavelength")?,
             },
             None => return Err(bad(spec, "expected equal, d65 or laser:NM".into())),
@@ -261,7 +261,7 @@ mod tests {
         );
         assert!(matches!(
             light("laser:632.8").unwrap(),
-            Light::Laser { wavelength_nm } if wavelength_nm == 632.8
+            Illuminant::Laser { wavelength_nm } if wavelength_nm == 632.8
         ));
         for (e, rule) in [
             (form("cubed").unwrap_err(), "expected modulus"),

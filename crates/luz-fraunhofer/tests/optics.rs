@@ -4,8 +4,8 @@ use luz_fraunhofer::validation::{
     AIRY_SECONDARY_MAXIMA, AIRY_ZEROS, airy_bins, grating, single_slit,
 };
 use luz_fraunhofer::{
-    Aperture, FarField, Form, Layout, Light, Normalisation, Pattern, PhysicalAxes, ScaledSampler,
-    Speckle, SpectralComposite, thesis_composite,
+    Aperture, FarField, Form, Illuminant, Layout, Normalisation, Pattern, PhysicalAxes,
+    ScaledSampler, Speckle, SpectralComposite, thesis_composite,
 };
 use proptest::prelude::*;
 
@@ -284,14 +284,14 @@ fn spectral_composite_of_d65_integrates_to_white() {
     // D65 composite is the D65 white (linear sRGB ≈ (1, 1, 1)) times the pattern total.
     let a = Aperture::circle(64, 16.0, 1e-6, 4).unwrap();
     let p = FarField::new(64, 64, 4).unwrap().intensity(&a).unwrap();
-    let comp = SpectralComposite::new(Light::D65, 40, 645.0).unwrap();
+    let comp = SpectralComposite::new(Illuminant::D65, 40, 645.0).unwrap();
     let img = comp.apply(&p);
     let t = p.total();
     for c in img.channel_totals() {
         assert!((c / t - 1.0).abs() < 0.03, "channel total {c} vs {t}");
     }
     let laser = SpectralComposite::new(
-        Light::Laser {
+        Illuminant::Laser {
             wavelength_nm: 632.8,
         },
         1,
@@ -302,7 +302,7 @@ fn spectral_composite_of_d65_integrates_to_white() {
     assert!(red[0] > 0.0 && red[1] < 0.0 && red[0] > red[2]);
     assert!(
         SpectralComposite::new(
-            Light::Laser {
+            Illuminant::Laser {
                 wavelength_nm: 1200.0
             },
             1,

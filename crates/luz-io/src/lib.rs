@@ -39,6 +39,7 @@ mod atomic;
 mod error;
 mod memory;
 mod paths;
+mod process;
 mod signals;
 
 pub use alloc::{ADVISE_FROM_BYTES, advise_huge_pages, try_reserve, try_vec, try_with_capacity};
@@ -51,4 +52,5 @@ pub use paths::{
     check_input_file, check_not_input, create_dir_all, open, read, read_limited, read_to_string,
     read_to_string_limited, resolve, same_file,
 };
+pub use process::{cpu_seconds, peak_resident_bytes};
 pub use signals::{PATH_BYTES as SIGNAL_PATH_BYTES, SLOTS as SIGNAL_SLOTS, clean_up_on_signals};

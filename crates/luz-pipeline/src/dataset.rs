@@ -212,14 +212,5 @@ pub struct Estimate {
     pub cpu_seconds: Option<f64>,
 }
 
-/// CPU time of every thread of this process so far (from `/proc/self/task/*/schedstat`);
-/// `None` where that is not available. On a loaded machine it measures the work better than
-/// wall time.
-pub fn cpu_seconds() -> Option<f64> {
-    let mut total = 0u64;
-    for e in std::fs::read_dir("/proc/self/task").ok()? {
-        let s = std::fs::read_to_string(e.ok()?.path().join("schedstat")).ok()?;
-        total += s.split_whitespace().next()?.parse::<u64>().ok()?;
-    }
-    Some(total as f64 * 1e-9)
-}
+/// CPU time of every thread of this process so far ([`luz_io::cpu_seconds`]).
+pub use luz_io::cpu_seconds;
