@@ -15,7 +15,7 @@
 use super::viewer::{self, Variant};
 use super::{DemoContext, Figure};
 use crate::Context as _;
-use crate::panel::write_row;
+use crate::panel::write_grid;
 use glam::DVec3;
 use luz_normals::{FaceAverage, Gman, NormalEstimator, Sobel};
 use luz_pipeline::comparison::{View, render_panels};
@@ -32,6 +32,10 @@ const SECTION: &str = "Normals in renders";
 const PANEL: u32 = 320;
 /// Side of one panel (pixels) in full mode.
 const PANEL_FULL: u32 = 480;
+
+/// Panels per row of a comparison figure: five estimators in rows of three and two, so
+/// that each panel is shown at its own size across the page.
+const COLUMNS: usize = 3;
 
 /// Side of one panel for this run.
 fn panel_size(ctx: &DemoContext) -> u32 {
@@ -198,7 +202,7 @@ fn torus(ctx: &DemoContext, d: usize) -> crate::Result<Vec<Figure>> {
     let (file, render_seconds) = render_row(ctx, "torus", &mesh, &panels, &View::torus())?;
     let order: Vec<&str> = panels.iter().map(|p| p.label.as_str()).collect();
     let caption = format!(
-        "Torus phantom D = {d} (R = D/3, r = D/6), voxelized and tracked with 6-connectivity ({} quads, {} vertices), shaded with the local Phong model without ambient term (κ_d 0.8, κ_s 0.5, γ 20), one point light, no shadows; same camera for every panel. Left to right: {}. Sobel and GMAN read the binary voxels. {sman_note} The face average shows the voxel staircase as facets; Sobel and GMAN from the binary voxels soften it to faint terraces; SMAN from the partial-volume voxels is the smoothest. The numbers are each method's error against the analytic torus normals (rms of theory eq 3.5, mean angle) and its time.",
+        "Torus phantom D = {d} (R = D/3, r = D/6), voxelized and tracked with 6-connectivity ({} quads, {} vertices), shaded with the local Phong model without ambient term (κ_d 0.8, κ_s 0.5, γ 20), one point light, no shadows; same camera for every panel, each labelled above it; in reading order: {}. Sobel and GMAN read the binary voxels. {sman_note} The face average shows the voxel staircase as facets; Sobel and GMAN from the binary voxels soften it to faint terraces; SMAN from the partial-volume voxels is the smoothest. The numbers are each method's error against the analytic torus normals (rms of theory eq 3.5, mean angle) and its time.",
         mesh.face_count(),
         mesh.vertices.len(),
         order.join(", ")
@@ -209,7 +213,8 @@ fn torus(ctx: &DemoContext, d: usize) -> crate::Result<Vec<Figure>> {
         &format!("Normal estimators on a tracked torus, D = {d}"),
         &caption,
         &ctx.remake(PART),
-    );
+    )
+    .wide();
     for p in &panels {
         let (rms, mean_deg) = p.error.context("phantom error")?;
         fig = fig
@@ -259,7 +264,7 @@ fn tooth(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
     let order: Vec<&str> = panels.iter().map(|p| p.label.as_str()).collect();
     let [nx, ny, nz] = data.dims();
     let caption = format!(
-        "Tooth CT volume ({nx}×{ny}×{nz}, 8 bit) thresholded at {TOOTH_THRESHOLD} and tracked with 6-connectivity ({} quads, {} vertices, {} surfaces), shaded as the torus. Left to right: {}. Sobel and GMAN read the gray levels normalised to [0, 1]. {sman_note}",
+        "Tooth CT volume ({nx}×{ny}×{nz}, 8 bit) thresholded at {TOOTH_THRESHOLD} and tracked with 6-connectivity ({} quads, {} vertices, {} surfaces), shaded as the torus; in reading order: {}. Sobel and GMAN read the gray levels normalised to [0, 1]. {sman_note}",
         mesh.face_count(),
         mesh.vertices.len(),
         mesh.components.len(),
@@ -271,7 +276,8 @@ fn tooth(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
         "Normal estimators on a tracked CT volume (tooth)",
         &caption,
         &ctx.remake(PART),
-    );
+    )
+    .wide();
     for p in &panels {
         fig = fig.number(
             &format!("estimate s {}", p.label),
@@ -317,7 +323,13 @@ fn render_row(
     }
     let labels: Vec<&str> = panels.iter().map(|p| p.label.as_str()).collect();
     let file = format!("compare/{name}.png");
-    write_row(&ctx.file(&file)?, &images, &labels, panel_size(ctx))?;
+    write_grid(
+        &ctx.file(&file)?,
+        &images,
+        &labels,
+        panel_size(ctx),
+        COLUMNS,
+    )?;
     Ok((file, seconds))
 }
 
@@ -334,9 +346,10 @@ mod tests {
         let img = image::open(out.join(&fig.file)).unwrap().to_rgb8();
         assert_eq!(
             img.height(),
-            PANEL + crate::panel::LABEL + crate::panel::GAP
+            2 * (PANEL + crate::panel::LABEL + crate::panel::GAP)
         );
-        assert!(img.width() >= 5 * PANEL);
+        assert!(img.width() >= 3 * PANEL);
+        assert!(fig.wide);
         let rms: Vec<f64> = fig
             .numbers
             .iter()

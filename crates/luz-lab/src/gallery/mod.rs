@@ -88,6 +88,14 @@ pub struct Figure {
     /// of a viewer figure, one per normal variant).
     #[serde(default)]
     pub links: Vec<String>,
+    /// Shown across the page's whole width (rows of panels), not in the two-column flow.
+    #[serde(default)]
+    pub wide: bool,
+    /// What this figure shares with the figures next to it that carry the same text: the
+    /// page shows it once, above the first of them, and the caption says only what is
+    /// particular to the figure.
+    #[serde(default)]
+    pub lead: String,
 }
 
 impl Figure {
@@ -101,7 +109,21 @@ impl Figure {
             command: command.into(),
             numbers: Vec::new(),
             links: Vec::new(),
+            wide: false,
+            lead: String::new(),
         }
+    }
+
+    /// Shows the figure across the page's whole width.
+    pub fn wide(mut self) -> Self {
+        self.wide = true;
+        self
+    }
+
+    /// Sets the text the figure shares with its neighbours ([`Figure::lead`]).
+    pub fn lead(mut self, text: &str) -> Self {
+        self.lead = text.into();
+        self
     }
 
     /// Adds a file linked for download.

@@ -38,6 +38,8 @@ pub fn index_html(
          body{font-family:sans-serif;max-width:1200px;margin:auto;padding:1em;color:#222}\n\
          figure{display:inline-block;vertical-align:top;width:560px;margin:0.5em;}\n\
          figure img{max-width:100%;border:1px solid #ccc}\n\
+         figure.wide{display:block;width:auto}\n\
+         p.lead{max-width:60em;margin:0.8em 0.5em 0.2em}\n\
          figcaption{font-size:0.9em}\ncode{background:#f3f3f3;padding:0 0.2em}\n\
          table.n{border-collapse:collapse;font-size:0.85em}\n\
          table.n td{border:1px solid #ddd;padding:0 0.4em}\n.fail{color:#a00}\n\
@@ -84,11 +86,19 @@ pub fn index_html(
         );
     }
     let mut section = "";
+    let mut lead = "";
     let mut viewers = 0;
     for f in figures {
         if f.section != section {
             section = &f.section;
+            lead = "";
             let _ = writeln!(h, "<h2>{}</h2>", escape(section));
+        }
+        if f.lead != lead {
+            lead = &f.lead;
+            if !lead.is_empty() {
+                let _ = writeln!(h, "<p class=\"lead\">{}</p>", escape(lead));
+            }
         }
         figure_html(&mut h, f, &mut viewers);
     }
@@ -141,6 +151,8 @@ fn figure_html(h: &mut String, f: &Figure, viewers: &mut usize) {
             escape(&f.file)
         );
         *viewers += 1;
+    } else if f.wide {
+        h.push_str("<figure class=\"wide\">\n");
     } else {
         h.push_str("<figure>\n");
     }
@@ -187,6 +199,7 @@ mod tests {
         let figures = vec![
             Figure::new("Sec <1>", "x/a.png", "A & B", "cap", "luz a"),
             Figure::new("Sec <1>", "x/t.csv", "Table", "cap", "luz b"),
+            Figure::new("Sec <1>", "x/w.png", "Wide", "cap", "luz c").wide(),
         ];
         let page = index_html(
             &figures,
@@ -205,10 +218,37 @@ mod tests {
         assert!(page.contains("Reused from an earlier run") && page.contains("Blobs"));
         assert!(page.contains("Part <b>Render</b> failed: boom"));
         assert!(page.contains("luz demo --quick"));
+        assert!(page.contains("<figure class=\"wide\">\n<a href=\"x/w.png\">"));
         assert!(
             !page.contains("http://") && !page.contains("https://"),
             "offline page"
         );
+    }
+
+    #[test]
+    fn shared_text_is_shown_once_above_the_figures_that_share_it() {
+        let fig = |file: &str, lead: &str| Figure::new("S", file, file, "own", "luz x").lead(lead);
+        let figures = vec![
+            fig("a.png", "Shared <text>."),
+            fig("b.png", "Shared <text>."),
+            fig("c.png", ""),
+            fig("d.png", "Shared <text>."),
+        ];
+        let run = Run {
+            quick: true,
+            only: &[],
+            seconds: 1.0,
+        };
+        let page = index_html(&figures, &[], &[], &run);
+        assert_eq!(
+            page.matches("<p class=\"lead\">Shared &lt;text&gt;.</p>")
+                .count(),
+            2
+        );
+        let lead = page.find("class=\"lead\"").unwrap();
+        assert!(lead < page.find("a.png").unwrap());
+        assert!(page.find("b.png").unwrap() < page.rfind("class=\"lead\"").unwrap());
+        assert!(page.rfind("class=\"lead\"").unwrap() < page.find("d.png").unwrap());
     }
 
     #[test]

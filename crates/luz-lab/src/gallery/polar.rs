@@ -140,7 +140,8 @@ pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
          (0° = frame x, red; 90° = y, cyan), circular polarization s3/s0 (yellow right-handed, \
          blue left-handed). Conventions: docs/polarization.md.",
         &ctx.remake(PART),
-    ));
+    )
+        .wide());
 
     let n = if ctx.quick { 160 } else { 320 };
     let glass = Complex64::new(1.5, 0.0);
@@ -177,6 +178,7 @@ pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
              stays linear.",
             &ctx.remake(PART),
         )
+        .wide()
         .number("max DoP", format!("{best:.4}"))
         .number("incidence at max DoP (deg)", format!("{theta_best:.2}"))
         .number(
@@ -201,6 +203,7 @@ pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
              polarized light stays fully polarized.",
             &ctx.remake(PART),
         )
+        .wide()
         .number(
             "max degree of circular polarization",
             format!("{max_circ:.3}"),

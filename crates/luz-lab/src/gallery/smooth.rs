@@ -54,12 +54,14 @@ fn distances(mesh: &QuadMesh, shape: &dyn AnalyticShape) -> (f64, f64) {
     (mean, d.iter().copied().fold(0.0, f64::max))
 }
 
-/// One rendered panel per (surface, normals) pair, all framed by the first mesh.
+/// One rendered panel per (surface, normals) pair, each framed alone, in rows of
+/// `columns`.
 fn render_row(
     ctx: &DemoContext,
     file: &str,
     meshes: &[(&QuadMesh, &[glam::DVec3], String)],
     view: &View,
+    columns: usize,
 ) -> crate::Result<String> {
     let size = panel_size(ctx);
     let mut images = Vec::new();
@@ -71,7 +73,7 @@ fn render_row(
         images.push(image.to_srgb8(ToneMap::Clamp { exposure: 1.0 }));
     }
     let labels: Vec<&str> = meshes.iter().map(|m| m.2.as_str()).collect();
-    crate::panel::write_row(&ctx.file(file)?, &images, &labels, size)?;
+    crate::panel::write_grid(&ctx.file(file)?, &images, &labels, size, columns)?;
     Ok(file.to_string())
 }
 
@@ -103,6 +105,7 @@ fn torus_row(ctx: &DemoContext, d: usize, gray: bool) -> crate::Result<Figure> {
             ),
         ],
         &View::torus(),
+        2,
     )?;
     let held = smooth.placement.as_ref().map_or(0, |p| p.held.total());
     let mut fig = Figure::new(
@@ -113,7 +116,8 @@ fn torus_row(ctx: &DemoContext, d: usize, gray: bool) -> crate::Result<Figure> {
             "The same tracked quads twice, under one camera and one light (Phong without ambient, no shadows). Left: vertices at the voxel corners, GMAN normals from the {input} voxels: smooth shading inside a staircase outline. Right: every vertex moved inside its cell onto the curvature-corrected level set of the blob expansion of the {input} voxels, with that field's normal at the moved vertex (docs/theory.md §4.6); the outline follows the torus. Same quads, Euler characteristic and components; {held} vertices held back. Which method for which input (docs/normals.md): gman on the smooth surface for gray or binary voxels of thick structures; gman or sobel-tricubic on the voxel surface for thin ones; sman from `luz art --source projections` when there are projections and no voxels."
         ),
         &ctx.remake(PART),
-    );
+    )
+    .wide();
     for (name, mesh, run) in [
         ("voxel", &voxel.mesh, &voxel_normals),
         ("smooth", &smooth.mesh, &smooth_normals),
@@ -183,14 +187,15 @@ fn tooth_labels(ctx: &DemoContext) -> crate::Result<Figure> {
         .iter()
         .map(|(m, n, l)| (m, n.as_slice(), l.clone()))
         .collect();
-    let file = render_row(ctx, "smooth/tooth_labels.png", &panels, &View::oblique())?;
+    let file = render_row(ctx, "smooth/tooth_labels.png", &panels, &View::oblique(), 2)?;
     let mut fig = Figure::new(
         SECTION,
         &file,
         "A label map: the tooth's dentin and enamel",
-        "The tooth CT (data/) turned into a label map: 1 = dentin (120 ≤ value < 200), 2 = enamel (value ≥ 200). Each label is its own surface, tracked from its own indicator; its smooth surface is placed against what lies outside each vertex (the other label or the background), so the boundary the two labels share is placed alike from both sides. Left to right: dentin voxel and smooth, enamel voxel and smooth, each with GMAN normals and framed alone. The speckles on the smooth dentin are where that label is only a voxel or two thick (the band of values between the two thresholds that wraps the enamel): the placement's wide binary blob cannot place those vertices on a level set inside their cells and holds them back (their count is below).",
+        "The tooth CT (data/) turned into a label map: 1 = dentin (120 ≤ value < 200), 2 = enamel (value ≥ 200). Each label is its own surface, tracked from its own indicator; its smooth surface is placed against what lies outside each vertex (the other label or the background), so the boundary the two labels share is placed alike from both sides. Top row: dentin, voxel and smooth surface; bottom row: enamel, the same; each with GMAN normals and framed alone. The speckles on the smooth dentin are where that label is only a voxel or two thick (the band of values between the two thresholds that wraps the enamel): the placement's wide binary blob cannot place those vertices on a level set inside their cells and holds them back (their count is below).",
         &ctx.remake(PART),
-    );
+    )
+    .wide();
     for (k, v) in numbers {
         fig = fig.number(&k, v);
     }
