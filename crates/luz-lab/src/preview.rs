@@ -1,13 +1,86 @@
 //! A quick preview of a quad mesh: orthographic projection, z-buffer, flat shading by the
 //! face normal, so the blocky voxel surface is visible as it is.
+//!
+//! The mesh is drawn at [`SUPERSAMPLE`] times the size and filtered down with a tent filter
+//! one output pixel wide, so voxel faces smaller than a pixel (a D = 421 ball in 640
+//! pixels) average to their mean colour instead of aliasing into moiré.
 
 use glam::{DMat3, DVec3};
 use image::{Rgb, RgbImage};
 use luz_surface::QuadMesh;
 
+/// Samples per output pixel along each axis.
+pub const SUPERSAMPLE: u32 = 4;
+
+/// Half-width of the tent filter, in output pixels: 1.5 leaves detail finer than about two
+/// pixels (terraces of a large voxel ball) at a few per cent of its contrast, where a
+/// narrower filter lets it beat against the pixel grid.
+const FILTER_RADIUS: f32 = 1.5;
+
 /// Renders `mesh` seen from azimuth `azimuth` and elevation `elevation` (degrees) into a
 /// `size`×`size` image; the mesh is scaled to fit with a small border.
 pub fn render(mesh: &QuadMesh, size: u32, azimuth: f64, elevation: f64) -> RgbImage {
+    let fine = render_sharp(mesh, size * SUPERSAMPLE, azimuth, elevation);
+    filter_down(&fine, SUPERSAMPLE)
+}
+
+/// The `fine` image reduced by `k` in each direction: each output pixel is the tent-weighted
+/// mean of the samples within one output pixel of its centre.
+fn filter_down(fine: &RgbImage, k: u32) -> RgbImage {
+    let (w, h) = (fine.width() / k, fine.height() / k);
+    let k = k as i64;
+    // Tent weights of the samples within FILTER_RADIUS output pixels of the centre.
+    let reach = (FILTER_RADIUS * k as f32).ceil() as i64;
+    let taps: Vec<(i64, f32)> = (-reach..reach)
+        .map(|d| {
+            let offset = (d as f32 + 0.5) / k as f32; // in output pixels
+            (d, (1.0 - offset.abs() / FILTER_RADIUS).max(0.0))
+        })
+        .collect();
+    let (fw, fh) = (fine.width() as i64, fine.height() as i64);
+    // Horizontal pass into floats, then the vertical pass.
+    let mut rows = vec![[0f32; 3]; (w as usize) * fh as usize];
+    for y in 0..fh {
+        for x in 0..w as i64 {
+            let centre = x * k + k / 2;
+            let (mut acc, mut weight) = ([0f32; 3], 0f32);
+            for &(d, t) in &taps {
+                let sx = centre + d;
+                if (0..fw).contains(&sx) {
+                    let p = fine.get_pixel(sx as u32, y as u32).0;
+                    for c in 0..3 {
+                        acc[c] += t * f32::from(p[c]);
+                    }
+                    weight += t;
+                }
+            }
+            rows[(y * w as i64 + x) as usize] = acc.map(|a| a / weight);
+        }
+    }
+    let mut out = RgbImage::new(w, h);
+    for y in 0..h as i64 {
+        let centre = y * k + k / 2;
+        for x in 0..w as i64 {
+            let (mut acc, mut weight) = ([0f32; 3], 0f32);
+            for &(d, t) in &taps {
+                let sy = centre + d;
+                if (0..fh).contains(&sy) {
+                    let p = rows[(sy * w as i64 + x) as usize];
+                    for c in 0..3 {
+                        acc[c] += t * p[c];
+                    }
+                    weight += t;
+                }
+            }
+            let px = acc.map(|a| (a / weight).round().clamp(0.0, 255.0) as u8);
+            out.put_pixel(x as u32, y as u32, Rgb(px));
+        }
+    }
+    out
+}
+
+/// [`render`] without the filter: one sample per pixel.
+fn render_sharp(mesh: &QuadMesh, size: u32, azimuth: f64, elevation: f64) -> RgbImage {
     let mut img = RgbImage::from_pixel(size, size, Rgb([250, 250, 250]));
     if mesh.vertices.is_empty() || size == 0 {
         return img;
@@ -108,5 +181,42 @@ fn fill(img: &mut RgbImage, depth: &mut [f64], t: [DVec3; 3], colour: Rgb<u8>) {
                 img.put_pixel(x as u32, y as u32, colour);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{filter_down, render};
+    use image::{Rgb, RgbImage};
+    use luz_surface::{Connectivity, Phantom, PhantomKind, track};
+
+    #[test]
+    fn detail_finer_than_a_pixel_averages_out() {
+        // Stripes one sample wide: the filtered image is their mean grey everywhere inside.
+        let fine = RgbImage::from_fn(64, 64, |x, _| {
+            if x % 2 == 0 {
+                Rgb([0, 0, 0])
+            } else {
+                Rgb([200, 200, 200])
+            }
+        });
+        let out = filter_down(&fine, 4);
+        assert_eq!(out.dimensions(), (16, 16));
+        for x in 1..15 {
+            assert_eq!(out.get_pixel(x, 8).0, [100, 100, 100], "x = {x}");
+        }
+    }
+
+    #[test]
+    fn a_ball_fills_the_middle_of_its_preview() {
+        let volume = Phantom::new(PhantomKind::Ball, 21)
+            .unwrap()
+            .binary()
+            .unwrap();
+        let mesh = track(&volume, Connectivity::Six).unwrap();
+        let img = render(&mesh, 64, 30.0, 25.0);
+        assert_eq!(img.dimensions(), (64, 64));
+        assert_ne!(img.get_pixel(32, 32).0, [250, 250, 250]);
+        assert_eq!(img.get_pixel(0, 0).0, [250, 250, 250]);
     }
 }

@@ -10,6 +10,9 @@ use std::fmt::Write as _;
 /// The slug of this part (`luz demo --only surface`).
 pub const PART: &str = "surface";
 
+/// What the previews share (the page shows it once, above them).
+const PREVIEW_LEAD: &str = "Tracked voxel surfaces (object 6-connectivity), each as an orthographic preview shaded by face normal (colour = face axis): the staircase is the unsmoothed surface the normal estimators start from. Drawn with 4×4 samples per pixel and filtered, so steps finer than a pixel blend into their mean colour; ring patterns on a large object are the staircase's own terraces (they look the same drawn at four times the size), not aliasing.";
+
 /// The counts of a tracked surface in the report (the fields of `luz surface --json` for
 /// a voxel surface).
 #[derive(serde::Serialize)]
@@ -61,7 +64,7 @@ pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
         title: format!("Ball, D = {ball_d}"),
         command: format!("luz surface --phantom ball --size {ball_d} --out ball.ply --json"),
         volume: Phantom::new(PhantomKind::Ball, ball_d)?.binary()?,
-        note: format!("voxel-centre rule, radius {}", ball_d as f64 / 2.0),
+        note: format!("Voxel-centre rule, radius {}", ball_d as f64 / 2.0),
     });
     cases.push(Case {
         name: "torus",
@@ -69,7 +72,7 @@ pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
         command: format!("luz surface --phantom torus --size {torus_d} --out torus.ply --json"),
         volume: Phantom::new(PhantomKind::Torus, torus_d)?.binary()?,
         note: format!(
-            "R = {:.2}, r = {:.2}",
+            "Major radius R = {:.2}, tube radius r = {:.2}",
             torus_d as f64 / 3.0,
             torus_d as f64 / 6.0
         ),
@@ -93,7 +96,7 @@ pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
                 title: label.to_string(),
                 command: format!("luz surface --volume data/{file} --threshold {t} --json"),
                 volume,
-                note: format!("data/{file}"),
+                note: format!("data/{file}, thresholded at {t}"),
             }),
             Err(e) => ctx.report.line(&format!(
                 "luz demo: surface: skipping {file}: {}",
@@ -134,13 +137,12 @@ pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
                 &png,
                 &case.title,
                 &format!(
-                    "Tracked voxel surface ({}), orthographic preview shaded by face normal (colour = face axis): \
-                     the staircase is the unsmoothed surface the normal estimators start from. Mesh: {mesh_file}; \
-                     the mesh and its counts alone: `{}`.",
+                    "{}. Mesh: {mesh_file}; the mesh and its counts alone: `{}`.",
                     case.note, case.command
                 ),
                 &ctx.remake(PART),
             )
+            .lead(PREVIEW_LEAD)
             .number("vertices", s.vertices)
             .number("quads", s.faces)
             .number("components", s.components)
