@@ -183,6 +183,26 @@ pub fn sweep(
     Ok(points)
 }
 
+/// The label of the convergence run that [`Convergence::smoothing`] looks into: the
+/// thesis's voxel fit (λ = 0.1, spread order).
+pub const PROBED: &str = "voxels λ=0.1";
+
+/// Smoothing radii (0 = none) through which [`convergence`] also measures the [`PROBED`]
+/// run; the chart's curves use the default radius.
+const PROBE_RADII: [f64; 2] = [0.0, 6.0];
+
+/// What [`convergence`] measured besides its charts.
+#[derive(Debug, Clone, Default)]
+pub struct Convergence {
+    /// Each run's label and its SMAN rms after the last iteration.
+    pub finals: Vec<(String, f64)>,
+    /// The [`PROBED`] run with other smoothing before SMAN than the default: (radius, rms
+    /// after the first iteration, rms after the last), radius 0 for none.
+    pub smoothing: Vec<(f64, f64, f64)>,
+    /// The [`PROBED`] run's relative residual at the start and after the last iteration.
+    pub residual: (f64, f64),
+}
+
 /// ART convergence on a torus: residual and SMAN rms vs iteration for several λ and orders
 /// (`quick`: projections in the spread order only, the costliest runs).
 pub fn convergence(
@@ -192,7 +212,7 @@ pub fn convergence(
     quick: bool,
     log: &mut String,
     report: &dyn Report,
-) -> Result<Vec<(String, f64)>> {
+) -> Result<Convergence> {
     crate::paths::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let phantom = Phantom::new(PhantomKind::Torus, d)?;
     let gray = Dataset::phantom(&phantom, true)?;
@@ -200,7 +220,6 @@ pub fn convergence(
     let mesh = binary.track()?.mesh;
     let mut residual = Vec::new();
     let mut rms = Vec::new();
-    let mut finals = Vec::new();
     let mut cases: Vec<(String, FitSettings)> = Vec::new();
     for lambda in [0.05, 0.1, 0.5, 1.0] {
         let mut s = FitSettings::voxels(FitSettings::DEFAULT_BAND, iterations);
@@ -224,6 +243,7 @@ pub fn convergence(
     }
     let grid = lattice_for(gray.dims())?;
     let blob = Sman::thesis_blob();
+    let mut result = Convergence::default();
     for (label, s) in cases {
         let data = if s.source == FitSource::Projections {
             &binary
@@ -232,13 +252,35 @@ pub fn convergence(
         };
         let mut curve = Vec::new();
         let k = s.smoothing()?;
+        // The probed run is also measured through other radii, after its first and last
+        // iteration (rms per radius, in the order of PROBE_RADII).
+        let probes = if label == PROBED {
+            PROBE_RADII
+                .iter()
+                .map(|&r| FitSettings { smooth: r, ..s }.smoothing())
+                .collect::<std::result::Result<Vec<_>, _>>()?
+        } else {
+            Vec::new()
+        };
+        let mut probed: Vec<(usize, Vec<f64>)> = Vec::new();
         let o = fit(data, &s, |it, c| {
-            let rms = Coefficients::from_values(grid, blob, c.to_vec())
-                .ok()
-                .and_then(|coeffs| sman_for(&mesh, &coeffs, k.as_ref()).ok())
-                .and_then(|sman| rms_of(data, &mesh, &sman).ok());
-            if let Some((r, _)) = rms {
+            let coeffs = Coefficients::from_values(grid, blob, c.to_vec()).ok();
+            let rms_with = |k: Option<&luz_art::Smoothing>| {
+                coeffs
+                    .as_ref()
+                    .and_then(|coeffs| sman_for(&mesh, coeffs, k).ok())
+                    .and_then(|sman| rms_of(data, &mesh, &sman).ok())
+                    .map(|(r, _)| r)
+            };
+            if let Some(r) = rms_with(k.as_ref()) {
                 curve.push((it as f64, r));
+            }
+            if !probes.is_empty() && (it == 1 || it == iterations) {
+                let rms = probes
+                    .iter()
+                    .map(|p| rms_with(p.as_ref()).unwrap_or(f64::NAN))
+                    .collect();
+                probed.push((it, rms));
             }
             report.progress(Progress {
                 step: &label,
@@ -262,7 +304,25 @@ pub fn convergence(
             o.report.initial_residual,
             o.report.residuals.last().copied().unwrap_or(f64::NAN)
         );
-        finals.push((label.clone(), last));
+        if label == PROBED {
+            let first = probed.iter().find(|p| p.0 == 1).map(|p| p.1.clone());
+            let final_ = probed
+                .iter()
+                .find(|p| p.0 == iterations)
+                .map(|p| p.1.clone());
+            if let (Some(a), Some(b)) = (first, final_) {
+                result.smoothing = PROBE_RADII
+                    .iter()
+                    .zip(a.iter().zip(&b))
+                    .map(|(&r, (&a, &b))| (r, a, b))
+                    .collect();
+            }
+            result.residual = (
+                o.report.initial_residual,
+                o.report.residuals.last().copied().unwrap_or(f64::NAN),
+            );
+        }
+        result.finals.push((label.clone(), last));
         residual.push(Series::new(label.clone(), res, Style::Line));
         rms.push(Series::new(label, curve, Style::Line));
     }
@@ -284,7 +344,7 @@ pub fn convergence(
         series: rms,
     }
     .write(&out.join("art_convergence_rms"))?;
-    Ok(finals)
+    Ok(result)
 }
 
 /// The CSV of the projection sweep, in `out` and in each `with` directory.

@@ -3,7 +3,7 @@
 
 use super::{DemoContext, Figure};
 use crate::Context as _;
-use crate::experiments::sman::{convergence, sweep};
+use crate::experiments::sman::{Convergence, PROBED, convergence, sweep};
 
 /// The slug of this part (`luz demo --only art`).
 pub const PART: &str = "art";
@@ -24,7 +24,7 @@ pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
     } else {
         (25, vec![41, 61, 81], vec![31], 25)
     };
-    let finals = convergence(&dir, conv, iters, ctx.quick, &mut log, ctx.report)?;
+    let run = convergence(&dir, conv, iters, ctx.quick, &mut log, ctx.report)?;
     let points = sweep(&dir, &sizes, &proj, 60, iters, &mut log, ctx.report)?;
     crate::paths::write(dir.join("sman_demo.txt"), &log)?;
     let mut figures = vec![
@@ -32,18 +32,20 @@ pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
             "ART and SMAN",
             "art/art_convergence_residual.png",
             "ART convergence: residual",
-            "Relative residual ‖y − Ac‖/‖y‖ per iteration on a gray-level torus (voxel data, band of 6 voxels) for λ ∈ {0.05, 0.1, 0.5, 1}, and for the three equation orders, plus ART from 60 exact parallel projections.",
+            &format!(
+                "Relative residual ‖y − Ac‖/‖y‖ per iteration on the gray-level (partial-volume) torus D = {conv}: ART fitted to the voxel values (band of 6 voxels, spread order) for λ ∈ {{0.05, 0.1, 0.5, 1}}, at λ = 0.1 also in the sequential and a random order, and ART from 60 exact parallel projections (λ = 0.5). The three orders at λ = 0.1 give almost the same residual, so their curves lie on top of one another."
+            ),
             &ctx.remake(PART),
         ),
         Figure::new(
             "ART and SMAN",
             "art/art_convergence_rms.png",
             "ART convergence: SMAN normal rms",
-            "SMAN normal rms (theory eq 3.5) of the same reconstructions after every iteration.",
+            &rms_caption(&run),
             &ctx.remake(PART),
         ),
     ];
-    for (l, r) in finals.iter().take(4) {
+    for (l, r) in run.finals.iter().take(4) {
         figures[1] = figures[1].clone().number(l, format!("{r:.3e}"));
     }
     for shape in ["ball", "torus"] {
@@ -74,4 +76,28 @@ pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
         figures.push(f);
     }
     Ok(figures)
+}
+
+/// The caption of the SMAN-rms chart: what it shows and why the rms rises while the
+/// residual falls, with the numbers of `run`'s probe of the λ = 0.1 fit.
+fn rms_caption(run: &Convergence) -> String {
+    let mut text = String::from(
+        "SMAN normal rms (theory eq 3.5) of the same reconstructions after every iteration, each smoothed on the lattice (R = 4) before the normals. \
+         Why it rises at small λ while the residual falls: the fit starts from the blob-weighted average of the voxels, which is already a smooth fit of them, \
+         and each ART sweep fits the voxel values more closely; what a sweep adds is detail at the scale of the voxel grid, \
+         so the expansion sharpens towards the partial-volume edge and its gradient at the vertices (on the voxel corners, up to √3/2 voxel off the surface) gets rougher.",
+    );
+    let at = |r: f64| run.smoothing.iter().find(|p| p.0 == r);
+    if let (Some(none), Some(wide)) = (at(0.0), at(6.0)) {
+        text.push_str(&format!(
+            " The smoothing removes most of that roughness, not all: in the {PROBED} run (residual {:.3} at the start, {:.3} after the last sweep), the rms after the first and after the last sweep is {:.2e} and {:.2e} without smoothing, the chart's curve with R = 4, and {:.2e} and {:.2e} with R = 6.",
+            run.residual.0, run.residual.1, none.1, none.2, wide.1, wide.2
+        ));
+    }
+    text.push_str(
+        " At λ = 0.5 and 1 the first sweep overshoots: the rms is highest after it and falls as later sweeps settle. \
+         The fit to exact projections sharpens towards the torus's indicator in the same way. \
+         A lower residual is therefore not better normals; fewer sweeps or a smaller λ are (docs/art.md, \"Smoothing\").",
+    );
+    text
 }

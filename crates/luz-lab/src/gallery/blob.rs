@@ -91,8 +91,9 @@ pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
         "Blob Fourier transforms",
         "b̂(R) normalised by b̂(0) on a log scale. The parameter relations put the first zero \
          of b̂ on the nearest non-zero reciprocal lattice point (cubic: R = 1, bcc Δβ = 1/√2: \
-         R = 1), which is why constant coefficients give an almost constant expansion. Values \
-         at chosen frequencies: `luz blob eval --m 2 --alpha 30.2523 --a 4.9416 --freq 0,0.5,1`.",
+         R = 1), which is why constant coefficients give an almost constant expansion. A log \
+         scale cannot show zero: values below 10⁻¹⁸ (the zeros at R = 1, and both marked \
+         points, which lie on them) are drawn at 10⁻¹⁸. Values at chosen frequencies: `luz blob eval --m 2 --alpha 30.2523 --a 4.9416 --freq 0,0.5,1`.",
         &ctx.remake(PART),
     );
     for (label, at_rho, integral) in figure_numbers {

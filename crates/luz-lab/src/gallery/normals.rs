@@ -51,10 +51,15 @@ pub fn demo(ctx: &DemoContext) -> crate::Result<Vec<Figure>> {
             "Normals",
             &file,
             &format!("Normal estimators on the D = {d} {name}"),
-            "Each point is one estimator (GMAN for α from 10 to 90, a from the cubic relation): \
-             time for the normals alone against the rms error of theory eq 3.5 against the \
-             analytic normals. Lower left is better. One point (GMAN): `luz normals \
-             --phantom NAME --size D --method gman --json`.",
+            &format!(
+                "Each point is one estimator: time for the normals alone (one run) against the \
+                 rms error of theory eq 3.5 against the analytic normals. Lower left is better. \
+                 Points of one family are joined in the order of their parameter: gman for α = 10, \
+                 15, 20, 30.25 (the thesis's), 40, 50 and 60 (a from the cubic relation), ii (the \
+                 integral invariant) at radius 3, 5 and 7; covariance-blob is the blob-weighted \
+                 covariance. One point (GMAN): `luz normals --phantom {name} --size {d} --method \
+                 gman --json`."
+            ),
             &ctx.remake(PART),
         )
         .number("vertices", case.mesh.vertices.len());

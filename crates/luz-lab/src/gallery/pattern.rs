@@ -118,13 +118,31 @@ pub fn demo(ctx: &DemoContext) -> Result<Vec<Figure>> {
 
 const SECTION: &str = "Diffraction patterns";
 
+/// What the figures of [`forms`] share (the page shows it once, above them).
+const FORMS_LEAD: &str = "Far-field patterns of a circle, a hexagon and one CD pit, each in three display forms: |F|, |F|² and ln(1 + 1000 |F|²/peak). Centred layout (zero frequency in the middle), normalised by the peak; the numbers give the FFT size, the time and the energy check (Parseval).";
+
+/// What the figures of [`colours`] share (the page shows it once, above them).
+const COLOURS_LEAD: &str = "Colour composites of a CD track patch and a hexagon, each in ln(1 + 300 |F|²/peak): the thesis composite, two spectral composites and a laser. The thesis composite resamples one pattern for green and blue with equal peak heights, so the centre is white and each order shows three sharp colours; the spectral composite integrates the visible spectrum with the (λ_r/λ)² intensity factor, so orders spread into continuous rainbows and the centre takes the light's colour.";
+
 /// The three display forms of a circle, a hexagon and a CD pit.
 fn forms(ctx: &DemoContext, n: usize, pad: usize, figs: &mut Vec<Figure>) -> Result<()> {
     let r = n as f64 / 16.0;
     let forms = [
-        ("modulus", "|F| (modulus)"),
-        ("squared", "|F|² (intensity)"),
-        ("log-squared:1000", "ln(1 + 1000 |F|²/peak)"),
+        (
+            "modulus",
+            "|F| (modulus)",
+            "The modulus falls off as the amplitude, so several rings or fringes show.",
+        ),
+        (
+            "squared",
+            "|F|² (intensity)",
+            "The intensity, what a screen would show: nearly all the light is in the central lobe.",
+        ),
+        (
+            "log-squared:1000",
+            "ln(1 + 1000 |F|²/peak)",
+            "The log form lifts the faint outer orders into view.",
+        ),
     ];
     let shapes = [
         (format!("circle:{r}"), "circle", "Circular aperture"),
@@ -136,7 +154,7 @@ fn forms(ctx: &DemoContext, n: usize, pad: usize, figs: &mut Vec<Figure>) -> Res
         ),
     ];
     for (aperture, stem, title) in &shapes {
-        for (form, form_title) in forms {
+        for (form, form_title, form_note) in forms {
             let name = format!(
                 "pattern/{stem}-{}.png",
                 form.split(':').next().unwrap_or(form)
@@ -152,12 +170,16 @@ fn forms(ctx: &DemoContext, n: usize, pad: usize, figs: &mut Vec<Figure>) -> Res
                 SECTION,
                 &name,
                 &format!("{title}, {form_title}"),
-                "Far-field pattern, centred layout (zero frequency in the middle), normalised by the peak.",
+                form_note,
                 &command(&args, &name),
             )
+            .lead(FORMS_LEAD)
             .number("FFT size", s.fft_size)
             .number("seconds", format!("{:.3}", s.seconds))
-            .number("energy ratio (Parseval)", s.energy_ratio.map_or("n/a".into(), |e| format!("{e:.7}")));
+            .number(
+                "energy ratio (Parseval)",
+                s.energy_ratio.map_or("n/a".into(), |e| format!("{e:.7}")),
+            );
             if let Some(ring) = s.first_zero_bins {
                 f = f.number("first dark ring (bins)", format!("{ring:.3}"));
                 if *stem == "circle" {
@@ -182,23 +204,31 @@ fn colours(ctx: &DemoContext, n: usize, pad: usize, figs: &mut Vec<Figure>) -> R
         (format!("hexagon:{r}"), "hexagon", "Hexagon"),
     ];
     for (aperture, stem, title) in &colour_cases {
-        for (color, light, ctitle) in [
+        for (color, light, ctitle, note) in [
             (
                 "rgb3",
                 "d65",
                 "thesis composite (645/526/444 nm, scaled copies)",
+                "The red pattern and copies rescaled for 526 and 444 nm at equal peak heights: a white centre and three sharp colours in every order.",
             ),
             (
                 "spectral:31",
                 "d65",
                 "spectral composite (31 λ, D65, CIE 1931)",
+                "31 wavelengths under D65 daylight through the CIE 1931 observer: every order spreads into a continuous rainbow around a white centre.",
             ),
             (
                 "spectral:31",
                 "equal",
                 "spectral composite (31 λ, equal energy)",
+                "The same spectral composite under a light of equal power at every wavelength.",
             ),
-            ("spectral:1", "laser:632.8", "He–Ne laser 632.8 nm"),
+            (
+                "spectral:1",
+                "laser:632.8",
+                "He–Ne laser 632.8 nm",
+                "One wavelength: nothing disperses, so every order is a sharp red copy of the pattern.",
+            ),
         ] {
             let tag = format!(
                 "{}-{}",
@@ -216,12 +246,10 @@ fn colours(ctx: &DemoContext, n: usize, pad: usize, figs: &mut Vec<Figure>) -> R
                     SECTION,
                     &name,
                     &format!("{title}: {ctitle}"),
-                    "The thesis composite resamples one pattern for green and blue with equal peak \
-                     heights, so the centre is white and each order shows three sharp colours; the \
-                     spectral composite integrates the visible spectrum with the (λ_r/λ)² intensity \
-                     factor, so orders spread into continuous rainbows and the centre takes the light's colour.",
+                    note,
                     &command(&args, &name),
                 )
+                .lead(COLOURS_LEAD)
                 .number("FFT size", s.fft_size)
                 .number("seconds", format!("{:.3}", s.seconds)),
             );
