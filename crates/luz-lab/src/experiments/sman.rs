@@ -203,23 +203,9 @@ pub struct Convergence {
     pub residual: (f64, f64),
 }
 
-/// ART convergence on a torus: residual and SMAN rms vs iteration for several λ and orders
-/// (`quick`: projections in the spread order only, the costliest runs).
-pub fn convergence(
-    out: &Path,
-    d: usize,
-    iterations: usize,
-    quick: bool,
-    log: &mut String,
-    report: &dyn Report,
-) -> Result<Convergence> {
-    crate::paths::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let phantom = Phantom::new(PhantomKind::Torus, d)?;
-    let gray = Dataset::phantom(&phantom, true)?;
-    let binary = Dataset::phantom(&phantom, false)?;
-    let mesh = binary.track()?.mesh;
-    let mut residual = Vec::new();
-    let mut rms = Vec::new();
+/// The runs of [`convergence`]: voxel fits for several λ and, at λ = 0.1, equation orders;
+/// fits to 60 projections (`quick`: in the spread order only, the costliest runs).
+fn convergence_cases(iterations: usize, quick: bool) -> Vec<(String, FitSettings)> {
     let mut cases: Vec<(String, FitSettings)> = Vec::new();
     for lambda in [0.05, 0.1, 0.5, 1.0] {
         let mut s = FitSettings::voxels(FitSettings::DEFAULT_BAND, iterations);
@@ -241,6 +227,27 @@ pub fn convergence(
         s.params.order = order;
         cases.push((format!("projections λ=0.5 {order}"), s));
     }
+    cases
+}
+
+/// ART convergence on a torus: residual and SMAN rms vs iteration for several λ and orders
+/// (`quick`: projections in the spread order only, the costliest runs).
+pub fn convergence(
+    out: &Path,
+    d: usize,
+    iterations: usize,
+    quick: bool,
+    log: &mut String,
+    report: &dyn Report,
+) -> Result<Convergence> {
+    crate::paths::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let phantom = Phantom::new(PhantomKind::Torus, d)?;
+    let gray = Dataset::phantom(&phantom, true)?;
+    let binary = Dataset::phantom(&phantom, false)?;
+    let mesh = binary.track()?.mesh;
+    let mut residual = Vec::new();
+    let mut rms = Vec::new();
+    let cases = convergence_cases(iterations, quick);
     let grid = lattice_for(gray.dims())?;
     let blob = Sman::thesis_blob();
     let mut result = Convergence::default();
@@ -326,6 +333,17 @@ pub fn convergence(
         residual.push(Series::new(label.clone(), res, Style::Line));
         rms.push(Series::new(label, curve, Style::Line));
     }
+    write_convergence_charts(out, d, residual, rms)?;
+    Ok(result)
+}
+
+/// The two charts of [`convergence`]: the residual and the SMAN rms of every run.
+fn write_convergence_charts(
+    out: &Path,
+    d: usize,
+    residual: Vec<Series>,
+    rms: Vec<Series>,
+) -> Result<()> {
     Chart {
         title: format!("ART convergence, torus D={d}: relative residual"),
         x_label: "iteration".into(),
@@ -344,7 +362,7 @@ pub fn convergence(
         series: rms,
     }
     .write(&out.join("art_convergence_rms"))?;
-    Ok(result)
+    Ok(())
 }
 
 /// The CSV of the projection sweep, in `out` and in each `with` directory.
