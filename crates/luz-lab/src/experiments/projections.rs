@@ -101,11 +101,9 @@ pub struct Point {
 /// the reference level of the rms chart.
 const FACE_AVERAGE_D401_RMS: f64 = 8.24e-2;
 
-/// Peak resident memory of this process in MB (`VmHWM`), where the OS reports it.
+/// Peak resident memory of this process in MB, where the OS reports it.
 fn peak_mb() -> Option<f64> {
-    let s = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
-    Some(line.split_whitespace().nth(1)?.parse::<f64>().ok()? / 1024.0)
+    luz_io::peak_resident_bytes().map(|b| b as f64 / (1 << 20) as f64)
 }
 
 /// CPU seconds since `start` (`None` if either reading is missing).
