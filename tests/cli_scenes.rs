@@ -3,24 +3,12 @@
 //! non-regular files, errors that name the key in the user's file, parameters that do not
 //! apply. Each case runs the release binary of this build.
 
-use std::path::{Path, PathBuf};
+mod support;
+
+use std::path::Path;
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
-
-fn luz(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_luz"))
-        .args(args)
-        .output()
-        .expect("the luz binary runs")
-}
-
-/// A fresh directory for one test's files.
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("luz-cli-scenes-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use support::{luz, scratch};
 
 /// The run failed with exit code 1 (an error, not a crash) and said `what` on stderr.
 fn refused(out: &Output) -> String {
