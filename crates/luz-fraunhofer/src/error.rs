@@ -14,7 +14,7 @@ pub enum FraunhoferError {
     },
     /// A parameter is outside its allowed range (or not finite).
     #[error("{name} = {value} is invalid: {rule}")]
-    InvalidParameter {
+    BadParameter {
         /// Parameter name.
         name: &'static str,
         /// The value given, formatted.
@@ -78,13 +78,13 @@ pub enum FraunhoferError {
 /// Result with this crate's [`FraunhoferError`].
 pub type Result<T> = std::result::Result<T, FraunhoferError>;
 
-/// Builds an [`FraunhoferError::InvalidParameter`].
+/// Builds an [`FraunhoferError::BadParameter`].
 pub(crate) fn invalid(
     name: &'static str,
     value: impl std::fmt::Display,
     rule: &'static str,
 ) -> FraunhoferError {
-    FraunhoferError::InvalidParameter {
+    FraunhoferError::BadParameter {
         name,
         value: value.to_string(),
         rule,

@@ -91,7 +91,7 @@ fn an_image_over_the_side_limit_is_refused_before_decoding() {
     assert!(
         matches!(
             e,
-            FraunhoferError::InvalidParameter {
+            FraunhoferError::BadParameter {
                 name: "aperture image size",
                 ..
             }
@@ -113,7 +113,7 @@ fn polygon_sides_are_bounded_and_cheap() {
     assert!(
         matches!(
             e,
-            FraunhoferError::InvalidParameter {
+            FraunhoferError::BadParameter {
                 name: "polygon sides",
                 ..
             }

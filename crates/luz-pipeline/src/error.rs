@@ -23,7 +23,7 @@ pub enum PipelineError {
     Trace(#[from] luz_trace::TraceError),
     /// A parameter (an option, a scene-file field, a method name) is out of its range.
     #[error("{name} = {value}: {rule}")]
-    Invalid {
+    BadParameter {
         /// The parameter, as the user wrote it (`--lambda`, `shapes[2].threshold`).
         name: String,
         /// The value given.
@@ -60,13 +60,13 @@ pub enum PipelineError {
 }
 
 impl PipelineError {
-    /// An [`PipelineError::Invalid`] for `name = value` breaking `rule`.
+    /// An [`PipelineError::BadParameter`] for `name = value` breaking `rule`.
     pub fn invalid(
         name: impl Into<String>,
         value: impl std::fmt::Display,
         rule: impl Into<String>,
     ) -> Self {
-        PipelineError::Invalid {
+        PipelineError::BadParameter {
             name: name.into(),
             value: value.to_string(),
             rule: rule.into(),

@@ -6,7 +6,7 @@
 pub enum PolarError {
     /// A parameter is outside its allowed range (or not finite).
     #[error("{name} = {value} is invalid: {rule}")]
-    InvalidParameter {
+    BadParameter {
         /// Parameter name.
         name: &'static str,
         /// The value given.
@@ -106,7 +106,7 @@ pub(crate) fn check_finite(name: &'static str, value: f64) -> Result<f64> {
     if value.is_finite() {
         Ok(value)
     } else {
-        Err(PolarError::InvalidParameter {
+        Err(PolarError::BadParameter {
             name,
             value,
             rule: "must be finite",

@@ -84,7 +84,7 @@ pub fn check_eta(eta: Complex64) -> Result<Complex64> {
 pub fn fresnel(cos_theta_i: f64, eta: Complex64) -> Result<Fresnel> {
     let eta = check_eta(eta)?;
     if !(cos_theta_i.is_finite() && cos_theta_i.abs() <= 1.0 + 1e-12) {
-        return Err(PolarError::InvalidParameter {
+        return Err(PolarError::BadParameter {
             name: "cos_theta_i",
             value: cos_theta_i,
             rule: "must lie in [-1, 1]",

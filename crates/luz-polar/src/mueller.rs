@@ -191,7 +191,7 @@ impl Mueller {
     pub fn diattenuator(t_x: f64, t_y: f64) -> Result<Self> {
         for (name, t) in [("t_x", t_x), ("t_y", t_y)] {
             if !(t.is_finite() && t >= 0.0) {
-                return Err(PolarError::InvalidParameter {
+                return Err(PolarError::BadParameter {
                     name,
                     value: t,
                     rule: "intensity transmittance must be finite and >= 0",

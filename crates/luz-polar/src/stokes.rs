@@ -112,7 +112,7 @@ impl Stokes {
         ellipticity: f64,
     ) -> Result<Self> {
         if !(0.0..=1.0).contains(&dop) {
-            return Err(PolarError::InvalidParameter {
+            return Err(PolarError::BadParameter {
                 name: "dop",
                 value: dop,
                 rule: "degree of polarization must lie in [0, 1]",

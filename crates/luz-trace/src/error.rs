@@ -18,7 +18,7 @@ pub enum TraceError {
     },
     /// A scene value breaks a rule; `field` is the path of the value (e.g. `shapes[2].radius`).
     #[error("{field}: {value} is invalid: {rule}")]
-    Invalid {
+    BadParameter {
         /// Where the value sits (scene-file path or builder argument name).
         field: String,
         /// The offending value, formatted.
@@ -96,9 +96,9 @@ pub enum TraceError {
 }
 
 impl TraceError {
-    /// Shorthand for [`TraceError::Invalid`].
+    /// Shorthand for [`TraceError::BadParameter`].
     pub fn invalid(field: impl Into<String>, value: impl std::fmt::Display, rule: &str) -> Self {
-        TraceError::Invalid {
+        TraceError::BadParameter {
             field: field.into(),
             value: value.to_string(),
             rule: rule.into(),

@@ -349,11 +349,11 @@ pub(super) fn v3(a: [f32; 3]) -> Vec3 {
 
 pub(super) fn prefix(e: TraceError, field: &str) -> TraceError {
     match e {
-        TraceError::Invalid {
+        TraceError::BadParameter {
             field: f,
             value,
             rule,
-        } => TraceError::Invalid {
+        } => TraceError::BadParameter {
             field: format!(
                 "{field}.{}",
                 f.trim_start_matches("light.")
@@ -385,7 +385,7 @@ pub(super) fn rename_fields(e: TraceError, names: &[(String, String)]) -> TraceE
         f
     };
     match e {
-        TraceError::Invalid { field, value, rule } => TraceError::Invalid {
+        TraceError::BadParameter { field, value, rule } => TraceError::BadParameter {
             field: rename(field),
             value,
             rule,
