@@ -50,32 +50,44 @@ def cpu_info():
             "cpus": os.cpu_count()}
 
 
-def rss_bytes():
-    with open("/proc/self/status") as f:
-        for line in f:
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1]) * 1024
+def rss_bytes(pid="self"):
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            for line in f:
+                if line.startswith("VmRSS:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
     return 0
 
 
 class PeakSampler:
-    """The peak resident size of this process while the block runs (sampled every 20 ms)."""
+    """The peak resident size of this process and of the processes `pids` (a cluster's
+    workers) while the block runs, sampled every 20 ms."""
+
+    def __init__(self, pids=()):
+        self.pids = list(pids)
 
     def __enter__(self):
         self.peak, self.done = rss_bytes(), False
+        self.others = [rss_bytes(p) for p in self.pids]
         self.thread = threading.Thread(target=self.run, daemon=True)
         self.thread.start()
         return self
 
+    def sample(self):
+        self.peak = max(self.peak, rss_bytes())
+        self.others = [max(o, rss_bytes(p)) for o, p in zip(self.others, self.pids)]
+
     def run(self):
         while not self.done:
-            self.peak = max(self.peak, rss_bytes())
+            self.sample()
             time.sleep(0.02)
 
     def __exit__(self, *exc):
         self.done = True
         self.thread.join()
-        self.peak = max(self.peak, rss_bytes())
+        self.sample()
 
 
 def torus_zarr(n, chunk, path):
@@ -152,10 +164,13 @@ def one_size(n, a):
     with distributed.LocalCluster(n_workers=a.workers, threads_per_worker=1,
                                   memory_limit=a.memory_limit, dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:
-        (ds, dn), out["cluster_wall"], _, out["cluster_client_peak"] = timed(
-            lambda: luz.dask.track_and_normals(da.from_zarr(path), **kw))
-        peaks = client.run(lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)
-        out["cluster_worker_peaks"] = sorted(peaks.values())
+        pids = list(client.run(os.getpid).values())
+        t0 = time.perf_counter()
+        with PeakSampler(pids) as p:
+            ds, dn = luz.dask.track_and_normals(da.from_zarr(path), **kw)
+        out["cluster_wall"] = time.perf_counter() - t0
+        out["cluster_client_peak"] = p.peak
+        out["cluster_worker_peaks"] = sorted(p.others)
     agree("cluster", ds, dn)
     for mode in ("threaded", "cluster"):
         out[f"{mode}_ratio"] = out[f"{mode}_wall"] / out["memory_wall"]
