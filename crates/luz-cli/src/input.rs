@@ -207,6 +207,26 @@ impl ChunkArg {
     }
 }
 
+/// Tracks `volume` in blocks of `side` voxels with `settings`
+/// ([`luz_pipeline::chunks::track_in_chunks`]) under a progress bar of the blocks labelled
+/// `step` (on a terminal, with `show`): the result and its wall seconds.
+pub fn in_blocks(
+    step: &str,
+    volume: &luz_surface::AnyVolume,
+    side: usize,
+    settings: &luz_pipeline::chunks::ChunkSettings,
+    show: bool,
+) -> anyhow::Result<(luz_pipeline::chunks::Chunked, f64)> {
+    let bar = crate::progress::Bars::single(&format!("{step}: blocks"), 0, "blocks", show);
+    let t = std::time::Instant::now();
+    let chunked = luz_pipeline::chunks::track_in_chunks(volume, side, settings, &|done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    })?;
+    bar.finish_and_clear();
+    Ok((chunked, t.elapsed().as_secs_f64()))
+}
+
 /// What a command that can track in blocks runs on ([`InputArgs::blocks_or_whole`]).
 pub enum Input {
     /// A volume file in the type it holds, to track in blocks of this side.

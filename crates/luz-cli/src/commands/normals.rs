@@ -223,7 +223,7 @@ fn in_blocks(
     side: usize,
     st: &mut Stages,
 ) -> anyhow::Result<serde_json::Value> {
-    use luz_pipeline::chunks::{ChunkSettings, track_in_chunks};
+    use luz_pipeline::chunks::ChunkSettings;
     let kind = args.surface.surface;
     let settings = ChunkSettings::for_any(
         volume,
@@ -232,14 +232,8 @@ fn in_blocks(
         kind,
         luz_surface::Connectivity::Six,
     )?;
-    let bar = crate::progress::Bars::single("luz normals: blocks", 0, "blocks", !args.json);
-    let t = std::time::Instant::now();
-    let chunked = track_in_chunks(volume, side, &settings, &|done, total| {
-        bar.set_length(total as u64);
-        bar.set_position(done as u64);
-    })?;
-    bar.finish_and_clear();
-    let seconds = t.elapsed().as_secs_f64();
+    let (chunked, seconds) =
+        crate::input::in_blocks("luz normals", volume, side, &settings, !args.json)?;
     st.lap("surface_and_normals");
     if let Some(out) = &args.out {
         luz_surface::write_mesh(out, &chunked.mesh, Some(&chunked.normals))
