@@ -139,3 +139,15 @@ fn every_cited_theory_section_and_equation_exists() {
         bad.join("\n")
     );
 }
+
+/// The README's crate table names every volume format the readers take, in the words of
+/// the one list the help texts use (`luz_surface::io::VOLUME_FORMATS`).
+#[test]
+fn the_readme_lists_the_formats_the_readers_take() {
+    let readme = fs::read_to_string(repository().join("README.md")).unwrap();
+    assert!(
+        readme.contains(luz_surface::io::VOLUME_FORMATS),
+        "README.md's luz-surface row should list: {}",
+        luz_surface::io::VOLUME_FORMATS
+    );
+}
