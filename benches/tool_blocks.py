@@ -1,0 +1,81 @@
+#!/usr/bin/env python3
+"""`luz surface` on a large uint8 volume, tracked in blocks and whole: wall time and peak
+resident memory of each run, with the CPU model and its vector extensions.
+
+A gray uint8 torus of side N (the volume of benches/dask_scale.py) is written as an NRRD
+file slab by slab, then `luz surface --volume FILE --json --out OUT.ply` runs with
+`--chunk auto` (blocks of 128 above 256³ voxels) and, with --whole, `--chunk 0`. The peak
+is the child's maximum resident size (`resource.getrusage(RUSAGE_CHILDREN)` after each
+run, one run per process). Prints one JSON line.
+
+Usage: python3 benches/tool_blocks.py --size 1024 [--whole] [--luz target/release/luz]
+Needs only numpy. It is a benchmark, not a test: it writes N³ bytes to --dir.
+"""
+
+import argparse
+import json
+import os
+import resource
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from dask_scale import cpu_info  # noqa: E402
+
+
+def write_torus_nrrd(n, path):
+    """The gray uint8 torus of side n (tube n/8, ring n/3.2) as an attached NRRD."""
+    y, x = np.ogrid[:n, :n]
+    c = (n - 1) / 2
+    rho = np.hypot(x - c, y - c) - n / 3.2
+    header = (f"NRRD0004\ntype: uint8\ndimension: 3\nsizes: {n} {n} {n}\n"
+              "encoding: raw\nendian: little\n\n")
+    with open(path, "wb") as f:
+        f.write(header.encode())
+        for k in range(n):
+            d = np.sqrt(rho**2 + (k - c) ** 2) - n / 8
+            f.write(np.clip(128 - 40 * d, 0, 255).astype(np.uint8).tobytes())
+
+
+def run(luz, volume, chunk, out):
+    """One `luz surface` run in its own process: (JSON, wall seconds, peak bytes)."""
+    t0 = time.perf_counter()
+    p = subprocess.run([luz, "surface", "--volume", volume, "--chunk", chunk, "--json",
+                        "--out", out], capture_output=True, text=True, check=True)
+    wall = time.perf_counter() - t0
+    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024
+    return json.loads(p.stdout), wall, peak
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--size", type=int, default=1024)
+    ap.add_argument("--whole", action="store_true", help="also run --chunk 0 (6 B/voxel)")
+    ap.add_argument("--luz", default="target/release/luz")
+    ap.add_argument("--dir", default=None, help="directory for the volume (default: temporary)")
+    a = ap.parse_args()
+    tmp = a.dir or tempfile.mkdtemp(prefix="luz-tool-blocks-")
+    volume = os.path.join(tmp, f"torus{a.size}.nrrd")
+    write_torus_nrrd(a.size, volume)
+    out = {"size": a.size, "volume_bytes": a.size**3, **cpu_info()}
+    # RUSAGE_CHILDREN's maximum covers every child so far: the blocks run comes first, so
+    # its peak is its own; the whole run's is reported only when it is higher.
+    j, out["blocks_wall"], out["blocks_peak"] = run(a.luz, volume, "auto",
+                                                    os.path.join(tmp, "blocks.ply"))
+    out["quads"], out["blocks"] = j["faces"], j.get("blocks")
+    if a.whole:
+        j, out["whole_wall"], peak = run(a.luz, volume, "0", os.path.join(tmp, "whole.ply"))
+        out["whole_peak"] = peak if peak > out["blocks_peak"] else None
+        out["same_quads"] = j["faces"] == out["quads"]
+    if a.dir is None:
+        shutil.rmtree(tmp)
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()
