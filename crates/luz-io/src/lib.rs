@@ -41,6 +41,7 @@ mod memory;
 mod paths;
 mod process;
 mod signals;
+mod simd;
 
 pub use alloc::{ADVISE_FROM_BYTES, advise_huge_pages, try_reserve, try_vec, try_with_capacity};
 pub use atomic::{AtomicFile, ignore_file_size_signal, write_bytes, write_with};
@@ -54,3 +55,4 @@ pub use paths::{
 };
 pub use process::{cpu_seconds, peak_resident_bytes};
 pub use signals::{PATH_BYTES as SIGNAL_PATH_BYTES, SLOTS as SIGNAL_SLOTS, clean_up_on_signals};
+pub use simd::{NARROW_ENV, SIMD_ENV, SimdLevel};
