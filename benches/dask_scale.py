@@ -6,7 +6,11 @@ A gray-level (uint8) torus of side N is written to a zarr store in --chunk³ chu
 
 * in-memory: the store read into one NumPy array, luz.track + luz.normals;
 * threaded:  luz.dask.track_and_normals(da.from_zarr(store)) with Dask's threaded scheduler;
-* cluster:   the same on a distributed.LocalCluster of --workers single-threaded workers.
+* cluster:   the same on a distributed.LocalCluster of --workers single-threaded workers;
+* cluster-out: the same cluster writing the surface to a zarr store from the workers
+  (out=), with nothing gathered on the client; the store is read back and compared when
+  the in-memory run is there.
+--modes picks the runs (2048³ in memory needs ~52 GiB: run --modes cluster-out alone).
 
 Threshold and gray range are given, so each zarr chunk is read once (no range pass). The
 script prints one JSON line per size with the times, the ratios to the in-memory wall
@@ -16,6 +20,7 @@ extensions, and the agreement (vertex keys, quads, Euler characteristic, largest
 difference by key).
 
 Usage: python3 benches/dask_scale.py --sizes 512 1024 --chunk 128
+       python3 benches/dask_scale.py --sizes 2048 --chunk 256 --modes cluster-out
 Requires the luz package with dask[array], distributed and zarr (scripts/test-python's venv).
 It is a benchmark, not a test: it takes minutes and gigabytes.
 """
@@ -99,9 +104,11 @@ def torus_zarr(n, chunk, path):
     c = (n - 1) / 2
     rho = np.hypot(x - c, y - c) - n / 3.2
     for z0 in range(0, n, chunk):
-        k = np.arange(z0, min(z0 + chunk, n))[:, None, None]
-        d = np.sqrt(rho[None] ** 2 + (k - c) ** 2) - n / 8
-        z[z0 : z0 + len(k)] = np.clip(128 - 40 * d, 0, 255).astype(np.uint8)
+        slab = np.empty((min(chunk, n - z0), n, n), dtype=np.uint8)
+        for k in range(len(slab)):  # a slice at a time: float temporaries of n² only
+            d = np.sqrt(rho**2 + (z0 + k - c) ** 2) - n / 8
+            slab[k] = np.clip(128 - 40 * d, 0, 255).astype(np.uint8)
+        z[z0 : z0 + len(slab)] = slab
 
 
 def timed(run):
@@ -137,43 +144,63 @@ def one_size(n, a):
     torus_zarr(n, a.chunk, path)
     out["zarr_write_seconds"] = time.perf_counter() - t0
     kw = dict(threshold=127.5, gray_range=(0.0, 255.0), method=a.method)
-
-    def in_memory():
-        v = zarr.open_array(path, mode="r")[:]
-        s = luz.track(v, threshold=127.5)
-        nrm, _ = luz.normals(v, s, a.method)
-        return s, nrm
-
-    (s, nrm), out["memory_wall"], out["memory_cpu"], out["memory_peak"] = timed(in_memory)
-    ref_keys, ref_normals = by_key(s, nrm)
-    ref = (len(s.quads), s.euler, s.components)
-    out["vertices"] = len(s)
-    del s, nrm
+    ref = None
 
     def agree(label, ds, dn):
+        if ref is None:
+            return
         k, n_ = by_key(ds, dn)
         out[f"{label}_same_keys_quads_euler"] = bool(
-            np.array_equal(k, ref_keys) and (len(ds.quads), ds.euler, ds.components) == ref)
-        out[f"{label}_max_normal_difference"] = float(np.abs(n_ - ref_normals).max())
+            np.array_equal(k, ref[0]) and (len(ds.quads), ds.euler, ds.components) == ref[2])
+        out[f"{label}_max_normal_difference"] = float(np.abs(n_ - ref[1]).max())
 
-    (ds, dn), out["threaded_wall"], out["threaded_cpu"], out["threaded_peak"] = timed(
-        lambda: luz.dask.track_and_normals(da.from_zarr(path), scheduler="threads", **kw))
-    agree("threaded", ds, dn)
-    del ds, dn
-
-    with distributed.LocalCluster(n_workers=a.workers, threads_per_worker=1,
-                                  memory_limit=a.memory_limit, dashboard_address=None) as cluster, \
-            distributed.Client(cluster) as client:
-        pids = list(client.run(os.getpid).values())
-        t0 = time.perf_counter()
-        with PeakSampler(pids) as p:
-            ds, dn = luz.dask.track_and_normals(da.from_zarr(path), **kw)
-        out["cluster_wall"] = time.perf_counter() - t0
-        out["cluster_client_peak"] = p.peak
-        out["cluster_worker_peaks"] = sorted(p.others)
-    agree("cluster", ds, dn)
-    for mode in ("threaded", "cluster"):
-        out[f"{mode}_ratio"] = out[f"{mode}_wall"] / out["memory_wall"]
+    if "memory" in a.modes:
+        def in_memory():
+            v = zarr.open_array(path, mode="r")[:]
+            s = luz.track(v, threshold=127.5)
+            nrm, _ = luz.normals(v, s, a.method)
+            return s, nrm
+        (s, nrm), out["memory_wall"], out["memory_cpu"], out["memory_peak"] = timed(in_memory)
+        ref = (*by_key(s, nrm), (len(s.quads), s.euler, s.components))
+        out["vertices"] = len(s)
+        del s, nrm
+    if "threaded" in a.modes:
+        (ds, dn), out["threaded_wall"], out["threaded_cpu"], out["threaded_peak"] = timed(
+            lambda: luz.dask.track_and_normals(da.from_zarr(path), scheduler="threads", **kw))
+        agree("threaded", ds, dn)
+        del ds, dn
+    for mode in [m for m in ("cluster", "cluster-out") if m in a.modes]:
+        label = mode.replace("-", "_")
+        target = os.path.join(tmp, f"surface{n}.zarr")
+        with distributed.LocalCluster(n_workers=a.workers, threads_per_worker=1,
+                                      memory_limit=a.memory_limit,
+                                      dashboard_address=None) as cluster, \
+                distributed.Client(cluster) as client:
+            pids = list(client.run(os.getpid).values())
+            t0 = time.perf_counter()
+            with PeakSampler(pids) as p:
+                if mode == "cluster":
+                    ds, dn = luz.dask.track_and_normals(da.from_zarr(path), **kw)
+                else:
+                    written = luz.dask.track_and_normals(da.from_zarr(path), out=target, **kw)
+            out[f"{label}_wall"] = time.perf_counter() - t0
+            out[f"{label}_client_peak"] = p.peak
+            out[f"{label}_worker_peaks"] = sorted(p.others)
+        if mode == "cluster-out":
+            out["vertices"] = written["vertices"]
+            out["quads"] = written["quads"]
+            out["store_bytes"] = sum(os.path.getsize(os.path.join(d, f))
+                                     for d, _, fs in os.walk(target) for f in fs)
+            if ref is not None:
+                ds, dn = luz.read_surface(target)
+            shutil.rmtree(target)
+        if ref is not None:
+            agree(label, ds, dn)
+            del ds, dn
+    if "memory" in a.modes:
+        for mode in ("threaded", "cluster", "cluster_out"):
+            if f"{mode}_wall" in out:
+                out[f"{mode}_ratio"] = out[f"{mode}_wall"] / out["memory_wall"]
     if a.store is None:
         shutil.rmtree(tmp)
     return out
@@ -187,6 +214,9 @@ def main():
     ap.add_argument("--memory-limit", default="3GiB", help="per worker")
     ap.add_argument("--method", default="gman")
     ap.add_argument("--store", default=None, help="directory for the zarr stores")
+    ap.add_argument("--modes", nargs="+", default=["memory", "threaded", "cluster",
+                                                   "cluster-out"],
+                    choices=["memory", "threaded", "cluster", "cluster-out"])
     a = ap.parse_args()
     for n in a.sizes:
         print(json.dumps(one_size(n, a)), flush=True)

@@ -289,3 +289,11 @@ pub fn _stitch<'py>(
     }
     Ok((surface, crate::normals::normals_array(py, &nrm)))
 }
+
+/// Checks that `bytes` more fit in the memory available to this process
+/// ([`luz_io::check_memory`], `LUZ_MAX_MEMORY` included): `luz.MemoryLimit` naming `what`
+/// and both sizes when they do not.
+#[pyfunction]
+pub fn _check_memory(what: &str, bytes: u64) -> PyResult<()> {
+    luz_io::check_memory(what, bytes).or_py()
+}

@@ -53,5 +53,6 @@ fn _luz(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(chunk::_threshold_for, m)?)?;
     m.add_function(wrap_pyfunction!(chunk::_track_chunk, m)?)?;
     m.add_function(wrap_pyfunction!(chunk::_stitch, m)?)?;
+    m.add_function(wrap_pyfunction!(chunk::_check_memory, m)?)?;
     Ok(())
 }

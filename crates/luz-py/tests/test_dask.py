@@ -191,3 +191,111 @@ def test_each_chunk_is_read_once(surface):
     luz.dask.track_and_normals(array, threshold=50.0, surface=surface, min_chunk=1,
                                scheduler="sync")
     assert len(source.reads) == 16, len(source.reads)
+
+
+def store_equals(path, ds, dn):
+    """The store at `path` reads back as the surface `ds` with normals `dn`."""
+    rs, rn = luz.read_surface(path)
+    np.testing.assert_array_equal(rs.vertex_keys, ds.vertex_keys)
+    np.testing.assert_array_equal(rs.quads, ds.quads)
+    np.testing.assert_array_equal(rs.vertices, ds.vertices)
+    np.testing.assert_allclose(rn, dn, atol=1e-6, rtol=0)
+    assert (rs.euler, rs.components, len(rs)) == (ds.euler, ds.components, len(ds))
+    return rs, rn
+
+
+@pytest.mark.parametrize("surface", ["voxel", "smooth"])
+def test_a_store_written_from_the_tasks_reads_back_as_the_in_memory_surface(tmp_path, surface):
+    pytest.importorskip("zarr")
+    v = scene(n=96, gray=True)
+    array = da.from_array(v, chunks=(29, 37, 23))
+    ds, dn = luz.dask.track_and_normals(array, surface=surface, min_chunk=1, scheduler="sync")
+    out = tmp_path / "surface.zarr"
+    written = luz.dask.track_and_normals(array, surface=surface, min_chunk=1, scheduler="sync",
+                                         out=out)
+    assert written == {"path": str(out), "vertices": len(ds), "quads": len(ds.quads)}
+    rs, _ = store_equals(out, ds, dn)
+    # And both are the whole volume's surface.
+    s = luz.track(v, surface=surface)
+    assert len(rs.quads) == len(s.quads) and rs.euler == s.euler
+    np.testing.assert_array_equal(np.sort(rs.vertex_keys), np.sort(s.vertex_keys))
+    # The store itself: each vertex once, quads naming rows, the run's parameters.
+    import zarr
+
+    g = zarr.open_group(str(out), mode="r")
+    keys = g["vertex_keys"][:]
+    assert len(np.unique(keys)) == len(keys)
+    q = g["quads"][:]
+    assert q.min() >= 0 and q.max() < len(keys)
+    assert g["normals"].dtype == np.float32
+    assert g.attrs["luz"] == "surface" and g.attrs["surface"] == surface
+    assert g.attrs["shape"] == [96, 96, 96] and g.attrs["method"] == "gman"
+    assert not [p for p in tmp_path.iterdir() if p.name != "surface.zarr"]
+
+
+def test_a_store_from_a_local_cluster(tmp_path):
+    zarr = pytest.importorskip("zarr")
+    distributed = pytest.importorskip("distributed")
+    v = scene(n=60)
+    z = zarr.open_array(str(tmp_path / "v.zarr"), mode="w", shape=v.shape,
+                        chunks=(16, 16, 16), dtype=bool)
+    z[:] = v
+    ds, dn = luz.dask.track_and_normals(da.from_zarr(str(tmp_path / "v.zarr")),
+                                        min_chunk=16, scheduler="sync")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster):
+        luz.dask.track_and_normals(da.from_zarr(str(tmp_path / "v.zarr")),
+                                   out=tmp_path / "s.zarr", min_chunk=16)
+    store_equals(tmp_path / "s.zarr", ds, dn)
+
+
+def test_store_destinations_and_bad_stores(tmp_path):
+    zarr = pytest.importorskip("zarr")
+    v = scene()
+    array = da.from_array(v, chunks=20)
+    # A volume (or anything not a luz surface store) is never replaced.
+    volume = tmp_path / "v.zarr"
+    zarr.open_array(str(volume), mode="w", shape=(4, 4, 4), dtype=np.uint8)[:] = 7
+    with pytest.raises(luz.InvalidArgument, match="not a surface store luz wrote"):
+        luz.dask.track_and_normals(array, out=volume, scheduler="sync")
+    assert zarr.open_array(str(volume), mode="r")[0, 0, 0] == 7
+    (tmp_path / "notes.txt").write_text("mine")
+    with pytest.raises(luz.InvalidArgument, match="notes.txt"):
+        luz.dask.track_and_normals(array, out=tmp_path / "notes.txt", scheduler="sync")
+    with pytest.raises(luz.FileError, match="does not exist"):
+        luz.dask.track_and_normals(array, out=tmp_path / "no" / "s.zarr", scheduler="sync")
+    with pytest.raises(luz.ArgumentTypeError, match="out = 3"):
+        luz.dask.track_and_normals(array, out=3, scheduler="sync")
+    with pytest.raises(luz.InvalidArgument, match="did you mean out"):
+        luz.dask.track_and_normals(array, outt=tmp_path / "s.zarr")
+    # A store luz wrote is replaced by the next run.
+    out = tmp_path / "s.zarr"
+    luz.dask.track_and_normals(da.from_array(v[:20], chunks=20), out=out, scheduler="sync")
+    ds, dn = luz.dask.track_and_normals(array, scheduler="sync")
+    luz.dask.track_and_normals(array, out=out, scheduler="sync")
+    store_equals(out, ds, dn)
+    # No surface: nothing written, no temporary left.
+    with pytest.raises(luz.NoSurface):
+        luz.dask.track_and_normals(da.zeros((30, 30, 30), chunks=15) > 1, out=tmp_path / "e.zarr",
+                                   scheduler="sync")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt", "s.zarr", "v.zarr"]
+    # Reading what is not a store.
+    with pytest.raises(luz.FileError, match="no such"):
+        luz.read_surface(tmp_path / "missing.zarr")
+    with pytest.raises(luz.FormatError, match="not a surface store"):
+        luz.read_surface(volume)
+    g = zarr.open_group(str(out), mode="r+")
+    g.attrs["vertices"] = int(g.attrs["vertices"]) + 1
+    with pytest.raises(luz.FormatError, match="'vertices' has shape"):
+        luz.read_surface(out)
+
+
+def test_a_store_reads_each_chunk_once(tmp_path):
+    pytest.importorskip("zarr")
+    v = scene(gray=True)
+    source = CountingArray(v)
+    array = da.from_array(source, chunks=(20, 20, 20), inline_array=False)
+    luz.dask.track_and_normals(array, threshold=50.0, gray_range=(0.0, 100.0), min_chunk=1,
+                               scheduler="sync", out=tmp_path / "s.zarr")
+    assert len(source.reads) == 8, len(source.reads)

@@ -12,6 +12,7 @@ names the function and argument, the value and what is accepted.
 Functions
 ---------
 read_volume(path) -> Volume: (array, spacing), with .geometry, .origin, .affine
+read_surface(path) -> (Surface, normals): a surface store luz.dask wrote (zarr)
 phantom(kind, size, gray=False, margin=3, tube=None) -> Volume
 track(volume, threshold=None, connectivity=6, surface="voxel", values=None) -> Surface
 normals(volume, surface="voxel", method="gman", **options) -> (normals, stats)
@@ -19,7 +20,7 @@ blob(m, alpha, a) -> Blob  (value / derivative / fourier / xray over arrays)
 pattern(aperture="circle", size=512, ...) -> dict of NumPy images
 render(scene, spp=None, seed=None) -> dict with "rgb" and "stokes" arrays
 luz.dask.track_and_normals(dask_array, threshold=None, method="gman", surface="voxel",
-                           **options)
+                           out=None, **options)
 
 ``surface="smooth"`` (``track``, ``normals``, ``luz.dask``) moves every vertex inside its
 cell onto the level set of the voxels' blob expansion (same quads and topology); its
@@ -204,6 +205,15 @@ def phantom(
     """
     return Volume(*_luz.phantom(kind, size, gray=gray, margin=margin, tube=tube))
 
+
+def read_surface(path: Union[str, os.PathLike[str]]) -> Tuple[Surface, np.ndarray]:
+    """Reads a surface store that ``luz.dask.track_and_normals(..., out=path)`` wrote
+    (a zarr group, ``luz.surface_store``) into memory: ``(Surface, normals)``, as
+    ``track_and_normals`` returns them without ``out``. Needs the ``zarr`` package."""
+    from .surface_store import read_surface as read
+
+    return read(path)
+
 __all__ = [
     "ArgumentTypeError",
     "FileError",
@@ -223,6 +233,7 @@ __all__ = [
     "normals",
     "pattern",
     "phantom",
+    "read_surface",
     "read_volume",
     "render",
     "track",

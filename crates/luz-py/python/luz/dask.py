@@ -14,7 +14,11 @@ quads are then stitched into one surface by global vertex keys (the voxel corner
 which of the surfaces meeting there the vertex belongs to).
 
 Only the chunk with its halo is in a worker's memory at a time, so a volume larger than a
-worker's memory limit works; the surface and normals are gathered on the client.
+worker's memory limit works. Without ``out`` the surface and normals are gathered on the
+client; with ``out=PATH`` they are written from the workers to a zarr surface store
+(``luz.surface_store``) and the client holds three numbers per task: each task keeps its
+piece, sends its neighbours the vertex keys on its core's faces, writes the vertices no
+earlier task (z, y, x order) has, and names its quads' vertices by their global rows.
 
 Limits, checked from the array's shape and chunks before anything is computed: a side of
 at most ``MAX_SIDE`` = 2**19 - 1 voxels (the key packing), at most ``MAX_CHUNKS`` = 2**20
@@ -29,7 +33,8 @@ voxels to keep 2**3, and Dask's overhead per task dominates.
 from __future__ import annotations
 
 import math
-from typing import Any, Optional, Sequence, Tuple
+import os
+from typing import Any, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -50,7 +55,7 @@ _TRACK = "luz.dask.track_and_normals"
 _HALO = "luz.dask.halo_for"
 _OPTIONS = {"alpha": "real?", "radius": "real?", "support": "real?"}
 _TRACK_ARGUMENTS = ["array", "threshold", "method", "connectivity", "alpha", "radius",
-                    "support", "halo", "surface", "gray_range", "min_chunk"]
+                    "support", "halo", "surface", "gray_range", "min_chunk", "out"]
 
 
 def _options(func: str, options: dict) -> dict:
@@ -166,6 +171,163 @@ def _pieces(array, bounds, halo, threshold, gray_range, connectivity, method, op
                              meta=np.empty((0, 0, 0), dtype=object))
 
 
+_KEY_MASK = (1 << 19) - 1  # KEY_AXIS_BITS of the vertex keys (Surface.vertex_keys)
+
+
+def _on_core_faces(keys: np.ndarray, lo, hi) -> np.ndarray:
+    """Whether the corner of each vertex key lies on a face of the core ``[lo, hi)``
+    (z, y, x): the only vertices a neighbouring task's quads can share."""
+    c = keys >> 6
+    x, y, z = c & _KEY_MASK, (c >> 19) & _KEY_MASK, c >> 38
+    return ((z == lo[0]) | (z == hi[0]) | (y == lo[1]) | (y == hi[1])
+            | (x == lo[2]) | (x == hi[2]))
+
+
+def _seam(block, lo, hi) -> np.ndarray:
+    """The vertex keys of a task's piece on its core's faces (what it sends neighbours)."""
+    keys = block[0, 0, 0][2]
+    return keys[_on_core_faces(keys, lo, hi)]
+
+
+def _ownership(block, lo, hi, *lower_seams) -> np.ndarray:
+    """Which vertices of a task's piece it writes: those no task earlier in (z, y, x)
+    order has (a shared vertex is written once, by the first task that has it, as the
+    in-memory stitch keeps the first). ``lower_seams`` are the seams of the neighbouring
+    tasks before it. Returns, in a 1×1×1 object array, the rows owned, their seam (keys on
+    the core's faces, sorted, with their rows among the owned) and the counts."""
+    piece = block[0, 0, 0]
+    keys = piece[2]
+    if lower_seams:
+        own = np.flatnonzero(~np.isin(keys, np.concatenate(lower_seams)))
+    else:
+        own = np.arange(len(keys))
+    rows = np.flatnonzero(_on_core_faces(keys[own], lo, hi))
+    order = np.argsort(keys[own][rows], kind="stable")
+    cell = np.empty((1, 1, 1), dtype=object)
+    cell[0, 0, 0] = {"own": own, "seam_keys": keys[own][rows][order],
+                     "seam_rows": rows[order], "counts": (len(own), len(piece[0]), piece[5])}
+    return cell
+
+
+def _counts(block) -> np.ndarray:
+    """(owned vertices, quads, placement seconds) of an ownership cell, as a 1×1×1×3 array."""
+    return np.asarray(block[0, 0, 0]["counts"], dtype=np.float64).reshape(1, 1, 1, 3)
+
+
+def _rows(block, ownership, first, lower, lower_first) -> dict:
+    """A task's rows of the surface store: its owned vertices (whose first row is
+    ``first``) and its quads, their vertices as global rows: its own, or those of the
+    earlier neighbour that owns them (``lower`` ownerships, whose first rows are
+    ``lower_first``), found in that neighbour's seam."""
+    surfels, quad_keys, keys, normals, positions = block[0, 0, 0][:5]
+    mine = ownership[0, 0, 0]
+    own = mine["own"]
+    row = np.full(len(keys), -1, dtype=np.int64)
+    row[own] = first + np.arange(len(own))
+    for cell, base in zip(lower, lower_first):
+        miss = np.flatnonzero(row < 0)
+        seam = cell[0, 0, 0]["seam_keys"]
+        if len(miss) == 0:
+            break
+        if len(seam) == 0:
+            continue
+        at = np.minimum(np.searchsorted(seam, keys[miss]), len(seam) - 1)
+        hit = seam[at] == keys[miss]
+        row[miss[hit]] = base + cell[0, 0, 0]["seam_rows"][at[hit]]
+    if (row < 0).any():
+        from .errors import LuzError
+
+        raise LuzError(f"{_TRACK}: vertex key {int(keys[row < 0][0])} of a task is owned by "
+                       "no neighbouring task (a bug: please report it)")
+    sorter = np.argsort(keys, kind="stable")
+    local = sorter[np.searchsorted(keys, quad_keys, sorter=sorter)]
+    cell = np.empty((1, 1, 1), dtype=object)
+    cell[0, 0, 0] = {"vertices": positions[own], "normals": normals[own].astype(np.float32),
+                     "vertex_keys": keys[own], "quads": row[local], "surfels": surfels}
+    return cell
+
+
+def _column(cell, array: str) -> np.ndarray:
+    """One array of a task's rows (``_rows``)."""
+    return cell[0, 0, 0][array]
+
+
+def _write_store(pieces, bounds, out, attributes, compute_kwargs):
+    """Writes the tasks' pieces to the surface store ``out`` from where they were computed
+    (the workers): the pieces are kept there; each task sends its neighbours only its seam
+    (the vertex keys on its core's faces) and its owned rows' numbering; the client gathers
+    three numbers per task (owned vertices, quads, seconds) to place every task's rows, and
+    the rows go to zarr through Dask's rechunk to the store's chunks. Returns the counts."""
+    import dask.array as da
+    from dask.base import tokenize
+    from dask.highlevelgraph import HighLevelGraph
+
+    from .errors import NoSurface
+    from .surface_store import ARRAYS, ROWS_PER_CHUNK, StoreWriter
+
+    pieces = pieces.persist(**compute_kwargs)
+    grid = pieces.numblocks
+    tasks = list(np.ndindex(*grid))
+    place = {w: i for i, w in enumerate(tasks)}
+    core = {w: ([int(bounds[a][w[a]]) for a in range(3)],
+                [int(bounds[a][w[a] + 1]) for a in range(3)]) for w in tasks}
+
+    def earlier(w):
+        """The neighbouring tasks before ``w`` in (z, y, x) order."""
+        out = []
+        for d in np.ndindex(3, 3, 3):
+            n = tuple(w[a] + d[a] - 1 for a in range(3))
+            if n in place and place[n] < place[w]:
+                out.append(n)
+        return out
+
+    token = tokenize(pieces.name, out, "luz-surface-store")
+    cells = tuple((1,) * g for g in grid)
+    seam, owner = f"luz-seam-{token}", f"luz-owner-{token}"
+    layer = {(seam, *w): (_seam, (pieces.name, *w), *core[w]) for w in tasks}
+    layer.update({(owner, *w): (_ownership, (pieces.name, *w), *core[w],
+                                *[(seam, *n) for n in earlier(w)]) for w in tasks})
+    graph = HighLevelGraph.from_collections(owner, layer, dependencies=[pieces])
+    ownership = da.Array(graph, owner, cells, dtype=object,
+                         meta=np.empty((0, 0, 0), dtype=object)).persist(**compute_kwargs)
+    counts = ownership.map_blocks(_counts, dtype=np.float64, new_axis=3,
+                                  chunks=cells + ((3,),)).compute(**compute_kwargs)
+    n_vertices = counts[..., 0].astype(np.int64).ravel()
+    n_quads = counts[..., 1].astype(np.int64).ravel()
+    if n_quads.sum() == 0:
+        raise NoSurface(f"{_TRACK}: the volume has no surface at the threshold "
+                        f"{attributes['threshold']}")
+    first = np.concatenate([[0], np.cumsum(n_vertices)[:-1]])
+    name = f"luz-rows-{token}"
+    layer = {(name, *w): (_rows, (pieces.name, *w), (owner, *w), int(first[place[w]]),
+                          [(owner, *n) for n in earlier(w)],
+                          [int(first[place[n]]) for n in earlier(w)]) for w in tasks}
+    graph = HighLevelGraph.from_collections(name, layer, dependencies=[pieces, ownership])
+    rows = da.Array(graph, name, cells, dtype=object, meta=np.empty((0, 0, 0), dtype=object))
+    sources = {}
+    for array, (cols, dtype) in ARRAYS.items():
+        sizes = tuple(int(c) for c in (n_quads if array in ("quads", "surfels")
+                                       else n_vertices))
+        part = f"luz-{array}-{token}"
+        tail = () if cols is None else (0,)
+        layer = {(part, i, *tail): (_column, (name, *w), array) for i, w in enumerate(tasks)}
+        g = HighLevelGraph.from_collections(part, layer, dependencies=[rows])
+        chunks = (sizes,) if cols is None else (sizes, (cols,))
+        meta = np.empty((0,) * len(chunks), dtype=dtype)
+        sources[array] = da.Array(g, part, chunks, dtype=dtype, meta=meta).rechunk(
+            {0: ROWS_PER_CHUNK})
+    totals = {"vertices": int(n_vertices.sum()), "quads": int(n_quads.sum())}
+    attributes = {**attributes, "surface_seconds": float(counts[..., 2].sum()),
+                  "tasks": list(grid)}
+    with StoreWriter(out, totals["vertices"], totals["quads"], attributes) as store:
+        names = list(ARRAYS)
+        da.store([sources[a] for a in names], [store.arrays[a] for a in names],
+                 lock=False, **compute_kwargs)
+        store.commit()
+    del pieces, ownership
+    return {"path": out, **totals}
+
+
 def track_and_normals(
     array: Any,
     threshold: Optional[float] = None,
@@ -179,8 +341,9 @@ def track_and_normals(
     surface: str = "voxel",
     gray_range: Optional[Sequence[float]] = None,
     min_chunk: Optional[int] = None,
+    out: Optional[Union[str, "os.PathLike[str]"]] = None,
     **compute_kwargs: Any,
-) -> Tuple[_luz.Surface, np.ndarray]:
+) -> Union[Tuple[_luz.Surface, np.ndarray], dict]:
     """Tracks the surface of a chunked volume and estimates its vertex normals.
 
     Every argument and every limit (``MAX_SIDE``, ``MAX_CHUNKS``, the memory of the
@@ -224,12 +387,24 @@ def track_and_normals(
         The smallest side (voxels) of a task: neighbouring chunks are merged until each
         task is at least this wide (or the whole axis); default ``max(MIN_CHUNK, halo)``,
         and never less than the halo (a halo comes from the next blocks only).
+    out : str or os.PathLike, optional
+        A directory to write the surface to as a zarr store (``luz.surface_store``:
+        ``vertices``, ``normals`` (float32), ``vertex_keys``, ``quads`` as global rows,
+        ``surfels``, and the run's parameters as attributes), from where the pieces were
+        computed: the surface never passes through the client, which gathers three
+        numbers per task, and each task sends its neighbours only the vertices on its
+        faces. The store is written beside ``out`` and renamed into place when complete;
+        an existing ``out`` is replaced only if it is a surface store luz wrote. On a
+        cluster, ``out`` must be on a file system every worker sees. ``luz.read_surface``
+        reads it back.
     **compute_kwargs
         Passed to ``dask.compute`` (e.g. ``scheduler=``).
 
     Returns
     -------
-    (Surface, normals)
+    dict, with ``out``
+        ``{"path": out, "vertices": V, "quads": F}``.
+    (Surface, normals), without ``out``
         The stitched surface (vertices in x, y, z voxel coordinates of the whole array;
         within each component vertices are ordered by ``vertex_keys``) and its V×3 unit
         normals. Quad count, Euler characteristic and components equal those of
@@ -308,6 +483,10 @@ def track_and_normals(
         raise LimitExceeded(
             f"{_TRACK}: halo = {halo}: over the limit of {MAX_SIDE} (the largest side)"
         )
+    if out is not None:
+        from .surface_store import check_destination
+
+        out = check_destination(_TRACK, out)
     min_chunk = _luz._arg(_TRACK, "min_chunk", min_chunk, "count?")
     if min_chunk is None:
         min_chunk = max(MIN_CHUNK, halo)
@@ -356,6 +535,13 @@ def track_and_normals(
         # The estimators normalise the f32 gray levels by their own range (luz.normals).
         gray_range = (float(np.float32(lo)), float(np.float32(hi))) if reads_gray else None
     pieces = _pieces(array, bounds, halo, t, gray_range, connectivity, method, opts, surface)
+    if out is not None:
+        attributes = {"shape": [nz, ny, nx], "threshold": t, "method": method,
+                      "options": opts, "surface": surface, "connectivity": connectivity,
+                      "halo": halo, "gray_range": None if gray_range is None
+                      else list(gray_range), "coordinates": "voxel (x, y, z)",
+                      "luz_version": _luz.__version__}
+        return _write_store(pieces, bounds, out, attributes, compute_kwargs)
     parts = list(pieces.compute(**compute_kwargs).ravel())
     surfels, quad_keys, vertex_keys, normals, positions = (
         np.concatenate([p[i] for p in parts]) for i in range(5)
