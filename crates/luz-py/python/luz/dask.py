@@ -136,12 +136,23 @@ def _checked(array: Any) -> Any:
     return array.map_blocks(check, dtype=dtype)
 
 
-def _pieces(array, bounds, halo, threshold, gray_range, connectivity, method, opts, surface):
+def _compact(piece):
+    """A piece as a task of a surface store keeps it until its rows are written: quads as
+    indices (uint32) into its own vertices instead of keys, normals as float32 (what the
+    store holds): 76 instead of 104 bytes per vertex and quad."""
+    surfels, quad_keys, keys, normals, positions, seconds = piece
+    sorter = np.argsort(keys, kind="stable")
+    local = sorter[np.searchsorted(keys, quad_keys, sorter=sorter)].astype(np.uint32)
+    return surfels, local, keys, normals.astype(np.float32), positions, seconds
+
+
+def _pieces(array, bounds, halo, threshold, gray_range, connectivity, method, opts, surface,
+            compact=False):
     """The tasks' pieces as a Dask array of objects, one per task (z, y, x), built with
     array operations: the array rechunked to the task bounds, its halos exchanged between
     neighbouring blocks by ``dask.array.overlap.overlap`` (each chunk of the source is read
     once; ``boundary="none"``: nothing past the volume's faces), and ``_luz._track_chunk``
-    mapped over the blocks."""
+    mapped over the blocks (each piece ``_compact``-ed for a surface store)."""
     import dask.array as da
 
     sizes = tuple(tuple(int(b) for b in np.diff(axis)) for axis in bounds)
@@ -163,7 +174,7 @@ def _pieces(array, bounds, halo, threshold, gray_range, connectivity, method, op
             connectivity, method, surface=surface,
             expected=[expected[a][where[a]] for a in range(3)], index=list(where), **opts)
         out = np.empty((1, 1, 1), dtype=object)
-        out[0, 0, 0] = piece
+        out[0, 0, 0] = _compact(piece) if compact else piece
         return out
 
     return blocks.map_blocks(one, dtype=object, chunks=((1,) * len(sizes[0]),
@@ -219,7 +230,7 @@ def _rows(block, ownership, first, lower, lower_first) -> dict:
     ``first``) and its quads, their vertices as global rows: its own, or those of the
     earlier neighbour that owns them (``lower`` ownerships, whose first rows are
     ``lower_first``), found in that neighbour's seam."""
-    surfels, quad_keys, keys, normals, positions = block[0, 0, 0][:5]
+    surfels, local, keys, normals, positions = block[0, 0, 0][:5]  # a _compact piece
     mine = ownership[0, 0, 0]
     own = mine["own"]
     row = np.full(len(keys), -1, dtype=np.int64)
@@ -239,10 +250,8 @@ def _rows(block, ownership, first, lower, lower_first) -> dict:
 
         raise LuzError(f"{_TRACK}: vertex key {int(keys[row < 0][0])} of a task is owned by "
                        "no neighbouring task (a bug: please report it)")
-    sorter = np.argsort(keys, kind="stable")
-    local = sorter[np.searchsorted(keys, quad_keys, sorter=sorter)]
     cell = np.empty((1, 1, 1), dtype=object)
-    cell[0, 0, 0] = {"vertices": positions[own], "normals": normals[own].astype(np.float32),
+    cell[0, 0, 0] = {"vertices": positions[own], "normals": normals[own],
                      "vertex_keys": keys[own], "quads": row[local], "surfels": surfels}
     return cell
 
@@ -534,7 +543,8 @@ def track_and_normals(
         t = _luz._threshold_for(lo, hi, threshold)
         # The estimators normalise the f32 gray levels by their own range (luz.normals).
         gray_range = (float(np.float32(lo)), float(np.float32(hi))) if reads_gray else None
-    pieces = _pieces(array, bounds, halo, t, gray_range, connectivity, method, opts, surface)
+    pieces = _pieces(array, bounds, halo, t, gray_range, connectivity, method, opts, surface,
+                     compact=out is not None)
     if out is not None:
         attributes = {"shape": [nz, ny, nx], "threshold": t, "method": method,
                       "options": opts, "surface": surface, "connectivity": connectivity,
