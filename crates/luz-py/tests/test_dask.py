@@ -299,3 +299,12 @@ def test_a_store_reads_each_chunk_once(tmp_path):
     luz.dask.track_and_normals(array, threshold=50.0, gray_range=(0.0, 100.0), min_chunk=1,
                                scheduler="sync", out=tmp_path / "s.zarr")
     assert len(source.reads) == 8, len(source.reads)
+
+
+def test_task_results_report_their_size_to_the_scheduler():
+    # The distributed scheduler places a task where its inputs are by their dask.sizeof:
+    # a piece must count as what it holds, not as one pointer of an object array.
+    from dask.sizeof import sizeof
+
+    piece = (np.zeros((1000, 4), np.int32), np.zeros(1000, np.int64), 1.0)
+    assert sizeof(luz.dask._cell(piece)) >= 16000 + 8000

@@ -87,6 +87,36 @@ def halo_for(method: str = "gman", surface: str = "voxel", **options: Any) -> in
 
 
 
+class _Cell(np.ndarray):
+    """A 1×1×1 object array holding one task's result (a piece, its ownership, its rows),
+    so the tasks' results form a Dask array of one block per task. Its size for Dask
+    (``dask.sizeof``) is what it holds, not one pointer: the distributed scheduler then
+    runs each task where its piece is, and moves only the seams."""
+
+
+def _cell(value: Any) -> _Cell:
+    """``value`` in a ``_Cell``."""
+    cell = np.empty((1, 1, 1), dtype=object).view(_Cell)
+    cell[0, 0, 0] = value
+    return cell
+
+
+def _register_cell_size() -> None:
+    """Tells ``dask.sizeof`` the size of a ``_Cell`` (run on import, so on every worker
+    that unpickles a task of this module)."""
+    try:
+        from dask.sizeof import sizeof
+    except ImportError:  # dask is optional for the rest of the package
+        return
+
+    @sizeof.register(_Cell)
+    def _(cell):
+        return 64 + sum(sizeof(v) for v in cell.ravel())
+
+
+_register_cell_size()
+
+
 def _describe(value: Any) -> str:
     """``value`` as messages show it: an array's type, dtype and shape, else its repr."""
     if hasattr(value, "dtype") and hasattr(value, "shape") and getattr(value, "ndim", 0):
@@ -146,40 +176,86 @@ def _compact(piece):
     return surfels, local, keys, normals.astype(np.float32), positions, seconds
 
 
+def _face(block: np.ndarray, index: tuple) -> np.ndarray:
+    """A copy of the part ``index`` of a block that a neighbour reads as its halo: a copy,
+    not a view, so that the block is freed once its own task has read it."""
+    return np.array(block[index], copy=True)
+
+
+def _track_block(parts, where, start, lo, hi, expected, args, opts, compact):
+    """One task: its block assembled from ``parts`` (the 3×3×3 nested lists of its own
+    chunk and its neighbours' faces, ``np.block`` order) and tracked into its piece."""
+    block = np.block(parts) if isinstance(parts, list) else parts
+    threshold, gray_range, connectivity, method, surface = args
+    piece = _luz._track_chunk(block, start[::-1], lo[::-1], hi[::-1], threshold, gray_range,
+                              connectivity, method, surface=surface, expected=expected,
+                              index=list(where), **opts)
+    return _cell(_compact(piece) if compact else piece)
+
+
 def _pieces(array, bounds, halo, threshold, gray_range, connectivity, method, opts, surface,
             compact=False):
-    """The tasks' pieces as a Dask array of objects, one per task (z, y, x), built with
-    array operations: the array rechunked to the task bounds, its halos exchanged between
-    neighbouring blocks by ``dask.array.overlap.overlap`` (each chunk of the source is read
-    once; ``boundary="none"``: nothing past the volume's faces), and ``_luz._track_chunk``
-    mapped over the blocks (each piece ``_compact``-ed for a surface store)."""
+    """The tasks' pieces as a Dask array of objects, one per task (z, y, x): the array
+    rechunked to the task bounds; each chunk cut into copies of the faces, edges and
+    corners its neighbours read as their halos (as ``dask.array.overlap`` would with
+    ``boundary="none"``, nothing past the volume's faces, but copies instead of views,
+    which would keep every chunk alive until its last neighbour ran); each task's block
+    assembled from its chunk and its neighbours' parts and given to ``_luz._track_chunk``.
+    Each chunk of the source is read once. Pieces are ``_compact``-ed for a surface store."""
     import dask.array as da
+    from dask.base import tokenize
+    from dask.highlevelgraph import HighLevelGraph
 
     sizes = tuple(tuple(int(b) for b in np.diff(axis)) for axis in bounds)
     if sizes != tuple(tuple(int(c) for c in axis) for axis in array.chunks):
         array = array.rechunk(sizes)
     # Tasks are at least the halo wide, so only next neighbours are read; an axis with one
     # task has none.
-    depth = {a: (halo if len(sizes[a]) > 1 else 0) for a in range(3)}
-    blocks = da.overlap.overlap(array, depth=depth, boundary="none")
-    expected = blocks.chunks
-
-    def one(block, block_info=None):
-        where = tuple(block_info[0]["chunk-location"])
-        lo = [int(bounds[a][where[a]]) for a in range(3)]
-        hi = [int(bounds[a][where[a] + 1]) for a in range(3)]
-        start = [max(l - depth[a], 0) for a, l in enumerate(lo)]
-        piece = _luz._track_chunk(
-            np.asarray(block), start[::-1], lo[::-1], hi[::-1], threshold, gray_range,
-            connectivity, method, surface=surface,
-            expected=[expected[a][where[a]] for a in range(3)], index=list(where), **opts)
-        out = np.empty((1, 1, 1), dtype=object)
-        out[0, 0, 0] = _compact(piece) if compact else piece
-        return out
-
-    return blocks.map_blocks(one, dtype=object, chunks=((1,) * len(sizes[0]),
-                             (1,) * len(sizes[1]), (1,) * len(sizes[2])),
-                             meta=np.empty((0, 0, 0), dtype=object))
+    depth = [halo if len(sizes[a]) > 1 else 0 for a in range(3)]
+    grid = tuple(len(s) for s in sizes)
+    token = tokenize(array.name, bounds, halo, threshold, gray_range, connectivity, method,
+                     opts, surface, compact)
+    faces, name = f"luz-halo-{token}", f"luz-piece-{token}"
+    side = {-1: lambda a: slice(-depth[a], None), 0: lambda a: slice(None),
+            1: lambda a: slice(0, depth[a])}
+    layer = {}
+    args = (threshold, gray_range, connectivity, method, surface)
+    for w in np.ndindex(*grid):
+        parts = []
+        for dz in (-1, 0, 1):
+            plane = []
+            for dy in (-1, 0, 1):
+                row = []
+                for dx in (-1, 0, 1):
+                    d = (dz, dy, dx)
+                    n = tuple(w[a] + d[a] for a in range(3))
+                    if any(not 0 <= n[a] < grid[a] or (d[a] and not depth[a])
+                           for a in range(3)):
+                        continue
+                    if d == (0, 0, 0):
+                        row.append((array.name, *n))
+                        continue
+                    # The part of neighbour n next to w: its side facing w on each axis.
+                    key = (faces, *n, *[-x for x in d])
+                    layer[key] = (_face, (array.name, *n),
+                                  tuple(side[d[a]](a) for a in range(3)))
+                    row.append(key)
+                if row:
+                    plane.append(row)
+            if plane:
+                parts.append(plane)
+        lo = [int(bounds[a][w[a]]) for a in range(3)]
+        hi = [int(bounds[a][w[a] + 1]) for a in range(3)]
+        start = [max(lo[a] - depth[a], 0) for a in range(3)]
+        stop = [min(hi[a] + depth[a], int(bounds[a][-1])) for a in range(3)]
+        expected = [stop[a] - start[a] for a in range(3)]
+        if len(parts) == 1 and len(parts[0]) == 1 and len(parts[0][0]) == 1:
+            parts = parts[0][0][0]  # no neighbour: the chunk itself
+        layer[(name, *w)] = (_track_block, parts, w, start, lo, hi, expected, args, opts,
+                             compact)
+    graph = HighLevelGraph.from_collections(name, layer, dependencies=[array])
+    return da.Array(graph, name, tuple((1,) * g for g in grid), dtype=object,
+                    meta=np.empty((0, 0, 0), dtype=object))
 
 
 _KEY_MASK = (1 << 19) - 1  # KEY_AXIS_BITS of the vertex keys (Surface.vertex_keys)
@@ -214,10 +290,15 @@ def _ownership(block, lo, hi, *lower_seams) -> np.ndarray:
         own = np.arange(len(keys))
     rows = np.flatnonzero(_on_core_faces(keys[own], lo, hi))
     order = np.argsort(keys[own][rows], kind="stable")
-    cell = np.empty((1, 1, 1), dtype=object)
-    cell[0, 0, 0] = {"own": own, "seam_keys": keys[own][rows][order],
-                     "seam_rows": rows[order], "counts": (len(own), len(piece[0]), piece[5])}
-    return cell
+    return _cell({"own": own, "seam_keys": keys[own][rows][order], "seam_rows": rows[order],
+                  "counts": (len(own), len(piece[0]), piece[5])})
+
+
+def _table(ownership) -> dict:
+    """What a task's later neighbours read of its ownership: its seam keys (sorted) and
+    their rows among the vertices it owns."""
+    mine = ownership[0, 0, 0]
+    return {"seam_keys": mine["seam_keys"], "seam_rows": mine["seam_rows"]}
 
 
 def _counts(block) -> np.ndarray:
@@ -225,35 +306,33 @@ def _counts(block) -> np.ndarray:
     return np.asarray(block[0, 0, 0]["counts"], dtype=np.float64).reshape(1, 1, 1, 3)
 
 
-def _rows(block, ownership, first, lower, lower_first) -> dict:
+def _rows(block, ownership, first, lower, lower_first) -> _Cell:
     """A task's rows of the surface store: its owned vertices (whose first row is
     ``first``) and its quads, their vertices as global rows: its own, or those of the
-    earlier neighbour that owns them (``lower`` ownerships, whose first rows are
+    earlier neighbour that owns them (``lower``: their ``_table``s, whose first rows are
     ``lower_first``), found in that neighbour's seam."""
     surfels, local, keys, normals, positions = block[0, 0, 0][:5]  # a _compact piece
     mine = ownership[0, 0, 0]
     own = mine["own"]
     row = np.full(len(keys), -1, dtype=np.int64)
     row[own] = first + np.arange(len(own))
-    for cell, base in zip(lower, lower_first):
+    for table, base in zip(lower, lower_first):
         miss = np.flatnonzero(row < 0)
-        seam = cell[0, 0, 0]["seam_keys"]
+        seam = table["seam_keys"]
         if len(miss) == 0:
             break
         if len(seam) == 0:
             continue
         at = np.minimum(np.searchsorted(seam, keys[miss]), len(seam) - 1)
         hit = seam[at] == keys[miss]
-        row[miss[hit]] = base + cell[0, 0, 0]["seam_rows"][at[hit]]
+        row[miss[hit]] = base + table["seam_rows"][at[hit]]
     if (row < 0).any():
         from .errors import LuzError
 
         raise LuzError(f"{_TRACK}: vertex key {int(keys[row < 0][0])} of a task is owned by "
                        "no neighbouring task (a bug: please report it)")
-    cell = np.empty((1, 1, 1), dtype=object)
-    cell[0, 0, 0] = {"vertices": positions[own], "normals": normals[own],
-                     "vertex_keys": keys[own], "quads": row[local], "surfels": surfels}
-    return cell
+    return _cell({"vertices": positions[own], "normals": normals[own],
+                  "vertex_keys": keys[own], "quads": row[local], "surfels": surfels})
 
 
 def _column(cell, array: str) -> np.ndarray:
@@ -307,10 +386,11 @@ def _write_store(pieces, bounds, out, attributes, compute_kwargs):
         raise NoSurface(f"{_TRACK}: the volume has no surface at the threshold "
                         f"{attributes['threshold']}")
     first = np.concatenate([[0], np.cumsum(n_vertices)[:-1]])
-    name = f"luz-rows-{token}"
-    layer = {(name, *w): (_rows, (pieces.name, *w), (owner, *w), int(first[place[w]]),
-                          [(owner, *n) for n in earlier(w)],
-                          [int(first[place[n]]) for n in earlier(w)]) for w in tasks}
+    name, table = f"luz-rows-{token}", f"luz-table-{token}"
+    layer = {(table, *w): (_table, (owner, *w)) for w in tasks}
+    layer.update({(name, *w): (_rows, (pieces.name, *w), (owner, *w), int(first[place[w]]),
+                               [(table, *n) for n in earlier(w)],
+                               [int(first[place[n]]) for n in earlier(w)]) for w in tasks})
     graph = HighLevelGraph.from_collections(name, layer, dependencies=[pieces, ownership])
     rows = da.Array(graph, name, cells, dtype=object, meta=np.empty((0, 0, 0), dtype=object))
     sources = {}
@@ -331,7 +411,7 @@ def _write_store(pieces, bounds, out, attributes, compute_kwargs):
     with StoreWriter(out, totals["vertices"], totals["quads"], attributes) as store:
         names = list(ARRAYS)
         da.store([sources[a] for a in names], [store.arrays[a] for a in names],
-                 lock=False, **compute_kwargs)
+                 lock=False, optimize_graph=False, **compute_kwargs)
         store.commit()
     del pieces, ownership
     return {"path": out, **totals}
