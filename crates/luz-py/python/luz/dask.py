@@ -1,9 +1,10 @@
 """luz over chunked volumes: surface tracking and normals on a Dask array.
 
 The array is rechunked to the tasks (chunks smaller than ``min_chunk`` merged), and each
-task's block gets a halo of neighbouring voxels from the blocks next to it by
-``dask.array.overlap.overlap`` (``boundary="none"``: no padding past the volume's faces),
-so each chunk of the source is read and decompressed once. Each block is tracked on its
+task's block gets a halo of neighbouring voxels from the blocks next to it, as
+``dask.array.overlap.overlap`` with ``boundary="none"`` would give it (no padding past the
+volume's faces) but from copies of the neighbours' faces, edges and corners, so that each
+chunk of the source is read and decompressed once and freed once its own task has run. Each block is tracked on its
 own (luz-pipeline's chunked tracking, in Rust) and keeps the quads whose inside voxel lies
 in the task's own region; the halo is one voxel for the tracker plus the method's reach
 (the blob radius of GMAN, the ball of ii, ...), and for the smooth surface at least what
@@ -166,14 +167,23 @@ def _checked(array: Any) -> Any:
     return array.map_blocks(check, dtype=dtype)
 
 
-def _compact(piece):
+def _compact(piece, voxel: bool):
     """A piece as a task of a surface store keeps it until its rows are written: quads as
     indices (uint32) into its own vertices instead of keys, normals as float32 (what the
-    store holds): 76 instead of 104 bytes per vertex and quad."""
+    store holds), and on the voxel surface no positions (a vertex sits at its key's corner
+    minus ½): 52 (smooth: 76) instead of 104 bytes per vertex and quad."""
     surfels, quad_keys, keys, normals, positions, seconds = piece
     sorter = np.argsort(keys, kind="stable")
     local = sorter[np.searchsorted(keys, quad_keys, sorter=sorter)].astype(np.uint32)
-    return surfels, local, keys, normals.astype(np.float32), positions, seconds
+    return (surfels, local, keys, normals.astype(np.float32), None if voxel else positions,
+            seconds)
+
+
+def _corner_positions(keys: np.ndarray) -> np.ndarray:
+    """The voxel-surface positions (x, y, z) of vertex keys: their corners minus ½."""
+    c = keys >> 6
+    xyz = np.stack([c & _KEY_MASK, (c >> 19) & _KEY_MASK, c >> 38], axis=1)
+    return xyz.astype(np.float64) - 0.5
 
 
 def _face(block: np.ndarray, index: tuple) -> np.ndarray:
@@ -190,7 +200,7 @@ def _track_block(parts, where, start, lo, hi, expected, args, opts, compact):
     piece = _luz._track_chunk(block, start[::-1], lo[::-1], hi[::-1], threshold, gray_range,
                               connectivity, method, surface=surface, expected=expected,
                               index=list(where), **opts)
-    return _cell(_compact(piece) if compact else piece)
+    return _cell(_compact(piece, surface == "voxel") if compact else piece)
 
 
 def _pieces(array, bounds, halo, threshold, gray_range, connectivity, method, opts, surface,
@@ -331,7 +341,8 @@ def _rows(block, ownership, first, lower, lower_first) -> _Cell:
 
         raise LuzError(f"{_TRACK}: vertex key {int(keys[row < 0][0])} of a task is owned by "
                        "no neighbouring task (a bug: please report it)")
-    return _cell({"vertices": positions[own], "normals": normals[own],
+    vertices = _corner_positions(keys[own]) if positions is None else positions[own]
+    return _cell({"vertices": vertices, "normals": normals[own],
                   "vertex_keys": keys[own], "quads": row[local], "surfels": surfels})
 
 
@@ -580,7 +591,7 @@ def track_and_normals(
     if min_chunk is None:
         min_chunk = max(MIN_CHUNK, halo)
     elif min_chunk > 0:
-        # Halos come from next neighbours only (dask.array.overlap).
+        # Halos come from next neighbours only.
         min_chunk = max(min_chunk, halo)
     if gray_range is not None:
         if isinstance(gray_range, (str, bytes)) or not hasattr(gray_range, "__len__") \
