@@ -101,26 +101,128 @@ impl Scene {
         }
         let (o, d) = (Vec3A::from(ray.origin), Vec3A::from(ray.dir));
         let start = filters.len();
-        let hit = if self.prims.is_empty() {
-            None
+        #[cfg(target_arch = "x86_64")]
+        let hit = if self.wide {
+            // SAFETY: `wide` is set only when the CPU has AVX2.
+            unsafe { self.through_filters_avx2(q, o, d, ray.tmax, filters) }
         } else {
-            let mut best = u32::MAX;
-            let t = self.walk::<false>(q, o, d, ray.tmax, |base, bits, _, mut tmax| {
-                for_each_bit(bits, |k| {
-                    let id = (base + k) as usize;
-                    let t = self.filter_or_intersect(id, o, d, tmax, filters);
-                    if t < tmax {
-                        best = id as u32;
-                        tmax = t;
-                    }
-                });
-                tmax
-            });
-            (best != u32::MAX).then_some((best as usize, t))
+            self.through_filters::<false>(q, o, d, ray.tmax, filters)
         };
+        #[cfg(not(target_arch = "x86_64"))]
+        let hit = self.through_filters::<false>(q, o, d, ray.tmax, filters);
         let end_t = hit.map_or(ray.tmax, |h| h.1);
         self.finish_filters(filters, start, end_t);
         hit.map(|(id, t)| self.surface(ray, id, t))
+    }
+
+    /// [`Scene::through_filters`] compiled for AVX2.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2, FMA, POPCNT, LZCNT and BMI1 ([`wide_node_test`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma,popcnt,lzcnt,bmi1")]
+    pub(crate) unsafe fn through_filters_avx2(
+        &self,
+        q: &mut RayQuery,
+        o: Vec3A,
+        d: Vec3A,
+        tmax: f32,
+        filters: &mut Vec<FilterHit>,
+    ) -> Option<(usize, f32)> {
+        self.through_filters::<true>(q, o, d, tmax, filters)
+    }
+
+    /// The primitive and ray parameter of the closest opaque hit along `o + t·d`,
+    /// `t < tmax`, in one traversal with the node and leaf tests of `WIDE`; every filter
+    /// met before the closest hit so far is appended to `filters` (unsorted: see
+    /// [`Scene::finish_filters`]).
+    #[inline(always)]
+    pub(crate) fn through_filters<const WIDE: bool>(
+        &self,
+        q: &mut RayQuery,
+        o: Vec3A,
+        d: Vec3A,
+        tmax: f32,
+        filters: &mut Vec<FilterHit>,
+    ) -> Option<(usize, f32)> {
+        if self.prims.is_empty() {
+            return None;
+        }
+        let mut best = u32::MAX;
+        let t = self.walk::<WIDE>(q, o, d, tmax, |base, bits, node, tmax| {
+            let mut closest = tmax;
+            self.leaf_hits::<WIDE>((base, bits, node), o, d, tmax, |id, t| {
+                if let Some(hit) = self.filter_hit(id, t) {
+                    filters.push(hit);
+                } else {
+                    best = id as u32;
+                    closest = t;
+                }
+                closest
+            })
+        });
+        (best != u32::MAX).then_some((best as usize, t))
+    }
+
+    /// The crossing of primitive `id` at `t` when it is a pass-through filter.
+    #[inline(always)]
+    fn filter_hit(&self, id: usize, t: f32) -> Option<FilterHit> {
+        let f = self.prim_filter[id];
+        (f != u32::MAX).then(|| FilterHit {
+            t,
+            prim: id as u32,
+            filter: self.filters[f as usize],
+        })
+    }
+
+    /// [`Scene::unblocked_through_filters`] compiled for AVX2.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2, FMA, POPCNT, LZCNT and BMI1 ([`wide_node_test`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma,popcnt,lzcnt,bmi1")]
+    pub(crate) unsafe fn unblocked_through_filters_avx2(
+        &self,
+        q: &mut RayQuery,
+        rule: SelfShadow,
+        o: Vec3A,
+        d: Vec3A,
+        tmax: f32,
+        filters: &mut Vec<FilterHit>,
+    ) -> bool {
+        self.unblocked_through_filters::<true>(q, rule, o, d, tmax, filters)
+    }
+
+    /// True if no opaque primitive (after the near-origin `rule`) lies on the segment
+    /// `o + t·d`, `t < tmax`, with the node and leaf tests of `WIDE`; the filters met are
+    /// appended to `filters` (unsorted).
+    #[inline(always)]
+    pub(crate) fn unblocked_through_filters<const WIDE: bool>(
+        &self,
+        q: &mut RayQuery,
+        rule: SelfShadow,
+        o: Vec3A,
+        d: Vec3A,
+        tmax: f32,
+        filters: &mut Vec<FilterHit>,
+    ) -> bool {
+        if self.prims.is_empty() {
+            return true;
+        }
+        const BLOCKED: f32 = f32::NEG_INFINITY;
+        let end = self.walk::<WIDE>(q, o, d, tmax, |base, bits, node, tmax| {
+            self.leaf_hits::<WIDE>((base, bits, node), o, d, tmax, |id, t| {
+                if let Some(hit) = self.filter_hit(id, t) {
+                    filters.push(hit);
+                    tmax
+                } else if self.apply_rule(rule, id, o, d, t) < tmax {
+                    BLOCKED
+                } else {
+                    tmax
+                }
+            })
+        });
+        end != BLOCKED
     }
 
     /// True if nothing opaque lies on the segment from `p` along unit `d` up to `dist`
@@ -158,10 +260,17 @@ impl Scene {
         let tmax = shadow_end(dist);
         let (o, d) = (Vec3A::from(p), Vec3A::from(d));
         let free = if self.has_filters {
-            self.any_hit(q, o, d, tmax, |id| {
-                let t = self.filter_or_intersect(id, o, d, tmax, filters);
-                self.apply_rule(rule, id, o, d, t)
-            })
+            #[cfg(target_arch = "x86_64")]
+            if self.wide {
+                // SAFETY: `wide` is set only when the CPU has AVX2.
+                let free =
+                    unsafe { self.unblocked_through_filters_avx2(q, rule, o, d, tmax, filters) };
+                if free {
+                    self.finish_filters(filters, 0, tmax);
+                }
+                return free;
+            }
+            self.unblocked_through_filters::<false>(q, rule, o, d, tmax, filters)
         } else {
             #[cfg(target_arch = "x86_64")]
             if self.wide {
