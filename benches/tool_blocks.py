@@ -3,12 +3,13 @@
 resident memory of each run, with the CPU model and its vector extensions.
 
 A gray uint8 torus of side N (the volume of benches/dask_scale.py) is written as an NRRD
-file slab by slab, then `luz surface --volume FILE --json --out OUT.ply` runs with
+file (read whole, then tracked in blocks) or, with --format raw, as raw voxels with a JSON
+sidecar (read in place, a block at a time, so the volume is never in memory), then `luz surface --volume FILE --json --out OUT.ply` runs with
 `--chunk auto` (blocks of 128 above 256³ voxels) and, with --whole, `--chunk 0`. The peak
 is the child's maximum resident size (`resource.getrusage(RUSAGE_CHILDREN)` after each
 run, one run per process). Prints one JSON line.
 
-Usage: python3 benches/tool_blocks.py --size 1024 [--whole] [--luz target/release/luz]
+Usage: python3 benches/tool_blocks.py --size 1024 [--format raw] [--whole] [--luz target/release/luz]
 Needs only numpy. It is a benchmark, not a test: it writes N³ bytes to --dir.
 """
 
@@ -42,6 +43,19 @@ def write_torus_nrrd(n, path):
             f.write(np.clip(128 - 40 * d, 0, 255).astype(np.uint8).tobytes())
 
 
+def write_torus_raw(n, path):
+    """The same torus as raw voxels with a JSON sidecar (read in place, block by block)."""
+    y, x = np.ogrid[:n, :n]
+    c = (n - 1) / 2
+    rho = np.hypot(x - c, y - c) - n / 3.2
+    with open(path, "wb") as f:
+        for k in range(n):
+            d = np.sqrt(rho**2 + (k - c) ** 2) - n / 8
+            f.write(np.clip(128 - 40 * d, 0, 255).astype(np.uint8).tobytes())
+    with open(os.path.splitext(path)[0] + ".json", "w") as f:
+        json.dump({"dims": [n, n, n], "dtype": "uint8"}, f)
+
+
 def run(luz, volume, chunk, out):
     """One `luz surface` run in its own process: (JSON, wall seconds, peak bytes)."""
     t0 = time.perf_counter()
@@ -56,13 +70,16 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=int, default=1024)
     ap.add_argument("--whole", action="store_true", help="also run --chunk 0 (6 B/voxel)")
+    ap.add_argument("--format", choices=["nrrd", "raw"], default="nrrd",
+                    help="nrrd: read whole, then tracked in blocks; raw (with a JSON "
+                    "sidecar): read in place, a block at a time")
     ap.add_argument("--luz", default="target/release/luz")
     ap.add_argument("--dir", default=None, help="directory for the volume (default: temporary)")
     a = ap.parse_args()
     tmp = a.dir or tempfile.mkdtemp(prefix="luz-tool-blocks-")
-    volume = os.path.join(tmp, f"torus{a.size}.nrrd")
-    write_torus_nrrd(a.size, volume)
-    out = {"size": a.size, "volume_bytes": a.size**3, **cpu_info()}
+    volume = os.path.join(tmp, f"torus{a.size}.{a.format}")
+    (write_torus_nrrd if a.format == "nrrd" else write_torus_raw)(a.size, volume)
+    out = {"size": a.size, "format": a.format, "volume_bytes": a.size**3, **cpu_info()}
     # RUSAGE_CHILDREN's maximum covers every child so far: the blocks run comes first, so
     # its peak is its own; the whole run's is reported only when it is higher.
     j, out["blocks_wall"], out["blocks_peak"] = run(a.luz, volume, "auto",

@@ -212,7 +212,7 @@ impl ChunkArg {
 /// `step` (on a terminal, with `show`): the result and its wall seconds.
 pub fn in_blocks(
     step: &str,
-    volume: &luz_surface::AnyVolume,
+    volume: &dyn luz_pipeline::chunks::BlockSource,
     side: usize,
     settings: &luz_pipeline::chunks::ChunkSettings,
     show: bool,
@@ -227,10 +227,39 @@ pub fn in_blocks(
     Ok((chunked, t.elapsed().as_secs_f64()))
 }
 
+/// A volume file to track in blocks: in memory in the type it holds, or read in place a
+/// block at a time (raw files with a sidecar: [`luz_surface::VoxelFile`]), so that a
+/// volume larger than memory can be tracked.
+pub enum Blocks {
+    /// Read whole, in the type its file holds.
+    Memory(luz_surface::AnyVolume),
+    /// Read block by block from its file.
+    File(luz_surface::VoxelFile),
+}
+
+impl Blocks {
+    /// Where the blocks come from.
+    pub fn source(&self) -> &dyn luz_pipeline::chunks::BlockSource {
+        match self {
+            Blocks::Memory(v) => v,
+            Blocks::File(f) => f,
+        }
+    }
+
+    /// The whole volume, read from its file if it is not in memory (for methods that are
+    /// not local).
+    pub fn whole(self) -> anyhow::Result<luz_surface::AnyVolume> {
+        Ok(match self {
+            Blocks::Memory(v) => v,
+            Blocks::File(f) => luz_surface::read_volume(f.path())?,
+        })
+    }
+}
+
 /// What a command that can track in blocks runs on ([`InputArgs::blocks_or_whole`]).
 pub enum Input {
-    /// A volume file in the type it holds, to track in blocks of this side.
-    Blocks(luz_surface::AnyVolume, usize),
+    /// A volume file, to track in blocks of this side.
+    Blocks(Blocks, usize),
     /// A volume file to track whole.
     Whole(Dataset),
     /// Phantoms and label maps: [`InputArgs::each_dataset`].
@@ -243,10 +272,15 @@ impl InputArgs {
     pub fn blocks_or_whole(&self, chunk: &ChunkArg) -> anyhow::Result<Input> {
         match (self.phantom, &self.volume, self.label) {
             (None, Some(path), None) if chunk.chunk != ChunkChoice::Side(0) => {
+                if let Some(file) = luz_surface::VoxelFile::open(path)?
+                    && let Some(side) = chunk.side_for(file.dims().iter().product())
+                {
+                    return Ok(Input::Blocks(Blocks::File(file), side));
+                }
                 let v = luz_surface::read_volume(path)?;
                 let voxels = v.dims().iter().product();
                 Ok(match chunk.side_for(voxels) {
-                    Some(side) => Input::Blocks(v, side),
+                    Some(side) => Input::Blocks(Blocks::Memory(v), side),
                     None => Input::Whole(Dataset::volume(
                         &path.display().to_string(),
                         &v,

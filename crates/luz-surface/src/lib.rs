@@ -36,9 +36,9 @@ mod volume;
 
 pub use error::SurfaceError;
 pub use io::{
-    AnyVolume, ByteOrder, NrrdEncoding, PlyFormat, Voxel, VoxelType, read_nrrd, read_raw,
-    read_raw_with_sidecar, read_volume, write_glb, write_mesh, write_nrrd, write_obj, write_ply,
-    write_raw, write_raw_with_sidecar,
+    AnyVolume, ByteOrder, NrrdEncoding, PlyFormat, Voxel, VoxelFile, VoxelType, read_nrrd,
+    read_raw, read_raw_with_sidecar, read_volume, write_glb, write_mesh, write_nrrd, write_obj,
+    write_ply, write_raw, write_raw_with_sidecar,
 };
 pub use labels::{Label, MAX_LABELS, label_mask, label_union, labels};
 pub use mesh::{Component, Direction, QuadMesh, Surfel, fan_faces_out};

@@ -94,7 +94,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     .unwrap_or(std::path::Path::new("volume"))
                     .display()
                     .to_string(),
-                &volume,
+                &volume.whole()?,
                 args.input.threshold,
             )?,
         )?,
@@ -219,21 +219,21 @@ fn one_surface(
 fn in_blocks(
     args: &Args,
     method: &Method,
-    volume: &luz_surface::AnyVolume,
+    volume: &crate::input::Blocks,
     side: usize,
     st: &mut Stages,
 ) -> anyhow::Result<serde_json::Value> {
     use luz_pipeline::chunks::ChunkSettings;
     let kind = args.surface.surface;
-    let settings = ChunkSettings::for_any(
-        volume,
+    let settings = ChunkSettings::for_source(
+        volume.source(),
         args.input.threshold,
         method.clone(),
         kind,
         luz_surface::Connectivity::Six,
     )?;
     let (chunked, seconds) =
-        crate::input::in_blocks("luz normals", volume, side, &settings, !args.json)?;
+        crate::input::in_blocks("luz normals", volume.source(), side, &settings, !args.json)?;
     st.lap("surface_and_normals");
     if let Some(out) = &args.out {
         luz_surface::write_mesh(out, &chunked.mesh, Some(&chunked.normals))

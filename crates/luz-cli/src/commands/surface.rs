@@ -179,22 +179,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 /// ([`luz_pipeline::chunks`]): writes the mesh, prints the summary and returns its JSON.
 fn in_blocks(
     args: &Args,
-    volume: &luz_surface::AnyVolume,
+    volume: &crate::input::Blocks,
     side: usize,
     conn: Connectivity,
     st: &mut Stages,
 ) -> anyhow::Result<serde_json::Value> {
     use luz_pipeline::chunks::ChunkSettings;
     let kind = args.surface.surface;
-    let settings = ChunkSettings::for_any(
-        volume,
+    let settings = ChunkSettings::for_source(
+        volume.source(),
         args.input.threshold,
         luz_pipeline::Method::FaceAverage,
         kind,
         conn,
     )?;
     let (chunked, seconds) =
-        crate::input::in_blocks("luz surface", volume, side, &settings, !args.json)?;
+        crate::input::in_blocks("luz surface", volume.source(), side, &settings, !args.json)?;
     st.lap("track");
     if let Some(out) = &args.out {
         luz_surface::write_mesh(out, &chunked.mesh, None)

@@ -37,7 +37,7 @@ use crate::error::Result;
 use crate::method::Method;
 use crate::surface::SurfaceKind;
 use glam::DVec3;
-use luz_surface::{AnyVolume, Connectivity, QuadMesh, Volume, Voxel, threshold_for};
+use luz_surface::{AnyVolume, Connectivity, QuadMesh, Volume, Voxel, VoxelFile, threshold_for};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -56,6 +56,9 @@ pub trait BlockSource: Sync {
     fn origin(&self) -> DVec3;
     /// Bytes per voxel of its values.
     fn voxel_bytes(&self) -> usize;
+    /// The smallest and largest finite value of the whole source
+    /// ([`luz_surface::finite_range`]; NaN, NaN when there is none).
+    fn finite_range(&self) -> Result<(f64, f64)>;
     /// The voxels of `region` segmented by `settings` (object iff value ≥ threshold) and,
     /// when the settings have a gray range, their gray levels ([`luz_surface::finite_f32`]
     /// on that range).
@@ -75,6 +78,9 @@ impl<T: Voxel> BlockSource for Volume<T> {
     }
     fn voxel_bytes(&self) -> usize {
         T::TYPE.size()
+    }
+    fn finite_range(&self) -> Result<(f64, f64)> {
+        Ok(self.min_max())
     }
     fn block(&self, region: &Region, settings: &ChunkSettings) -> Result<Block> {
         let (lo, hi) = (region.lo, region.hi);
@@ -123,13 +129,46 @@ impl BlockSource for AnyVolume {
     fn voxel_bytes(&self) -> usize {
         self.voxel_type().size()
     }
+    fn finite_range(&self) -> Result<(f64, f64)> {
+        Ok(self.min_max())
+    }
     fn block(&self, region: &Region, settings: &ChunkSettings) -> Result<Block> {
         typed!(self, v => v.block(region, settings))
     }
 }
 
+/// A file read in place gives each block from its own read of the file: only the blocks
+/// of the running tasks are in memory, never the volume.
+impl BlockSource for VoxelFile {
+    fn shape(&self) -> [usize; 3] {
+        let [x, y, z] = self.dims();
+        [z, y, x]
+    }
+    fn spacing(&self) -> DVec3 {
+        VoxelFile::spacing(self)
+    }
+    fn origin(&self) -> DVec3 {
+        VoxelFile::origin(self)
+    }
+    fn voxel_bytes(&self) -> usize {
+        self.voxel_type().size()
+    }
+    fn finite_range(&self) -> Result<(f64, f64)> {
+        Ok(VoxelFile::finite_range(self)?)
+    }
+    fn block(&self, region: &Region, settings: &ChunkSettings) -> Result<Block> {
+        let xyz = |p: [usize; 3]| [p[2], p[1], p[0]];
+        let part = self.read_region(xyz(region.lo), xyz(region.hi))?;
+        let whole = Region {
+            lo: [0; 3],
+            hi: [0, 1, 2].map(|a| region.hi[a] - region.lo[a]),
+        };
+        part.block(&whole, settings)
+    }
+}
+
 impl ChunkSettings {
-    /// [`ChunkSettings::for_volume`] on a volume of the type its file held.
+    /// [`ChunkSettings::for_source`] on a volume of the type its file held.
     pub fn for_any(
         volume: &AnyVolume,
         threshold: Option<f64>,
@@ -137,14 +176,10 @@ impl ChunkSettings {
         surface: SurfaceKind,
         connectivity: Connectivity,
     ) -> Result<Self> {
-        typed!(volume, v => ChunkSettings::for_volume(v, threshold, method, surface, connectivity))
+        Self::for_source(volume, threshold, method, surface, connectivity)
     }
 
-    /// The settings luz's in-memory run uses on `volume`: the threshold rule (theory §1:
-    /// `threshold`, or midway in the finite range), and the gray range the estimators
-    /// normalise by (f32, as the in-memory gray levels are), unless `method` reads no gray
-    /// level (face-average on the voxel surface). A volume without finite values, or
-    /// without a surface at the threshold, is an error.
+    /// [`ChunkSettings::for_source`] on a volume in memory.
     pub fn for_volume<T: Voxel>(
         volume: &Volume<T>,
         threshold: Option<f64>,
@@ -152,7 +187,22 @@ impl ChunkSettings {
         surface: SurfaceKind,
         connectivity: Connectivity,
     ) -> Result<Self> {
-        let range = volume.min_max();
+        Self::for_source(volume, threshold, method, surface, connectivity)
+    }
+
+    /// The settings luz's in-memory run uses on `source`: the threshold rule (theory §1:
+    /// `threshold`, or midway in the finite range), and the gray range the estimators
+    /// normalise by (f32, as the in-memory gray levels are), unless `method` reads no gray
+    /// level (face-average on the voxel surface). A volume without finite values, or
+    /// without a surface at the threshold, is an error.
+    pub fn for_source(
+        source: &dyn BlockSource,
+        threshold: Option<f64>,
+        method: Method,
+        surface: SurfaceKind,
+        connectivity: Connectivity,
+    ) -> Result<Self> {
+        let range = source.finite_range()?;
         let threshold = threshold_for(range, threshold)?;
         let reads_gray = !(method == Method::FaceAverage && surface == SurfaceKind::Voxel);
         let gray_range = reads_gray

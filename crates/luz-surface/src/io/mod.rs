@@ -3,6 +3,7 @@
 
 mod dicom;
 mod gltf;
+mod in_place;
 mod mesh;
 mod metaimage;
 mod nifti;
@@ -15,6 +16,7 @@ pub use dicom::{
     MAX_DICOM_FILES, MAX_DICOM_ROWS, SLICE_GAP_TOLERANCE, read_dicom_file, read_dicom_series,
 };
 pub use gltf::write_glb;
+pub use in_place::VoxelFile;
 pub use mesh::{PlyFormat, write_mesh, write_obj, write_ply};
 pub use metaimage::{MAX_MHA_HEADER_BYTES, MAX_MHA_HEADER_SIZE, read_metaimage};
 pub use nifti::{MAX_NIFTI_VOX_OFFSET, NiftiOrientation, read_nifti, read_nifti_orientation};

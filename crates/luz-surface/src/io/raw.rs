@@ -191,6 +191,13 @@ pub fn sidecar_path(raw: impl AsRef<Path>) -> PathBuf {
 /// `spacing` defaults to 1, `byte_order` to little.
 pub fn read_raw_with_sidecar(path: impl AsRef<Path>) -> Result<AnyVolume> {
     let path = path.as_ref();
+    let (dims, t, order, spacing) = read_sidecar(path)?;
+    read_raw(path, dims, t, order, spacing)
+}
+
+/// What the JSON sidecar of the raw file `path` says: dims (x, y, z), voxel type, byte
+/// order and spacing (module docs).
+pub(crate) fn read_sidecar(path: &Path) -> Result<([usize; 3], VoxelType, ByteOrder, DVec3)> {
     luz_io::check_input_file(path)?;
     let side = sidecar_path(path);
     let what = side.display().to_string();
@@ -254,7 +261,7 @@ pub fn read_raw_with_sidecar(path: impl AsRef<Path>) -> Result<AnyVolume> {
         None => ByteOrder::Little,
         Some(s) => ByteOrder::parse(s)?,
     };
-    read_raw(path, dims, t, order, spacing)
+    Ok((dims, t, order, spacing))
 }
 
 /// Writes a volume's values as headerless raw data (x fastest), atomically.
