@@ -3,13 +3,14 @@
 resident memory of each run, with the CPU model and its vector extensions.
 
 A gray uint8 torus of side N (the volume of benches/dask_scale.py) is written as an NRRD
-file (read whole, then tracked in blocks) or, with --format raw, as raw voxels with a JSON
-sidecar (read in place, a block at a time, so the volume is never in memory), then `luz surface --volume FILE --json --out OUT.ply` runs with
+file with raw encoding or, with --format raw, as raw voxels with a JSON sidecar (both read
+in place, a block at a time, so the volume is never in memory), or with --format nrrd-gzip
+as a gzip NRRD (read whole in its type, then tracked in blocks), then `luz surface --volume FILE --json --out OUT.ply` runs with
 `--chunk auto` (blocks of 128 above 256³ voxels) and, with --whole, `--chunk 0`. The peak
 is the child's maximum resident size (`resource.getrusage(RUSAGE_CHILDREN)` after each
 run, one run per process). Prints one JSON line.
 
-Usage: python3 benches/tool_blocks.py --size 1024 [--format raw] [--whole] [--luz target/release/luz]
+Usage: python3 benches/tool_blocks.py --size 1024 [--format nrrd|raw|nrrd-gzip] [--whole] [--luz target/release/luz]
 Needs only numpy. It is a benchmark, not a test: it writes N³ bytes to --dir.
 """
 
@@ -29,29 +30,36 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from dask_scale import cpu_info  # noqa: E402
 
 
-def write_torus_nrrd(n, path):
-    """The gray uint8 torus of side n (tube n/8, ring n/3.2) as an attached NRRD."""
+def torus_slices(n):
+    """The gray uint8 torus of side n (tube n/8, ring n/3.2), one z slice at a time."""
     y, x = np.ogrid[:n, :n]
     c = (n - 1) / 2
     rho = np.hypot(x - c, y - c) - n / 3.2
+    for k in range(n):
+        d = np.sqrt(rho**2 + (k - c) ** 2) - n / 8
+        yield np.clip(128 - 40 * d, 0, 255).astype(np.uint8).tobytes()
+
+
+def write_torus_nrrd(n, path, gzip=False):
+    """The torus as an attached NRRD, raw or gzip-encoded."""
+    import zlib
+
     header = (f"NRRD0004\ntype: uint8\ndimension: 3\nsizes: {n} {n} {n}\n"
-              "encoding: raw\nendian: little\n\n")
+              f"encoding: {'gzip' if gzip else 'raw'}\nendian: little\n\n")
     with open(path, "wb") as f:
         f.write(header.encode())
-        for k in range(n):
-            d = np.sqrt(rho**2 + (k - c) ** 2) - n / 8
-            f.write(np.clip(128 - 40 * d, 0, 255).astype(np.uint8).tobytes())
+        pack = zlib.compressobj(1, zlib.DEFLATED, 31) if gzip else None  # 31: gzip framing
+        for s in torus_slices(n):
+            f.write(pack.compress(s) if pack else s)
+        if pack:
+            f.write(pack.flush())
 
 
 def write_torus_raw(n, path):
-    """The same torus as raw voxels with a JSON sidecar (read in place, block by block)."""
-    y, x = np.ogrid[:n, :n]
-    c = (n - 1) / 2
-    rho = np.hypot(x - c, y - c) - n / 3.2
+    """The same torus as raw voxels with a JSON sidecar."""
     with open(path, "wb") as f:
-        for k in range(n):
-            d = np.sqrt(rho**2 + (k - c) ** 2) - n / 8
-            f.write(np.clip(128 - 40 * d, 0, 255).astype(np.uint8).tobytes())
+        for s in torus_slices(n):
+            f.write(s)
     with open(os.path.splitext(path)[0] + ".json", "w") as f:
         json.dump({"dims": [n, n, n], "dtype": "uint8"}, f)
 
@@ -70,15 +78,18 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=int, default=1024)
     ap.add_argument("--whole", action="store_true", help="also run --chunk 0 (6 B/voxel)")
-    ap.add_argument("--format", choices=["nrrd", "raw"], default="nrrd",
-                    help="nrrd: read whole, then tracked in blocks; raw (with a JSON "
-                    "sidecar): read in place, a block at a time")
+    ap.add_argument("--format", choices=["nrrd", "raw", "nrrd-gzip"], default="nrrd",
+                    help="nrrd (raw encoding) and raw (with a JSON sidecar): read in place, "
+                    "a block at a time; nrrd-gzip: read whole, then tracked in blocks")
     ap.add_argument("--luz", default="target/release/luz")
     ap.add_argument("--dir", default=None, help="directory for the volume (default: temporary)")
     a = ap.parse_args()
     tmp = a.dir or tempfile.mkdtemp(prefix="luz-tool-blocks-")
-    volume = os.path.join(tmp, f"torus{a.size}.{a.format}")
-    (write_torus_nrrd if a.format == "nrrd" else write_torus_raw)(a.size, volume)
+    volume = os.path.join(tmp, f"torus{a.size}.{'raw' if a.format == 'raw' else 'nrrd'}")
+    if a.format == "raw":
+        write_torus_raw(a.size, volume)
+    else:
+        write_torus_nrrd(a.size, volume, gzip=a.format == "nrrd-gzip")
     out = {"size": a.size, "format": a.format, "volume_bytes": a.size**3, **cpu_info()}
     # RUSAGE_CHILDREN's maximum covers every child so far: the blocks run comes first, so
     # its peak is its own; the whole run's is reported only when it is higher.

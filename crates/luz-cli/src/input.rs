@@ -228,8 +228,8 @@ pub fn in_blocks(
 }
 
 /// A volume file to track in blocks: in memory in the type it holds, or read in place a
-/// block at a time (raw files with a sidecar: [`luz_surface::VoxelFile`]), so that a
-/// volume larger than memory can be tracked.
+/// block at a time (raw files with a sidecar, raw-encoded NRRD: [`luz_surface::VoxelFile`]),
+/// so that a volume larger than memory can be tracked.
 pub enum Blocks {
     /// Read whole, in the type its file holds.
     Memory(luz_surface::AnyVolume),

@@ -110,9 +110,7 @@ fn files_that_contradict_their_sidecar_and_bad_regions_are_errors() {
         Err(SurfaceError::WrongSize { .. })
     ));
     // Formats read whole are not read in place.
-    for name in [
-        "a.nrrd", "a.nhdr", "a.mha", "a.vti", "a.nii", "a.nii.gz", "a.dcm",
-    ] {
+    for name in ["a.mha", "a.vti", "a.nii", "a.nii.gz", "a.dcm"] {
         assert_eq!(VoxelFile::open(dir.join(name)).unwrap(), None, "{name}");
     }
     assert_eq!(VoxelFile::open(&dir).unwrap(), None);
@@ -120,4 +118,52 @@ fn files_that_contradict_their_sidecar_and_bad_regions_are_errors() {
     let lone = dir.join("lone.raw");
     std::fs::write(&lone, [0u8; 8]).unwrap();
     assert!(VoxelFile::open(&lone).is_err());
+}
+
+#[test]
+fn nrrd_files_with_raw_encoding_are_read_in_place() {
+    use luz_surface::{NrrdEncoding, write_nrrd};
+    let dir = scratch("nrrd");
+    let v = Volume::with_geometry(
+        values(|i| i as u16 * 3),
+        DVec3::new(0.5, 1.0, 2.0),
+        DVec3::new(-4.0, 5.0, 6.5),
+    )
+    .unwrap();
+    for (name, detached) in [("a.nrrd", false), ("b.nhdr", true)] {
+        let path = dir.join(name);
+        write_nrrd(&path, &v, NrrdEncoding::Raw, detached).unwrap();
+        same_region(&path);
+        assert_eq!(
+            VoxelFile::open(&path).unwrap().unwrap().origin(),
+            v.origin()
+        );
+    }
+    // gzip is read whole.
+    let gz = dir.join("c.nrrd");
+    write_nrrd(&gz, &v, NrrdEncoding::Gzip, false).unwrap();
+    assert_eq!(VoxelFile::open(&gz).unwrap(), None);
+    // A detached header with a byte skip, and one with `byte skip: -1` (the data at the
+    // end of its file).
+    let mut data = vec![7u8; 100];
+    for x in v.data().iter() {
+        data.extend(x.to_le_bytes());
+    }
+    std::fs::write(dir.join("skip.raw"), &data).unwrap();
+    for (name, skip) in [("d.nhdr", "100"), ("e.nhdr", "-1")] {
+        let header = format!(
+            "NRRD0004\ntype: uint16\ndimension: 3\nsizes: 13 11 7\nspacings: 0.5 1 2\n\
+             encoding: raw\nendian: little\nbyte skip: {skip}\ndata file: skip.raw\n\n"
+        );
+        std::fs::write(dir.join(name), header).unwrap();
+        same_region(&dir.join(name));
+    }
+    // Data shorter or longer than the header says.
+    std::fs::write(dir.join("skip.raw"), &data[..data.len() - 2]).unwrap();
+    assert!(VoxelFile::open(dir.join("d.nhdr")).is_err());
+    std::fs::write(dir.join("skip.raw"), [&data[..], &[1u8]].concat()).unwrap();
+    assert!(matches!(
+        VoxelFile::open(dir.join("d.nhdr")),
+        Err(SurfaceError::WrongSize { .. })
+    ));
 }

@@ -3,7 +3,7 @@
 //! rest, and a volume larger than memory can be tracked block by block (luz-pipeline's
 //! chunked tracking). Each read opens its own handle, so blocks can be read in parallel.
 
-use super::raw::read_sidecar;
+use super::raw::{check_size, read_sidecar};
 use super::voxel::{AnyVolume, ByteOrder, Voxel, VoxelType};
 use crate::error::{Result, SurfaceError};
 use crate::volume::Volume;
@@ -14,73 +14,63 @@ use std::path::{Path, PathBuf};
 /// A volume file whose voxels are read in place, region by region ([`VoxelFile::open`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct VoxelFile {
-    path: PathBuf,
+    /// The file holding the voxels (a detached NRRD header's data file).
+    pub(crate) path: PathBuf,
     /// Byte offset of voxel (0, 0, 0).
-    offset: u64,
+    pub(crate) offset: u64,
     /// Voxels per axis (x, y, z).
-    dims: [usize; 3],
-    voxel_type: VoxelType,
-    order: ByteOrder,
-    spacing: DVec3,
-    origin: DVec3,
+    pub(crate) dims: [usize; 3],
+    pub(crate) voxel_type: VoxelType,
+    pub(crate) order: ByteOrder,
+    pub(crate) spacing: DVec3,
+    pub(crate) origin: DVec3,
 }
 
 impl VoxelFile {
     /// The file at `path` read in place when its format allows it: a raw file with a JSON
-    /// sidecar (the format [`super::read_volume`] reads for other extensions). `None` for
-    /// the formats that are read whole (NRRD, MetaImage, VTI, NIfTI, DICOM: compressed or
-    /// with headers read as a stream). The file's size must be exactly what the sidecar
-    /// gives, as for [`super::read_raw`].
+    /// sidecar (the format [`super::read_volume`] reads for other extensions), or an NRRD
+    /// file (attached `.nrrd` or detached `.nhdr`) with raw encoding and no `line skip`.
+    /// `None` for what is read whole (gzip NRRD, MetaImage, VTI, NIfTI, DICOM: compressed
+    /// or read as a stream). The data must be exactly what the header gives, as for
+    /// [`super::read_volume`].
     pub fn open(path: impl AsRef<Path>) -> Result<Option<VoxelFile>> {
         let path = path.as_ref();
         let ext = path
             .extension()
             .and_then(|e| e.to_str())
             .map(|e| e.to_ascii_lowercase());
-        let whole = [
-            "nrrd", "nhdr", "mha", "mhd", "vti", "nii", "gz", "dcm", "dicom",
-        ];
+        let whole = ["mha", "mhd", "vti", "nii", "gz", "dcm", "dicom"];
         if path.is_dir() || ext.as_deref().is_some_and(|e| whole.contains(&e)) {
             return Ok(None);
         }
-        let (dims, voxel_type, order, spacing) = read_sidecar(path)?;
-        crate::volume::check_spacing(spacing)?;
-        if dims.contains(&0) {
-            return Err(SurfaceError::BadDims {
+        let file = if matches!(ext.as_deref(), Some("nrrd" | "nhdr")) {
+            match super::nrrd::in_place(path)? {
+                Some(file) => file,
+                None => return Ok(None),
+            }
+        } else {
+            let (dims, voxel_type, order, spacing) = read_sidecar(path)?;
+            crate::volume::check_spacing(spacing)?;
+            VoxelFile {
+                path: path.to_path_buf(),
+                offset: 0,
                 dims,
+                voxel_type,
+                order,
+                spacing,
+                origin: DVec3::ZERO,
+            }
+        };
+        if file.dims.contains(&0) {
+            return Err(SurfaceError::BadDims {
+                dims: file.dims,
                 rule: "every dimension must be at least 1".into(),
             });
         }
-        let expected = luz_io::bytes_for(&path.display().to_string(), &dims, voxel_type.size())?;
-        let found = luz_io::open(path)?
-            .metadata()
-            .map_err(|e| SurfaceError::io(path, e))?
-            .len();
-        let what = path.display().to_string();
-        if found < expected {
-            return Err(SurfaceError::Truncated {
-                what,
-                expected,
-                found,
-            });
-        }
-        if found > expected {
-            return Err(SurfaceError::WrongSize {
-                what,
-                expected,
-                found,
-                at_least: false,
-            });
-        }
-        Ok(Some(VoxelFile {
-            path: path.to_path_buf(),
-            offset: 0,
-            dims,
-            voxel_type,
-            order,
-            spacing,
-            origin: DVec3::ZERO,
-        }))
+        let what = file.path.display().to_string();
+        let voxels = luz_io::bytes_for(&what, &file.dims, file.voxel_type.size())?;
+        check_size(&luz_io::open(&file.path)?, &file.path, file.offset + voxels)?;
+        Ok(Some(file))
     }
 
     /// The file.

@@ -5,6 +5,7 @@
 //! Geometry: `spacings` or a diagonal `space directions` give the spacing; `space origin`
 //! gives the origin (world position of the centre of the first voxel).
 
+use super::in_place::VoxelFile;
 use super::raw::{read_any, volume_bytes, write_voxels};
 use super::voxel::{AnyVolume, ByteOrder, Voxel, VoxelType, decode_any};
 use crate::error::{Result, SurfaceError};
@@ -249,50 +250,7 @@ pub fn read_nrrd(path: impl AsRef<Path>) -> Result<AnyVolume> {
     let what = path.display().to_string();
     let f = luz_io::open(path)?;
     let mut reader = BufReader::new(f);
-    // Read header lines by hand so the reader stays positioned at the data.
-    let mut header_lines = Vec::new();
-    loop {
-        let mut raw = Vec::new();
-        let n = (&mut reader)
-            .take(MAX_HEADER_LINE_BYTES as u64 + 1)
-            .read_until(b'\n', &mut raw)
-            .map_err(|e| SurfaceError::io(path, e))?;
-        if n == 0 {
-            break;
-        }
-        if header_lines.is_empty() && !raw.starts_with(b"NRRD") {
-            header_lines.push(Ok(
-                String::from_utf8_lossy(&raw[..raw.len().min(16)]).into_owned()
-            ));
-            break;
-        }
-        if n > MAX_HEADER_LINE_BYTES {
-            return Err(SurfaceError::OverLimit {
-                what,
-                field: "header line length",
-                value: format!("more than {MAX_HEADER_LINE_BYTES} bytes"),
-                limit: format!("{MAX_HEADER_LINE_BYTES} bytes"),
-                reason: "a header line holds one field",
-            });
-        }
-        let line = String::from_utf8_lossy(&raw)
-            .trim_end_matches(['\n', '\r'])
-            .to_string();
-        let end = line.is_empty();
-        header_lines.push(Ok(line));
-        if end {
-            break;
-        }
-        if header_lines.len() > MAX_HEADER_LINES {
-            return Err(SurfaceError::OverLimit {
-                what,
-                field: "header lines",
-                value: format!("more than {MAX_HEADER_LINES}"),
-                limit: MAX_HEADER_LINES.to_string(),
-                reason: "an NRRD header has tens of lines before the blank line",
-            });
-        }
-    }
+    let (header_lines, _) = header_lines(&mut reader, &what, path)?;
     let h = parse_header(&mut header_lines.into_iter(), &what, path)?;
     let t = h.t.ok_or_else(|| SurfaceError::BadHeader {
         what: what.clone(),
@@ -369,6 +327,108 @@ pub fn read_nrrd(path: impl AsRef<Path>) -> Result<AnyVolume> {
             read_any(gz, t, dims, h.order, geometry, &data_what, &data_path)
         }
     }
+}
+
+/// The header lines of the NRRD file read by `reader` (from its start), through the blank
+/// line that ends them, read by hand so that the reader stays at the data; and the bytes
+/// they took.
+fn header_lines(
+    reader: &mut BufReader<std::fs::File>,
+    what: &str,
+    path: &Path,
+) -> Result<(Vec<std::io::Result<String>>, u64)> {
+    let mut header_lines = Vec::new();
+    let mut bytes = 0u64;
+    loop {
+        let mut raw = Vec::new();
+        let n = (&mut *reader)
+            .take(MAX_HEADER_LINE_BYTES as u64 + 1)
+            .read_until(b'\n', &mut raw)
+            .map_err(|e| SurfaceError::io(path, e))?;
+        if n == 0 {
+            break;
+        }
+        bytes += n as u64;
+        if header_lines.is_empty() && !raw.starts_with(b"NRRD") {
+            header_lines.push(Ok(
+                String::from_utf8_lossy(&raw[..raw.len().min(16)]).into_owned()
+            ));
+            break;
+        }
+        if n > MAX_HEADER_LINE_BYTES {
+            return Err(SurfaceError::OverLimit {
+                what: what.to_string(),
+                field: "header line length",
+                value: format!("more than {MAX_HEADER_LINE_BYTES} bytes"),
+                limit: format!("{MAX_HEADER_LINE_BYTES} bytes"),
+                reason: "a header line holds one field",
+            });
+        }
+        let line = String::from_utf8_lossy(&raw)
+            .trim_end_matches(['\n', '\r'])
+            .to_string();
+        let end = line.is_empty();
+        header_lines.push(Ok(line));
+        if end {
+            break;
+        }
+        if header_lines.len() > MAX_HEADER_LINES {
+            return Err(SurfaceError::OverLimit {
+                what: what.to_string(),
+                field: "header lines",
+                value: format!("more than {MAX_HEADER_LINES}"),
+                limit: MAX_HEADER_LINES.to_string(),
+                reason: "an NRRD header has tens of lines before the blank line",
+            });
+        }
+    }
+    Ok((header_lines, bytes))
+}
+
+/// The NRRD file `path` read in place, when its voxels can be: raw encoding and no
+/// `line skip`; `None` otherwise (gzip, or lines to skip, read whole by [`read_nrrd`]).
+/// The voxels are in the file itself after its header, or in its detached `data file`,
+/// after `byte skip` bytes (or at its end for `byte skip: -1`).
+pub(crate) fn in_place(path: &Path) -> Result<Option<VoxelFile>> {
+    let what = path.display().to_string();
+    let mut reader = BufReader::new(luz_io::open(path)?);
+    let (lines, header_bytes) = header_lines(&mut reader, &what, path)?;
+    let h = parse_header(&mut lines.into_iter(), &what, path)?;
+    let (Some(t), Some(dims)) = (h.t, h.dims) else {
+        return Ok(None); // read_nrrd names what is missing
+    };
+    if h.encoding != NrrdEncoding::Raw || h.line_skip > 0 {
+        return Ok(None);
+    }
+    crate::volume::check_spacing(h.spacing)?;
+    crate::volume::check_origin(h.origin)?;
+    let (data, start) = match &h.data_file {
+        None => (path.to_path_buf(), header_bytes),
+        Some(name) => (path.parent().unwrap_or(Path::new(".")).join(name), 0),
+    };
+    let expected = luz_io::bytes_for(&what, &dims, t.size())?;
+    let offset = if h.byte_skip == -1 {
+        let len = luz_io::open(&data)?
+            .metadata()
+            .map_err(|e| SurfaceError::io(&data, e))?
+            .len();
+        len.checked_sub(expected).ok_or(SurfaceError::Truncated {
+            what: data.display().to_string(),
+            expected,
+            found: len,
+        })?
+    } else {
+        start + h.byte_skip as u64
+    };
+    Ok(Some(VoxelFile {
+        path: data,
+        offset,
+        dims,
+        voxel_type: t,
+        order: h.order,
+        spacing: h.spacing,
+        origin: h.origin,
+    }))
 }
 
 /// Skips `n` bytes; a file that ends first is [`SurfaceError::Truncated`].

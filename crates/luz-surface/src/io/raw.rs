@@ -162,6 +162,14 @@ pub fn read_raw(
     crate::volume::check_spacing(spacing)?;
     let expected = volume_bytes(dims, t, 1)?;
     let f = luz_io::open(path)?;
+    check_size(&f, path, expected)?;
+    let what = path.display().to_string();
+    read_any(f, t, dims, order, (spacing, DVec3::ZERO), &what, path)
+}
+
+/// The open raw file `f` at `path` holds exactly `expected` bytes: fewer is
+/// [`SurfaceError::Truncated`], more is [`SurfaceError::WrongSize`].
+pub(crate) fn check_size(f: &std::fs::File, path: &Path, expected: u64) -> Result<()> {
     let found = f.metadata().map_err(|e| SurfaceError::io(path, e))?.len();
     let what = path.display().to_string();
     if found < expected {
@@ -179,7 +187,7 @@ pub fn read_raw(
             at_least: false,
         });
     }
-    read_any(f, t, dims, order, (spacing, DVec3::ZERO), &what, path)
+    Ok(())
 }
 
 /// The sidecar path of a raw file: same base name, `.json` extension.
