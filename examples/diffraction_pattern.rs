@@ -39,7 +39,7 @@ fn run(out: &Path) -> Result<(), Box<dyn std::error::Error>> {
     rgb.display(Form::LogSquared { weight: 1000.0 }, Normalisation::Peak)?;
     std::fs::create_dir_all(out)?;
     rgb.write(&out.join("circle_corner.exr"))?; // linear floats, zero frequency at corners
-    rgb.to_layout(Layout::Centered)
+    rgb.to_layout(Layout::Centred)
         .write(&out.join("circle_centered.png"))?;
     println!("wrote {}", out.display());
     Ok(())

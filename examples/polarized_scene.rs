@@ -49,7 +49,7 @@ fn run(out: &Path) -> Result<(), Box<dyn std::error::Error>> {
 
     b.shape(
         Primitive::Sphere {
-            center: Vec3::new(0.0, 0.0, 0.0),
+            centre: Vec3::new(0.0, 0.0, 0.0),
             radius: 1.0,
         },
         matte,

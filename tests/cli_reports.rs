@@ -199,7 +199,7 @@ fn caption_commands_remake_their_figures_alone() {
                 assert!(fresh.join(file).is_file(), "{command} did not write {file}");
             }
         } else if words.first() == Some(&"pattern") && patterns < 3 && !file.ends_with(".exr") {
-            if patterns > 0 && !command.contains("--color") {
+            if patterns > 0 && !command.contains("--colour") {
                 continue;
             }
             patterns += 1;

@@ -1,5 +1,5 @@
 //! Times each stage of the pattern job as `luz pattern --aperture circle --size N --pad 2
-//! --color rgb3 --form log-squared:1000 --layout corner --out FILE.png` runs it: aperture →
+//! --colour rgb3 --form log-squared:1000 --layout corner --out FILE.png` runs it: aperture →
 //! FFT → first dark ring and energy → display form → thesis composite → layout → file.
 //!
 //! Run: `cargo run --release -p luz-fraunhofer --example job_stages -- 1024 out.png [ROUNDS]`

@@ -3,7 +3,7 @@
 //!
 //! Layouts. [`Layout::Corner`] is the natural DFT order: index i holds the signed frequency
 //! k = i for i < ⌈n/2⌉ and k = i − n above (numpy's `fftfreq` order), so zero frequency sits
-//! at index 0 and, with wrapped coordinates, at every corner. [`Layout::Centered`] holds
+//! at index 0 and, with wrapped coordinates, at every corner. [`Layout::Centred`] holds
 //! frequency k at index k + ⌊n/2⌋ (numpy's `fftshift`). The conversion is an exact cyclic
 //! shift for even and odd sizes.
 
@@ -16,7 +16,14 @@ pub enum Layout {
     /// Zero frequency at index (0, 0) (natural DFT order; wraps to all four corners).
     Corner,
     /// Zero frequency at index (⌊w/2⌋, ⌊h/2⌋).
-    Centered,
+    Centred,
+}
+
+#[allow(non_upper_case_globals)]
+impl Layout {
+    /// The former, American name of [`Layout::Centred`].
+    #[deprecated(note = "use Layout::Centred (the API spells the British way)")]
+    pub const Centered: Layout = Layout::Centred;
 }
 
 /// The display forms of the thesis (theory §6).
@@ -64,7 +71,7 @@ pub fn frequency_of_index(i: usize, n: usize) -> i64 {
 pub fn zero_index(layout: Layout, n: usize) -> usize {
     match layout {
         Layout::Corner => 0,
-        Layout::Centered => n / 2,
+        Layout::Centred => n / 2,
     }
 }
 
@@ -84,7 +91,7 @@ pub fn convert_layout<T: Copy + Send + Sync>(
     }
     // out index (x, y) holds in index (x + sx, y + sy) mod (w, h).
     let (sx, sy) = match (from, to) {
-        (Layout::Corner, Layout::Centered) => (w - w / 2, h - h / 2),
+        (Layout::Corner, Layout::Centred) => (w - w / 2, h - h / 2),
         _ => (w / 2, h / 2),
     };
     let mut out = Vec::with_capacity(data.len());
@@ -106,7 +113,7 @@ pub(crate) fn radius_of(x: usize, y: usize, w: usize, h: usize, layout: Layout) 
 pub fn signed_frequency(x: usize, y: usize, w: usize, h: usize, layout: Layout) -> (i64, i64) {
     match layout {
         Layout::Corner => (frequency_of_index(x, w), frequency_of_index(y, h)),
-        Layout::Centered => (x as i64 - (w / 2) as i64, y as i64 - (h / 2) as i64),
+        Layout::Centred => (x as i64 - (w / 2) as i64, y as i64 - (h / 2) as i64),
     }
 }
 

@@ -5,7 +5,7 @@
 //!   `slit[:W]`, `grating:N[:W[:SPACING]]`, `grating2d:N[:HOLE[:SPACING]]`, or an image
 //!   file (sizes in pixels).
 //! * [`form`]: `modulus`, `squared`, `log-squared[:W]`; [`normalisation`]: `peak`,
-//!   `excluding-peak`, `energy`, `none`; [`layout`]: `corner`, `centered`; [`light`]:
+//!   `excluding-peak`, `energy`, `none`; [`layout`]: `corner`, `centred` (or `centered`); [`light`]:
 //!   `equal`, `d65`, `laser:NM`; [`colour`]: `rgb3`, `spectral[:N]`.
 //!
 //! Every number must be finite and positive; an error names the text and the rule.
@@ -194,12 +194,13 @@ pub fn light(spec: &str) -> Result<Illuminant> {
     })
 }
 
-/// The layout `spec`: `corner` (zero frequency at the corners) or `centered` (`centred`).
+/// The layout `spec`: `corner` (zero frequency at the corners) or `centred` (also spelt
+/// `centered`).
 pub fn layout(spec: &str) -> Result<Layout> {
     match spec {
         "corner" => Ok(Layout::Corner),
-        "centered" | "centred" => Ok(Layout::Centered),
-        _ => Err(bad(spec, "expected corner or centered".into())),
+        "centered" | "centred" => Ok(Layout::Centred),
+        _ => Err(bad(spec, "expected corner or centred".into())),
     }
 }
 
@@ -246,7 +247,7 @@ mod tests {
             Form::LogSquared { weight: 300.0 }
         );
         assert_eq!(form("squared").unwrap(), Form::Squared);
-        assert_eq!(layout("centred").unwrap(), Layout::Centered);
+        assert_eq!(layout("centred").unwrap(), Layout::Centred);
         assert_eq!(
             colour("spectral").unwrap(),
             Colour::Spectral { samples: 31 }

@@ -28,7 +28,7 @@ fn patterns() -> Vec<Pattern> {
 #[test]
 fn the_first_dark_ring_is_the_first_minimum_of_the_whole_profile() {
     for p in patterns() {
-        for layout in [Layout::Corner, Layout::Centered] {
+        for layout in [Layout::Corner, Layout::Centred] {
             let p = p.to_layout(layout);
             let whole = p.radial_extrema().minima.first().map(|e| e.radius);
             let ring = p.first_dark_ring();
@@ -98,12 +98,12 @@ fn an_image_in_its_own_layout_is_the_same_image() {
     let rgb = thesis_composite(p);
     let same = rgb.to_layout(Layout::Corner);
     assert_eq!(same, rgb);
-    let centred = rgb.to_layout(Layout::Centered);
+    let centred = rgb.to_layout(Layout::Centred);
     assert_eq!(centred.to_layout(Layout::Corner), rgb);
     // A centred pattern composes to the centred composite of the corner one.
     assert_eq!(
-        thesis_composite(&p.to_layout(Layout::Centered)),
-        rgb.to_layout(Layout::Centered)
+        thesis_composite(&p.to_layout(Layout::Centred)),
+        rgb.to_layout(Layout::Centred)
     );
     // Changing a clone leaves the original as it was.
     let mut changed = same.clone();

@@ -239,7 +239,7 @@ proptest! {
         let mut rng = luz_fraunhofer::rng::SplitMix64::new(seed);
         let vals: Vec<f32> = (0..w * h).map(|_| rng.uniform() as f32).collect();
         let p = Pattern::from_values(w, h, Layout::Corner, vals).unwrap();
-        let c = p.to_layout(Layout::Centered);
+        let c = p.to_layout(Layout::Centred);
         // Zero frequency moves to (w/2, h/2); every frequency keeps its value.
         prop_assert_eq!(c.get(w / 2, h / 2), p.get(0, 0));
         for ky in -(h as i64)..(h as i64) {

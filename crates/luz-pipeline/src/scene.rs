@@ -10,7 +10,7 @@
 //! normals = "gman"          # any method of `luz normals --method`
 //! surface = "smooth"        # or "voxel" (default): vertices moved onto the smooth surface
 //! material = "bone"
-//! scale = 0.01              # and rotate / translate; center = true centres the volume
+//! scale = 0.01              # and rotate / translate; centre = true centres the volume
 //! ```
 //!
 //! SMAN's fit can be tuned with `sman = { iterations = 25, lambda = 0.1, band = 6,

@@ -34,7 +34,7 @@ fn image<'py>(py: Python<'py>, p: &Pattern) -> Bound<'py, PyArray2<f32>> {
 /// log_weight : float
 ///     The weight w of ln(1 + w I / I_max) for form "log-squared".
 /// normalise : {"peak", "excluding-peak", "energy", "none"}
-/// layout : {"corner", "centered"}
+/// layout : {"corner", "centred"} (also spelt "centered")
 ///     Zero frequency at the corners (texture order) or at the centre.
 /// supersample : int
 ///     s×s samples per edge pixel of the built-in shapes.
@@ -93,7 +93,7 @@ pub fn pattern<'py>(
         "\"peak\", \"excluding-peak\", \"energy\" or \"none\"",
     )?;
     let normalise = normalise.as_str();
-    let layout = f.get_str("layout", &layout, "corner", "\"corner\" or \"centered\"")?;
+    let layout = f.get_str("layout", &layout, "corner", "\"corner\" or \"centred\"")?;
     let layout = layout.as_str();
     let supersample: usize = f.get("supersample", &supersample, 4)?;
     let pitch_um: Option<f64> = f.get("pitch_um", &pitch_um, None)?;
@@ -114,10 +114,10 @@ pub fn pattern<'py>(
     };
     let layout = match layout {
         "corner" => Layout::Corner,
-        "centered" | "centred" => Layout::Centered,
+        "centered" | "centred" => Layout::Centred,
         _ => {
             return Err(invalid(format!(
-                "layout = {layout:?}: expected corner or centered"
+                "layout = {layout:?}: expected corner or centred"
             )));
         }
     };

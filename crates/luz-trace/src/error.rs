@@ -149,7 +149,7 @@ pub(crate) fn non_negative(field: &str, v: f32) -> Result<f32> {
 }
 
 /// Checks that every component of a colour is finite and non-negative.
-pub(crate) fn colour(field: &str, c: glam::Vec3) -> Result<glam::Vec3> {
+pub(crate) fn check_colour(field: &str, c: glam::Vec3) -> Result<glam::Vec3> {
     if c.is_finite() && c.min_element() >= 0.0 {
         Ok(c)
     } else {

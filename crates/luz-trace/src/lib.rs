@@ -50,7 +50,7 @@
 //! let cam = Camera::look_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 30.0, 64, 48)?;
 //! let mut b = SceneBuilder::new(cam);
 //! let white = b.material(Material::Matte { albedo: Vec3::splat(0.8) })?;
-//! b.shape(Primitive::Sphere { center: Vec3::ZERO, radius: 1.0 }, white, None)?;
+//! b.shape(Primitive::Sphere { centre: Vec3::ZERO, radius: 1.0 }, white, None)?;
 //! b.point_light(PointLight::new(Vec3::new(0.0, 0.0, 5.0), Vec3::splat(10.0))?);
 //! let (image, stats) = render(&b.build()?);
 //! assert!(image.pixel(32, 24).x > 0.0 && !stats.polarized);

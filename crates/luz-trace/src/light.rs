@@ -1,7 +1,7 @@
 //! Lights (theory §8): point lights (optionally linearly polarized) and area lights
 //! (emissive quads and spheres, sampled by Monte Carlo, optionally linearly polarized).
 
-use crate::error::{Result, TraceError, colour, direction, finite};
+use crate::error::{Result, TraceError, check_colour, direction, finite};
 use crate::ray::perpendicular;
 use crate::sampler::Sampler;
 use crate::scene::{LANES, for_lanes};
@@ -66,7 +66,7 @@ impl PointLight {
     pub fn new(position: Vec3, intensity: Vec3) -> Result<Self> {
         Ok(PointLight {
             position: finite("light.position", position)?,
-            intensity: colour("light.intensity", intensity)?,
+            intensity: check_colour("light.intensity", intensity)?,
             polarization: None,
         })
     }
@@ -93,7 +93,7 @@ pub enum Emitter {
     /// A sphere emitting outwards.
     Sphere {
         /// Centre.
-        center: Vec3,
+        centre: Vec3,
         /// Radius.
         radius: f32,
     },
@@ -192,7 +192,7 @@ impl Sampling {
     fn of(emitter: &Emitter) -> Sampling {
         match *emitter {
             Emitter::Quad { corner, u, v } => Sampling::Quad(QuadPatch::new(corner, u, v)),
-            Emitter::Sphere { center, radius } => Sampling::Sphere(center, radius),
+            Emitter::Sphere { centre, radius } => Sampling::Sphere(centre, radius),
         }
     }
 
@@ -212,9 +212,9 @@ impl Sampling {
                 }
                 s.quad(quad, p, &a, &b, k);
             }
-            Sampling::Sphere(center, radius) => {
+            Sampling::Sphere(centre, radius) => {
                 for i in 0..k {
-                    if let Some((wi, d, solid_angle)) = sphere_sample(center, radius, p, sampler) {
+                    if let Some((wi, d, solid_angle)) = sphere_sample(centre, radius, p, sampler) {
                         s.set(i, wi.to_array(), d, solid_angle);
                     }
                 }
@@ -256,12 +256,12 @@ impl QuadPatch {
 /// `None` from inside the sphere.
 #[inline(always)]
 fn sphere_sample(
-    center: Vec3,
+    centre: Vec3,
     radius: f32,
     p: Vec3,
     sampler: &mut Sampler,
 ) -> Option<(Vec3, f32, f32)> {
-    let to_c = center - p;
+    let to_c = centre - p;
     let dc2 = to_c.length_squared();
     if dc2 <= radius * radius {
         return None;
@@ -275,7 +275,7 @@ fn sphere_sample(
     let phi = 2.0 * PI * b;
     let (t1, t2) = crate::ray::orthonormal_basis(axis);
     let wi = (axis * cos_t + (t1 * phi.cos() + t2 * phi.sin()) * sin_t).normalize();
-    let distance = crate::shape::intersect_sphere(center, radius, p, wi, 0.0, f32::INFINITY)
+    let distance = crate::shape::intersect_sphere(centre, radius, p, wi, 0.0, f32::INFINITY)
         .unwrap_or(dc - radius);
     Some((wi, distance, 2.0 * PI * (1.0 - cos_max)))
 }
@@ -470,7 +470,7 @@ mod tests {
         // A sphere of radius R at distance D straight above: E = π L (R/D)².
         let light = AreaLight {
             emitter: Emitter::Sphere {
-                center: Vec3::new(0.0, 0.0, 4.0),
+                centre: Vec3::new(0.0, 0.0, 4.0),
                 radius: 1.0,
             },
             radiance: Vec3::ONE,
@@ -507,7 +507,7 @@ mod tests {
             let (u, v) = (Vec3::from(u), Vec3::from(v));
             proptest::prop_assume!(u.cross(v).length() > 1e-3);
             let emitter = if sphere {
-                Emitter::Sphere { center: Vec3::from(c), radius: u.length() + 0.05 }
+                Emitter::Sphere { centre: Vec3::from(c), radius: u.length() + 0.05 }
             } else {
                 Emitter::Quad { corner: Vec3::from(c), u, v }
             };

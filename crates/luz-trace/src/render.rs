@@ -416,7 +416,7 @@ mod tests {
             .unwrap();
         b.shape(
             Primitive::Sphere {
-                center: Vec3::ZERO,
+                centre: Vec3::ZERO,
                 radius: 1.0,
             },
             m,

@@ -42,7 +42,7 @@ channels = "r"
 
 [[shapes]]
 type = "sphere"
-center = [0.0, 0.0, 0.0]
+centre = [0.0, 0.0, 0.0]
 radius = 1.0
 material = "disc"
 
@@ -393,7 +393,7 @@ proptest! {
         value in evil_number(),
     ) {
         let (anchor, path) = TABLES[table];
-        let known = ["type", "size", "scale", "axis", "rotate", "translate", "center",
+        let known = ["type", "size", "scale", "axis", "rotate", "translate", "centre",
             "smooth", "seed", "shadows", "background", "integrator", "polarization", "up",
             "fov", "width", "strength", "inner", "outer", "duty", "spp", "angle"];
         prop_assume!(!known.contains(&key.as_str()) && !SCENE.contains(&format!("{key} =")));

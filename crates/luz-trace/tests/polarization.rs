@@ -179,7 +179,7 @@ fn unpolarized_scene_renders_the_same_through_both_paths() {
     .unwrap();
     b.shape(
         Primitive::Sphere {
-            center: Vec3::new(-1.0, 0.0, 0.0),
+            centre: Vec3::new(-1.0, 0.0, 0.0),
             radius: 0.7,
         },
         plastic,
@@ -188,7 +188,7 @@ fn unpolarized_scene_renders_the_same_through_both_paths() {
     .unwrap();
     b.shape(
         Primitive::Sphere {
-            center: Vec3::new(0.8, 0.0, 0.0),
+            centre: Vec3::new(0.8, 0.0, 0.0),
             radius: 0.7,
         },
         gold,
@@ -197,7 +197,7 @@ fn unpolarized_scene_renders_the_same_through_both_paths() {
     .unwrap();
     b.shape(
         Primitive::Sphere {
-            center: Vec3::new(0.0, 0.2, -1.5),
+            centre: Vec3::new(0.0, 0.2, -1.5),
             radius: 0.6,
         },
         mirror,
@@ -238,7 +238,7 @@ fn mirror_keeps_the_degree_of_polarization_and_matte_removes_it() {
     let m = b.material(Material::Matte { albedo: Vec3::ONE }).unwrap();
     b.shape(
         Primitive::Sphere {
-            center: Vec3::ZERO,
+            centre: Vec3::ZERO,
             radius: 0.5,
         },
         m,

@@ -23,7 +23,7 @@ fn lambert_sphere_scene(integrator: IntegratorKind) -> (luz_trace::Scene, Vec3) 
         .unwrap();
     b.shape(
         Primitive::Sphere {
-            center: Vec3::ZERO,
+            centre: Vec3::ZERO,
             radius: 1.0,
         },
         m,

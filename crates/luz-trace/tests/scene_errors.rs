@@ -42,13 +42,13 @@ intensity = [20.0, 20.0, 20.0]
 fn glass_sphere(max_depth: u32, polarized: bool) -> String {
     let shell = if polarized {
         "[materials.pol]\ntype = \"polarizer\"\nangle = 20.0\n\n[[shapes]]\ntype = \"sphere\"\n\
-         center = [0.0, 0.0, 0.0]\nradius = 1.5\nmaterial = \"pol\"\n"
+         centre = [0.0, 0.0, 0.0]\nradius = 1.5\nmaterial = \"pol\"\n"
     } else {
         ""
     };
     format!(
         "{HEAD}\n[render]\nmax_depth = {max_depth}\n\n[[shapes]]\ntype = \"sphere\"\n\
-         center = [0.0, 0.0, 0.0]\nradius = 1.0\nmaterial = \"glass\"\n\n[[shapes]]\n\
+         centre = [0.0, 0.0, 0.0]\nradius = 1.0\nmaterial = \"glass\"\n\n[[shapes]]\n\
          type = \"plane\"\npoint = [0.0, 0.0, -3.0]\nnormal = [0.0, 0.0, 1.0]\nsize = 20.0\n\
          material = \"white\"\n\n{shell}"
     )

@@ -31,7 +31,7 @@ channels = "r"
 
 [[shapes]]
 type = "sphere"
-center = [0.0, 0.0, 0.0]
+centre = [0.0, 0.0, 0.0]
 radius = 1.0
 material = "disc"
 

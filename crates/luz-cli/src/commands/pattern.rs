@@ -31,13 +31,14 @@ pub struct Args {
     #[arg(long, default_value = "peak")]
     pub normalise: String,
     /// Colour: rgb3 (the thesis's 645/526/444 nm composite) or spectral[:N] (N wavelengths,
-    /// default 31). Without it the pattern is written in grey.
-    #[arg(long)]
-    pub color: Option<String>,
+    /// default 31). Without it the pattern is written in grey. Also spelt `--color`.
+    #[arg(long, visible_alias = "color")]
+    pub colour: Option<String>,
     /// Light of the spectral composite: equal | d65 | laser:NM.
     #[arg(long, default_value = "d65")]
     pub light: String,
-    /// Layout of the output: corner (zero frequency at the corners, for textures) or centered.
+    /// Layout of the output: corner (zero frequency at the corners, for textures) or centred
+    /// (also spelt centered).
     #[arg(long, default_value = "corner")]
     pub layout: String,
     /// Supersampling of the built-in shapes' edges (s × s samples per edge pixel).
@@ -78,8 +79,8 @@ fn job_of(args: &Args) -> anyhow::Result<PatternJob> {
     job.layout = spec::layout(&args.layout).map_err(|e| named("--layout", &args.layout, e))?;
     job.normalise = spec::normalisation(&args.normalise)
         .map_err(|e| named("--normalise", &args.normalise, e))?;
-    if let Some(c) = &args.color {
-        job.colour = Some(spec::colour(c).map_err(|e| named("--color", c, e))?);
+    if let Some(c) = &args.colour {
+        job.colour = Some(spec::colour(c).map_err(|e| named("--colour", c, e))?);
         if c.starts_with("spectral") {
             job.light = spec::light(&args.light).map_err(|e| named("--light", &args.light, e))?;
         }

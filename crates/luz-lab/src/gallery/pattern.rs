@@ -22,7 +22,7 @@ struct Options {
     form: String,
     layout: String,
     supersample: usize,
-    color: Option<String>,
+    colour: Option<String>,
     light: String,
     out: PathBuf,
 }
@@ -35,9 +35,9 @@ impl Options {
             size,
             pad,
             form: "log-squared".into(),
-            layout: "centered".into(),
+            layout: "centred".into(),
             supersample: 8,
-            color: None,
+            colour: None,
             light: "d65".into(),
             out,
         }
@@ -49,7 +49,7 @@ impl Options {
         job.form = spec::form(&self.form)?;
         job.layout = spec::layout(&self.layout)?;
         job.supersample = self.supersample;
-        if let Some(c) = &self.color {
+        if let Some(c) = &self.colour {
             job.colour = Some(spec::colour(c)?);
             job.light = spec::light(&self.light)?;
         }
@@ -62,8 +62,8 @@ fn command(args: &Options, out_name: &str) -> String {
         "luz pattern --aperture {} --size {} --pad {} --form {} --layout {} --supersample {}",
         args.aperture, args.size, args.pad, args.form, args.layout, args.supersample
     );
-    if let Some(col) = &args.color {
-        c.push_str(&format!(" --color {col} --light {}", args.light));
+    if let Some(col) = &args.colour {
+        c.push_str(&format!(" --colour {col} --light {}", args.light));
     }
     c.push_str(&format!(" --out {out_name}"));
     c
@@ -204,7 +204,7 @@ fn colours(ctx: &DemoContext, n: usize, pad: usize, figs: &mut Vec<Figure>) -> R
         (format!("hexagon:{r}"), "hexagon", "Hexagon"),
     ];
     for (aperture, stem, title) in &colour_cases {
-        for (color, light, ctitle, note) in [
+        for (colour, light, ctitle, note) in [
             (
                 "rgb3",
                 "d65",
@@ -232,13 +232,13 @@ fn colours(ctx: &DemoContext, n: usize, pad: usize, figs: &mut Vec<Figure>) -> R
         ] {
             let tag = format!(
                 "{}-{}",
-                color.split(':').next().unwrap_or(color),
+                colour.split(':').next().unwrap_or(colour),
                 light.replace([':', '.'], "_")
             );
             let name = format!("pattern/{stem}-{tag}.png");
             let mut args = Options::new(aperture, n, pad, ctx.file(&name)?);
             args.form = "log-squared:300".into();
-            args.color = Some(color.into());
+            args.colour = Some(colour.into());
             args.light = light.into();
             let s = args.run()?;
             figs.push(
@@ -264,7 +264,7 @@ fn corner(ctx: &DemoContext, n: usize, pad: usize, figs: &mut Vec<Figure>) -> Re
     // The corner layout the renderer samples.
     let name = "pattern/hexagon-rgb3-corner.exr";
     let mut args = Options::new(&format!("hexagon:{r}"), n, pad, ctx.file(name)?);
-    args.color = Some("rgb3".into());
+    args.colour = Some("rgb3".into());
     args.layout = "corner".into();
     let s = args.run()?;
     figs.push(
@@ -308,7 +308,7 @@ fn speckle(ctx: &DemoContext, n: usize, figs: &mut Vec<Figure>) -> Result<()> {
     let sd = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
     let d = p
         .display(Form::Squared, Normalisation::ExcludingPeak { radius: 0.0 })?
-        .to_layout(Layout::Centered);
+        .to_layout(Layout::Centred);
     write_pattern(&d, &ctx.file(name)?)?;
     figs.push(
         Figure::new(

@@ -342,7 +342,7 @@ fn shade<R: Radiance>(
         return wire_grid(&b, wires, sampler, ctx);
     }
     match m.dielectric() {
-        Some((ior, color)) => glass(&b, ior, color, sampler, ctx),
+        Some((ior, colour)) => glass(&b, ior, colour, sampler, ctx),
         None => specular_reflection(&b, m, sampler, ctx),
     }
 }
@@ -414,11 +414,11 @@ fn specular_reflection<R: Radiance>(
     })
 }
 
-/// Glass of index `ior` and colour `color`: Fresnel reflection and refraction.
+/// Glass of index `ior` and colour `colour`: Fresnel reflection and refraction.
 fn glass<R: Radiance>(
     b: &Bounce,
     ior: f32,
-    color: Vec3,
+    colour: Vec3,
     sampler: &mut Sampler,
     ctx: &mut Context,
 ) -> R {
@@ -446,7 +446,7 @@ fn glass<R: Radiance>(
             // Light travels from the far side into the viewer's side: radiance scales by
             // (n_viewer / n_far)²; the colour tints light inside glass.
             let k = rel * rel;
-            let tint = if outside { color * k } else { Vec3::ONE * k };
+            let tint = if outside { colour * k } else { Vec3::ONE * k };
             let transmitted = lt.specular(&Specular {
                 normal: outward,
                 dir_in: wt,

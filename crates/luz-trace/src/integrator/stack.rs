@@ -24,12 +24,12 @@ type = "polarizer"
 angle = 10.0
 [[shapes]]
 type = "sphere"
-center = [0.0, 0.0, 0.0]
+centre = [0.0, 0.0, 0.0]
 radius = 1.0
 material = "glass"
 [[shapes]]
 type = "sphere"
-center = [0.0, 0.0, 0.0]
+centre = [0.0, 0.0, 0.0]
 radius = 2.0
 material = "pol"
 [[lights]]

@@ -48,7 +48,7 @@ material = "white"
 
 [[shapes]]
 type = "sphere"
-center = [0.0, 0.6, 0.0]
+centre = [0.0, 0.6, 0.0]
 radius = 0.6
 material = "plastic"
 
@@ -121,7 +121,7 @@ fn exempt_objects_never_block_their_shadow_rays() {
     let sphere_lamp = r#"
 [[shapes]]
 type = "sphere"
-center = [-1.5, 2.0, -0.5]
+centre = [-1.5, 2.0, -0.5]
 radius = 0.4
 material = "lamp"
 "#;
@@ -211,7 +211,7 @@ type = "mirror"
 
 [[shapes]]
 type = "sphere"
-center = [-0.9, 0.35, 0.6]
+centre = [-0.9, 0.35, 0.6]
 radius = 0.35
 material = "mirror"
 "#;

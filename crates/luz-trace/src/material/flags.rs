@@ -124,7 +124,7 @@ impl Material {
     /// Glass's index of refraction and colour; `None` for other materials.
     pub fn dielectric(&self) -> Option<(f32, Vec3)> {
         match *self {
-            Material::Glass { ior, color } => Some((ior, color)),
+            Material::Glass { ior, colour } => Some((ior, colour)),
             _ => None,
         }
     }

@@ -1,7 +1,7 @@
 //! Materials (theory §4, §8): matte, plastic, mirror/conductor, glass, polarizing filter,
 //! diffraction and emitters.
 
-use crate::error::{Result, TraceError, colour, non_negative, positive};
+use crate::error::{Result, TraceError, check_colour, non_negative, positive};
 use crate::pattern::PatternTexture;
 use crate::radiance::Radiance;
 use crate::ray::{orthonormal_basis, perpendicular, reflect};
@@ -47,12 +47,12 @@ pub enum Material {
         reflectance: Vec3,
     },
     /// Smooth dielectric (reflection + refraction with Fresnel), optionally coloured
-    /// (the transmitted part is multiplied by `color`).
+    /// (the transmitted part is multiplied by `colour`).
     Glass {
         /// Refractive index relative to the outside (> 0).
         ior: f32,
         /// Transmission tint per channel.
-        color: Vec3,
+        colour: Vec3,
     },
     /// A thin, transparent ideal linear polarizer (theory §7, corrected matrix). Rays go
     /// straight through it. Its transmission axis lies at `angle_deg` from the object's
@@ -177,7 +177,7 @@ pub struct PhysicalMapping {
     pub wavelengths: Vec3,
     /// Centre of circular tracks (a CD): the frame's t axis is radial from this point.
     /// `None`: t is the object's reference axis projected onto the tangent plane.
-    pub tracks_center: Option<Vec3>,
+    pub tracks_centre: Option<Vec3>,
     /// Radius `a` of the coherently lit patch (m) for the pattern's size with distance;
     /// `None`: the far field at every distance.
     pub fresnel_radius: Option<f32>,
@@ -258,7 +258,7 @@ impl PhysicalMapping {
         let m = PhysicalMapping {
             pitch,
             wavelengths: Vec3::new(645e-9, 526e-9, 444e-9),
-            tracks_center: None,
+            tracks_centre: None,
             fresnel_radius: None,
             spectral: None,
         };
@@ -276,11 +276,11 @@ impl PhysicalMapping {
                 "every wavelength must be finite and > 0",
             ));
         }
-        if let Some(c) = self.tracks_center
+        if let Some(c) = self.tracks_centre
             && !c.is_finite()
         {
             return Err(TraceError::invalid(
-                format!("{field}.tracks_center"),
+                format!("{field}.tracks_centre"),
                 format!("{c:?}"),
                 "must be finite",
             ));
@@ -434,7 +434,7 @@ impl Diffraction {
         if wo.dot(n) <= 0.0 || wi.dot(n) <= 0.0 {
             return Vec3::ZERO;
         }
-        let reference = match m.tracks_center {
+        let reference = match m.tracks_centre {
             Some(c) => {
                 let r = at.point - c;
                 if r.cross(n).length_squared() > 1e-12 {
@@ -519,20 +519,20 @@ impl Material {
         let f = |name: &str| format!("{field}.{name}");
         match self {
             Material::Matte { albedo } => {
-                colour(&f("albedo"), *albedo)?;
+                check_colour(&f("albedo"), *albedo)?;
             }
             Material::Plastic {
                 diffuse,
                 specular,
                 exponent,
             } => {
-                colour(&f("diffuse"), *diffuse)?;
-                colour(&f("specular"), *specular)?;
+                check_colour(&f("diffuse"), *diffuse)?;
+                check_colour(&f("specular"), *specular)?;
                 non_negative(&f("exponent"), *exponent)?;
             }
             Material::Conductor { eta, k } => {
-                colour(&f("eta"), *eta)?;
-                colour(&f("k"), *k)?;
+                check_colour(&f("eta"), *eta)?;
+                check_colour(&f("k"), *k)?;
                 if eta.min_element() <= 0.0 && k.min_element() <= 0.0 {
                     return Err(TraceError::invalid(
                         f("eta"),
@@ -542,11 +542,11 @@ impl Material {
                 }
             }
             Material::Mirror { reflectance } => {
-                colour(&f("reflectance"), *reflectance)?;
+                check_colour(&f("reflectance"), *reflectance)?;
             }
-            Material::Glass { ior, color } => {
+            Material::Glass { ior, colour } => {
                 positive(&f("ior"), *ior)?;
-                colour(&f("color"), *color)?;
+                check_colour(&f("colour"), *colour)?;
             }
             Material::Polarizer {
                 angle_deg,
@@ -567,13 +567,13 @@ impl Material {
             }
             Material::Diffraction(d) => d.validate(field)?,
             Material::Emissive { radiance } => {
-                colour(&f("radiance"), *radiance)?;
+                check_colour(&f("radiance"), *radiance)?;
             }
             Material::PolarizedEmissive {
                 radiance,
                 angle_deg,
             } => {
-                colour(&f("radiance"), *radiance)?;
+                check_colour(&f("radiance"), *radiance)?;
                 angle(&f("polarization.angle"), *angle_deg)?;
             }
             Material::Retarder {

@@ -52,10 +52,10 @@ impl SceneBuilder {
             ));
         }
         match &shape {
-            Primitive::Sphere { center, radius } => {
-                finite(&format!("{field}.center"), *center)?;
+            Primitive::Sphere { centre, radius } => {
+                finite(&format!("{field}.centre"), *centre)?;
                 positive(&format!("{field}.radius"), *radius)?;
-                within_extent(&format!("{field}.center"), center.abs().max_element())?;
+                within_extent(&format!("{field}.centre"), centre.abs().max_element())?;
                 within_extent(&format!("{field}.radius"), *radius)?;
             }
             Primitive::Quad { corner, u, v } => {

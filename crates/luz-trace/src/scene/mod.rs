@@ -161,7 +161,7 @@ impl RenderSettings {
             MAX_AREA_SAMPLES.into(),
             "the limit of samples per area light",
         )?;
-        crate::error::colour(&format!("{field}.background"), self.background)?;
+        crate::error::check_colour(&format!("{field}.background"), self.background)?;
         Ok(())
     }
 }

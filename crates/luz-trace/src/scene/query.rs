@@ -646,8 +646,8 @@ impl Scene {
         let mut shadow_point = point;
         let mut self_shadow = SelfShadow::OFF;
         let (ng, ns) = match *prim {
-            Leaf::Sphere { center, .. } => {
-                let n = (point - Vec3::from(center)).normalize();
+            Leaf::Sphere { centre, .. } => {
+                let n = (point - Vec3::from(centre)).normalize();
                 (n, n)
             }
             Leaf::Quad { quad, .. } => return self.quad_surface(point, t, quad, object),

@@ -515,8 +515,8 @@ mod tests {
             .unwrap();
         let (corner, u, v) = (Vec3::new(-8.0, -5.0, 8.0), Vec3::X * 16.0, Vec3::Z * -16.0);
         b.shape(Primitive::Quad { corner, u, v }, m, None).unwrap();
-        let (center, radius) = (Vec3::new(5.0, 0.0, 0.0), 1.0);
-        b.shape(Primitive::Sphere { center, radius }, m, None)
+        let (centre, radius) = (Vec3::new(5.0, 0.0, 0.0), 1.0);
+        b.shape(Primitive::Sphere { centre, radius }, m, None)
             .unwrap();
         b.build().unwrap()
     }

@@ -37,7 +37,7 @@ fn wide_and_narrow_node_tests_find_the_same_hits() {
     b.shape(Primitive::Mesh(mesh), m, None).unwrap();
     b.shape(
         Primitive::Sphere {
-            center: Vec3::X,
+            centre: Vec3::X,
             radius: 0.7,
         },
         m,
@@ -143,10 +143,10 @@ pub(crate) fn soup_with(seed: u64, n: u32, spread: f32, normals: bool) -> (Scene
     });
     let mesh = Mesh::new(positions, vertex_normals, triangles, quads).unwrap();
     b.shape(Primitive::Mesh(mesh), m, None).unwrap();
-    let center = Vec3::new(r(), r(), r());
+    let centre = Vec3::new(r(), r(), r());
     b.shape(
         Primitive::Sphere {
-            center,
+            centre,
             radius: 0.5,
         },
         m,

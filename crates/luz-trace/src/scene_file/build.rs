@@ -118,7 +118,7 @@ impl SceneFile {
             channel_scales,
             pitch_um,
             wavelengths_nm,
-            tracks_center,
+            tracks_centre,
             fresnel_radius_um,
             spectral_samples,
         } = m
@@ -172,7 +172,7 @@ impl SceneFile {
                 wavelengths: wavelengths_nm
                     .map(|w| v3(w) * 1e-9)
                     .unwrap_or(Vec3::new(645e-9, 526e-9, 444e-9)),
-                tracks_center: tracks_center.map(v3),
+                tracks_centre: tracks_centre.map(v3),
                 fresnel_radius: fresnel_radius_um.map(|a| a * 1e-6),
                 spectral: spectral_samples
                     .map(SpectralSamples::visible)
@@ -181,13 +181,13 @@ impl SceneFile {
             }));
         } else if wavelengths_nm.is_some()
             || spectral_samples.is_some()
-            || tracks_center.is_some()
+            || tracks_centre.is_some()
             || fresnel_radius_um.is_some()
         {
             return Err(TraceError::invalid(
                 format!("{field}.pitch_um"),
                 "missing",
-                "wavelengths_nm, tracks_center and fresnel_radius_um need the physical \
+                "wavelengths_nm, tracks_centre and fresnel_radius_um need the physical \
                  mapping: give pitch_um or a grating/disc pattern",
             ));
         }
@@ -206,13 +206,13 @@ fn shape_of(
 ) -> Result<(Primitive, MaterialId, Option<Vec3>)> {
     let shape = match s {
         ShapeDesc::Sphere {
-            center,
+            centre,
             radius,
             material,
             axis,
         } => (
             Primitive::Sphere {
-                center: v3(*center),
+                centre: v3(*centre),
                 radius: *radius,
             },
             lookup(material, format!("{field}.material"))?,
@@ -260,7 +260,7 @@ fn shape_of(
             rotate,
             translate,
             smooth,
-            center,
+            centre,
             axis,
         } => {
             let (mut mesh, read) =
@@ -274,7 +274,7 @@ fn shape_of(
                 scale: Some(*scale),
                 rotate: *rotate,
                 translate: *translate,
-                center: *center,
+                centre: *centre,
                 axis: *axis,
             };
             let (mesh, axis) = place(mesh, &placement, field)?;

@@ -15,7 +15,17 @@ pub struct Keys {
     /// Required keys found missing, reported by [`Keys::finish`] after unknown keys (a
     /// misspelt key is both).
     missing: Vec<&'static str>,
+    /// A key given in both spellings ([`AMERICAN`]), reported by [`Keys::finish`].
+    both: Option<&'static str>,
 }
+
+/// Keys the scene format spells the British way (as the whole API does), each with the
+/// American spelling it also reads: `center = …` is read as `centre = …`.
+pub const AMERICAN: [(&str, &str); 3] = [
+    ("centre", "center"),
+    ("colour", "color"),
+    ("tracks_centre", "tracks_center"),
+];
 
 /// The TOML type of a value, for messages ("a string", "an integer", …).
 pub fn kind_of(v: &toml::Value) -> &'static str {
@@ -52,13 +62,25 @@ impl Keys {
         }
     }
 
-    /// The table `table` found at `path`.
-    pub fn of(table: toml::Table, path: impl Into<String>) -> Keys {
+    /// The table `table` found at `path`, its American spellings ([`AMERICAN`]) read as
+    /// the British ones.
+    pub fn of(mut table: toml::Table, path: impl Into<String>) -> Keys {
+        let mut both = None;
+        for (british, american) in AMERICAN {
+            if let Some(v) = table.remove(american) {
+                if table.contains_key(british) {
+                    both = Some(british);
+                } else {
+                    table.insert(british.to_string(), v);
+                }
+            }
+        }
         Keys {
             table,
             path: path.into(),
             accepted: Vec::new(),
             missing: Vec::new(),
+            both,
         }
     }
 
@@ -161,6 +183,16 @@ impl Keys {
     /// Refuses the keys not taken: the first is an error naming it and the keys this table
     /// accepts.
     pub fn finish(self) -> Result<()> {
+        if let Some(k) = self.both {
+            let american = AMERICAN
+                .iter()
+                .find(|(b, _)| *b == k)
+                .map_or("", |(_, a)| a);
+            return Err(schema_error(
+                self.path_of(k),
+                format!("given twice, as `{k}` and as `{american}` (one key, two spellings)"),
+            ));
+        }
         if let Some(k) = self.table.keys().next() {
             return Err(TraceError::Unknown {
                 field: self.path.clone(),
@@ -201,10 +233,10 @@ mod tests {
     fn a_left_over_key_is_named_with_the_accepted_ones() {
         let mut k = keys("radius = 1.0\nradus = 2.0");
         k.get::<f32>("radius").unwrap();
-        k.accept("center");
+        k.accept("centre");
         let e = k.finish().unwrap_err().to_string();
         assert!(
-            e.contains("shapes[2]") && e.contains("radus") && e.contains("radius, center"),
+            e.contains("shapes[2]") && e.contains("radus") && e.contains("radius, centre"),
             "{e}"
         );
     }
@@ -218,5 +250,18 @@ mod tests {
             e.contains("shapes[2].radius") && e.contains("required"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn american_spellings_read_as_the_british_keys() {
+        let mut k = keys("center = [1.0, 2.0, 3.0]\ncolor = [0.5, 0.5, 0.5]");
+        let c: Option<[f32; 3]> = k.get("centre").unwrap();
+        assert_eq!(c, Some([1.0, 2.0, 3.0]));
+        assert!(k.get::<[f32; 3]>("colour").unwrap().is_some());
+        k.finish().unwrap();
+        let mut k = keys("center = [1.0, 2.0, 3.0]\ncentre = [0.0, 0.0, 0.0]");
+        let _ = k.get::<[f32; 3]>("centre");
+        let e = k.finish().unwrap_err().to_string();
+        assert!(e.contains("`centre`") && e.contains("`center`"), "{e}");
     }
 }

@@ -43,7 +43,7 @@ pub enum MaterialDesc {
         /// Index of refraction.
         ior: f32,
         /// Transmission colour.
-        color: [f32; 3],
+        colour: [f32; 3],
     },
     /// Thin linear polarizer.
     Polarizer {
@@ -76,7 +76,7 @@ pub enum MaterialDesc {
         /// Wavelengths of the red, green and blue channels in nm (default 645, 526, 444).
         wavelengths_nm: Option<[f32; 3]>,
         /// Centre of circular tracks (physical mapping): the grating turns around it.
-        tracks_center: Option<[f32; 3]>,
+        tracks_centre: Option<[f32; 3]>,
         /// Radius of the coherently lit patch in µm: the pattern's size then changes with
         /// the light's and viewer's distances through the Fresnel number.
         fresnel_radius_um: Option<f32>,
@@ -161,7 +161,7 @@ impl MaterialDesc {
             },
             "glass" => MaterialDesc::Glass {
                 ior: k.require("ior")?,
-                color: k.get("color")?.unwrap_or_else(ones),
+                colour: k.get("colour")?.unwrap_or_else(ones),
             },
             "polarizer" => MaterialDesc::Polarizer {
                 angle: k.require("angle")?,
@@ -190,7 +190,7 @@ impl MaterialDesc {
                     channel_scales: k.get("channel_scales")?.unwrap_or_else(ones),
                     pitch_um: k.get("pitch_um")?,
                     wavelengths_nm: k.get("wavelengths_nm")?,
-                    tracks_center: k.get("tracks_center")?,
+                    tracks_centre: k.get("tracks_centre")?,
                     fresnel_radius_um: k.get("fresnel_radius_um")?,
                     spectral_samples: k.get("spectral_samples")?,
                 }
@@ -295,9 +295,9 @@ pub(super) fn simple_material(m: &MaterialDesc, field: &str) -> Result<Material>
         MaterialDesc::Mirror { reflectance } => Material::Mirror {
             reflectance: v3(*reflectance),
         },
-        MaterialDesc::Glass { ior, color } => Material::Glass {
+        MaterialDesc::Glass { ior, colour } => Material::Glass {
             ior: *ior,
-            color: v3(*color),
+            colour: v3(*colour),
         },
         MaterialDesc::Polarizer {
             angle,

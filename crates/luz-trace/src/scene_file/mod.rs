@@ -34,7 +34,7 @@
 //! pattern = { grating = 1.6 }   # period in µm; or { disc = 20.0 } (diameter in µm),
 //!                               # or any pattern with pitch_um = aperture pixel pitch
 //! wavelengths_nm = [645.0, 526.0, 444.0]
-//! tracks_center = [0.0, 0.0, 0.0]   # circular tracks (a CD)
+//! tracks_centre = [0.0, 0.0, 0.0]   # circular tracks (a CD)
 //! fresnel_radius_um = 50.0          # size with distance (Fresnel number)
 //! spectral_samples = 16             # a continuous rainbow instead of one λ per channel
 //!
@@ -50,7 +50,7 @@
 //!
 //! [[shapes]]
 //! type = "sphere"
-//! center = [0.0, 0.0, 0.0]
+//! centre = [0.0, 0.0, 0.0]
 //! radius = 1.0
 //! material = "disc"
 //!

@@ -97,7 +97,7 @@ impl RenderDesc {
             s.seed = seed;
         }
         if let Some(bg) = self.background {
-            s.background = crate::error::colour("render.background", v3(bg))?;
+            s.background = crate::error::check_colour("render.background", v3(bg))?;
         }
         s.validate("render")?;
         Ok(s)

@@ -16,7 +16,7 @@ pub struct Placement {
     /// Translation.
     pub translate: Option<[f32; 3]>,
     /// Move the centre of the mesh's bounding box to the origin before scaling.
-    pub center: Option<bool>,
+    pub centre: Option<bool>,
     /// Reference axis in object space (default x), rotated with the object.
     pub axis: Option<[f32; 3]>,
 }
@@ -24,7 +24,7 @@ pub struct Placement {
 impl Placement {
     /// The fields of a `[[shapes]]` entry that [`Placement`] holds.
     pub const FIELDS: [&'static str; 6] =
-        ["material", "scale", "rotate", "translate", "center", "axis"];
+        ["material", "scale", "rotate", "translate", "centre", "axis"];
 }
 
 /// A shape built by a [`ShapeExtension`], waiting to be placed and added.
@@ -62,7 +62,7 @@ pub enum ShapeDesc {
     /// Sphere.
     Sphere {
         /// Centre.
-        center: [f32; 3],
+        centre: [f32; 3],
         /// Radius.
         radius: f32,
         /// Material name.
@@ -109,7 +109,7 @@ pub enum ShapeDesc {
         /// Compute smooth vertex normals when the file has none (default true).
         smooth: Option<bool>,
         /// Move the centre of the mesh's bounding box to the origin before scaling.
-        center: Option<bool>,
+        centre: Option<bool>,
         /// Reference axis in object space (default x), rotated with the object.
         axis: Option<[f32; 3]>,
     },
@@ -122,7 +122,7 @@ impl Placement {
             scale: k.get("scale")?,
             rotate: k.get("rotate")?,
             translate: k.get("translate")?,
-            center: k.get("center")?,
+            centre: k.get("centre")?,
             axis: k.get("axis")?,
         };
         k.finish()?;
@@ -141,7 +141,7 @@ impl ShapeDesc {
     ) -> Result<Self> {
         let d = match kind {
             "sphere" => ShapeDesc::Sphere {
-                center: k.require("center")?,
+                centre: k.require("centre")?,
                 radius: k.require("radius")?,
                 material: k.require("material")?,
                 axis: k.get("axis")?,
@@ -166,7 +166,7 @@ impl ShapeDesc {
                 rotate: k.get("rotate")?,
                 translate: k.get("translate")?,
                 smooth: k.get("smooth")?,
-                center: k.get("center")?,
+                centre: k.get("centre")?,
                 axis: k.get("axis")?,
             },
             other => {
@@ -203,7 +203,7 @@ pub(super) fn place(mut mesh: Mesh, p: &Placement, field: &str) -> Result<(Mesh,
         &format!("{field}.translate"),
         v3(p.translate.unwrap_or([0.0; 3])),
     )?;
-    if p.center.unwrap_or(false) {
+    if p.centre.unwrap_or(false) {
         let (lo, hi) = mesh.bounds();
         mesh.transform(Mat4::from_translation(-0.5 * (lo + hi)));
     }

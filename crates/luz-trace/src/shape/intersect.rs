@@ -9,19 +9,19 @@ use glam::{Vec3, Vec3A};
 /// Smallest ray parameter accepted, relative to the scene scale (avoids self-hits).
 pub const T_MIN: f32 = 1e-4;
 
-/// Nearest hit of the ray `o + t·d` (unit `d`) with the sphere of `center` and `radius`,
+/// Nearest hit of the ray `o + t·d` (unit `d`) with the sphere of `centre` and `radius`,
 /// for `t` in `(tmin, tmax)`. Solved in the numerically stable form (no cancellation
 /// when the ray starts far away).
 #[inline(always)]
 pub fn intersect_sphere(
-    center: Vec3,
+    centre: Vec3,
     radius: f32,
     o: Vec3,
     d: Vec3,
     tmin: f32,
     tmax: f32,
 ) -> Option<f32> {
-    let oc = o - center;
+    let oc = o - centre;
     let b = oc.dot(d);
     // Distance² from the centre to the line, computed without subtracting large numbers.
     let perp = oc - b * d;

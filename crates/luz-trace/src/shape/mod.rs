@@ -26,7 +26,7 @@ pub enum Primitive {
     /// A sphere.
     Sphere {
         /// Centre.
-        center: Vec3,
+        centre: Vec3,
         /// Radius (> 0).
         radius: f32,
     },
@@ -88,7 +88,7 @@ pub(crate) enum Leaf {
         face: u32,
     },
     Sphere {
-        center: Vec3A,
+        centre: Vec3A,
         radius: f32,
         object: u32,
     },
@@ -111,8 +111,8 @@ impl Leaf {
     pub(crate) fn aabb(&self, quads: &[Quad]) -> Aabb {
         match *self {
             Leaf::Tri { v0, e1, e2, .. } => Aabb::from_points(&[v0, v0 + e1, v0 + e2]),
-            Leaf::Sphere { center, radius, .. } => {
-                Aabb::new(center - Vec3A::splat(radius), center + Vec3A::splat(radius))
+            Leaf::Sphere { centre, radius, .. } => {
+                Aabb::new(centre - Vec3A::splat(radius), centre + Vec3A::splat(radius))
             }
             Leaf::Quad { quad, .. } => {
                 let q = &quads[quad as usize];
@@ -129,8 +129,8 @@ impl Leaf {
             Leaf::Tri { v0, e1, e2, .. } => {
                 intersect_triangle(v0, e1, e2, o, d, T_MIN, tmax).map_or(f32::INFINITY, |h| h.0)
             }
-            Leaf::Sphere { center, radius, .. } => {
-                intersect_sphere(center.into(), radius, o.into(), d.into(), T_MIN, tmax)
+            Leaf::Sphere { centre, radius, .. } => {
+                intersect_sphere(centre.into(), radius, o.into(), d.into(), T_MIN, tmax)
                     .unwrap_or(f32::INFINITY)
             }
             Leaf::Quad { quad, .. } => quads[quad as usize]
@@ -187,7 +187,7 @@ impl Primitive {
     /// light if its material emits (an error for a mesh: meshes cannot be emitters).
     pub(crate) fn add_to(self, parts: &mut Parts, at: &ShapeUse) -> Result<()> {
         match self {
-            Primitive::Sphere { center, radius } => add_sphere(parts, at, center, radius),
+            Primitive::Sphere { centre, radius } => add_sphere(parts, at, centre, radius),
             Primitive::Quad { corner, u, v } => add_quad(parts, at, corner, u, v),
             Primitive::Mesh(mesh) => add_mesh(parts, at, mesh)?,
         }
@@ -196,9 +196,9 @@ impl Primitive {
 }
 
 /// [`Primitive::add_to`] of a sphere.
-fn add_sphere(parts: &mut Parts, at: &ShapeUse, center: Vec3, radius: f32) {
+fn add_sphere(parts: &mut Parts, at: &ShapeUse, centre: Vec3, radius: f32) {
     parts.leaves.push(Leaf::Sphere {
-        center: center.into(),
+        centre: centre.into(),
         radius,
         object: at.object,
     });
@@ -209,7 +209,7 @@ fn add_sphere(parts: &mut Parts, at: &ShapeUse, center: Vec3, radius: f32) {
     });
     if let Some(radiance) = at.emissive {
         parts.area_lights.push(AreaLight {
-            emitter: Emitter::Sphere { center, radius },
+            emitter: Emitter::Sphere { centre, radius },
             radiance,
             object: at.object,
             polarization: at.polarization.map(|angle_deg| LinearPolarization {
