@@ -181,9 +181,7 @@ def _compact(piece, voxel: bool):
 
 def _corner_positions(keys: np.ndarray) -> np.ndarray:
     """The voxel-surface positions (x, y, z) of vertex keys: their corners minus ½."""
-    c = keys >> 6
-    xyz = np.stack([c & _KEY_MASK, (c >> 19) & _KEY_MASK, c >> 38], axis=1)
-    return xyz.astype(np.float64) - 0.5
+    return np.stack(_key_corners(keys), axis=1).astype(np.float64) - 0.5
 
 
 def _face(block: np.ndarray, index: tuple) -> np.ndarray:
@@ -271,11 +269,17 @@ def _pieces(array, bounds, halo, threshold, gray_range, connectivity, method, op
 _KEY_MASK = (1 << 19) - 1  # KEY_AXIS_BITS of the vertex keys (Surface.vertex_keys)
 
 
+def _key_corners(keys: np.ndarray):
+    """The volume corners (x, y, z) that vertex keys name (the key layout of
+    ``Surface.vertex_keys``: ``((z·2¹⁹ + y)·2¹⁹ + x)·64 + u``)."""
+    c = keys >> 6
+    return c & _KEY_MASK, (c >> 19) & _KEY_MASK, c >> 38
+
+
 def _on_core_faces(keys: np.ndarray, lo, hi) -> np.ndarray:
     """Whether the corner of each vertex key lies on a face of the core ``[lo, hi)``
     (z, y, x): the only vertices a neighbouring task's quads can share."""
-    c = keys >> 6
-    x, y, z = c & _KEY_MASK, (c >> 19) & _KEY_MASK, c >> 38
+    x, y, z = _key_corners(keys)
     return ((z == lo[0]) | (z == hi[0]) | (y == lo[1]) | (y == hi[1])
             | (x == lo[2]) | (x == hi[2]))
 
@@ -371,21 +375,17 @@ def _write_store(pieces, bounds, out, attributes, compute_kwargs):
     core = {w: ([int(bounds[a][w[a]]) for a in range(3)],
                 [int(bounds[a][w[a] + 1]) for a in range(3)]) for w in tasks}
 
-    def earlier(w):
-        """The neighbouring tasks before ``w`` in (z, y, x) order."""
-        out = []
-        for d in np.ndindex(3, 3, 3):
-            n = tuple(w[a] + d[a] - 1 for a in range(3))
-            if n in place and place[n] < place[w]:
-                out.append(n)
-        return out
+    # The neighbouring tasks before each task in (z, y, x) order (the order of `tasks`).
+    earlier = {w: [n for d in np.ndindex(3, 3, 3)
+                   if (n := tuple(w[a] + d[a] - 1 for a in range(3))) in place and n < w]
+               for w in tasks}
 
     token = tokenize(pieces.name, out, "luz-surface-store")
     cells = tuple((1,) * g for g in grid)
     seam, owner = f"luz-seam-{token}", f"luz-owner-{token}"
     layer = {(seam, *w): (_seam, (pieces.name, *w), *core[w]) for w in tasks}
     layer.update({(owner, *w): (_ownership, (pieces.name, *w), *core[w],
-                                *[(seam, *n) for n in earlier(w)]) for w in tasks})
+                                *[(seam, *n) for n in earlier[w]]) for w in tasks})
     graph = HighLevelGraph.from_collections(owner, layer, dependencies=[pieces])
     ownership = da.Array(graph, owner, cells, dtype=object,
                          meta=np.empty((0, 0, 0), dtype=object)).persist(**compute_kwargs)
@@ -400,8 +400,8 @@ def _write_store(pieces, bounds, out, attributes, compute_kwargs):
     name, table = f"luz-rows-{token}", f"luz-table-{token}"
     layer = {(table, *w): (_table, (owner, *w)) for w in tasks}
     layer.update({(name, *w): (_rows, (pieces.name, *w), (owner, *w), int(first[place[w]]),
-                               [(table, *n) for n in earlier(w)],
-                               [int(first[place[n]]) for n in earlier(w)]) for w in tasks})
+                               [(table, *n) for n in earlier[w]],
+                               [int(first[place[n]]) for n in earlier[w]]) for w in tasks})
     graph = HighLevelGraph.from_collections(name, layer, dependencies=[pieces, ownership])
     rows = da.Array(graph, name, cells, dtype=object, meta=np.empty((0, 0, 0), dtype=object))
     sources = {}
