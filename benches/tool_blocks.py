@@ -10,7 +10,8 @@ as a gzip NRRD (read whole in its type, then tracked in blocks), then `luz surfa
 is the child's maximum resident size (`resource.getrusage(RUSAGE_CHILDREN)` after each
 run, one run per process). Prints one JSON line.
 
-Usage: python3 benches/tool_blocks.py --size 1024 [--format nrrd|raw|nrrd-gzip] [--whole] [--luz target/release/luz]
+Usage: python3 benches/tool_blocks.py --size 1024 [--format nrrd|raw|nrrd-gzip] [--whole]
+       [--address-limits 1.0 1.8] [--luz target/release/luz]
 Needs only numpy. It is a benchmark, not a test: it writes N³ bytes to --dir.
 """
 
@@ -74,6 +75,20 @@ def run(luz, volume, chunk, out):
     return json.loads(p.stdout), wall, peak
 
 
+def under_limit(luz, volume, gib, out):
+    """`luz surface --chunk auto` under `ulimit -v` of `gib` GiB: whether it finished, was
+    refused with a message (exit status 1 and text on stderr) or died (a signal)."""
+    kib = int(gib * (1 << 20))
+    p = subprocess.run(["sh", "-c", f'ulimit -v {kib} && exec "$0" surface --volume "$1" '
+                        f'--chunk auto --json --out "$2"', luz, volume, out],
+                       capture_output=True, text=True)
+    if p.returncode == 0:
+        return {"limit_gib": gib, "result": "finished"}
+    message = p.stderr.strip().splitlines()[-1] if p.stderr.strip() else ""
+    kind = "refused" if p.returncode == 1 and message else f"died ({p.returncode})"
+    return {"limit_gib": gib, "result": kind, "message": message[:300]}
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=int, default=1024)
@@ -82,6 +97,9 @@ def main():
                     help="nrrd (raw encoding) and raw (with a JSON sidecar): read in place, "
                     "a block at a time; nrrd-gzip: read whole, then tracked in blocks")
     ap.add_argument("--luz", default="target/release/luz")
+    ap.add_argument("--address-limits", type=float, nargs="*", default=[], metavar="GIB",
+                    help="also run under each `ulimit -v` (GiB) and say whether the run "
+                    "finished, was refused with a message or died")
     ap.add_argument("--dir", default=None, help="directory for the volume (default: temporary)")
     a = ap.parse_args()
     tmp = a.dir or tempfile.mkdtemp(prefix="luz-tool-blocks-")
@@ -100,6 +118,8 @@ def main():
         j, out["whole_wall"], peak = run(a.luz, volume, "0", os.path.join(tmp, "whole.ply"))
         out["whole_peak"] = peak if peak > out["blocks_peak"] else None
         out["same_quads"] = j["faces"] == out["quads"]
+    out["address_limits"] = [under_limit(a.luz, volume, g, os.path.join(tmp, "limit.ply"))
+                             for g in a.address_limits]
     if a.dir is None:
         shutil.rmtree(tmp)
     print(json.dumps(out))
