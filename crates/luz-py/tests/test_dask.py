@@ -289,6 +289,14 @@ def test_store_destinations_and_bad_stores(tmp_path):
     g.attrs["vertices"] = int(g.attrs["vertices"]) + 1
     with pytest.raises(luz.FormatError, match="'vertices' has shape"):
         luz.read_surface(out)
+    g.attrs["vertices"] = int(g.attrs["vertices"]) - 1
+    for key, bad in [("connectivity", 7), ("threshold", "high"), ("surface", "rough")]:
+        good = g.attrs[key]
+        g.attrs[key] = bad
+        with pytest.raises(luz.FormatError, match="attribute"):
+            luz.read_surface(out)
+        g.attrs[key] = good
+    store_equals(out, ds, dn)
 
 
 def test_a_store_reads_each_chunk_once(tmp_path):

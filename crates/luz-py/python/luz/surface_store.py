@@ -26,6 +26,7 @@ replaced only if it is itself a luz surface store (never a volume or another sto
 
 from __future__ import annotations
 
+import math
 import os
 import shutil
 import uuid
@@ -190,6 +191,20 @@ def read_surface(path: Union[str, os.PathLike]) -> Tuple["_luz.Surface", np.ndar
     # What the arrays and the stitch below hold, checked before anything is read.
     _luz._check_memory(f"{_READ}: {path!r}: {v} vertices and {f} quads",
                        v * (8 * 3 + 4 * 3 + 8 + 96 + 24) + f * (32 + 16 + 32 + 56))
+    try:
+        threshold = float(attrs.get("threshold", 0.5))
+        connectivity = int(attrs.get("connectivity", 6))
+        surface = str(attrs.get("surface", "voxel"))
+        seconds = float(attrs.get("surface_seconds", 0.0))
+    except (TypeError, ValueError) as e:
+        raise FormatError(f"{_READ}: {path!r}: a bad attribute ({e})") from None
+    if not (math.isfinite(threshold) and math.isfinite(seconds) and seconds >= 0
+            and connectivity in (6, 18) and surface in ("voxel", "smooth")):
+        raise FormatError(
+            f"{_READ}: {path!r}: attributes threshold = {threshold!r}, connectivity = "
+            f"{connectivity!r}, surface = {surface!r}, surface_seconds = {seconds!r}: "
+            "expected a finite threshold, connectivity 6 or 18, surface voxel or smooth "
+            "and finite seconds >= 0")
     keys = arrays["vertex_keys"][:]
     quads = arrays["quads"][:]
     if f and (quads.min() < 0 or quads.max() >= v):
@@ -201,9 +216,9 @@ def read_surface(path: Union[str, os.PathLike]) -> Tuple["_luz.Surface", np.ndar
         quad_keys,
         keys,
         arrays["normals"][:].astype(np.float64),
-        float(attrs.get("threshold", 0.5)),
-        int(attrs.get("connectivity", 6)),
+        threshold,
+        connectivity,
         positions=arrays["vertices"][:],
-        surface=str(attrs.get("surface", "voxel")),
-        surface_seconds=float(attrs.get("surface_seconds", 0.0)),
+        surface=surface,
+        surface_seconds=seconds,
     )
