@@ -36,23 +36,7 @@ import time
 
 import numpy as np
 
-
-def cpu_info():
-    """The CPU model and the vector extensions luz's kernels choose between."""
-    model, flags = "unknown", set()
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name") and model == "unknown":
-                    model = line.split(":", 1)[1].strip()
-                elif line.startswith("flags"):
-                    flags = set(line.split(":", 1)[1].split())
-    except OSError:
-        pass
-    wanted = ["sse4_2", "avx", "avx2", "fma", "avx512f", "avx512bw", "avx512vl", "avx512dq",
-              "avx512ifma"]
-    return {"cpu": model, "vector_extensions": [f for f in wanted if f in flags],
-            "cpus": os.cpu_count()}
+from host import cpu_info
 
 
 def rss_bytes(pid="self"):

@@ -25,13 +25,14 @@ extensions (a ratio holds for the machine it was measured on).
 import argparse
 import json
 import os
-import platform
 import struct
 import subprocess
 import time
 import zlib
 
 import numpy as np
+
+from host import cpu_info
 
 
 def circle(n, r, s):
@@ -135,28 +136,6 @@ def job(n, dtype, out):
     return times, ratio
 
 
-VECTOR_FLAGS = ("sse4_2", "avx", "avx2", "fma", "avx512f", "avx512dq", "avx512bw",
-                "avx512vl", "avx512ifma", "avx512vbmi", "avx512_vnni", "neon", "asimd", "sve")
-
-
-def cpu():
-    """The CPU model, its vector extensions and the logical CPUs, from /proc/cpuinfo."""
-    model, flags = platform.processor() or platform.machine(), set()
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                key, _, value = line.partition(":")
-                key = key.strip()
-                if key in ("model name", "Model") and model in ("", platform.machine()):
-                    model = value.strip()
-                elif key in ("flags", "Features") and not flags:
-                    flags = set(value.split())
-    except OSError:
-        pass
-    return {"cpu": model, "vector": [f for f in VECTOR_FLAGS if f in flags],
-            "cpus": os.cpu_count()}
-
-
 def luz_job(exe, n, out, repeat):
     """Best-of-repeat wall time of `luz pattern` on the same job, and its --json seconds."""
     cmd = [exe, "pattern", "--aperture", "circle", "--size", str(n), "--pad", "2",
@@ -184,7 +163,7 @@ def main():
                     help="the luz binary to time on the same job ('none': numpy only)")
     args = ap.parse_args()
     dtype = np.float32 if args.dtype == "float32" else np.float64
-    machine = cpu()
+    machine = cpu_info()
     for n in args.sizes:
         best = None
         for _ in range(args.repeat):

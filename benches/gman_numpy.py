@@ -29,6 +29,8 @@ import sys
 import tempfile
 import time
 
+from host import cpu_info
+
 try:
     import numpy as np
     from scipy.special import iv
@@ -38,22 +40,6 @@ except ImportError as missing:
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 M, ALPHA, A = 2, 30.2523, 4.9416  # the thesis's GMAN blob (docs/theory.md §2)
 MARGIN = 3  # luz phantoms' background voxels per side
-VECTOR_FLAGS = ("sse4_2", "avx", "avx2", "fma", "avx512f", "avx512bw", "avx512vl")
-
-
-def cpu_info():
-    """CPU model and the vector extensions it has, from /proc/cpuinfo."""
-    model, flags = "unknown CPU", set()
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name") and model == "unknown CPU":
-                    model = line.split(":", 1)[1].strip()
-                elif line.startswith("flags") and not flags:
-                    flags = set(line.split(":", 1)[1].split())
-    except OSError:
-        pass
-    return model, " ".join(f for f in VECTOR_FLAGS if f in flags)
 
 
 def read_ply(path):
@@ -179,7 +165,8 @@ def main():
     corners = np.rint(pos - origin + 0.5).astype(np.int64)
     if np.abs(pos - origin + 0.5 - corners).max() > 1e-3:
         sys.exit("the PLY's vertices are not voxel corners of the phantom's grid")
-    model, ext = cpu_info()
+    host = cpu_info()
+    model, ext = host["cpu"], " ".join(host["vector_extensions"])
     print(f"{a.shape} D = {a.size}: {len(pos)} vertices, GMAN (alpha={ALPHA}, a={A})")
     print(f"  luz (normals step, best of {a.repeats}): {best_luz:.4f} s")
     fastest = float("inf")

@@ -28,6 +28,8 @@ import sys
 import tempfile
 import time
 
+from host import cpu_info
+
 try:
     import itk
     import numpy as np
@@ -39,7 +41,6 @@ except ImportError as missing:
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 MARGIN, SUB = 3, 8  # background voxels per side; gray samples per axis and voxel
-VECTOR_FLAGS = ("sse4_2", "avx", "avx2", "fma", "avx512f", "avx512ifma")
 COLUMNS = ("date", "cpu", "vector_ext", "shape", "size", "input", "tool", "method", "vertices",
            "seconds", "normal_mean_deg", "normal_p95_deg", "normal_max_deg", "pos_mean", "pos_max",
            "versions")
@@ -248,19 +249,6 @@ def errors(solid, pts, nrm):
                 normal_max_deg=ang.max(), pos_mean=dist.mean(), pos_max=dist.max())
 
 
-def cpu_info():
-    """CPU model name and which of VECTOR_FLAGS it has, from /proc/cpuinfo."""
-    info = {}
-    try:
-        with open("/proc/cpuinfo") as fh:
-            for key, _, value in (line.partition(":") for line in fh):
-                info.setdefault(key.strip(), value.strip())
-    except OSError:
-        pass
-    flags = set(info.get("flags", "").split())
-    return info.get("model name", "unknown"), " ".join(f for f in VECTOR_FLAGS if f in flags)
-
-
 def versions(luz):
     """Versions of luz and of the peer libraries."""
     r = subprocess.run([luz, "--version"], capture_output=True, text=True)
@@ -370,7 +358,8 @@ def main():
     if not has_surface:
         print(f"warning: {a.luz} has no `normals --surface` (older build): its luz rows are the "
               "voxel surface and the 'gman smooth' rows are skipped", file=sys.stderr)
-    cpu, ext = cpu_info()
+    host = cpu_info()
+    cpu, ext = host["cpu"], " ".join(host["vector_extensions"])
     vers = versions(a.luz)
     date = datetime.datetime.now().astimezone().isoformat(timespec="seconds")
     out, ratios = [], []

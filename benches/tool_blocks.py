@@ -28,7 +28,7 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from dask_scale import cpu_info  # noqa: E402
+from host import cpu_info  # noqa: E402
 
 
 def torus_slices(n):
